@@ -1,0 +1,67 @@
+//! keel's error kinds. Each names the defect and what to do about it.
+
+use std::path::PathBuf;
+
+/// A defect found in an input mesh.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MeshDefect {
+    #[error("the mesh is empty (no triangles)")]
+    Empty,
+    #[error("the mesh is not closed: {count} boundary edge(s) (edges used by one triangle only); close the holes in a mesh editor")]
+    NotClosed { count: usize },
+    #[error("{count} non-manifold edge(s) (edges shared by more than two triangles)")]
+    NonManifoldEdges { count: usize },
+    #[error("{count} non-manifold vertex/vertices (a vertex whose triangles form more than one fan)")]
+    NonManifoldVertices { count: usize },
+    #[error("inconsistent orientation: {count} edge(s) traversed twice in the same direction; re-orient the faces consistently")]
+    InconsistentOrientation { count: usize },
+    #[error("{count} degenerate triangle(s) (zero area or repeated vertices)")]
+    DegenerateTriangles { count: usize },
+    #[error("{count} non-finite coordinate(s) (NaN or infinity)")]
+    NonFiniteCoordinates { count: usize },
+    #[error("absurd coordinates: |{value:e}| mm exceeds the limit of {limit:e} mm; check the units")]
+    AbsurdCoordinates { value: f64, limit: f64 },
+    #[error("{count} out-of-range vertex index/indices (largest {max_index}, but only {vertices} vertices)")]
+    IndexOutOfRange { count: usize, max_index: u64, vertices: usize },
+    #[error("{count} pair(s) of triangles intersect each other; the surface crosses itself")]
+    SelfIntersections { count: usize },
+}
+
+/// Errors of keel's library.
+#[derive(Debug, thiserror::Error)]
+pub enum KeelError {
+    #[error("cannot read {path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("{path}: cannot parse: {reason}")]
+    Parse { path: PathBuf, reason: String },
+    #[error("{path}: unsupported format (expected .obj or .stl)")]
+    UnsupportedFormat { path: PathBuf },
+    #[error("{what}: {defect}")]
+    InvalidMesh { what: String, defect: MeshDefect },
+    #[error("invalid argument: {0}")]
+    InvalidArgument(String),
+    #[error("infeasible request: {0}")]
+    Infeasible(String),
+    #[error("solver failure: {0}")]
+    Solver(String),
+    #[error("surface tracking failure: {0}")]
+    Topology(String),
+}
+
+pub type Result<T> = std::result::Result<T, KeelError>;
+
+impl KeelError {
+    /// Process exit status for this error: 2 for bad input, 3 for an infeasible
+    /// design request, 1 for everything else.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            KeelError::Io { .. }
+            | KeelError::Parse { .. }
+            | KeelError::UnsupportedFormat { .. }
+            | KeelError::InvalidMesh { .. }
+            | KeelError::InvalidArgument(_) => 2,
+            KeelError::Infeasible(_) => 3,
+            _ => 1,
+        }
+    }
+}

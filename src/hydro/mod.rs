@@ -1,0 +1,1 @@
+//! Hydrostatics (DESIGN.md §3).

@@ -1,0 +1,14 @@
+//! keel: carve the inside of a 3D-printable model so that it floats upright at a
+//! chosen waterline, stands on its base, or spins as a top, and check the result
+//! with hydrostatics and rigid-body simulation before printing.
+//!
+//! Units: millimetres for lengths, kg for masses, kg/m³ for densities; z is up.
+
+pub mod error;
+pub mod hydro;
+pub mod mass;
+pub mod mesh;
+
+pub use error::{KeelError, MeshDefect, Result};
+pub use mass::{MassProperties, Moments};
+pub use mesh::TriMesh;

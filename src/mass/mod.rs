@@ -1,0 +1,10 @@
+//! Volume moments and the mass properties that follow from them (DESIGN.md §2).
+
+pub mod moments;
+pub mod properties;
+
+pub use moments::Moments;
+pub use properties::MassProperties;
+
+/// kg/m³ to kg/mm³.
+pub const KG_M3_TO_KG_MM3: f64 = 1e-9;
