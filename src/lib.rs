@@ -4,6 +4,7 @@
 //!
 //! Units: millimetres for lengths, kg for masses, kg/m³ for densities; z is up.
 
+pub mod carve;
 pub mod error;
 pub mod hydro;
 pub mod mass;

@@ -1,0 +1,382 @@
+//! Algorithm 1 of the paper: per iteration, the LP of Eq. 17 for a normal velocity,
+//! an advance of the void's surface, and the step control of §3.4.
+
+use super::dual::Dual;
+use super::lp::{self, LpBackend, Row, RowKind};
+use super::objectives::{evaluate, Expr};
+use super::weights::{smoothness_gradient, vertex_weights};
+use crate::error::{KeelError, Result};
+use crate::mass::Moments;
+use crate::mesh::TriMesh;
+use crate::track::{TrackParams, Tracker};
+use glam::DVec3;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Options of the optimizer loop; the CLI fills these, it does not redefine them.
+#[derive(Clone, Debug)]
+pub struct OptimizerOptions {
+    /// Initial step limit `u0` (mm); `None` = D/500 with D the model's bbox diagonal (§3.4).
+    pub initial_step: Option<f64>,
+    /// Stop when the step limit falls below this fraction of `u0` (default 1/8, §3.4).
+    pub min_step_fraction: f64,
+    /// Stop when the relative change of J falls below this (default 1e-5, §5).
+    pub rel_tolerance: f64,
+    /// Iteration cap per step (default 300).
+    pub max_iterations: usize,
+    /// Weight of the smoothness energy of Eqs. 23-24 (default 0).
+    pub smooth_weight: f64,
+    /// LP backend (default microlp).
+    pub backend: LpBackend,
+    /// Check the tracker's invariants after every accepted iteration
+    /// (default: on in debug builds).
+    pub check_invariants: bool,
+    /// Show progress bars on the terminal.
+    pub progress: bool,
+}
+
+impl Default for OptimizerOptions {
+    fn default() -> Self {
+        OptimizerOptions {
+            initial_step: None,
+            min_step_fraction: 1.0 / 8.0,
+            rel_tolerance: 1e-5,
+            max_iterations: 300,
+            smooth_weight: 0.0,
+            backend: LpBackend::default(),
+            check_invariants: cfg!(debug_assertions),
+            progress: false,
+        }
+    }
+}
+
+/// A quantity kept at a target value by a compensated equality (Eqs. 30, 33, 37, 41-42):
+/// each iteration asks for the change `target − value`, so drift is driven back to zero.
+#[derive(Clone)]
+pub struct Keep {
+    pub name: String,
+    pub quantity: Expr,
+    pub target: f64,
+}
+
+/// One step of an application: an objective to minimise and quantities to keep.
+#[derive(Clone)]
+pub struct Step {
+    pub name: String,
+    pub objective: Expr,
+    pub keep: Vec<Keep>,
+    /// Stop the step once J is at or below this value (e.g. a volume error of zero).
+    pub goal: Option<f64>,
+}
+
+/// One line of trace.json.
+#[derive(Clone, Debug, Serialize)]
+pub struct IterationRecord {
+    pub step: String,
+    pub iteration: usize,
+    pub objective: f64,
+    pub delta_objective: f64,
+    pub step_limit_mm: f64,
+    pub accepted: bool,
+    pub lp_relaxed: bool,
+    pub void_vertices: usize,
+    pub lp_seconds: f64,
+    pub tracking_seconds: f64,
+    pub distance_seconds: f64,
+    pub wall_seconds: f64,
+}
+
+/// Why a step ended.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    Converged,
+    StepTooSmall,
+    GoalReached,
+    IterationCap,
+}
+
+/// What a step did.
+#[derive(Clone, Debug, Serialize)]
+pub struct StepSummary {
+    pub name: String,
+    pub iterations: usize,
+    pub seconds: f64,
+    pub objective_start: f64,
+    pub objective_end: f64,
+    pub stop: StopReason,
+}
+
+/// The carving state: the outer surface's moments, the tracker and the current void.
+pub struct Carver {
+    outer: Moments,
+    tracker: Tracker,
+    void: TriMesh,
+    opts: OptimizerOptions,
+    u0: f64,
+    /// Every iteration so far, in order.
+    pub trace: Vec<IterationRecord>,
+    started: Instant,
+}
+
+impl Carver {
+    /// Builds the tracker and the initial void (the outer surface offset inward by the
+    /// minimum wall, §4.1 of the paper).
+    pub fn new(outer: &TriMesh, params: TrackParams, opts: OptimizerOptions) -> Result<Carver> {
+        let tracker = Tracker::new(outer, params)?;
+        let void = tracker.initial_void()?;
+        let u0 = opts.initial_step.unwrap_or(outer.bbox().diagonal() / 500.0);
+        Ok(Carver {
+            outer: Moments::of_mesh(outer),
+            tracker,
+            void,
+            opts,
+            u0,
+            trace: Vec::new(),
+            started: Instant::now(),
+        })
+    }
+
+    /// The current void (normals out of the void).
+    pub fn void(&self) -> &TriMesh {
+        &self.void
+    }
+
+    pub fn tracker(&self) -> &Tracker {
+        &self.tracker
+    }
+
+    /// Moments of the carved solid, outer − void.
+    pub fn solid(&self) -> Moments {
+        self.outer - Moments::of_mesh(&self.void)
+    }
+
+    /// Runs one step of Algorithm 1 until it converges.
+    pub fn run_step(&mut self, step: &Step) -> Result<StepSummary> {
+        let t_step = Instant::now();
+        let mut u = self.u0;
+        let u_min = self.u0 * self.opts.min_step_fraction;
+        let mut j = evaluate(&step.objective, &self.solid().0).v;
+        let j_start = j;
+        let bar = self.progress_bar(&step.name);
+        let mut iterations = 0;
+        let stop = loop {
+            if let Some(goal) = step.goal {
+                if j <= goal {
+                    break StopReason::GoalReached;
+                }
+            }
+            if iterations >= self.opts.max_iterations {
+                break StopReason::IterationCap;
+            }
+            iterations += 1;
+            let t_iter = Instant::now();
+            let frame = self.linearise(step)?;
+            // Retry with halved step limits until J does not rise (§3.4).
+            let accepted = loop {
+                let t_lp = Instant::now();
+                let (lo, hi) = frame.bounds(u);
+                let sol = lp::solve(&frame.cost, &lo, &hi, &frame.rows, self.opts.backend)?;
+                let lp_seconds = t_lp.elapsed().as_secs_f64();
+                let t_track = Instant::now();
+                let (next, _stats) = self.tracker.advance(&self.void, &sol.v)?;
+                let tracking_seconds = t_track.elapsed().as_secs_f64();
+                let s_next = (self.outer - Moments::of_mesh(&next)).0;
+                let j_next = evaluate(&step.objective, &s_next).v;
+                let ok = j_next <= j;
+                let record = IterationRecord {
+                    step: step.name.clone(),
+                    iteration: iterations,
+                    objective: j_next,
+                    delta_objective: j_next - j,
+                    step_limit_mm: u,
+                    accepted: ok,
+                    lp_relaxed: sol.relaxed,
+                    void_vertices: next.vertex_count(),
+                    lp_seconds,
+                    tracking_seconds,
+                    distance_seconds: frame.distance_seconds,
+                    wall_seconds: t_iter.elapsed().as_secs_f64(),
+                };
+                self.trace.push(record);
+                if ok {
+                    break Some((next, j_next));
+                }
+                u *= 0.5;
+                if u < u_min {
+                    break None;
+                }
+            };
+            match accepted {
+                None => break StopReason::StepTooSmall,
+                Some((next, j_next)) => {
+                    if self.opts.check_invariants {
+                        self.tracker.check_invariants(&next).map_err(|e| {
+                            KeelError::Topology(format!("after iteration {iterations} of {}: {e}", step.name))
+                        })?;
+                    }
+                    self.void = next;
+                    let rel = (j - j_next).abs() / j.abs().max(1e-300);
+                    j = j_next;
+                    if let Some(b) = &bar {
+                        b.set_position(iterations as u64);
+                        b.set_message(format!("J = {j:.6e}, u = {u:.3} mm"));
+                    }
+                    if rel < self.opts.rel_tolerance {
+                        break StopReason::Converged;
+                    }
+                }
+            }
+        };
+        if let Some(b) = bar {
+            b.finish_with_message(format!("J = {j:.6e} ({stop:?})"));
+        }
+        Ok(StepSummary {
+            name: step.name.clone(),
+            iterations,
+            seconds: t_step.elapsed().as_secs_f64(),
+            objective_start: j_start,
+            objective_end: j,
+            stop,
+        })
+    }
+
+    /// Drives the kept quantities to their targets by minimum-norm normal motions
+    /// (Gauss-Newton on the few equalities alone), without re-meshing: the motions
+    /// are far below the edge length. Returns the largest remaining relative residual.
+    pub fn polish(&mut self, keep: &[Keep], rounds: usize) -> Result<f64> {
+        let mut worst = 0.0;
+        for _ in 0..rounds {
+            let normals = self.void.vertex_normals();
+            let w = vertex_weights(&self.void, &normals);
+            let s = self.solid().0;
+            let evals: Vec<Dual> = keep.iter().map(|k| evaluate(&k.quantity, &s)).collect();
+            let r: Vec<f64> = keep.iter().zip(&evals).map(|(k, e)| k.target - e.v).collect();
+            worst = keep
+                .iter()
+                .zip(&r)
+                .map(|(k, r)| r.abs() / k.target.abs().max(1e-9))
+                .fold(0.0, f64::max);
+            let rows: Vec<Vec<f64>> = evals.iter().map(|e| row_coefficients(&e.d, &w)).collect();
+            // Minimise Σ a_i v_i² subject to A v = r, with a_i the vertex areas (W_i0):
+            // v = M⁻¹ Aᵀ (A M⁻¹ Aᵀ)⁻¹ r.
+            let area: Vec<f64> = w.iter().map(|wi| wi[0].max(1e-12)).collect();
+            let k = rows.len();
+            let mut g = nalgebra::DMatrix::<f64>::zeros(k, k);
+            for a in 0..k {
+                for b in 0..k {
+                    g[(a, b)] = (0..area.len()).map(|i| rows[a][i] * rows[b][i] / area[i]).sum();
+                }
+            }
+            let Some(lambda) = g.clone().lu().solve(&nalgebra::DVector::from_vec(r.clone())) else {
+                break;
+            };
+            let samples = self.tracker.wall_all(&self.void.positions);
+            let m = self.tracker.params().min_wall;
+            for i in 0..self.void.positions.len() {
+                let mut v: f64 = (0..k).map(|a| rows[a][i] * lambda[a]).sum::<f64>() / area[i];
+                let gd = samples[i].grad.dot(normals[i]);
+                if gd < -1e-9 {
+                    v = v.min(((samples[i].phi - m) / -gd).max(0.0));
+                }
+                self.void.positions[i] += normals[i] * v;
+            }
+        }
+        Ok(worst)
+    }
+
+    fn linearise(&self, step: &Step) -> Result<Frame> {
+        let normals: Vec<DVec3> = self.void.vertex_normals();
+        let t_dist = Instant::now();
+        let samples = self.tracker.wall_all(&self.void.positions);
+        let distance_seconds = t_dist.elapsed().as_secs_f64();
+        let w = vertex_weights(&self.void, &normals);
+        let s = self.solid().0;
+        let g = evaluate(&step.objective, &s);
+        let mut cost = row_coefficients(&g.d, &w);
+        if self.opts.smooth_weight != 0.0 {
+            let l = smoothness_gradient(&self.void, &normals);
+            for (c, li) in cost.iter_mut().zip(l) {
+                *c += self.opts.smooth_weight * li;
+            }
+        }
+        let rows = step
+            .keep
+            .iter()
+            .map(|k| {
+                let e = evaluate(&k.quantity, &s);
+                Row { coeffs: row_coefficients(&e.d, &w), rhs: k.target - e.v, kind: RowKind::Equal }
+            })
+            .collect();
+        let m = self.tracker.params().min_wall;
+        // Eq. 22 as a bound on v_i alone: φ_i + (∇φ_i·n_i) v_i ≥ m.
+        let wall: Vec<(f64, f64)> = samples
+            .iter()
+            .zip(&normals)
+            .map(|(smp, n)| {
+                let gd = smp.grad.dot(*n);
+                if gd < -1e-9 {
+                    (f64::NEG_INFINITY, (smp.phi - m) / -gd)
+                } else if gd > 1e-9 {
+                    ((m - smp.phi) / gd, f64::INFINITY)
+                } else {
+                    (f64::NEG_INFINITY, f64::INFINITY)
+                }
+            })
+            .collect();
+        Ok(Frame { cost, rows, wall, distance_seconds })
+    }
+
+    fn progress_bar(&self, name: &str) -> Option<indicatif::ProgressBar> {
+        if !self.opts.progress {
+            return None;
+        }
+        let b = indicatif::ProgressBar::new(self.opts.max_iterations as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{prefix:>16} [{bar:30}] {pos:>3} it  {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        b.set_prefix(name.to_string());
+        Some(b)
+    }
+
+    /// Seconds since this carver was created.
+    pub fn elapsed(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+}
+
+/// `dq = Σ_k ∂q/∂s_k ds_k` with `ds_k = −Σ_i v_i W_ik` (Eq. 49): coefficient of `v_i`.
+fn row_coefficients(grad: &[f64; 10], w: &[[f64; 10]]) -> Vec<f64> {
+    w.iter().map(|wi| -(0..10).map(|k| grad[k] * wi[k]).sum::<f64>()).collect()
+}
+
+/// The linearised problem of one iteration; only the step box changes on a retry.
+struct Frame {
+    cost: Vec<f64>,
+    rows: Vec<Row>,
+    /// Bounds on v_i from the wall constraint (Eq. 22).
+    wall: Vec<(f64, f64)>,
+    distance_seconds: f64,
+}
+
+impl Frame {
+    /// Eq. 18 intersected with Eq. 22. Where the wall already forbids staying put
+    /// (a vertex closer than m), the vertex retreats as far as the box allows.
+    fn bounds(&self, u: f64) -> (Vec<f64>, Vec<f64>) {
+        self.wall
+            .iter()
+            .map(|&(wl, wh)| {
+                let (lo, hi) = (wl.max(-u), wh.min(u));
+                if lo <= hi {
+                    (lo, hi)
+                } else if wh < -u {
+                    (-u, -u)
+                } else {
+                    (u, u)
+                }
+            })
+            .unzip()
+    }
+}
