@@ -117,14 +117,18 @@ pub struct Carver {
     /// Every iteration so far, in order.
     pub trace: Vec<IterationRecord>,
     started: Instant,
+    /// Time to build the tracker (distance structure) and the initial void (s).
+    pub setup_seconds: f64,
 }
 
 impl Carver {
     /// Builds the tracker and the initial void (the outer surface offset inward by the
     /// minimum wall, §4.1 of the paper).
     pub fn new(outer: &TriMesh, params: TrackParams, opts: OptimizerOptions) -> Result<Carver> {
+        let started = Instant::now();
         let tracker = Tracker::new(outer, params)?;
         let void = tracker.initial_void()?;
+        let setup_seconds = started.elapsed().as_secs_f64();
         let u0 = opts.initial_step.unwrap_or(outer.bbox().diagonal() / 500.0);
         Ok(Carver {
             outer: Moments::of_mesh(outer),
@@ -133,7 +137,8 @@ impl Carver {
             opts,
             u0,
             trace: Vec::new(),
-            started: Instant::now(),
+            started,
+            setup_seconds,
         })
     }
 

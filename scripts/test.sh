@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# keel's whole test suite: the Rust tests (release mode: the optimizer tests are heavy)
+# and the MuJoCo cross-check of the physics harness.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$here"
+
+echo "== cargo test --release"
+cargo test --release 2>&1
+
+if [ -f validate/requirements.txt ] && [ -f validate/mujoco_check.py ]; then
+  echo "== MuJoCo cross-check"
+  venv="${KEEL_VENV:-$here/target/venv}"
+  if [ ! -x "$venv/bin/python" ]; then
+    python3 -m venv "$venv"
+  fi
+  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r validate/requirements.txt
+  scripts/crosscheck.sh "$venv/bin/python"
+fi

@@ -1,0 +1,291 @@
+//! The applications of the paper's §4 (float, spin, stand) and the generic "move the
+//! centre of mass to a point" (Eq. 2), each a sequence of optimizer steps with the
+//! error-compensated kept quantities of Eqs. 30-45, followed by a polish.
+//!
+//! Each application works in the paper's frame (the model translated so that the
+//! centre of buoyancy, the contact point or the support centroid is the origin); all
+//! meshes and numbers it returns are in the input model's own coordinates.
+
+pub mod output;
+pub mod support;
+
+use crate::carve::objectives::{self, Expr};
+use crate::carve::optimize::IterationRecord;
+use crate::carve::{Carver, Keep, OptimizerOptions, Step, StepSummary};
+use crate::error::{KeelError, Result};
+use crate::mass::{MassProperties, Moments};
+use crate::mesh::TriMesh;
+use crate::track::TrackParams;
+use glam::DVec3;
+
+/// Options shared by every application.
+#[derive(Clone, Debug)]
+pub struct CarveOptions {
+    /// Minimum wall thickness m (mm).
+    pub thickness: f64,
+    /// Material density (kg/m³, default 1200: PLA-like).
+    pub density: f64,
+    /// Target number of void vertices; sets the tracker's edge length (default 4000).
+    pub void_vertices: usize,
+    pub optimizer: OptimizerOptions,
+}
+
+impl Default for CarveOptions {
+    fn default() -> Self {
+        CarveOptions { thickness: 1.5, density: 1200.0, void_vertices: 4000, optimizer: OptimizerOptions::default() }
+    }
+}
+
+/// What any application produces.
+pub struct CarveOutcome {
+    /// The void, in input coordinates, normals out of the void.
+    pub void: TriMesh,
+    /// Moments of the solid model and of the carved one (input coordinates).
+    pub solid_moments: Moments,
+    pub carved_moments: Moments,
+    pub before: MassProperties,
+    pub after: MassProperties,
+    pub steps: Vec<StepSummary>,
+    pub trace: Vec<IterationRecord>,
+    /// Smallest distance from a void vertex to the outer surface (mm).
+    pub min_wall: f64,
+    pub initial_void_vertices: usize,
+    /// Time to build the distance structure and the initial void (s).
+    pub setup_seconds: f64,
+    pub seconds: f64,
+}
+
+/// Edge length giving about `n` vertices on a surface of `area` (an equilateral
+/// mesh has about 2 triangles of area √3/4·L² per vertex).
+pub fn edge_length_for(area: f64, n: usize) -> f64 {
+    (area / (n.max(100) as f64 * 3f64.sqrt() / 2.0)).sqrt()
+}
+
+/// Sets up a carver for `outer` translated by `-origin`.
+fn start(outer: &TriMesh, origin: DVec3, opts: &CarveOptions) -> Result<(TriMesh, Carver)> {
+    if !(opts.thickness > 0.0 && opts.thickness.is_finite()) {
+        return Err(KeelError::InvalidArgument(format!("the wall thickness must be positive, got {} mm", opts.thickness)));
+    }
+    if !(opts.density > 0.0 && opts.density.is_finite()) {
+        return Err(KeelError::InvalidArgument(format!("the density must be positive, got {} kg/m³", opts.density)));
+    }
+    let mut framed = outer.clone();
+    framed.translate(-origin);
+    // The void lies a wall inside the outer surface: size its edges from the offset area.
+    let params = TrackParams {
+        min_wall: opts.thickness,
+        target_edge: edge_length_for(outer.area(), opts.void_vertices),
+        ..TrackParams::default()
+    };
+    let carver = Carver::new(&framed, params, opts.optimizer.clone())?;
+    Ok((framed, carver))
+}
+
+fn finish(
+    carver: Carver,
+    outer: &TriMesh,
+    origin: DVec3,
+    steps: Vec<StepSummary>,
+    initial_void_vertices: usize,
+    opts: &CarveOptions,
+) -> CarveOutcome {
+    let min_wall = carver
+        .tracker()
+        .wall_all(&carver.void().positions)
+        .iter()
+        .map(|s| s.phi)
+        .fold(f64::INFINITY, f64::min);
+    let seconds = carver.elapsed();
+    let setup_seconds = carver.setup_seconds;
+    let mut void = carver.void().clone();
+    void.translate(origin);
+    let solid_moments = Moments::of_mesh(outer);
+    let carved_moments = solid_moments - Moments::of_mesh(&void);
+    CarveOutcome {
+        before: MassProperties::from_moments(&solid_moments, opts.density),
+        after: MassProperties::from_moments(&carved_moments, opts.density),
+        solid_moments,
+        carved_moments,
+        void,
+        steps,
+        trace: carver.trace,
+        min_wall,
+        initial_void_vertices,
+        setup_seconds,
+        seconds,
+    }
+}
+
+fn keep(name: &str, quantity: Expr, target: f64) -> Keep {
+    Keep { name: name.into(), quantity, target }
+}
+
+/// Eq. 2: move the centre of mass toward `target` (input coordinates).
+pub fn carve_to_point(outer: &TriMesh, target: DVec3, opts: &CarveOptions) -> Result<CarveOutcome> {
+    let origin = outer.bbox().center();
+    let (_, mut carver) = start(outer, origin, opts)?;
+    let n0 = carver.void().vertex_count();
+    let p = target - origin;
+    let step = Step {
+        name: "move com".into(),
+        objective: objectives::com_to_point([p.x, p.y, p.z]),
+        keep: vec![],
+        goal: Some(1e-12),
+    };
+    let s = carver.run_step(&step)?;
+    Ok(finish(carver, outer, origin, vec![s], n0, opts))
+}
+
+/// Inputs of the float application (§4.2).
+#[derive(Clone, Debug)]
+pub struct FloatTarget {
+    /// Waterline height (mm, input coordinates) = z_min + draft.
+    pub waterline_z: f64,
+    /// Displaced volume of the outer surface below the waterline (mm³).
+    pub displaced_volume: f64,
+    /// Material volume that floats at that waterline: ρ_f V_f / ρ_s (mm³).
+    pub target_volume: f64,
+    /// Centre of buoyancy (mm, input coordinates).
+    pub cob: DVec3,
+}
+
+/// The float target for a waterline at `z_min + draft`, and the early feasibility
+/// check that needs no carving: the solid body must be at least as heavy as the
+/// buoyancy, since carving only removes material.
+pub fn float_target(outer: &TriMesh, draft: f64, density: f64, fluid_density: f64) -> Result<FloatTarget> {
+    let bb = outer.bbox();
+    let height = bb.extent().z;
+    if !(draft > 0.0 && draft < height) {
+        return Err(KeelError::InvalidArgument(format!(
+            "the draft must lie between 0 and the model's height {height:.2} mm, got {draft} mm"
+        )));
+    }
+    let waterline_z = bb.min.z + draft;
+    let im = crate::hydro::immersed(outer, waterline_z);
+    let displaced_volume = im.volume();
+    let target_volume = fluid_density * displaced_volume / density;
+    let solid_volume = Moments::of_mesh(outer).volume();
+    if target_volume > solid_volume {
+        let solid_mass = density * solid_volume * 1e-9;
+        let needed = fluid_density * displaced_volume * 1e-9;
+        return Err(KeelError::Infeasible(format!(
+            "the model is lighter than the buoyancy at {draft} mm draft even when solid: it weighs {:.1} g \
+             but must weigh {:.1} g to sink that far (carving only removes material). \
+             Choose a smaller draft, or a denser material (at least {:.0} kg/m³).",
+            solid_mass * 1e3,
+            needed * 1e3,
+            fluid_density * displaced_volume / solid_volume
+        )));
+    }
+    Ok(FloatTarget { waterline_z, displaced_volume, target_volume, cob: im.cob() })
+}
+
+/// §4.2: carve so that the model floats level at the target waterline: Step 1 weight
+/// equals buoyancy (Eq. 27), Step 2 centre of mass over the centre of buoyancy (Eq. 28,
+/// keeping the mass, Eq. 31), Step 3 centre of mass as low as possible (Eq. 32, keeping
+/// the mass and Eq. 33).
+pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Result<CarveOutcome> {
+    let origin = target.cob;
+    let (framed, mut carver) = start(outer, origin, opts)?;
+    let n0 = carver.void().vertex_count();
+    let vt = target.target_volume;
+    let hollowed = carver.solid().volume();
+    if hollowed > vt * (1.0 + 1e-9) {
+        let shell_mass = opts.density * hollowed * 1e-9;
+        return Err(KeelError::Infeasible(format!(
+            "the model is too heavy to float at this draft even when hollowed to a {m} mm wall: \
+             the shell alone weighs {:.1} g, the buoyancy carries {:.1} g. \
+             Try a deeper draft, a thinner wall, or a lighter material (at most {:.0} kg/m³).",
+            shell_mass * 1e3,
+            opts.density * vt * 1e-9 * 1e3,
+            opts.density * vt / hollowed,
+            m = opts.thickness
+        )));
+    }
+    let _ = framed;
+    let mut steps = Vec::new();
+    steps.push(carver.run_step(&Step {
+        name: "weight = buoyancy".into(),
+        objective: objectives::volume_to(vt),
+        keep: vec![],
+        goal: Some(0.5 * (1e-9 * vt).powi(2)),
+    })?);
+    let kv = keep("volume", objectives::volume(), vt);
+    steps.push(carver.run_step(&Step {
+        name: "com over cob".into(),
+        objective: objectives::com_to_vertical(0.0, 0.0),
+        keep: vec![kv.clone()],
+        goal: Some(0.5 * 1e-8),
+    })?);
+    let keeps = vec![kv, keep("com x", objectives::com_component(0), 0.0), keep("com y", objectives::com_component(1), 0.0)];
+    steps.push(carver.run_step(&Step {
+        name: "lower com".into(),
+        objective: objectives::com_height(),
+        keep: keeps.clone(),
+        goal: None,
+    })?);
+    carver.polish(&keeps, 4)?;
+    Ok(finish(carver, outer, origin, steps, n0, opts))
+}
+
+/// §4.3: carve a spinning top about the vertical through `contact` (input coordinates):
+/// Step 1 centre of mass onto the axis (Eq. 35), Step 2 the largest principal axis onto z
+/// (Eq. 36, keeping Eq. 37), Step 3 minimise the spin energy (Eq. 38, keeping Eqs. 37, 41-42).
+pub fn spin(outer: &TriMesh, contact: DVec3, opts: &CarveOptions) -> Result<CarveOutcome> {
+    let origin = contact;
+    let (_, mut carver) = start(outer, origin, opts)?;
+    let n0 = carver.void().vertex_count();
+    let mut steps = Vec::new();
+    steps.push(carver.run_step(&Step {
+        name: "com on axis".into(),
+        objective: objectives::com_to_vertical(0.0, 0.0),
+        keep: vec![],
+        goal: Some(0.5 * 1e-8),
+    })?);
+    let com_keeps = vec![keep("com x", objectives::com_component(0), 0.0), keep("com y", objectives::com_component(1), 0.0)];
+    steps.push(carver.run_step(&Step {
+        name: "align axis".into(),
+        objective: objectives::axis_tilt(),
+        keep: com_keeps.clone(),
+        goal: Some(0.5 * 1e-10),
+    })?);
+    let mut keeps = com_keeps;
+    keeps.push(keep("tilt x", objectives::axis_tilt_component(0), 0.0));
+    keeps.push(keep("tilt y", objectives::axis_tilt_component(1), 0.0));
+    steps.push(carver.run_step(&Step {
+        name: "spin energy".into(),
+        objective: objectives::spin_energy(),
+        keep: keeps.clone(),
+        goal: None,
+    })?);
+    carver.polish(&keeps, 4)?;
+    Ok(finish(carver, outer, origin, steps, n0, opts))
+}
+
+/// §4.4: carve so that the model stands on its support polygon: Step 1 the centre of mass
+/// over `target` (Eq. 43), Step 2 as low as possible keeping its horizontal position
+/// (Eqs. 44-45). When the target cannot be reached, Step 2 keeps the closest position reached.
+pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Result<CarveOutcome> {
+    let origin = DVec3::new(target.x, target.y, outer.bbox().min.z);
+    let (_, mut carver) = start(outer, origin, opts)?;
+    let n0 = carver.void().vertex_count();
+    let mut steps = Vec::new();
+    steps.push(carver.run_step(&Step {
+        name: "com over target".into(),
+        objective: objectives::com_to_vertical(0.0, 0.0),
+        keep: vec![],
+        goal: Some(0.5 * 1e-8),
+    })?);
+    let reached = carver.solid().centroid();
+    // Keep the target itself when reached (within 1 µm), else the closest point reached.
+    let (kx, ky) = if reached.x.hypot(reached.y) < 1e-3 { (0.0, 0.0) } else { (reached.x, reached.y) };
+    let keeps = vec![keep("com x", objectives::com_component(0), kx), keep("com y", objectives::com_component(1), ky)];
+    steps.push(carver.run_step(&Step {
+        name: "lower com".into(),
+        objective: objectives::com_height(),
+        keep: keeps.clone(),
+        goal: None,
+    })?);
+    carver.polish(&keeps, 4)?;
+    Ok(finish(carver, outer, origin, steps, n0, opts))
+}

@@ -1,0 +1,126 @@
+//! report.json of a carving run, and the one-line summary a maker reads.
+
+use super::support;
+use super::CarveOutcome;
+use crate::carve::objectives;
+use crate::error::Result;
+use crate::hydro::{self, Body, EquilibriumOptions};
+use crate::mass::{MassProperties, Moments};
+use crate::mesh::TriMesh;
+use glam::{DMat3, DVec2, DVec3};
+use serde_json::{json, Value};
+
+/// Standard gravity (m/s²).
+pub const G: f64 = 9.81;
+
+fn v3(v: DVec3) -> Value {
+    json!([v.x, v.y, v.z])
+}
+
+fn m3(m: DMat3) -> Value {
+    json!([
+        [m.x_axis.x, m.y_axis.x, m.z_axis.x],
+        [m.x_axis.y, m.y_axis.y, m.z_axis.y],
+        [m.x_axis.z, m.y_axis.z, m.z_axis.z]
+    ])
+}
+
+/// Volume, mass, centre of mass and inertia of a body.
+pub fn mass_json(m: &Moments, mp: &MassProperties) -> Value {
+    json!({
+        "volume_mm3": m.volume(),
+        "mass_kg": mp.mass,
+        "com_mm": v3(mp.com),
+        "inertia_com_kg_mm2": m3(mp.inertia_com),
+    })
+}
+
+/// The keys every application writes (issue-level contract of report.json).
+pub fn base(app: &str, input: Value, out: &CarveOutcome) -> Value {
+    let steps: Vec<Value> = out
+        .steps
+        .iter()
+        .map(|s| {
+            json!({"name": s.name, "iterations": s.iterations, "seconds": s.seconds,
+                   "objective_start": s.objective_start, "objective_end": s.objective_end, "stop": s.stop})
+        })
+        .collect();
+    json!({
+        "app": app,
+        "outer_mesh": "outer.obj",
+        "interior_mesh": "interior.obj",
+        "printable_mesh": "hollow.stl",
+        "input": input,
+        "before": mass_json(&out.solid_moments, &out.before),
+        "after": mass_json(&out.carved_moments, &out.after),
+        "steps": steps,
+        "min_wall_mm": out.min_wall,
+        "void": {"initial_vertices": out.initial_void_vertices, "final_vertices": out.void.vertex_count(),
+                 "final_triangles": out.void.triangle_count(), "volume_mm3": Moments::of_mesh(&out.void).volume()},
+        "seconds_total": out.seconds,
+    })
+}
+
+/// Spinning-top quantities (§4.3, DESIGN.md §5) of a body about the vertical through `contact`.
+pub fn spin_metrics(m: &Moments, mp: &MassProperties, contact: DVec3) -> Value {
+    let (ia, ib) = objectives::spin_ratios(&m.0);
+    let energy = 0.5 * (ia * ia + ib * ib);
+    let (vals, axes) = mp.principal();
+    let largest = axes.col(2);
+    let tilt = largest.z.abs().clamp(-1.0, 1.0).acos().to_degrees();
+    let l_mm = mp.com.z - contact.z;
+    json!({
+        "com_axis_offset_mm": (mp.com.x - contact.x).hypot(mp.com.y - contact.y),
+        "axis_tilt_deg": tilt,
+        "ia_over_ic": ia,
+        "ib_over_ic": ib,
+        "spin_energy": energy,
+        "principal_moments_kg_mm2": v3(vals),
+        "com_height_mm": l_mm,
+        "min_spin_rate_rad_s": min_spin_rate(mp, contact),
+    })
+}
+
+/// The sleeping-top criterion `ω_min = sqrt(4 m g l I_⊥) / I_c` (rad/s), with `l` the height
+/// of the centre of mass over the contact, `I_⊥` the larger horizontal moment about the
+/// contact point and `I_c` the moment about the spin axis (SI units inside).
+pub fn min_spin_rate(mp: &MassProperties, contact: DVec3) -> f64 {
+    let i_contact = mp.inertia_about(contact);
+    let i_perp = i_contact.x_axis.x.max(i_contact.y_axis.y) * 1e-6; // kg m²
+    let i_c = mp.inertia_com.z_axis.z * 1e-6;
+    let l = (mp.com.z - contact.z) * 1e-3;
+    if l <= 0.0 {
+        return 0.0;
+    }
+    (4.0 * mp.mass * G * l * i_perp).sqrt() / i_c
+}
+
+/// Standing quantities (§4.4) of a body on its support polygon.
+pub fn stand_metrics(mp: &MassProperties, poly: &[DVec2], target: DVec2, z_min: f64) -> Value {
+    let c = DVec2::new(mp.com.x, mp.com.y);
+    json!({
+        "support_polygon_mm": poly.iter().map(|p| json!([p.x, p.y])).collect::<Vec<_>>(),
+        "target_mm": [target.x, target.y],
+        "com_offset_mm": (c - target).length(),
+        "com_inside_support": support::inside_distance(poly, c) > 0.0,
+        "com_height_mm": mp.com.z - z_min,
+        "tip_over_angle_deg": support::tip_over_angle_deg(poly, mp.com, z_min),
+    })
+}
+
+/// Hydrostatics of a body floating with its outer surface `outer` at a fixed waterline:
+/// GM in every direction, the GZ curve and the free-floating equilibrium pose.
+pub fn float_metrics(outer: &TriMesh, mp: &MassProperties, waterline_z: f64, fluid_density: f64) -> Result<Value> {
+    let body = Body::new(outer.clone(), mp.mass, mp.com)?;
+    let h = hydro::hydrostatics_at(outer, waterline_z, mp.com, fluid_density)?;
+    let stab = body.large_angle_stability(fluid_density, 0.0)?;
+    let eq = body.free_equilibrium(fluid_density, &EquilibriumOptions::default())?;
+    Ok(json!({
+        "gm_mm": {"min": h.gm_min, "min_axis_deg": h.gm_min_axis_deg, "about_x": h.gm_about_x, "about_y": h.gm_about_y},
+        "gz_curve": stab.curve.iter().map(|p| json!({"heel_deg": p.heel_deg, "gz_mm": p.gz_mm})).collect::<Vec<_>>(),
+        "vanishing_angle_deg": stab.summary.vanishing_angle_deg,
+        "max_gz_mm": stab.summary.max_gz_mm,
+        "max_gz_heel_deg": stab.summary.max_gz_heel_deg,
+        "equilibrium": {"draft_mm": eq.draft_mm, "heel_deg": eq.heel_deg, "trim_deg": eq.trim_deg, "converged": eq.converged},
+    }))
+}

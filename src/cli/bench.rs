@@ -1,0 +1,100 @@
+//! `keel bench`: timings per optimization step in the layout of the paper's Tables 1-3,
+//! on ../shared/meshes when present (or a directory given), else on built-in shapes.
+
+use super::{load_model, lowest_point};
+use crate::apps::{self, support, CarveOptions, CarveOutcome};
+use crate::error::Result;
+use crate::mesh::TriMesh;
+use std::path::{Path, PathBuf};
+
+/// One benchmark case.
+struct Case {
+    name: String,
+    app: &'static str,
+    mesh: TriMesh,
+    thickness: f64,
+    draft: f64,
+}
+
+fn cases(dir: Option<&Path>) -> Result<Vec<Case>> {
+    let default = PathBuf::from("../shared/meshes");
+    let dir = dir.map(Path::to_path_buf).unwrap_or(default);
+    let mut out = Vec::new();
+    let wanted: [(&str, &'static str, f64, f64); 5] = [
+        ("blub", "float", 1.0, 30.0),
+        ("elephant", "spin", 1.0, 0.0),
+        ("teapot", "spin", 1.5, 0.0),
+        ("bunny", "stand", 1.5, 0.0),
+        ("spot", "stand", 1.5, 0.0),
+    ];
+    for (name, app, thickness, draft) in wanted {
+        let p = dir.join(format!("{name}.obj"));
+        if p.exists() {
+            out.push(Case { name: name.into(), app, mesh: load_model(&p)?, thickness, draft });
+        }
+    }
+    if out.is_empty() {
+        for (name, app, draft) in [("hull", "float", 8.0), ("ellipsoid", "spin", 0.0), ("box", "stand", 0.0)] {
+            if let Some(mesh) = crate::mesh::shapes::by_name(name, 100.0, 0) {
+                out.push(Case { name: name.into(), app, mesh, thickness: 1.0, draft });
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn run(case: &Case, void_vertices: usize) -> Result<CarveOutcome> {
+    let opts = CarveOptions { thickness: case.thickness, void_vertices, ..Default::default() };
+    match case.app {
+        "float" => {
+            let t = apps::float_target(&case.mesh, case.draft, opts.density, 1000.0)?;
+            apps::float(&case.mesh, &t, &opts)
+        }
+        "spin" => apps::spin(&case.mesh, lowest_point(&case.mesh), &opts),
+        _ => {
+            let poly = support::support_polygon(&case.mesh, 0.5);
+            let (_, c) = support::polygon_area_centroid(&poly);
+            apps::stand(&case.mesh, c, &opts)
+        }
+    }
+}
+
+pub fn bench(dir: Option<&Path>, void_vertices: usize) -> Result<u8> {
+    println!(
+        "| model | app | input V/T | void V start/end | setup s | steps (iterations/s) | total s | s/iteration | tracking % | LP % | distance % |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    for case in cases(dir)? {
+        match run(&case, void_vertices) {
+            Ok(out) => {
+                let steps: Vec<String> = out.steps.iter().map(|s| format!("{}/{:.1}", s.iterations, s.seconds)).collect();
+                let (mut tr, mut lp, mut di, mut wall) = (0.0, 0.0, 0.0, 0.0);
+                for r in &out.trace {
+                    tr += r.tracking_seconds;
+                    lp += r.lp_seconds;
+                    di += r.distance_seconds;
+                    wall += r.wall_seconds;
+                }
+                let pct = |x: f64| 100.0 * x / out.seconds.max(1e-9);
+                println!(
+                    "| {} | {} | {}/{} | {}/{} | {:.2} | {} | {:.1} | {:.3} | {:.0} | {:.0} | {:.0} |",
+                    case.name,
+                    case.app,
+                    case.mesh.vertex_count(),
+                    case.mesh.triangle_count(),
+                    out.initial_void_vertices,
+                    out.void.vertex_count(),
+                    out.setup_seconds,
+                    steps.join(", "),
+                    out.seconds,
+                    wall / out.trace.len().max(1) as f64,
+                    pct(tr),
+                    pct(lp),
+                    pct(di)
+                );
+            }
+            Err(e) => println!("| {} | {} | {}/{} | failed: {e} |", case.name, case.app, case.mesh.vertex_count(), case.mesh.triangle_count()),
+        }
+    }
+    Ok(0)
+}

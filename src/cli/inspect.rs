@@ -1,0 +1,185 @@
+//! `keel inspect`: mass properties and hydrostatics of a model before printing.
+
+use super::{load_model, parse_vec3};
+use crate::apps::report;
+use crate::error::{KeelError, Result};
+use crate::hydro::{self, Body, EquilibriumOptions};
+use crate::mass::{MassProperties, Moments};
+use crate::mesh::TriMesh;
+use clap::Args;
+use glam::DVec3;
+use serde_json::{json, Value};
+use std::path::PathBuf;
+
+#[derive(Args, Debug)]
+pub struct InspectArgs {
+    /// Model (.obj or .stl, mm, z up).
+    pub model: PathBuf,
+    /// A closed mesh of a void inside the model (normals out of the void).
+    #[arg(long)]
+    pub void: Option<PathBuf>,
+    /// Material density (kg/m³).
+    #[arg(long, default_value_t = 1200.0)]
+    pub density: f64,
+    /// Fluid density (kg/m³).
+    #[arg(long, default_value_t = 1000.0)]
+    pub fluid_density: f64,
+    /// Put the waterline at z_min + DRAFT (mm) in the given pose, whatever the weight.
+    #[arg(long)]
+    pub draft: Option<f64>,
+    /// Override the body's mass (kg): a loading condition.
+    #[arg(long)]
+    pub mass: Option<f64>,
+    /// Override the body's centre of mass (mm): X,Y,Z.
+    #[arg(long, value_parser = parse_vec3)]
+    pub com: Option<DVec3>,
+    /// Direction of the GZ curve's heel axis in the xy plane, degrees from x.
+    #[arg(long, default_value_t = 0.0)]
+    pub heel_axis: f64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Everything `keel inspect` reports, as JSON (mm, kg).
+pub fn inspect_json(outer: &TriMesh, void: Option<&TriMesh>, a: &InspectArgs) -> Result<Value> {
+    for (v, what) in [(a.density, "--density"), (a.fluid_density, "--fluid-density")] {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(KeelError::InvalidArgument(format!("{what} must be positive, got {v} kg/m³")));
+        }
+    }
+    let mut m = Moments::of_mesh(outer);
+    if let Some(v) = void {
+        m -= Moments::of_mesh(v);
+        if !(m.volume() > 0.0) {
+            return Err(KeelError::InvalidArgument(
+                "the void is larger than the model: the solid has no volume left; is the void inside the model?".into(),
+            ));
+        }
+    }
+    let mut mp = MassProperties::from_moments(&m, a.density);
+    if let Some(mass) = a.mass {
+        if !(mass > 0.0 && mass.is_finite()) {
+            return Err(KeelError::InvalidArgument(format!("--mass must be positive, got {mass} kg")));
+        }
+        mp.inertia_com = mp.inertia_com * (mass / mp.mass);
+        mp.mass = mass;
+    }
+    if let Some(c) = a.com {
+        mp.com = c;
+    }
+    let mut out = json!({
+        "volume_mm3": m.volume(),
+        "mass_kg": mp.mass,
+        "com_mm": [mp.com.x, mp.com.y, mp.com.z],
+        "inertia_com_kg_mm2": report::mass_json(&m, &mp)["inertia_com_kg_mm2"],
+        "bbox_mm": {"min": [outer.bbox().min.x, outer.bbox().min.y, outer.bbox().min.z],
+                     "max": [outer.bbox().max.x, outer.bbox().max.y, outer.bbox().max.z]},
+        "principal_moments_kg_mm2": {let (v, _) = mp.principal(); json!([v.x, v.y, v.z])},
+    });
+    out["hydrostatics"] = hydrostatics_json(outer, &mp, a)?;
+    Ok(out)
+}
+
+fn hydrostatics_json(outer: &TriMesh, mp: &MassProperties, a: &InspectArgs) -> Result<Value> {
+    let fluid = a.fluid_density;
+    let full = Moments::of_mesh(outer).volume();
+    let buoyant_mass = fluid * full * 1e-9;
+    let z_min = outer.bbox().min.z;
+    let waterline = match a.draft {
+        Some(d) => {
+            if !(d >= 0.0 && d.is_finite()) {
+                return Err(KeelError::InvalidArgument(format!("--draft must be ≥ 0, got {d} mm")));
+            }
+            z_min + d
+        }
+        None => {
+            if mp.mass > buoyant_mass {
+                return Ok(json!({"floats": false, "reason": format!(
+                    "heavier than its full displacement: {:.1} g against {:.1} g of {} kg/m³ fluid",
+                    mp.mass * 1e3, buoyant_mass * 1e3, fluid)}));
+            }
+            hydro::equilibrium_draft(outer, mp.mass, fluid)?
+        }
+    };
+    let body = Body::new(outer.clone(), mp.mass, mp.com)?;
+    let h = hydro::hydrostatics_at(outer, waterline, mp.com, fluid)?;
+    let stab = body.large_angle_stability(fluid, a.heel_axis)?;
+    let eq = body.free_equilibrium(fluid, &EquilibriumOptions::default()).ok();
+    Ok(json!({
+        "floats": mp.mass <= buoyant_mass,
+        "draft_mm": waterline - z_min,
+        "waterline_z_mm": waterline,
+        "displaced_volume_mm3": h.displaced_volume,
+        "displaced_mass_kg": h.displaced_mass,
+        "cob_mm": [h.cob.x, h.cob.y, h.cob.z],
+        "waterplane_area_mm2": h.waterplane.area,
+        "waterplane_centroid_mm": [h.waterplane.centroid.x, h.waterplane.centroid.y],
+        "bm_mm": {"about_x": h.bm_x, "about_y": h.bm_y},
+        "gm_mm": {"min": h.gm_min, "min_axis_deg": h.gm_min_axis_deg, "about_x": h.gm_x, "about_y": h.gm_y},
+        "heel_axis_deg": a.heel_axis,
+        "gz_curve": stab.curve.iter().map(|p| json!({"heel_deg": p.heel_deg, "gz_mm": p.gz_mm})).collect::<Vec<_>>(),
+        "vanishing_angle_deg": stab.summary.vanishing_angle_deg,
+        "max_gz_mm": stab.summary.max_gz_mm,
+        "max_gz_heel_deg": stab.summary.max_gz_heel_deg,
+        "area_gz_30_mm_rad": stab.summary.area_to_30_mm_rad,
+        "area_gz_40_mm_rad": stab.summary.area_to_40_mm_rad,
+        "equilibrium": eq.map(|e| json!({"draft_mm": e.draft_mm, "heel_deg": e.heel_deg, "trim_deg": e.trim_deg, "converged": e.converged})),
+    }))
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+/// Human-readable form of [`inspect_json`].
+pub fn inspect_text(name: &str, r: &Value) -> String {
+    let mut s = String::new();
+    let c = &r["com_mm"];
+    s += &format!("{name}\n");
+    s += &format!("  volume        {:.1} mm³\n  mass          {:.2} g\n", f(&r["volume_mm3"]), f(&r["mass_kg"]) * 1e3);
+    s += &format!("  centre of mass ({:.3}, {:.3}, {:.3}) mm\n", f(&c[0]), f(&c[1]), f(&c[2]));
+    let h = &r["hydrostatics"];
+    if h["floats"] == json!(false) && h.get("draft_mm").is_none() {
+        s += &format!("  sinks: {}\n", h["reason"].as_str().unwrap_or(""));
+        return s;
+    }
+    if h["floats"] == json!(false) {
+        s += "  (heavier than its full displacement: values are for the requested waterline)\n";
+    }
+    s += &format!("  draft         {:.3} mm (waterline z = {:.3} mm)\n", f(&h["draft_mm"]), f(&h["waterline_z_mm"]));
+    s += &format!("  displaced     {:.1} mm³\n", f(&h["displaced_volume_mm3"]));
+    let b = &h["cob_mm"];
+    s += &format!("  buoyancy at   ({:.3}, {:.3}, {:.3}) mm\n", f(&b[0]), f(&b[1]), f(&b[2]));
+    s += &format!("  waterplane    {:.1} mm²\n", f(&h["waterplane_area_mm2"]));
+    let gm = &h["gm_mm"];
+    s += &format!(
+        "  GM            {:.3} mm about x, {:.3} mm about y, minimum {:.3} mm about the axis at {:.1}° ({})\n",
+        f(&gm["about_x"]), f(&gm["about_y"]), f(&gm["min"]), f(&gm["min_axis_deg"]),
+        if f(&gm["min"]) > 0.0 { "stable upright" } else { "unstable upright" }
+    );
+    s += &format!(
+        "  GZ            max {:.3} mm at {:.0}°, vanishes at {}\n",
+        f(&h["max_gz_mm"]), f(&h["max_gz_heel_deg"]),
+        h["vanishing_angle_deg"].as_f64().map(|v| format!("{v:.1}°")).unwrap_or_else(|| "no angle up to 180°".into())
+    );
+    if let Some(e) = h["equilibrium"].as_object() {
+        s += &format!(
+            "  floats freely at draft {:.3} mm, heel {:.2}°, trim {:.2}°\n",
+            f(&e["draft_mm"]), f(&e["heel_deg"]), f(&e["trim_deg"])
+        );
+    }
+    s
+}
+
+pub fn inspect(a: &InspectArgs) -> Result<u8> {
+    let outer = load_model(&a.model)?;
+    let void = a.void.as_ref().map(|p| load_model(p)).transpose()?;
+    let r = inspect_json(&outer, void.as_ref(), a)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&r).unwrap_or_default());
+    } else {
+        print!("{}", inspect_text(&a.model.display().to_string(), &r));
+    }
+    Ok(0)
+}
