@@ -1,1 +1,656 @@
-//! (placeholder)
+//! Validity checks of an input model (DESIGN.md §1–§2): finite, sane coordinates;
+//! a closed, 2-manifold, consistently and outward oriented triangle mesh without
+//! degenerate triangles or self-intersections. Several components are allowed.
+//!
+//! Connectivity is built here from a sorted list of half-edges (no edge map is
+//! kept on [`TriMesh`]); fans around vertices come from a union–find over the
+//! triangle corners, glued across manifold edges.
+
+use super::{intersect, TriMesh};
+use crate::error::MeshDefect;
+
+/// Largest accepted coordinate magnitude (mm): 1 km. Beyond it the file is almost
+/// certainly in other units (or garbage).
+pub const COORDINATE_LIMIT_MM: f64 = 1e6;
+
+/// A triangle is degenerate when its area is at most this times `D²` (`D` the
+/// diagonal of the bounding box of the used vertices). This is a few hundred
+/// rounding errors of a cross product of vectors of size `D`: it catches zero area
+/// (collinear corners), not slivers, which are valid geometry.
+pub const DEGENERATE_AREA_TOLERANCE: f64 = 1e-14;
+
+/// What the checks found out about a valid model.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct MeshInfo {
+    /// Vertices used by triangles.
+    pub vertices: usize,
+    pub triangles: usize,
+    /// Edge-connected components.
+    pub components: usize,
+    /// Genus of each component, from its Euler characteristic `V − E + F = 2 − 2g`,
+    /// components in the order of their first triangle.
+    pub genus: Vec<i64>,
+    /// Whether [`validate_model`] reversed the orientation because the mesh was
+    /// inside-out (negative signed volume).
+    pub flipped: bool,
+    /// Signed enclosed volume (mm³); positive after [`validate_model`].
+    pub volume_mm3: f64,
+    /// Vertices that no triangle uses ([`validate_model`] drops them).
+    pub unused_vertices: usize,
+}
+
+/// Coordinates must be finite and within [`COORDINATE_LIMIT_MM`] of the origin.
+/// `NonFiniteCoordinates` counts scalar coordinates (x, y or z) that are NaN or
+/// infinite; `AbsurdCoordinates` reports the largest magnitude.
+pub fn check_coordinates(mesh: &TriMesh) -> std::result::Result<(), MeshDefect> {
+    let mut non_finite = 0;
+    let mut largest = 0.0f64;
+    for p in &mesh.positions {
+        for c in p.to_array() {
+            if c.is_finite() {
+                largest = largest.max(c.abs());
+            } else {
+                non_finite += 1;
+            }
+        }
+    }
+    if non_finite > 0 {
+        return Err(MeshDefect::NonFiniteCoordinates { count: non_finite });
+    }
+    if largest > COORDINATE_LIMIT_MM {
+        return Err(MeshDefect::AbsurdCoordinates {
+            value: largest,
+            limit: COORDINATE_LIMIT_MM,
+        });
+    }
+    Ok(())
+}
+
+/// Topological checks, in this order, each returning the first defect found:
+/// empty; vertex indices in range; degenerate triangles (a repeated index, or area
+/// ≤ [`DEGENERATE_AREA_TOLERANCE`]·D²); boundary edges (`NotClosed`); edges of
+/// more than two triangles; vertices whose triangles form more than one fan;
+/// edges traversed twice in the same direction (`InconsistentOrientation`).
+///
+/// On success returns the counts, components and genus; `volume_mm3` is the signed
+/// volume as oriented (negative if inside-out) and `flipped` is false.
+pub fn check_topology(mesh: &TriMesh) -> std::result::Result<MeshInfo, MeshDefect> {
+    if mesh.triangles.is_empty() {
+        return Err(MeshDefect::Empty);
+    }
+    let nv = mesh.positions.len();
+    check_indices(mesh)?;
+
+    let mut used = vec![false; nv];
+    let mut bbox = super::Aabb::empty();
+    for t in &mesh.triangles {
+        for &v in t {
+            if !used[v as usize] {
+                used[v as usize] = true;
+                bbox.grow(mesh.positions[v as usize]);
+            }
+        }
+    }
+    let diagonal = bbox.diagonal();
+    let area_limit = DEGENERATE_AREA_TOLERANCE * diagonal * diagonal;
+    let degenerate = (0..mesh.triangles.len())
+        .filter(|&t| {
+            let [a, b, c] = mesh.triangles[t];
+            a == b || b == c || c == a || mesh.triangle_area(t) <= area_limit
+        })
+        .count();
+    if degenerate > 0 {
+        return Err(MeshDefect::DegenerateTriangles { count: degenerate });
+    }
+
+    let edges = sorted_half_edges(mesh);
+    let (mut boundary, mut non_manifold, mut misoriented) = (0, 0, 0);
+    let mut triangle_sets = UnionFind::new(mesh.triangles.len());
+    let mut corner_sets = UnionFind::new(3 * mesh.triangles.len());
+    for run in edges.chunk_by(|x, y| (x.lo, x.hi) == (y.lo, y.hi)) {
+        match run {
+            [_] => boundary += 1,
+            [e, f] => {
+                if e.forward == f.forward {
+                    misoriented += 1;
+                }
+                triangle_sets.union(e.corner_lo / 3, f.corner_lo / 3);
+                corner_sets.union(e.corner_lo, f.corner_lo);
+                corner_sets.union(e.corner_hi, f.corner_hi);
+            }
+            _ => non_manifold += 1,
+        }
+    }
+    if boundary > 0 {
+        return Err(MeshDefect::NotClosed { count: boundary });
+    }
+    if non_manifold > 0 {
+        return Err(MeshDefect::NonManifoldEdges {
+            count: non_manifold,
+        });
+    }
+    let pinched = non_manifold_vertex_count(mesh, &mut corner_sets);
+    if pinched > 0 {
+        return Err(MeshDefect::NonManifoldVertices { count: pinched });
+    }
+    if misoriented > 0 {
+        return Err(MeshDefect::InconsistentOrientation { count: misoriented });
+    }
+
+    // Components in order of first triangle; V, E = 3F/2 (closed), F per component.
+    let mut component_of_root = vec![usize::MAX; mesh.triangles.len()];
+    let mut faces: Vec<i64> = Vec::new();
+    let mut verts: Vec<i64> = Vec::new();
+    let mut vertex_seen = vec![false; nv];
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        let root = triangle_sets.find(t as u32) as usize;
+        if component_of_root[root] == usize::MAX {
+            component_of_root[root] = faces.len();
+            faces.push(0);
+            verts.push(0);
+        }
+        let c = component_of_root[root];
+        faces[c] += 1;
+        for &v in tri {
+            if !vertex_seen[v as usize] {
+                vertex_seen[v as usize] = true;
+                verts[c] += 1;
+            }
+        }
+    }
+    let genus = faces
+        .iter()
+        .zip(&verts)
+        .map(|(&f, &v)| {
+            let euler = v - 3 * f / 2 + f;
+            (2 - euler) / 2
+        })
+        .collect();
+    let used_count = used.iter().filter(|&&u| u).count();
+    Ok(MeshInfo {
+        vertices: used_count,
+        triangles: mesh.triangles.len(),
+        components: faces.len(),
+        genus,
+        flipped: false,
+        volume_mm3: mesh.signed_volume(),
+        unused_vertices: nv - used_count,
+    })
+}
+
+/// Number of pairs of triangles that intersect other than by the contact of mesh
+/// neighbours (see [`intersect::self_intersections`]).
+pub fn self_intersecting_pairs(mesh: &TriMesh) -> usize {
+    intersect::self_intersections(mesh).len()
+}
+
+/// Runs every check on an input model and returns it ready for use, with what was
+/// found. Order: coordinates, indices, degenerate triangles, closedness, manifold
+/// edges and vertices, orientation ([`check_topology`]); then unused vertices are
+/// dropped (counted in `unused_vertices`), an inside-out mesh (negative signed
+/// volume) is reversed (`flipped = true`), and last, the most expensive check,
+/// self-intersections. Several components are accepted and reported.
+///
+/// Orientation is decided for the mesh as a whole, so a shell given as an outer
+/// surface plus a reversed inner one keeps its inner surface reversed.
+pub fn validate_model(mut mesh: TriMesh) -> std::result::Result<(TriMesh, MeshInfo), MeshDefect> {
+    if mesh.triangles.is_empty() {
+        return Err(MeshDefect::Empty);
+    }
+    check_coordinates(&mesh)?;
+    let mut info = check_topology(&mesh)?;
+    if info.unused_vertices > 0 {
+        mesh.remove_unused_vertices();
+    }
+    if info.volume_mm3 < 0.0 {
+        mesh.reverse_orientation();
+        info.flipped = true;
+        info.volume_mm3 = mesh.signed_volume();
+    }
+    let crossings = self_intersecting_pairs(&mesh);
+    if crossings > 0 {
+        return Err(MeshDefect::SelfIntersections { count: crossings });
+    }
+    Ok((mesh, info))
+}
+
+/// `IndexOutOfRange` with the count of bad indices and the largest (0-based).
+fn check_indices(mesh: &TriMesh) -> std::result::Result<(), MeshDefect> {
+    let nv = mesh.positions.len();
+    let bad = mesh
+        .triangles
+        .iter()
+        .flatten()
+        .filter(|&&v| v as usize >= nv);
+    let (count, max_index) = bad.fold((0, 0u64), |(n, m), &v| (n + 1, m.max(v as u64)));
+    if count > 0 {
+        return Err(MeshDefect::IndexOutOfRange {
+            count,
+            max_index,
+            vertices: nv,
+        });
+    }
+    Ok(())
+}
+
+/// One directed edge of a triangle, keyed by its undirected vertex pair.
+#[derive(Clone, Copy)]
+struct HalfEdge {
+    lo: u32,
+    hi: u32,
+    /// Whether the triangle runs lo → hi.
+    forward: bool,
+    /// Corner ids (3·triangle + k) of the triangle at `lo` and at `hi`.
+    corner_lo: u32,
+    corner_hi: u32,
+}
+
+fn sorted_half_edges(mesh: &TriMesh) -> Vec<HalfEdge> {
+    let mut edges = Vec::with_capacity(3 * mesh.triangles.len());
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            let (ca, cb) = ((3 * t + k) as u32, (3 * t + (k + 1) % 3) as u32);
+            edges.push(if a < b {
+                HalfEdge {
+                    lo: a,
+                    hi: b,
+                    forward: true,
+                    corner_lo: ca,
+                    corner_hi: cb,
+                }
+            } else {
+                HalfEdge {
+                    lo: b,
+                    hi: a,
+                    forward: false,
+                    corner_lo: cb,
+                    corner_hi: ca,
+                }
+            });
+        }
+    }
+    edges.sort_unstable_by_key(|e| ((e.lo as u64) << 32) | e.hi as u64);
+    edges
+}
+
+/// Vertices whose corners fall into more than one fan (corner set glued across
+/// the manifold edges at that vertex).
+fn non_manifold_vertex_count(mesh: &TriMesh, corner_sets: &mut UnionFind) -> usize {
+    let mut vertex_fan: Vec<(u32, u32)> = (0..3 * mesh.triangles.len() as u32)
+        .map(|c| {
+            (
+                mesh.triangles[c as usize / 3][c as usize % 3],
+                corner_sets.find(c),
+            )
+        })
+        .collect();
+    vertex_fan.sort_unstable();
+    vertex_fan.dedup();
+    vertex_fan
+        .chunk_by(|a, b| a.0 == b.0)
+        .filter(|fans| fans.len() > 1)
+        .count()
+}
+
+struct UnionFind {
+    parent: Vec<u32>,
+}
+
+impl UnionFind {
+    fn new(n: usize) -> Self {
+        UnionFind {
+            parent: (0..n as u32).collect(),
+        }
+    }
+    fn find(&mut self, mut x: u32) -> u32 {
+        while self.parent[x as usize] != x {
+            let grand = self.parent[self.parent[x as usize] as usize];
+            self.parent[x as usize] = grand; // path halving
+            x = grand;
+        }
+        x
+    }
+    fn union(&mut self, a: u32, b: u32) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra != rb {
+            self.parent[ra.max(rb) as usize] = ra.min(rb);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes;
+    use glam::{DMat3, DVec3};
+
+    fn unit_box() -> TriMesh {
+        shapes::cuboid(DVec3::ZERO, DVec3::new(1.0, 2.0, 3.0))
+    }
+
+    fn tetrahedron(offset: DVec3) -> TriMesh {
+        let p = [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z].map(|v| v + offset);
+        TriMesh::new(p.to_vec(), vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    }
+
+    #[test]
+    fn closed_box_passes_with_its_volume_and_genus_zero() {
+        let (m, info) = validate_model(unit_box()).unwrap();
+        assert_eq!(m, unit_box());
+        assert_eq!(info.vertices, 8);
+        assert_eq!(info.triangles, 12);
+        assert_eq!(info.components, 1);
+        assert_eq!(info.genus, vec![0]);
+        assert!(!info.flipped);
+        assert!((info.volume_mm3 - 6.0).abs() < 1e-12);
+        assert_eq!(info.unused_vertices, 0);
+    }
+
+    #[test]
+    fn box_with_a_missing_triangle_is_not_closed() {
+        let mut m = unit_box();
+        m.triangles.remove(5);
+        assert_eq!(validate_model(m), Err(MeshDefect::NotClosed { count: 3 }));
+    }
+
+    #[test]
+    fn two_boxes_sharing_an_edge_have_a_non_manifold_edge() {
+        // Box B touches box A along A's edge x = 1, y = 2 (z from 0 to 3).
+        let mut m = unit_box();
+        let b = shapes::cuboid(DVec3::new(1.0, 2.0, 0.0), DVec3::new(2.0, 3.0, 3.0));
+        m.append(&b);
+        // Weld B's corners (1, 2, z) to A's: B's vertices 0 (lo) and 4 (z = hi).
+        let (a0, a1) = (3u32, 7u32); // A's (1, 2, 0) and (1, 2, 3)
+        for t in m.triangles.iter_mut().skip(12) {
+            for v in t.iter_mut() {
+                *v = match *v - 8 {
+                    0 => a0,
+                    4 => a1,
+                    _ => *v,
+                };
+            }
+        }
+        assert_eq!(m.positions[3], m.positions[8]);
+        assert_eq!(
+            check_topology(&m).map(|_| ()),
+            Err(MeshDefect::NonManifoldEdges { count: 1 })
+        );
+        assert_eq!(
+            validate_model(m),
+            Err(MeshDefect::NonManifoldEdges { count: 1 })
+        );
+    }
+
+    #[test]
+    fn two_tetrahedra_touching_at_a_vertex_have_a_non_manifold_vertex() {
+        let mut m = tetrahedron(DVec3::ZERO);
+        // Second tetrahedron mirrored through the origin, sharing vertex 0.
+        let mut t = tetrahedron(DVec3::ZERO).transformed(-DMat3::IDENTITY, DVec3::ZERO);
+        t.reverse_orientation(); // the mirror reversed it
+        m.append(&t);
+        for tri in m.triangles.iter_mut().skip(4) {
+            for v in tri.iter_mut() {
+                if *v == 4 {
+                    *v = 0;
+                }
+            }
+        }
+        assert_eq!(
+            validate_model(m),
+            Err(MeshDefect::NonManifoldVertices { count: 1 })
+        );
+    }
+
+    #[test]
+    fn one_flipped_triangle_is_inconsistent_orientation() {
+        let mut m = unit_box();
+        m.triangles[7].swap(0, 1);
+        assert_eq!(
+            validate_model(m),
+            Err(MeshDefect::InconsistentOrientation { count: 3 })
+        );
+    }
+
+    #[test]
+    fn inside_out_mesh_is_accepted_and_flipped() {
+        let sphere = shapes::icosphere(5.0, 2);
+        let expected = sphere.signed_volume();
+        let (m, info) = validate_model(sphere.reversed()).unwrap();
+        assert!(info.flipped);
+        assert!(info.volume_mm3 > 0.0);
+        assert!((info.volume_mm3 - expected).abs() < 1e-9 * expected);
+        assert_eq!(m.signed_volume(), info.volume_mm3);
+        // Below the sphere's volume 4/3 π r³, as an inscribed polyhedron must be.
+        assert!(info.volume_mm3 < 4.0 / 3.0 * std::f64::consts::PI * 125.0);
+    }
+
+    #[test]
+    fn non_finite_coordinates_are_counted() {
+        let mut m = unit_box();
+        m.positions[2].y = f64::NAN;
+        m.positions[5] = DVec3::new(f64::INFINITY, 0.0, f64::NEG_INFINITY);
+        assert_eq!(
+            validate_model(m),
+            Err(MeshDefect::NonFiniteCoordinates { count: 3 })
+        );
+    }
+
+    #[test]
+    fn absurd_coordinates_are_rejected() {
+        let mut m = unit_box();
+        m.positions[6].z = -1e9;
+        assert_eq!(
+            validate_model(m),
+            Err(MeshDefect::AbsurdCoordinates {
+                value: 1e9,
+                limit: COORDINATE_LIMIT_MM
+            })
+        );
+    }
+
+    #[test]
+    fn out_of_range_indices_are_counted() {
+        let mut m = unit_box();
+        m.triangles[0][1] = 8;
+        m.triangles[3][2] = 99;
+        assert_eq!(
+            validate_model(m),
+            Err(MeshDefect::IndexOutOfRange {
+                count: 2,
+                max_index: 99,
+                vertices: 8
+            })
+        );
+    }
+
+    /// The box's z = 0 face with triangle (1, 2, 3) split at a point `m` near the
+    /// middle of edge 1–2, `offset` mm towards vertex 3: the triangle (1, 2, m) is a
+    /// needle of height `offset`.
+    fn box_with_needle(offset: f64) -> TriMesh {
+        let mut b = shapes::cuboid(DVec3::ZERO, DVec3::new(10.0, 10.0, 10.0));
+        let (p1, p2, p3) = (b.positions[1], b.positions[2], b.positions[3]);
+        let mid = 0.5 * (p1 + p2);
+        let towards_3 = (p3 - mid).normalize();
+        b.positions.push(mid + offset * towards_3);
+        let k = b.triangles.iter().position(|t| *t == [1, 2, 3]).unwrap();
+        b.triangles[k] = [1, 8, 3];
+        b.triangles.push([8, 2, 3]);
+        b.triangles.push([1, 2, 8]);
+        b
+    }
+
+    #[test]
+    fn zero_area_and_repeated_index_triangles_are_degenerate() {
+        // m exactly on edge 1–2: collinear corners, zero area.
+        assert_eq!(
+            validate_model(box_with_needle(0.0)),
+            Err(MeshDefect::DegenerateTriangles { count: 1 })
+        );
+        let mut m = unit_box();
+        m.triangles.push([0, 0, 1]);
+        m.triangles.push([2, 3, 2]);
+        assert_eq!(
+            check_topology(&m).map(|_| ()),
+            Err(MeshDefect::DegenerateTriangles { count: 2 })
+        );
+    }
+
+    #[test]
+    fn sliver_triangles_are_accepted() {
+        // A needle 1e-6 mm high on a 10 mm box, far thinner than the teapot's slivers.
+        let m = box_with_needle(1e-6);
+        let needle = m.triangles.len() - 1;
+        assert!(m.triangle_area(needle) < 1e-5);
+        let (_, info) = validate_model(m).unwrap();
+        assert_eq!(info.triangles, 14);
+        assert!((info.volume_mm3 - 1000.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn unused_vertices_are_dropped_and_counted() {
+        let mut m = unit_box();
+        m.positions.insert(0, DVec3::splat(50.0));
+        m.positions.push(DVec3::splat(-50.0));
+        for t in &mut m.triangles {
+            for v in t.iter_mut() {
+                *v += 1;
+            }
+        }
+        let (out, info) = validate_model(m).unwrap();
+        assert_eq!(info.unused_vertices, 2);
+        assert_eq!(info.vertices, 8);
+        assert_eq!(out.positions.len(), 8);
+        assert!((out.signed_volume() - 6.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn empty_mesh_is_rejected() {
+        assert_eq!(validate_model(TriMesh::default()), Err(MeshDefect::Empty));
+        let only_points = TriMesh::new(vec![DVec3::ZERO; 3], vec![]);
+        assert_eq!(check_topology(&only_points), Err(MeshDefect::Empty));
+    }
+
+    #[test]
+    fn interpenetrating_boxes_are_self_intersecting() {
+        let mut m = unit_box();
+        m.append(&shapes::cuboid(
+            DVec3::new(0.5, 0.7, 1.1),
+            DVec3::new(1.7, 2.9, 4.3),
+        ));
+        let expected = intersect::self_intersections(&m).len();
+        assert!(expected > 0);
+        assert_eq!(
+            validate_model(m),
+            Err(MeshDefect::SelfIntersections { count: expected })
+        );
+    }
+
+    #[test]
+    fn genus_comes_from_the_euler_characteristic_per_component() {
+        let mut m = shapes::torus(20.0, 5.0, 32, 16);
+        m.append(
+            &shapes::icosphere(4.0, 2).transformed(DMat3::IDENTITY, DVec3::new(0.0, 0.0, 40.0)),
+        );
+        let (_, info) = validate_model(m).unwrap();
+        assert_eq!(info.components, 2);
+        assert_eq!(info.genus, vec![1, 0]);
+    }
+
+    #[test]
+    fn two_disjoint_spheres_are_two_components() {
+        let mut m = shapes::icosphere(5.0, 2);
+        m.append(
+            &shapes::icosphere(3.0, 1).transformed(DMat3::IDENTITY, DVec3::new(20.0, 0.0, 0.0)),
+        );
+        let expected = m.signed_volume();
+        let (_, info) = validate_model(m).unwrap();
+        assert_eq!(info.components, 2);
+        assert_eq!(info.genus, vec![0, 0]);
+        assert!((info.volume_mm3 - expected).abs() < 1e-9 * expected);
+    }
+
+    #[test]
+    fn a_shell_with_a_reversed_inner_surface_keeps_it_reversed() {
+        let mut m = shapes::icosphere(10.0, 2);
+        let inner = shapes::icosphere(6.0, 2).reversed();
+        let expected = m.signed_volume() + inner.signed_volume();
+        m.append(&inner);
+        let (out, info) = validate_model(m.clone()).unwrap();
+        assert!(!info.flipped);
+        assert_eq!(out, m);
+        assert!((info.volume_mm3 - expected).abs() < 1e-9 * expected);
+    }
+
+    #[test]
+    fn dumbbell_is_valid() {
+        let (_, info) = validate_model(shapes::dumbbell(10.0, 2.0, 4.0, 32)).unwrap();
+        assert_eq!((info.components, info.genus.clone()), (1, vec![0]));
+    }
+
+    /// Every mesh of the shared test set, when present, is accepted with one
+    /// component, the vertex/face counts and genus its README states.
+    #[test]
+    fn shared_meshes_are_accepted() {
+        let candidates = [
+            std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/meshes")),
+            std::path::PathBuf::from("/work/shared/meshes"),
+        ];
+        let Some(dir) = candidates.iter().find(|d| d.is_dir()) else {
+            return;
+        };
+        let readme = std::fs::read_to_string(dir.join("README.md")).unwrap_or_default();
+        // | file | vertices | faces | genus | ...
+        let stated = |name: &str| -> Option<(usize, usize, i64)> {
+            readme.lines().find_map(|l| {
+                let cols: Vec<&str> = l.split('|').map(str::trim).collect();
+                if cols.len() > 4 && cols[1] == name {
+                    Some((
+                        cols[2].parse().ok()?,
+                        cols[3].parse().ok()?,
+                        cols[4].parse().ok()?,
+                    ))
+                } else {
+                    None
+                }
+            })
+        };
+        let mut paths: Vec<_> = std::fs::read_dir(dir)
+            .unwrap()
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")))
+            .collect();
+        paths.sort();
+        for path in paths {
+            let name = path.file_name().unwrap().to_string_lossy().to_string();
+            let start = std::time::Instant::now();
+            let mesh = crate::mesh::io::read_mesh(&path).unwrap();
+            let read = start.elapsed();
+            let (mesh, info) = validate_model(mesh).unwrap_or_else(|e| panic!("{name}: {e}"));
+            let total = start.elapsed();
+            let t = std::time::Instant::now();
+            let pairs = intersect::self_intersections(&mesh).len();
+            let si = t.elapsed();
+            eprintln!(
+                "{name}: {} v, {} t, genus {:?}, volume {:.1} mm³: read {:.1} ms, read+validate {:.1} ms (self-intersection {:.1} ms)",
+                info.vertices,
+                info.triangles,
+                info.genus,
+                info.volume_mm3,
+                read.as_secs_f64() * 1e3,
+                total.as_secs_f64() * 1e3,
+                si.as_secs_f64() * 1e3
+            );
+            assert_eq!(pairs, 0);
+            assert_eq!(info.components, 1, "{name}");
+            assert!(info.volume_mm3 > 0.0);
+            if let Some((v, f, g)) = stated(&name) {
+                assert_eq!(
+                    (info.vertices, info.triangles, info.genus[0]),
+                    (v, f, g),
+                    "{name}"
+                );
+            }
+        }
+    }
+}

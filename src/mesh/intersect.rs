@@ -1,1 +1,797 @@
-//! (placeholder)
+//! Triangle–triangle intersection: self-intersections of one mesh and crossings
+//! between two meshes (DESIGN.md §4: the void must stay free of self-intersections
+//! and must not cross the outer surface).
+//!
+//! Broad phase: a bounding-volume hierarchy over the triangles' boxes (median
+//! split on the longest axis, four triangles a leaf), traversed against itself or
+//! against the other mesh's tree. A tree adapts to the uneven triangle sizes of
+//! scanned meshes, where a uniform grid needs one cell size for all of them and a
+//! sort-and-sweep along one axis meets every triangle of a slab; what it yields is
+//! essentially the neighbours sharing a vertex, about six pairs per triangle. It is
+//! built here rather than taken from parry because parry's SAH builder costs more
+//! (9 ms for 20k triangles) than all the rest of the query.
+//!
+//! Narrow phase: every decision is a sign of Shewchuk's adaptive-exact `orient3d` /
+//! `orient2d` on the f64 input coordinates, so coplanar and touching
+//! configurations (flat regions of CAD models, fans of coplanar triangles) are
+//! classified exactly, not by a tolerance. Two closed triangles intersect iff an
+//! edge of one meets the other: for non-coplanar triangles the ends of the segment
+//! `T1 ∩ T2` lie on edges; for coplanar ones an edge crosses or a vertex lies inside.
+//!
+//! Legitimate contact of neighbours in a mesh is excluded by index:
+//! - sharing an edge `uw`: non-coplanar triangles meet only along it; coplanar ones
+//!   overlap iff their third vertices lie on the same side of `uw` (a fold);
+//! - sharing one vertex `v`, `T1 = (v, a, b)`, `T2 = (v, c, d)`: they meet beyond `v`
+//!   iff segment `ab` meets `T2` or segment `cd` meets `T1` (follow a ray from `v`
+//!   through a common point until it leaves one triangle: it leaves through the
+//!   edge opposite `v`, at a point still inside the other triangle).
+
+use super::TriMesh;
+use glam::DVec3;
+use robust::{orient2d, orient3d, Coord, Coord3D};
+
+/// Pairs `(i, j)`, `i < j`, of triangles of `mesh` that intersect other than by the
+/// legitimate contact of mesh neighbours (a shared edge or a shared vertex), sorted.
+///
+/// Touching counts as intersecting (the triangles are closed sets). Degenerate
+/// (zero-area) triangles are not classified; [`super::check::check_topology`]
+/// rejects them first. Indices must be in range.
+pub fn self_intersections(mesh: &TriMesh) -> Vec<(u32, u32)> {
+    let tris = triangles_of(mesh);
+    let tree = Tree::new(&tris);
+    let mut pairs = Vec::new();
+    tree.self_pairs(&mut |i, j| {
+        if triangles_intersect_in_mesh(mesh, &tris, i as usize, j as usize) {
+            pairs.push((i.min(j), i.max(j)));
+        }
+        true
+    });
+    pairs.sort_unstable();
+    pairs
+}
+
+/// Whether any triangle of `a` intersects (or touches) any triangle of `b`. The
+/// meshes are treated as unrelated: no contact is legitimate, shared positions
+/// count as touching.
+pub fn meshes_intersect(a: &TriMesh, b: &TriMesh) -> bool {
+    let (tris_a, tris_b) = (triangles_of(a), triangles_of(b));
+    let (tree_a, tree_b) = (Tree::new(&tris_a), Tree::new(&tris_b));
+    let mut found = false;
+    tree_a.pairs_with(&tree_b, &mut |i, j| {
+        found = triangles_intersect(&tris_a[i as usize], &tris_b[j as usize]);
+        !found
+    });
+    found
+}
+
+/// A triangle's corners with its plane prepared for the filtered side test.
+#[derive(Clone, Copy, Debug)]
+struct Tri {
+    p: [DVec3; 3],
+    /// `(p1 − p0) × (p2 − p0)`, as computed in f64.
+    n: DVec3,
+    /// The matching magnitudes `|e1y e2z| + |e1z e2y|`, ... for the error bound.
+    m: DVec3,
+}
+
+/// Relative error bound of `(q − p0)·n` against the sum of the magnitudes of its
+/// terms: Shewchuk's orient3d bound `(7 + 56ε)ε` for the same operations, rounded
+/// up generously (≈ 45ε); beyond it the sign is certain, within it exact arithmetic decides.
+const SIDE_FILTER: f64 = 1e-14;
+
+impl Tri {
+    fn new(p: [DVec3; 3]) -> Tri {
+        let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
+        let m = DVec3::new(
+            (e1.y * e2.z).abs() + (e1.z * e2.y).abs(),
+            (e1.z * e2.x).abs() + (e1.x * e2.z).abs(),
+            (e1.x * e2.y).abs() + (e1.y * e2.x).abs(),
+        );
+        Tri {
+            p,
+            n: e1.cross(e2),
+            m,
+        }
+    }
+
+    /// Exact sign of `orient3d(p0, p1, p2, q)` (which equals `−(q − p0)·n`): a
+    /// floating-point filter first, Shewchuk's adaptive predicate when it cannot tell.
+    #[inline]
+    fn side(&self, q: DVec3) -> i8 {
+        let d = q - self.p[0];
+        let det = d.dot(self.n);
+        let bound = SIDE_FILTER * d.abs().dot(self.m);
+        if det > bound {
+            -1
+        } else if -det > bound {
+            1
+        } else {
+            o3(self.p[0], self.p[1], self.p[2], q)
+        }
+    }
+
+    fn min(&self) -> DVec3 {
+        self.p[0].min(self.p[1]).min(self.p[2])
+    }
+
+    fn max(&self) -> DVec3 {
+        self.p[0].max(self.p[1]).max(self.p[2])
+    }
+}
+
+fn triangles_of(mesh: &TriMesh) -> Vec<Tri> {
+    (0..mesh.triangles.len())
+        .map(|t| Tri::new(mesh.corners(t)))
+        .collect()
+}
+
+/// Intersection of triangles `i` and `j` of one mesh, excluding neighbour contact.
+fn triangles_intersect_in_mesh(mesh: &TriMesh, tris: &[Tri], i: usize, j: usize) -> bool {
+    let (ti, tj) = (mesh.triangles[i], mesh.triangles[j]);
+    // Corners of ti whose vertex also occurs in tj, and where in tj.
+    let mut shared = [(0usize, 0usize); 3];
+    let mut count = 0;
+    for (ki, vi) in ti.iter().enumerate() {
+        if let Some(kj) = tj.iter().position(|vj| vj == vi) {
+            shared[count] = (ki, kj);
+            count += 1;
+        }
+    }
+    let (a, b) = (&tris[i], &tris[j]);
+    match count {
+        0 => triangles_intersect(a, b),
+        1 => shared_vertex_pair_intersects(a, shared[0].0, b, shared[0].1),
+        2 => shared_edge_pair_folds(
+            a,
+            3 - shared[0].0 - shared[1].0,
+            b,
+            3 - shared[0].1 - shared[1].1,
+        ),
+        // The same three vertices: the triangles coincide.
+        _ => true,
+    }
+}
+
+/// `t1` and `t2` share exactly one vertex, corner `k1` of `t1` and `k2` of `t2`: do
+/// they meet anywhere else? Writing `t1 = (v, a, b)`, `t2 = (v, c, d)`: iff segment
+/// `cd` meets `t1` or segment `ab` meets `t2`.
+fn shared_vertex_pair_intersects(t1: &Tri, k1: usize, t2: &Tri, k2: usize) -> bool {
+    let (a, b) = (t1.p[(k1 + 1) % 3], t1.p[(k1 + 2) % 3]);
+    let (c, d) = (t2.p[(k2 + 1) % 3], t2.p[(k2 + 2) % 3]);
+    segment_meets_triangle(c, d, t1.side(c), t1.side(d), &t1.p)
+        || segment_meets_triangle(a, b, t2.side(a), t2.side(b), &t2.p)
+}
+
+/// `t1` and `t2` share an edge; `k1`, `k2` are their corners off it. They meet beyond
+/// the edge only when coplanar with the two off-edge corners on the same side of
+/// the edge (folded onto each other).
+fn shared_edge_pair_folds(t1: &Tri, k1: usize, t2: &Tri, k2: usize) -> bool {
+    let (a, b) = (t1.p[k1], t2.p[k2]);
+    if t1.side(b) != 0 {
+        return false;
+    }
+    let (u, w) = (t1.p[(k1 + 1) % 3], t1.p[(k1 + 2) % 3]);
+    match projection_axis(&t1.p) {
+        Some(axis) => {
+            let side_a = o2(proj(u, axis), proj(w, axis), proj(a, axis));
+            let side_b = o2(proj(u, axis), proj(w, axis), proj(b, axis));
+            side_a * side_b > 0
+        }
+        None => false,
+    }
+}
+
+/// Whether the closed triangles intersect (touching included).
+fn triangles_intersect(t1: &Tri, t2: &Tri) -> bool {
+    // Sides of t1's corners relative to t2's plane, and vice versa.
+    let d1 = t1.p.map(|q| t2.side(q));
+    if strictly_one_side(d1) {
+        return false;
+    }
+    let d2 = t2.p.map(|q| t1.side(q));
+    if strictly_one_side(d2) {
+        return false;
+    }
+    if d1 == [0, 0, 0] {
+        return coplanar_triangles_intersect(&t1.p, &t2.p);
+    }
+    (0..3).any(|k| {
+        let l = (k + 1) % 3;
+        segment_meets_triangle(t1.p[k], t1.p[l], d1[k], d1[l], &t2.p)
+    }) || (0..3).any(|k| {
+        let l = (k + 1) % 3;
+        segment_meets_triangle(t2.p[k], t2.p[l], d2[k], d2[l], &t1.p)
+    })
+}
+
+/// Bounding-volume hierarchy over triangles. Nodes are stored depth first: an inner
+/// node's left child follows it, `right` names the right child; a leaf holds
+/// `order[start .. start + count]`.
+struct Tree {
+    nodes: Vec<Node>,
+    order: Vec<u32>,
+    lo: Vec<DVec3>,
+    hi: Vec<DVec3>,
+}
+
+#[derive(Clone, Copy)]
+struct Node {
+    lo: DVec3,
+    hi: DVec3,
+    start: u32,
+    count: u32,
+    right: u32,
+}
+
+const LEAF_SIZE: usize = 4;
+
+#[inline]
+fn boxes_overlap(lo1: DVec3, hi1: DVec3, lo2: DVec3, hi2: DVec3) -> bool {
+    // Closed boxes: touching counts, as touching triangles do.
+    lo1.cmple(hi2).all() && lo2.cmple(hi1).all()
+}
+
+impl Tree {
+    fn new(tris: &[Tri]) -> Tree {
+        let lo: Vec<DVec3> = tris.iter().map(Tri::min).collect();
+        let hi: Vec<DVec3> = tris.iter().map(Tri::max).collect();
+        let mut tree = Tree {
+            nodes: Vec::with_capacity(tris.len() / 2 + 1),
+            order: (0..tris.len() as u32).collect(),
+            lo,
+            hi,
+        };
+        if !tris.is_empty() {
+            let centre: Vec<DVec3> = tree.lo.iter().zip(&tree.hi).map(|(a, b)| *a + *b).collect();
+            tree.build(&centre, 0, tris.len());
+        }
+        tree
+    }
+
+    fn build(&mut self, centre: &[DVec3], start: usize, end: usize) -> u32 {
+        let id = self.nodes.len() as u32;
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        let (mut clo, mut chi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for &t in &self.order[start..end] {
+            lo = lo.min(self.lo[t as usize]);
+            hi = hi.max(self.hi[t as usize]);
+            clo = clo.min(centre[t as usize]);
+            chi = chi.max(centre[t as usize]);
+        }
+        let count = end - start;
+        self.nodes.push(Node {
+            lo,
+            hi,
+            start: start as u32,
+            count: count as u32,
+            right: 0,
+        });
+        if count <= LEAF_SIZE {
+            return id;
+        }
+        let spread = chi - clo;
+        let axis = if spread.x >= spread.y && spread.x >= spread.z {
+            0
+        } else if spread.y >= spread.z {
+            1
+        } else {
+            2
+        };
+        let mid = start + count / 2;
+        self.order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
+            centre[a as usize][axis].total_cmp(&centre[b as usize][axis])
+        });
+        self.nodes[id as usize].count = 0;
+        self.build(centre, start, mid);
+        let right = self.build(centre, mid, end);
+        self.nodes[id as usize].right = right;
+        id
+    }
+
+    fn leaf(&self, node: &Node) -> &[u32] {
+        &self.order[node.start as usize..(node.start + node.count) as usize]
+    }
+
+    /// Calls `f(i, j)` once for each unordered pair of distinct triangles whose boxes
+    /// overlap, until `f` returns false.
+    fn self_pairs(&self, f: &mut impl FnMut(u32, u32) -> bool) {
+        if !self.nodes.is_empty() {
+            self.within(0, f);
+        }
+    }
+
+    fn within(&self, id: u32, f: &mut impl FnMut(u32, u32) -> bool) -> bool {
+        let node = self.nodes[id as usize];
+        if node.count > 0 {
+            let leaf = self.leaf(&node);
+            for (k, &i) in leaf.iter().enumerate() {
+                for &j in &leaf[k + 1..] {
+                    let (i_, j_) = (i as usize, j as usize);
+                    if boxes_overlap(self.lo[i_], self.hi[i_], self.lo[j_], self.hi[j_]) && !f(i, j)
+                    {
+                        return false;
+                    }
+                }
+            }
+            return true;
+        }
+        self.within(id + 1, f)
+            && self.within(node.right, f)
+            && self.across(self, id + 1, node.right, f)
+    }
+
+    /// Pairs (triangle of `self`, triangle of `other`) with overlapping boxes.
+    fn pairs_with(&self, other: &Tree, f: &mut impl FnMut(u32, u32) -> bool) {
+        if !self.nodes.is_empty() && !other.nodes.is_empty() {
+            self.across(other, 0, 0, f);
+        }
+    }
+
+    /// Pairs between the subtree `a` of `self` and the subtree `b` of `other`.
+    fn across(&self, other: &Tree, a: u32, b: u32, f: &mut impl FnMut(u32, u32) -> bool) -> bool {
+        let (na, nb) = (self.nodes[a as usize], other.nodes[b as usize]);
+        if !boxes_overlap(na.lo, na.hi, nb.lo, nb.hi) {
+            return true;
+        }
+        match (na.count > 0, nb.count > 0) {
+            (true, true) => {
+                for &i in self.leaf(&na) {
+                    let (lo, hi) = (self.lo[i as usize], self.hi[i as usize]);
+                    for &j in other.leaf(&nb) {
+                        if boxes_overlap(lo, hi, other.lo[j as usize], other.hi[j as usize])
+                            && !f(i, j)
+                        {
+                            return false;
+                        }
+                    }
+                }
+                true
+            }
+            // Descend the larger box (or the only inner node).
+            (false, true) => self.across(other, a + 1, b, f) && self.across(other, na.right, b, f),
+            (true, false) => self.across(other, a, b + 1, f) && self.across(other, a, nb.right, f),
+            (false, false) => {
+                let (sa, sb) = ((na.hi - na.lo).element_sum(), (nb.hi - nb.lo).element_sum());
+                if sa >= sb {
+                    self.across(other, a + 1, b, f) && self.across(other, na.right, b, f)
+                } else {
+                    self.across(other, a, b + 1, f) && self.across(other, a, nb.right, f)
+                }
+            }
+        }
+    }
+}
+
+/// Segment `pq` against the closed triangle `t`, given the sides `sp`, `sq` of `p`
+/// and `q` relative to the triangle's plane (signs of `orient3d(t0, t1, t2, ·)`).
+fn segment_meets_triangle(p: DVec3, q: DVec3, sp: i8, sq: i8, t: &[DVec3; 3]) -> bool {
+    if sp * sq > 0 {
+        return false;
+    }
+    if sp == 0 && sq == 0 {
+        let Some(axis) = projection_axis(t) else {
+            return false;
+        };
+        let (p2, q2) = (proj(p, axis), proj(q, axis));
+        return coplanar_segment_meets_triangle(p2, q2, t.map(|v| proj(v, axis)));
+    }
+    // The segment meets the plane in one point; the line pq passes through the
+    // closed triangle iff the three tetrahedra (p, q, edge) do not disagree in sign.
+    let s = [
+        o3(p, q, t[0], t[1]),
+        o3(p, q, t[1], t[2]),
+        o3(p, q, t[2], t[0]),
+    ];
+    !(s.contains(&1) && s.contains(&-1))
+}
+
+fn coplanar_triangles_intersect(t1: &[DVec3; 3], t2: &[DVec3; 3]) -> bool {
+    let Some(axis) = projection_axis(t2).or_else(|| projection_axis(t1)) else {
+        return false;
+    };
+    let a = t1.map(|v| proj(v, axis));
+    let b = t2.map(|v| proj(v, axis));
+    if o2(b[0], b[1], b[2]) == 0 || o2(a[0], a[1], a[2]) == 0 {
+        return false; // a degenerate triangle: not classified
+    }
+    // An edge of t1 meeting t2 covers crossings and t1's vertices inside t2;
+    // what is left is t2 lying wholly inside t1.
+    (0..3).any(|k| coplanar_segment_meets_triangle(a[k], a[(k + 1) % 3], b))
+        || point_in_triangle_2d(b[0], a)
+}
+
+fn coplanar_segment_meets_triangle(p: Coord<f64>, q: Coord<f64>, t: [Coord<f64>; 3]) -> bool {
+    point_in_triangle_2d(p, t)
+        || point_in_triangle_2d(q, t)
+        || (0..3).any(|k| segments_meet_2d(p, q, t[k], t[(k + 1) % 3]))
+}
+
+/// Closed-triangle containment, either orientation of `t`.
+fn point_in_triangle_2d(p: Coord<f64>, t: [Coord<f64>; 3]) -> bool {
+    let orientation = o2(t[0], t[1], t[2]);
+    if orientation == 0 {
+        return false;
+    }
+    (0..3).all(|k| o2(t[k], t[(k + 1) % 3], p) * orientation >= 0)
+}
+
+/// Whether the closed segments `pq` and `ab` share a point.
+fn segments_meet_2d(p: Coord<f64>, q: Coord<f64>, a: Coord<f64>, b: Coord<f64>) -> bool {
+    let (d1, d2) = (o2(a, b, p), o2(a, b, q));
+    let (d3, d4) = (o2(p, q, a), o2(p, q, b));
+    if d1 * d2 < 0 && d3 * d4 < 0 {
+        return true;
+    }
+    (d1 == 0 && within_box(a, b, p))
+        || (d2 == 0 && within_box(a, b, q))
+        || (d3 == 0 && within_box(p, q, a))
+        || (d4 == 0 && within_box(p, q, b))
+}
+
+/// For `r` collinear with `ab`: whether it lies on the closed segment.
+fn within_box(a: Coord<f64>, b: Coord<f64>, r: Coord<f64>) -> bool {
+    r.x >= a.x.min(b.x) && r.x <= a.x.max(b.x) && r.y >= a.y.min(b.y) && r.y <= a.y.max(b.y)
+}
+
+fn strictly_one_side(s: [i8; 3]) -> bool {
+    (s[0] > 0 && s[1] > 0 && s[2] > 0) || (s[0] < 0 && s[1] < 0 && s[2] < 0)
+}
+
+/// A coordinate axis to drop so that the projected triangle keeps a non-zero
+/// (exactly computed) area: for points exactly in the triangle's plane the
+/// projection then preserves incidence and orientation (up to one global sign).
+fn projection_axis(t: &[DVec3; 3]) -> Option<usize> {
+    let n = (t[1] - t[0]).cross(t[2] - t[0]).abs();
+    let first = if n.x >= n.y && n.x >= n.z {
+        0
+    } else if n.y >= n.z {
+        1
+    } else {
+        2
+    };
+    [first, (first + 1) % 3, (first + 2) % 3]
+        .into_iter()
+        .find(|&axis| o2(proj(t[0], axis), proj(t[1], axis), proj(t[2], axis)) != 0)
+}
+
+#[inline]
+fn proj(v: DVec3, drop_axis: usize) -> Coord<f64> {
+    match drop_axis {
+        0 => Coord { x: v.y, y: v.z },
+        1 => Coord { x: v.z, y: v.x },
+        _ => Coord { x: v.x, y: v.y },
+    }
+}
+
+#[inline]
+fn c3(v: DVec3) -> Coord3D<f64> {
+    Coord3D {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    }
+}
+
+/// Exact sign of `orient3d(a, b, c, d)` (positive when `d` lies below the plane of
+/// `a, b, c` seen counter-clockwise from above).
+#[inline]
+fn o3(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> i8 {
+    sign(orient3d(c3(a), c3(b), c3(c), c3(d)))
+}
+
+/// Exact sign of `orient2d(a, b, c)` (positive when counter-clockwise).
+#[inline]
+fn o2(a: Coord<f64>, b: Coord<f64>, c: Coord<f64>) -> i8 {
+    sign(orient2d(a, b, c))
+}
+
+#[inline]
+fn sign(x: f64) -> i8 {
+    if x > 0.0 {
+        1
+    } else if x < 0.0 {
+        -1
+    } else {
+        0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes;
+    use glam::{DMat3, DVec3};
+
+    /// All pairs by brute force with the same neighbour rules: checks the broad phase.
+    fn brute_force(mesh: &TriMesh) -> Vec<(u32, u32)> {
+        let n = mesh.triangles.len();
+        let tris = triangles_of(mesh);
+        let mut pairs = Vec::new();
+        for i in 0..n {
+            for j in i + 1..n {
+                if triangles_intersect_in_mesh(mesh, &tris, i, j) {
+                    pairs.push((i as u32, j as u32));
+                }
+            }
+        }
+        pairs
+    }
+
+    fn sv(v: DVec3, a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> bool {
+        shared_vertex_pair_intersects(&Tri::new([v, a, b]), 0, &Tri::new([v, c, d]), 0)
+    }
+
+    fn fold(u: DVec3, w: DVec3, a: DVec3, b: DVec3) -> bool {
+        shared_edge_pair_folds(&Tri::new([u, w, a]), 2, &Tri::new([u, w, b]), 2)
+    }
+
+    fn tt(t1: [DVec3; 3], t2: [DVec3; 3]) -> bool {
+        triangles_intersect(&Tri::new(t1), &Tri::new(t2))
+    }
+
+    /// A small deterministic generator (xorshift64*), so tests need no crate.
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn point(&mut self) -> DVec3 {
+            DVec3::new(self.next(), self.next(), self.next())
+        }
+    }
+
+    fn tilted() -> DMat3 {
+        DMat3::from_axis_angle(DVec3::new(0.3, -0.7, 0.5).normalize(), 0.83)
+    }
+
+    #[test]
+    fn closed_shapes_have_no_self_intersections() {
+        let meshes = [
+            shapes::icosphere(10.0, 3),
+            shapes::torus(20.0, 6.0, 48, 24),
+            shapes::dumbbell(10.0, 2.0, 4.0, 32),
+            shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(10.0, 7.0, 3.0), 6),
+            // Coplanar fans whose coordinates are rounded off their planes.
+            shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(10.0, 7.0, 3.0), 6)
+                .transformed(tilted(), DVec3::new(0.1, 0.2, 0.3)),
+            shapes::cylinder(5.0, 12.0, 40).transformed(tilted(), DVec3::ZERO),
+        ];
+        for (k, m) in meshes.iter().enumerate() {
+            assert_eq!(self_intersections(m), vec![], "shape {k}");
+        }
+    }
+
+    #[test]
+    fn vertex_pushed_through_the_opposite_side_is_detected() {
+        let mut m = shapes::icosphere(10.0, 2);
+        m.positions[0] *= -1.4; // through the far side of the sphere
+        let pairs = self_intersections(&m);
+        assert!(!pairs.is_empty());
+        assert_eq!(pairs, brute_force(&m));
+        // Every reported pair involves a triangle moved by the push.
+        for &(i, j) in &pairs {
+            let moved = |t: u32| m.triangles[t as usize].contains(&0);
+            assert!(moved(i) || moved(j), "pair ({i}, {j})");
+        }
+    }
+
+    #[test]
+    fn broad_phase_finds_every_pair_of_two_interpenetrating_boxes() {
+        let mut m = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::splat(2.0), 2);
+        m.append(&shapes::subdivided_cuboid(
+            DVec3::new(1.1, 0.7, 1.3),
+            DVec3::new(3.3, 2.9, 3.1),
+            2,
+        ));
+        let pairs = self_intersections(&m);
+        assert!(!pairs.is_empty());
+        assert_eq!(pairs, brute_force(&m));
+    }
+
+    #[test]
+    fn shared_vertex_neighbours_touch_only_at_the_vertex_unless_they_cross() {
+        let v = DVec3::ZERO;
+        let (a, b) = (DVec3::new(1.0, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0));
+        // A fan neighbour in the same plane, on the other side: contact at v only.
+        assert!(!sv(
+            v,
+            a,
+            b,
+            DVec3::new(-1.0, 0.0, 0.0),
+            DVec3::new(0.0, -1.0, 0.0)
+        ));
+        // Tilted out of the plane at v: contact at v only.
+        assert!(!sv(
+            v,
+            a,
+            b,
+            DVec3::new(0.0, 0.0, 1.0),
+            DVec3::new(-1.0, 0.0, 1.0)
+        ));
+        // Coplanar and overlapping in angle: the interiors overlap.
+        assert!(sv(
+            v,
+            a,
+            b,
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(-1.0, 1.0, 0.0)
+        ));
+        // Crossing through t1's interior: an edge from v pierces nothing, but the
+        // opposite edge cd passes through t1.
+        assert!(sv(
+            v,
+            a,
+            b,
+            DVec3::new(0.3, 0.3, -1.0),
+            DVec3::new(0.3, 0.3, 1.0)
+        ));
+        // Piercing in the wedge between: t2 goes down through t1 from above.
+        assert!(sv(
+            v,
+            a,
+            b,
+            DVec3::new(2.0, 2.0, -1.0),
+            DVec3::new(-0.5, -0.5, 1.0)
+        ));
+    }
+
+    #[test]
+    fn shared_edge_neighbours_meet_beyond_the_edge_only_when_folded() {
+        let (u, w) = (DVec3::ZERO, DVec3::new(1.0, 0.0, 0.0));
+        let a = DVec3::new(0.3, 1.0, 0.0);
+        assert!(!fold(u, w, a, DVec3::new(0.5, -1.0, 0.0))); // flat
+        assert!(!fold(u, w, a, DVec3::new(0.5, 1.0, 1e-12))); // a thin dihedral
+        assert!(fold(u, w, a, DVec3::new(0.8, 0.2, 0.0))); // folded over
+    }
+
+    #[test]
+    fn folded_neighbours_in_a_mesh_are_reported() {
+        // A flat square of two triangles, then the second folded onto the first.
+        let mut m = TriMesh::new(
+            vec![
+                DVec3::ZERO,
+                DVec3::new(1.0, 0.0, 0.0),
+                DVec3::new(1.0, 1.0, 0.0),
+                DVec3::new(0.0, 1.0, 0.0),
+            ],
+            vec![[0, 1, 2], [0, 2, 3]],
+        );
+        assert!(self_intersections(&m).is_empty());
+        m.positions[3] = DVec3::new(0.7, 0.2, 0.0);
+        assert_eq!(self_intersections(&m), vec![(0, 1)]);
+    }
+
+    /// Random triangle pairs against parry's GJK distance, away from tangency.
+    #[test]
+    fn triangle_test_agrees_with_gjk_distance() {
+        use parry3d_f64::math::Pose;
+        use parry3d_f64::query;
+        use parry3d_f64::shape::Triangle;
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let (mut hits, mut misses) = (0, 0);
+        for _ in 0..4000 {
+            let t1 = [rng.point(), rng.point(), rng.point()];
+            let t2 = [rng.point(), rng.point(), rng.point()].map(|p| p * 0.8 + DVec3::splat(0.3));
+            let d = query::distance(
+                &Pose::IDENTITY,
+                &Triangle::new(t1[0], t1[1], t1[2]),
+                &Pose::IDENTITY,
+                &Triangle::new(t2[0], t2[1], t2[2]),
+            )
+            .unwrap()
+            .distance;
+            if d > 1e-9 && d < 1e-6 {
+                continue; // too close to tangency for GJK's tolerance
+            }
+            let expected = d <= 1e-9;
+            assert_eq!(tt(t1, t2), expected, "{t1:?} {t2:?} d = {d}");
+            assert_eq!(tt(t2, t1), expected);
+            if expected {
+                hits += 1
+            } else {
+                misses += 1
+            }
+        }
+        assert!(hits > 200 && misses > 200, "{hits} {misses}");
+    }
+
+    #[test]
+    fn coplanar_triangles() {
+        let flat = |a: (f64, f64), b: (f64, f64), c: (f64, f64)| {
+            [a, b, c].map(|(x, y)| DVec3::new(x, y, 2.0))
+        };
+        // Nested, overlapping, touching at a vertex, disjoint (in an exact plane z = 2).
+        let big = flat((0.0, 0.0), (4.0, 0.0), (0.0, 4.0));
+        assert!(tt(big, flat((0.5, 0.5), (1.0, 0.5), (0.5, 1.0))));
+        assert!(tt(flat((0.5, 0.5), (1.0, 0.5), (0.5, 1.0)), big));
+        assert!(tt(big, flat((3.0, -1.0), (3.0, 3.0), (5.0, 1.0))));
+        assert!(tt(big, flat((4.0, 0.0), (5.0, 0.0), (5.0, 1.0))));
+        assert!(!tt(big, flat((4.1, 0.0), (5.0, 0.0), (5.0, 1.0))));
+        assert!(!tt(big, flat((2.1, 2.1), (5.0, 2.0), (2.0, 5.0))));
+    }
+
+    #[test]
+    fn meshes_intersect_tells_crossing_from_nested_and_disjoint() {
+        let outer = shapes::icosphere(10.0, 3);
+        let inner = shapes::icosphere(6.0, 2).reversed();
+        assert!(!meshes_intersect(&outer, &inner)); // a void inside the body
+        let off_centre = inner.transformed(DMat3::IDENTITY, DVec3::new(5.0, 0.0, 0.0));
+        assert!(meshes_intersect(&outer, &off_centre)); // a void crossing the surface
+        let far = inner.transformed(DMat3::IDENTITY, DVec3::new(30.0, 0.0, 0.0));
+        assert!(!meshes_intersect(&outer, &far));
+    }
+
+    /// The filtered side test returns exactly the sign of the adaptive predicate,
+    /// also for points on or within rounding distance of the plane.
+    #[test]
+    fn filtered_side_test_is_exact() {
+        let mut rng = Rng(12345);
+        for _ in 0..2000 {
+            let t = Tri::new([rng.point(), rng.point(), rng.point()].map(|p| p * 50.0));
+            let (u, v) = (rng.next(), rng.next());
+            let on_plane = t.p[0] + u * (t.p[1] - t.p[0]) + v * (t.p[2] - t.p[0]);
+            let normal = t.n.normalize();
+            for q in [
+                rng.point() * 50.0,
+                on_plane,
+                on_plane + 1e-13 * normal,
+                on_plane - 1e-15 * normal,
+                t.p[1],
+                (t.p[0] + t.p[2]) * 0.5,
+            ] {
+                assert_eq!(t.side(q), o3(t.p[0], t.p[1], t.p[2], q));
+            }
+        }
+    }
+
+    /// The tree reports exactly the pairs whose boxes overlap, each once.
+    #[test]
+    fn tree_pairs_are_the_overlapping_boxes() {
+        let mut rng = Rng(777);
+        let soup = |rng: &mut Rng, n: usize, scale: f64| -> Vec<Tri> {
+            (0..n)
+                .map(|_| {
+                    let c = rng.point() * 10.0;
+                    Tri::new([rng.point(), rng.point(), rng.point()].map(|p| c + p * scale))
+                })
+                .collect()
+        };
+        let a = soup(&mut rng, 300, 1.0);
+        let b = soup(&mut rng, 200, 2.0);
+        let overlap = |s: &Tri, t: &Tri| boxes_overlap(s.min(), s.max(), t.min(), t.max());
+        let mut expected = Vec::new();
+        for i in 0..a.len() {
+            for j in i + 1..a.len() {
+                if overlap(&a[i], &a[j]) {
+                    expected.push((i as u32, j as u32));
+                }
+            }
+        }
+        let mut got = Vec::new();
+        Tree::new(&a).self_pairs(&mut |i, j| {
+            got.push((i.min(j), i.max(j)));
+            true
+        });
+        got.sort_unstable();
+        assert_eq!(got, expected);
+        let mut expected = Vec::new();
+        for (i, s) in a.iter().enumerate() {
+            for (j, t) in b.iter().enumerate() {
+                if overlap(s, t) {
+                    expected.push((i as u32, j as u32));
+                }
+            }
+        }
+        let mut got = Vec::new();
+        Tree::new(&a).pairs_with(&Tree::new(&b), &mut |i, j| {
+            got.push((i, j));
+            true
+        });
+        got.sort_unstable();
+        assert!(!expected.is_empty());
+        assert_eq!(got, expected);
+    }
+}

@@ -1,1 +1,825 @@
-//! (placeholder)
+//! Reading and writing meshes (DESIGN.md §1): OBJ through tobj, STL (ASCII and
+//! binary) by hand; output as OBJ (exact) and binary STL (f32). Millimetres, z up.
+//!
+//! Reading only parses: [`super::check::validate_model`] decides whether the mesh
+//! is a valid model. Vertices with bit-identical coordinates are welded (`-0.0`
+//! counts as `0.0`): an STL is a triangle soup, and tobj splits an OBJ vertex per
+//! distinct (position, texture, normal) triple and per object/group, so welding
+//! is what restores the connectivity in both.
+
+use super::TriMesh;
+use crate::error::{KeelError, MeshDefect, Result};
+use glam::DVec3;
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::Path;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Obj,
+    Stl,
+}
+
+impl Format {
+    fn of(path: &Path) -> Result<Format> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("obj") => Ok(Format::Obj),
+            Some("stl") => Ok(Format::Stl),
+            _ => Err(KeelError::UnsupportedFormat {
+                path: path.to_path_buf(),
+            }),
+        }
+    }
+}
+
+/// Reads a triangle mesh from an `.obj` or `.stl` file (chosen by extension, any
+/// case). Polygons are triangulated as fans; all objects and groups of an OBJ form
+/// one mesh; an STL may be ASCII or binary (a binary file may begin with "solid":
+/// the size `84 + 50·n` and the parse decide).
+///
+/// Errors: `Io` (unreadable), `UnsupportedFormat`, `InvalidMesh` with
+/// `MeshDefect::Empty` (no triangles) or `IndexOutOfRange` (OBJ face indices
+/// outside the vertex list; the count, the largest index as written, and the first
+/// line), `Parse` (syntax, with the line; a truncated binary STL with the bytes
+/// expected and present).
+pub fn read_mesh(path: &Path) -> Result<TriMesh> {
+    let format = Format::of(path)?;
+    let bytes = std::fs::read(path).map_err(|source| KeelError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let empty = || KeelError::InvalidMesh {
+        what: path.display().to_string(),
+        defect: MeshDefect::Empty,
+    };
+    if bytes.iter().all(u8::is_ascii_whitespace) {
+        return Err(empty());
+    }
+    let mesh = match format {
+        Format::Obj => parse_obj(path, &bytes)?,
+        Format::Stl => parse_stl(path, &bytes)?,
+    };
+    if mesh.triangles.is_empty() {
+        return Err(empty());
+    }
+    Ok(mesh)
+}
+
+/// Writes `mesh` as `.obj` or binary `.stl`, chosen by the extension of `path`.
+pub fn write_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
+    match Format::of(path)? {
+        Format::Obj => write_obj(path, mesh),
+        Format::Stl => write_stl(path, mesh),
+    }
+}
+
+/// Writes `v` and `f` lines. Coordinates use Rust's shortest round-trip decimal
+/// form of each f64, so [`read_mesh`] gets back exactly the same numbers.
+pub fn write_obj(path: &Path, mesh: &TriMesh) -> Result<()> {
+    let io_err = |source| KeelError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = std::fs::File::create(path).map_err(io_err)?;
+    let mut w = std::io::BufWriter::new(file);
+    let write = |w: &mut std::io::BufWriter<std::fs::File>| -> std::io::Result<()> {
+        writeln!(
+            w,
+            "# {} vertices, {} triangles, millimetres",
+            mesh.positions.len(),
+            mesh.triangles.len()
+        )?;
+        for p in &mesh.positions {
+            writeln!(w, "v {} {} {}", p.x, p.y, p.z)?;
+        }
+        for [a, b, c] in &mesh.triangles {
+            writeln!(w, "f {} {} {}", a + 1, b + 1, c + 1)?;
+        }
+        w.flush()
+    };
+    write(&mut w).map_err(io_err)
+}
+
+/// Writes a binary STL: an 80-byte header (not beginning with "solid"), the
+/// triangle count, and per triangle the unit normal and corners as f32.
+pub fn write_stl(path: &Path, mesh: &TriMesh) -> Result<()> {
+    let count = u32::try_from(mesh.triangles.len()).map_err(|_| {
+        KeelError::InvalidArgument(format!(
+            "{} triangles exceed binary STL's limit",
+            mesh.triangles.len()
+        ))
+    })?;
+    let mut out = Vec::with_capacity(84 + 50 * mesh.triangles.len());
+    let mut header = [b' '; 80];
+    let title = b"binary STL written by keel, millimetres";
+    header[..title.len()].copy_from_slice(title);
+    out.extend_from_slice(&header);
+    out.extend_from_slice(&count.to_le_bytes());
+    let put = |v: DVec3, out: &mut Vec<u8>| {
+        for c in v.to_array() {
+            out.extend_from_slice(&(c as f32).to_le_bytes());
+        }
+    };
+    for t in 0..mesh.triangles.len() {
+        put(mesh.triangle_cross(t).normalize_or_zero(), &mut out);
+        for p in mesh.corners(t) {
+            put(p, &mut out);
+        }
+        out.extend_from_slice(&[0, 0]);
+    }
+    std::fs::write(path, out).map_err(|source| KeelError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Merges vertices with bit-identical coordinates (after mapping -0.0 to 0.0),
+/// keeping first occurrences in order.
+fn welded(positions: &[DVec3], triangles: &[[u32; 3]]) -> TriMesh {
+    let key = |p: DVec3| (p + DVec3::ZERO).to_array().map(f64::to_bits); // -0.0 + 0.0 = +0.0
+    let mut index: HashMap<[u64; 3], u32> = HashMap::with_capacity(positions.len());
+    let mut kept = Vec::with_capacity(positions.len());
+    let map: Vec<u32> = positions
+        .iter()
+        .map(|&p| {
+            *index.entry(key(p)).or_insert_with(|| {
+                kept.push(p);
+                (kept.len() - 1) as u32
+            })
+        })
+        .collect();
+    let triangles = triangles
+        .iter()
+        .map(|t| t.map(|v| map[v as usize]))
+        .collect();
+    TriMesh::new(kept, triangles)
+}
+
+// ---------------------------------------------------------------- OBJ
+
+fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
+    // The update covers options that tobj features elsewhere in a build may add.
+    #[allow(clippy::needless_update)]
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    let mut reader = std::io::Cursor::new(bytes);
+    // Materials are irrelevant to geometry: never open .mtl files.
+    let loaded = tobj::load_obj_buf(&mut reader, &options, |_| {
+        Ok((Vec::new(), Default::default()))
+    });
+    let models = match loaded {
+        Ok((models, _materials)) => models,
+        Err(e) => {
+            return Err(
+                diagnose_obj(path, bytes).unwrap_or_else(|| parse_error(path, e.to_string()))
+            )
+        }
+    };
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    for model in &models {
+        let m = &model.mesh;
+        let offset = positions.len() as u32;
+        positions.extend(
+            m.positions
+                .chunks_exact(3)
+                .map(|c| DVec3::new(c[0], c[1], c[2])),
+        );
+        triangles.extend(
+            m.indices
+                .chunks_exact(3)
+                .map(|c| [c[0] + offset, c[1] + offset, c[2] + offset]),
+        );
+    }
+    Ok(welded(&positions, &triangles))
+}
+
+fn parse_error(path: &Path, reason: String) -> KeelError {
+    KeelError::Parse {
+        path: path.to_path_buf(),
+        reason,
+    }
+}
+
+/// tobj reports what went wrong but not where: find the first offending line, and
+/// gather out-of-range face indices into a typed defect.
+fn diagnose_obj(path: &Path, bytes: &[u8]) -> Option<KeelError> {
+    let text = match std::str::from_utf8(bytes) {
+        Ok(t) => t,
+        Err(e) => {
+            let line = 1 + bytes[..e.valid_up_to()]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count();
+            return Some(parse_error(path, format!("line {line}: not UTF-8 text")));
+        }
+    };
+    let count = |kw: &str| {
+        text.lines()
+            .filter(|l| l.split_whitespace().next() == Some(kw))
+            .count()
+    };
+    let (nv, nvt, nvn) = (count("v"), count("vt"), count("vn"));
+    let (mut seen_v, mut seen_vt, mut seen_vn) = (0usize, 0usize, 0usize);
+    let (mut bad, mut largest, mut first_bad_line) = (0usize, 0u64, 0usize);
+    let numbers = |words: &mut std::str::SplitWhitespace, n: usize| {
+        words.take(n).filter(|w| w.parse::<f64>().is_ok()).count() == n
+    };
+    // An OBJ index: 1-based, or negative = relative to the elements read so far.
+    let in_range = |x: i64, seen: usize, total: usize| -> bool {
+        if x > 0 {
+            (x as usize) <= total
+        } else {
+            x < 0 && x.unsigned_abs() as usize <= seen
+        }
+    };
+    for (i, line) in text.lines().enumerate() {
+        let n = i + 1;
+        let mut words = line.split_whitespace();
+        let fail = |what: &str| {
+            Some(parse_error(
+                path,
+                format!("line {n}: {what}: `{}`", line.trim()),
+            ))
+        };
+        match words.next() {
+            Some("v") => {
+                if !numbers(&mut words, 3) {
+                    return fail("a vertex needs three numbers");
+                }
+                // Then nothing, a weight w ≠ 0, or a colour r g b.
+                let rest: Vec<&str> = words.collect();
+                let fine = match rest.len() {
+                    0 => true,
+                    1 => rest[0].parse::<f64>().is_ok_and(|w| w != 0.0),
+                    3 => rest.iter().all(|c| c.parse::<f64>().is_ok()),
+                    _ => false,
+                };
+                if !fine {
+                    return fail("a vertex is `x y z`, `x y z w` (w not 0) or `x y z r g b`");
+                }
+                seen_v += 1;
+            }
+            Some("vt") => {
+                if !numbers(&mut words, 2) {
+                    return fail("a texture coordinate needs two numbers");
+                }
+                seen_vt += 1;
+            }
+            Some("vn") => {
+                if !numbers(&mut words, 3) {
+                    return fail("a normal needs three numbers");
+                }
+                seen_vn += 1;
+            }
+            Some("usemtl") if words.next().is_none() => {
+                return fail("`usemtl` needs a material name")
+            }
+            Some("f") | Some("l") => {
+                for corner in words {
+                    let parts: Vec<&str> = corner.split('/').collect();
+                    let parsed: Option<Vec<Option<i64>>> = parts
+                        .iter()
+                        .map(|p| {
+                            if p.is_empty() {
+                                Some(None)
+                            } else {
+                                p.parse::<i64>().ok().map(Some)
+                            }
+                        })
+                        .collect();
+                    let Some(parsed) = parsed.filter(|p| p.len() <= 3) else {
+                        return fail(
+                            "a face corner must be `v`, `v/vt`, `v//vn` or `v/vt/vn` with integers",
+                        );
+                    };
+                    let Some(v) = parsed[0] else {
+                        return fail("a face corner needs a vertex index");
+                    };
+                    if !in_range(v, seen_v, nv) {
+                        bad += 1;
+                        largest = largest.max(v.unsigned_abs());
+                        if first_bad_line == 0 {
+                            first_bad_line = n;
+                        }
+                    }
+                    if let Some(Some(vt)) = parsed.get(1) {
+                        if nvt > 0 && !in_range(*vt, seen_vt, nvt) {
+                            return fail("texture coordinate index out of range");
+                        }
+                    }
+                    if let Some(Some(vn)) = parsed.get(2) {
+                        if nvn > 0 && !in_range(*vn, seen_vn, nvn) {
+                            return fail("normal index out of range");
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    (bad > 0).then(|| KeelError::InvalidMesh {
+        what: format!("{} (first at line {first_bad_line})", path.display()),
+        defect: MeshDefect::IndexOutOfRange {
+            count: bad,
+            max_index: largest,
+            vertices: nv,
+        },
+    })
+}
+
+// ---------------------------------------------------------------- STL
+
+fn parse_stl(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
+    let declared = bytes
+        .get(80..84)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]) as u64);
+    let size_fits = declared.is_some_and(|n| 84 + 50 * n == bytes.len() as u64);
+    // Text never holds NUL bytes; binary STL nearly always does (the high bytes of
+    // the count, the attribute words), even when its header begins with "solid".
+    let looks_ascii = bytes.trim_ascii_start().starts_with(b"solid") && !bytes.contains(&0);
+    if looks_ascii {
+        match parse_ascii_stl(path, bytes) {
+            Ok(mesh) => return Ok(mesh),
+            Err(e) if !size_fits => return Err(e),
+            Err(_) => {} // a binary file whose header and data happen to be text
+        }
+    }
+    parse_binary_stl(path, bytes)
+}
+
+fn parse_binary_stl(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
+    let len = bytes.len() as u64;
+    if len < 84 {
+        return Err(parse_error(
+            path,
+            format!(
+                "binary STL of {len} bytes is shorter than its 84-byte header and triangle count"
+            ),
+        ));
+    }
+    let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as u64;
+    let expected = 84 + 50 * n;
+    if len < expected {
+        return Err(parse_error(
+            path,
+            format!("truncated binary STL: {n} triangles declared need {expected} bytes, the file has {len}"),
+        ));
+    }
+    if len > expected {
+        return Err(parse_error(
+            path,
+            format!(
+                "binary STL: {n} triangles declared need {expected} bytes, the file has {len} ({} bytes too many)",
+                len - expected
+            ),
+        ));
+    }
+    let f = |b: &[u8], k: usize| {
+        f32::from_le_bytes([b[4 * k], b[4 * k + 1], b[4 * k + 2], b[4 * k + 3]]) as f64
+    };
+    let mut positions = Vec::with_capacity(3 * n as usize);
+    for record in bytes[84..].chunks_exact(50) {
+        // Skip the stored normal (first 3 floats): orientation comes from the corner order.
+        for c in 0..3 {
+            let k = 3 + 3 * c;
+            positions.push(DVec3::new(f(record, k), f(record, k + 1), f(record, k + 2)));
+        }
+    }
+    let triangles: Vec<[u32; 3]> = (0..n as u32)
+        .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+        .collect();
+    Ok(welded(&positions, &triangles))
+}
+
+/// Whitespace-separated words with their 1-based line numbers.
+struct Words<'a> {
+    lines: std::iter::Enumerate<std::str::Lines<'a>>,
+    current: Option<(usize, std::str::SplitWhitespace<'a>)>,
+    line: usize,
+}
+
+impl<'a> Words<'a> {
+    fn new(text: &'a str) -> Self {
+        Words {
+            lines: text.lines().enumerate(),
+            current: None,
+            line: 0,
+        }
+    }
+    fn next(&mut self) -> Option<&'a str> {
+        loop {
+            if let Some((n, words)) = &mut self.current {
+                if let Some(w) = words.next() {
+                    self.line = *n;
+                    return Some(w);
+                }
+            }
+            let (i, l) = self.lines.next()?;
+            self.current = Some((i + 1, l.split_whitespace()));
+        }
+    }
+    /// Drops the rest of the current line (a solid's name).
+    fn skip_line(&mut self) {
+        self.current = None;
+    }
+}
+
+fn parse_ascii_stl(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        let line = 1 + bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count();
+        parse_error(path, format!("ASCII STL, line {line}: not UTF-8 text"))
+    })?;
+    let mut words = Words::new(text);
+    let fail =
+        |line: usize, what: String| parse_error(path, format!("ASCII STL, line {line}: {what}"));
+    let mut positions = Vec::new();
+    // Each statement: the next word must be `kw`.
+    fn expect<'a>(words: &mut Words<'a>, kw: &str) -> std::result::Result<(), (usize, String)> {
+        let line = words.line;
+        match words.next() {
+            Some(w) if w.eq_ignore_ascii_case(kw) => Ok(()),
+            Some(w) => Err((words.line, format!("expected `{kw}`, found `{w}`"))),
+            None => Err((line, format!("file ends where `{kw}` was expected"))),
+        }
+    }
+    fn number(words: &mut Words) -> std::result::Result<f64, (usize, String)> {
+        let line = words.line;
+        match words.next() {
+            Some(w) => w
+                .parse()
+                .map_err(|_| (words.line, format!("expected a number, found `{w}`"))),
+            None => Err((line, "file ends where a number was expected".to_string())),
+        }
+    }
+    let mut body = || -> std::result::Result<(), (usize, String)> {
+        expect(&mut words, "solid")?;
+        words.skip_line();
+        loop {
+            let Some(w) = words.next() else { return Ok(()) }; // tolerate a missing `endsolid`
+            if w.eq_ignore_ascii_case("endsolid") {
+                words.skip_line();
+                match words.next() {
+                    None => return Ok(()),
+                    Some(s) if s.eq_ignore_ascii_case("solid") => {
+                        words.skip_line(); // several solids in one file: one mesh
+                        continue;
+                    }
+                    Some(s) => {
+                        return Err((
+                            words.line,
+                            format!("expected `solid` or the end, found `{s}`"),
+                        ))
+                    }
+                }
+            }
+            if !w.eq_ignore_ascii_case("facet") {
+                return Err((
+                    words.line,
+                    format!("expected `facet` or `endsolid`, found `{w}`"),
+                ));
+            }
+            expect(&mut words, "normal")?;
+            for _ in 0..3 {
+                number(&mut words)?;
+            }
+            expect(&mut words, "outer")?;
+            expect(&mut words, "loop")?;
+            for _ in 0..3 {
+                expect(&mut words, "vertex")?;
+                let (x, y, z) = (
+                    number(&mut words)?,
+                    number(&mut words)?,
+                    number(&mut words)?,
+                );
+                positions.push(DVec3::new(x, y, z));
+            }
+            expect(&mut words, "endloop")?;
+            expect(&mut words, "endfacet")?;
+        }
+    };
+    body().map_err(|(line, what)| fail(line, what))?;
+    let n = positions.len() as u32 / 3;
+    let triangles: Vec<[u32; 3]> = (0..n).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
+    Ok(welded(&positions, &triangles))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::check::{check_topology, validate_model};
+    use crate::mesh::shapes;
+    use std::fmt::Write as _;
+
+    fn temp() -> tempfile::TempDir {
+        tempfile::tempdir().unwrap()
+    }
+
+    fn invalid(r: Result<TriMesh>) -> MeshDefect {
+        match r {
+            Err(KeelError::InvalidMesh { defect, .. }) => defect,
+            other => panic!("expected InvalidMesh, got {other:?}"),
+        }
+    }
+
+    fn parse_reason(r: Result<TriMesh>) -> String {
+        match r {
+            Err(KeelError::Parse { reason, .. }) => reason,
+            other => panic!("expected Parse, got {other:?}"),
+        }
+    }
+
+    /// The corner positions of every triangle, for comparisons independent of
+    /// vertex numbering.
+    fn corners(m: &TriMesh) -> Vec<[DVec3; 3]> {
+        (0..m.triangles.len()).map(|t| m.corners(t)).collect()
+    }
+
+    const CUBE_QUADS: &str = "\
+# unit cube scaled to 1 x 2 x 3, six quads, outward
+v 0 0 0\nv 1 0 0\nv 1 2 0\nv 0 2 0\nv 0 0 3\nv 1 0 3\nv 1 2 3\nv 0 2 3
+f 1 4 3 2\nf 5 6 7 8\nf 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8
+";
+
+    #[test]
+    fn obj_round_trip_is_exact() {
+        let dir = temp();
+        let path = dir.path().join("sphere.obj");
+        let mut m = shapes::icosphere(12.345, 2);
+        m.translate(DVec3::new(1e-7, -3.0, 1.0 / 3.0));
+        write_obj(&path, &m).unwrap();
+        let back = read_mesh(&path).unwrap();
+        assert_eq!(back.positions.len(), m.positions.len());
+        assert_eq!(corners(&back), corners(&m)); // bit-exact, triangle for triangle
+    }
+
+    #[test]
+    fn binary_stl_round_trip_keeps_f32_positions_and_connectivity() {
+        let dir = temp();
+        let path = dir.path().join("sphere.stl");
+        let m = shapes::icosphere(20.0, 3);
+        write_stl(&path, &m).unwrap();
+        assert_eq!(
+            std::fs::metadata(&path).unwrap().len(),
+            84 + 50 * m.triangles.len() as u64
+        );
+        let back = read_mesh(&path).unwrap();
+        assert_eq!(
+            (back.positions.len(), back.triangles.len()),
+            (m.positions.len(), m.triangles.len())
+        );
+        for (a, b) in corners(&back).iter().zip(corners(&m)) {
+            for k in 0..3 {
+                assert!((a[k] - b[k]).abs().max_element() <= 20.0 * f32::EPSILON as f64);
+            }
+        }
+        let info = check_topology(&back).unwrap();
+        assert_eq!(info.genus, vec![0]);
+    }
+
+    #[test]
+    fn ascii_stl_soup_is_welded_closed() {
+        let m = shapes::cuboid(DVec3::ZERO, DVec3::new(1.0, 2.0, 3.0));
+        let mut text = String::from("solid cube exported by hand\n");
+        for t in 0..m.triangles.len() {
+            let n = m.triangle_cross(t).normalize();
+            writeln!(
+                text,
+                "  facet normal {} {} {}\n    outer loop",
+                n.x, n.y, n.z
+            )
+            .unwrap();
+            for p in m.corners(t) {
+                // -0 and 0 must weld together.
+                let s = |c: f64| {
+                    if c == 0.0 && t % 2 == 1 {
+                        "-0".to_string()
+                    } else {
+                        format!("{c:e}")
+                    }
+                };
+                writeln!(text, "      vertex {} {} {}", s(p.x), s(p.y), s(p.z)).unwrap();
+            }
+            text.push_str("    endloop\n  endfacet\n");
+        }
+        text.push_str("endsolid cube\n");
+        let dir = temp();
+        let path = dir.path().join("cube.STL");
+        std::fs::write(&path, text).unwrap();
+        let back = read_mesh(&path).unwrap();
+        assert_eq!((back.positions.len(), back.triangles.len()), (8, 12));
+        let (_, info) = validate_model(back).unwrap();
+        assert_eq!(info.volume_mm3, 6.0);
+    }
+
+    #[test]
+    fn binary_stl_beginning_with_solid_is_read_as_binary() {
+        let dir = temp();
+        let path = dir.path().join("tricky.stl");
+        let m = shapes::icosphere(5.0, 1);
+        write_stl(&path, &m).unwrap();
+        let mut bytes = std::fs::read(&path).unwrap();
+        bytes[..20].copy_from_slice(b"solid looks-textual ");
+        std::fs::write(&path, &bytes).unwrap();
+        let back = read_mesh(&path).unwrap();
+        assert_eq!(back.triangles.len(), m.triangles.len());
+        assert!(check_topology(&back).is_ok());
+    }
+
+    #[test]
+    fn truncated_binary_stl_says_how_many_bytes() {
+        let dir = temp();
+        let path = dir.path().join("cut.stl");
+        write_stl(&path, &shapes::icosphere(5.0, 1)).unwrap(); // 80 triangles
+        let bytes = std::fs::read(&path).unwrap();
+        std::fs::write(&path, &bytes[..bytes.len() - 37]).unwrap();
+        let reason = parse_reason(read_mesh(&path));
+        assert!(reason.contains("truncated"), "{reason}");
+        assert!(reason.contains("80 triangles"), "{reason}");
+        assert!(
+            reason.contains(&format!("{} bytes", 84 + 50 * 80)),
+            "{reason}"
+        );
+        assert!(
+            reason.contains(&format!("has {}", bytes.len() - 37)),
+            "{reason}"
+        );
+        // Shorter than the header.
+        std::fs::write(&path, &bytes[..40]).unwrap();
+        assert!(parse_reason(read_mesh(&path)).contains("84-byte header"));
+    }
+
+    #[test]
+    fn empty_files_and_files_without_triangles_are_empty() {
+        let dir = temp();
+        for (name, content) in [
+            ("empty.obj", ""),
+            ("blank.stl", "  \n"),
+            ("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n"),
+            ("lines.obj", "v 0 0 0\nv 1 0 0\nl 1 2\n"),
+            ("nofacets.stl", "solid nothing\nendsolid nothing\n"),
+        ] {
+            let path = dir.path().join(name);
+            std::fs::write(&path, content).unwrap();
+            assert_eq!(invalid(read_mesh(&path)), MeshDefect::Empty, "{name}");
+        }
+        let path = dir.path().join("zero.stl");
+        write_stl(&path, &TriMesh::default()).unwrap();
+        assert_eq!(invalid(read_mesh(&path)), MeshDefect::Empty);
+    }
+
+    #[test]
+    fn obj_index_out_of_range_is_counted() {
+        let dir = temp();
+        let path = dir.path().join("bad.obj");
+        let text = CUBE_QUADS.replace("f 5 6 7 8", "f 5 6 99 8");
+        std::fs::write(&path, text).unwrap();
+        let r = read_mesh(&path);
+        let Err(KeelError::InvalidMesh { what, .. }) = &r else {
+            panic!("{r:?}")
+        };
+        assert!(what.contains("line 11"), "{what}");
+        assert_eq!(
+            invalid(r),
+            MeshDefect::IndexOutOfRange {
+                count: 1,
+                max_index: 99,
+                vertices: 8
+            }
+        );
+        // Relative indices reaching before the first vertex, and index 0.
+        let text = CUBE_QUADS.replace("f 1 4 3 2", "f -9 -1 -2 -3\nf 0 1 2");
+        std::fs::write(&path, text).unwrap();
+        assert_eq!(
+            invalid(read_mesh(&path)),
+            MeshDefect::IndexOutOfRange {
+                count: 2,
+                max_index: 9,
+                vertices: 8
+            }
+        );
+    }
+
+    #[test]
+    fn obj_syntax_errors_name_the_line() {
+        let dir = temp();
+        let path = dir.path().join("bad.obj");
+        std::fs::write(&path, "# x\nv 0 0 0\nv 1 zero 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+        let reason = parse_reason(read_mesh(&path));
+        assert!(reason.starts_with("line 3:"), "{reason}");
+        std::fs::write(&path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x\n").unwrap();
+        assert!(parse_reason(read_mesh(&path)).starts_with("line 4:"));
+        std::fs::write(&path, "v 0 0 0\nv 1 0 0 0.5 0.5\nv 0 1 0\nf 1 2 3\n").unwrap();
+        assert!(parse_reason(read_mesh(&path)).starts_with("line 2:"));
+    }
+
+    #[test]
+    fn ascii_stl_syntax_errors_name_the_line() {
+        let dir = temp();
+        let path = dir.path().join("bad.stl");
+        let text = "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 zero\nvertex 0 1 0\nendloop\nendfacet\nendsolid\n";
+        std::fs::write(&path, text).unwrap();
+        let reason = parse_reason(read_mesh(&path));
+        assert!(
+            reason.contains("line 5") && reason.contains("zero"),
+            "{reason}"
+        );
+        let text = "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\n";
+        std::fs::write(&path, text).unwrap();
+        let reason = parse_reason(read_mesh(&path));
+        assert!(
+            reason.contains("line 6") && reason.contains("`vertex`"),
+            "{reason}"
+        );
+    }
+
+    #[test]
+    fn quad_obj_is_triangulated() {
+        let dir = temp();
+        let path = dir.path().join("cube.obj");
+        std::fs::write(&path, CUBE_QUADS).unwrap();
+        let m = read_mesh(&path).unwrap();
+        assert_eq!(m.triangles.len(), 12);
+        let (_, info) = validate_model(m).unwrap();
+        assert_eq!(info.volume_mm3, 6.0);
+        assert!(!info.flipped);
+    }
+
+    #[test]
+    fn obj_objects_groups_and_normals_merge_into_one_mesh() {
+        // Two objects sharing the cube's vertices, with per-face normals: tobj
+        // splits vertices per (v, vn) and per object; welding restores the cube.
+        let mut text = String::from(
+            "v 0 0 0\nv 1 0 0\nv 1 2 0\nv 0 2 0\nv 0 0 3\nv 1 0 3\nv 1 2 3\nv 0 2 3\n",
+        );
+        text.push_str("vn 0 0 -1\nvn 0 0 1\nvn 0 -1 0\nvn 1 0 0\nvn 0 1 0\nvn -1 0 0\n");
+        let faces = [
+            "1 4 3 2", "5 6 7 8", "1 2 6 5", "2 3 7 6", "3 4 8 7", "4 1 5 8",
+        ];
+        for (k, f) in faces.iter().enumerate() {
+            if k == 0 {
+                text.push_str("o bottom_half\n");
+            } else if k == 3 {
+                text.push_str("o top_half\ng side\n");
+            }
+            let corners: Vec<String> = f.split(' ').map(|v| format!("{v}//{}", k + 1)).collect();
+            writeln!(text, "f {}", corners.join(" ")).unwrap();
+        }
+        let dir = temp();
+        let path = dir.path().join("parts.obj");
+        std::fs::write(&path, text).unwrap();
+        let m = read_mesh(&path).unwrap();
+        assert_eq!((m.positions.len(), m.triangles.len()), (8, 12));
+        assert_eq!(validate_model(m).unwrap().1.volume_mm3, 6.0);
+    }
+
+    #[test]
+    fn unknown_extension_and_unreadable_file() {
+        let dir = temp();
+        let ply = dir.path().join("model.ply");
+        std::fs::write(&ply, "ply\n").unwrap();
+        assert!(matches!(
+            read_mesh(&ply),
+            Err(KeelError::UnsupportedFormat { .. })
+        ));
+        assert!(matches!(
+            read_mesh(Path::new("no-extension")),
+            Err(KeelError::UnsupportedFormat { .. })
+        ));
+        let missing = dir.path().join("missing.obj");
+        assert!(matches!(read_mesh(&missing), Err(KeelError::Io { .. })));
+        let m = shapes::cuboid(DVec3::ZERO, DVec3::ONE);
+        assert!(matches!(
+            write_mesh(&ply, &m),
+            Err(KeelError::UnsupportedFormat { .. })
+        ));
+    }
+
+    #[test]
+    fn write_mesh_dispatches_on_extension() {
+        let dir = temp();
+        let m = shapes::cuboid(DVec3::ZERO, DVec3::new(1.5, 2.5, 0.5));
+        for name in ["a.obj", "b.stl", "c.OBJ"] {
+            let path = dir.path().join(name);
+            write_mesh(&path, &m).unwrap();
+            let back = read_mesh(&path).unwrap();
+            assert_eq!(corners(&back), corners(&m), "{name}"); // these values are exact in f32
+        }
+        let text = std::fs::read_to_string(dir.path().join("a.obj")).unwrap();
+        assert!(text.lines().any(|l| l == "v 1.5 2.5 0.5"));
+        let bytes = std::fs::read(dir.path().join("b.stl")).unwrap();
+        assert!(!bytes.starts_with(b"solid"));
+    }
+}
