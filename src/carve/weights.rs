@@ -173,3 +173,74 @@ mod tests {
         assert!((fd - pred).abs() < 1e-6 * fd.abs().max(1e-9), "{fd} vs {pred}");
     }
 }
+
+#[cfg(test)]
+mod objective_prediction_tests {
+    //! The change of every objective and kept quantity of the three applications, as the
+    //! LP sees it (cost row `−Σ_k ∂J/∂s_k W_ik`), against finite differences of J after
+    //! moving the void's surface by a small velocity field.
+    use super::*;
+    use crate::carve::objectives::{self, evaluate, Expr};
+    use crate::mass::Moments;
+    use crate::mesh::shapes;
+    use glam::DMat3;
+
+    fn all_expressions(s: &[f64; 10]) -> Vec<(&'static str, Expr)> {
+        vec![
+            ("carve: |c - p|²", objectives::com_to_point([3.0, -2.0, 40.0])),
+            ("float 1: volume", objectives::volume_to(0.9 * s[0])),
+            ("float 2 / spin 1 / stand 1: horizontal com", objectives::com_to_vertical(1.0, -0.5)),
+            ("float 3 / stand 2: com height", objectives::com_height()),
+            ("kept volume", objectives::volume()),
+            ("kept com x", objectives::com_component(0)),
+            ("kept com y", objectives::com_component(1)),
+            ("spin 2: axis tilt", objectives::axis_tilt()),
+            ("kept tilt x", objectives::axis_tilt_component(0)),
+            ("kept tilt y", objectives::axis_tilt_component(1)),
+            ("spin 3: spin energy", objectives::spin_energy()),
+        ]
+    }
+
+    fn check(outer: &TriMesh, void: &TriMesh, field: impl Fn(DVec3) -> f64) {
+        let normals = void.vertex_normals();
+        let w = vertex_weights(void, &normals);
+        let v: Vec<f64> = void.positions.iter().map(|&p| field(p)).collect();
+        let mo = Moments::of_mesh(outer);
+        let solid = |eps: f64| {
+            let mut m = void.clone();
+            for i in 0..m.positions.len() {
+                m.positions[i] += normals[i] * v[i] * eps;
+            }
+            (mo - Moments::of_mesh(&m)).0
+        };
+        let s0 = solid(0.0);
+        let eps = 1e-4;
+        let (sp, sm) = (solid(eps), solid(-eps));
+        for (name, e) in all_expressions(&s0) {
+            let g = evaluate(&e, &s0);
+            let cost: Vec<f64> = w.iter().map(|wi| -(0..10).map(|k| g.d[k] * wi[k]).sum::<f64>()).collect();
+            let predicted: f64 = cost.iter().zip(&v).map(|(c, vi)| c * vi).sum();
+            let fd = (evaluate(&e, &sp).v - evaluate(&e, &sm).v) / (2.0 * eps);
+            let rel = (predicted - fd).abs() / fd.abs().max(1e-300);
+            assert!(rel < 1e-3, "{name}: predicted {predicted:e}, finite difference {fd:e}, relative error {rel:e}");
+        }
+    }
+
+    /// A sphere's off-centre spherical void, tilted so every moment is in play.
+    #[test]
+    fn every_application_derivative_on_spheres() {
+        let r = DMat3::from_euler(glam::EulerRot::XYZ, 0.3, 0.2, -0.4);
+        let outer = shapes::ellipsoid(DVec3::new(40.0, 30.0, 25.0), 3).transformed(r, DVec3::new(0.0, 0.0, 30.0));
+        let void = shapes::ellipsoid(DVec3::new(20.0, 14.0, 10.0), 3).transformed(r, DVec3::new(6.0, -3.0, 33.0));
+        check(&outer, &void, |p| 0.2 + 0.01 * p.x - 0.005 * (p.y - p.z));
+    }
+
+    /// A genus-1 void inside a torus.
+    #[test]
+    fn every_application_derivative_on_a_torus() {
+        let r = DMat3::from_euler(glam::EulerRot::XYZ, 0.2, -0.25, 0.1);
+        let outer = shapes::torus(30.0, 12.0, 48, 24).transformed(r, DVec3::new(1.0, 2.0, 20.0));
+        let void = shapes::torus(30.0, 8.0, 48, 24).transformed(r, DVec3::new(1.5, 2.0, 20.5));
+        check(&outer, &void, |p| (0.1 * p.x).sin() * 0.3 + 0.1);
+    }
+}
