@@ -117,10 +117,10 @@ pub fn float_metrics(outer: &TriMesh, mp: &MassProperties, waterline_z: f64, flu
     let eq = body.free_equilibrium(fluid_density, &EquilibriumOptions::default())?;
     Ok(json!({
         "gm_mm": {"min": h.gm_min, "min_axis_deg": h.gm_min_axis_deg, "about_x": h.gm_about_x, "about_y": h.gm_about_y},
-        "gz_curve": stab.curve.iter().map(|p| json!({"heel_deg": p.heel_deg, "gz_mm": p.gz_mm})).collect::<Vec<_>>(),
-        "vanishing_angle_deg": stab.summary.vanishing_angle_deg,
+        "gz_curve": stab.points.iter().map(|p| json!({"heel_deg": p.heel_deg, "gz_mm": p.gz_mm})).collect::<Vec<_>>(),
+        "vanishing_angle_deg": stab.summary.vanishing_deg,
         "max_gz_mm": stab.summary.max_gz_mm,
-        "max_gz_heel_deg": stab.summary.max_gz_heel_deg,
-        "equilibrium": {"draft_mm": eq.draft_mm, "heel_deg": eq.heel_deg, "trim_deg": eq.trim_deg, "converged": eq.converged},
+        "max_gz_heel_deg": stab.summary.max_gz_deg,
+        "equilibrium": {"draft_mm": eq.draft, "heel_deg": eq.heel_deg, "trim_deg": eq.trim_deg, "converged": eq.converged, "stable": eq.stable},
     }))
 }

@@ -118,13 +118,14 @@ fn hydrostatics_json(outer: &TriMesh, mp: &MassProperties, a: &InspectArgs) -> R
         "bm_mm": {"about_x": h.bm_x, "about_y": h.bm_y},
         "gm_mm": {"min": h.gm_min, "min_axis_deg": h.gm_min_axis_deg, "about_x": h.gm_x, "about_y": h.gm_y},
         "heel_axis_deg": a.heel_axis,
-        "gz_curve": stab.curve.iter().map(|p| json!({"heel_deg": p.heel_deg, "gz_mm": p.gz_mm})).collect::<Vec<_>>(),
-        "vanishing_angle_deg": stab.summary.vanishing_angle_deg,
+        "gz_curve": stab.points.iter().map(|p| json!({"heel_deg": p.heel_deg, "gz_mm": p.gz_mm})).collect::<Vec<_>>(),
+        "vanishing_angle_deg": stab.summary.vanishing_deg,
         "max_gz_mm": stab.summary.max_gz_mm,
-        "max_gz_heel_deg": stab.summary.max_gz_heel_deg,
-        "area_gz_30_mm_rad": stab.summary.area_to_30_mm_rad,
-        "area_gz_40_mm_rad": stab.summary.area_to_40_mm_rad,
-        "equilibrium": eq.map(|e| json!({"draft_mm": e.draft_mm, "heel_deg": e.heel_deg, "trim_deg": e.trim_deg, "converged": e.converged})),
+        "max_gz_heel_deg": stab.summary.max_gz_deg,
+        "area_gz_30_mm_rad": stab.summary.area_to_30,
+        "area_gz_40_mm_rad": stab.summary.area_to_40,
+        "area_gz_to_vanishing_mm_rad": stab.summary.area_to_vanishing,
+        "equilibrium": eq.map(|e| json!({"draft_mm": e.draft, "heel_deg": e.heel_deg, "trim_deg": e.trim_deg, "converged": e.converged, "stable": e.stable})),
     }))
 }
 

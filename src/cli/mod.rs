@@ -244,7 +244,7 @@ pub fn run_float(outer: &TriMesh, draft: f64, fluid: f64, opts: &CarveOptions, m
     Ok((rep, out))
 }
 
-fn float_summary(rep: &Value, out: &CarveOutcome) -> String {
+pub(crate) fn float_summary(rep: &Value, out: &CarveOutcome) -> String {
     let a = &rep["after"];
     let eq = &a["equilibrium"];
     let level = eq["heel_deg"].as_f64().unwrap_or(f64::NAN).abs().max(eq["trim_deg"].as_f64().unwrap_or(f64::NAN).abs());
@@ -290,7 +290,7 @@ pub fn run_spin(outer: &TriMesh, contact: Option<DVec3>, opts: &CarveOptions, mu
     Ok((rep, out))
 }
 
-fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
+pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
     let a = &rep["after"];
     format!(
         "spins about z: centre of mass {:.4} mm off the axis, principal axis {:.4}° from z, I_a/I_c = {:.3}, I_b/I_c = {:.3}; \
@@ -356,7 +356,7 @@ pub fn run_stand(
     Ok((rep, out))
 }
 
-fn stand_summary(rep: &Value, out: &CarveOutcome) -> String {
+pub(crate) fn stand_summary(rep: &Value, out: &CarveOutcome) -> String {
     let a = &rep["after"];
     let off = a["com_offset_mm"].as_f64().unwrap_or(f64::NAN);
     let tip = a["tip_over_angle_deg"].as_f64().unwrap_or(f64::NAN);

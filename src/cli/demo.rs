@@ -1,0 +1,135 @@
+//! `keel demo`: the whole pipeline on three built-in models, each chosen so that the solid
+//! model fails and the carved one succeeds: a boat hull with an off-centre cabin (float), an
+//! asymmetric top (spin) and a leaning figure (stand). Carve, validate, plot.
+
+use super::{run_float, run_spin, run_stand, write_result};
+use crate::apps::{CarveOptions, CarveOutcome};
+use crate::error::Result;
+use crate::mesh::implicit::{self, Field};
+use crate::mesh::{Aabb, TriMesh};
+use crate::plot::{self, section, Series};
+use glam::{DMat3, DVec3};
+use serde_json::{json, Value};
+use std::path::Path;
+
+/// Meshes an implicit solid over `bbox` at grid spacing `h`, re-meshed to edge length `edge`.
+pub fn mesh_field(field: &Field, bbox: Aabb, h: f64, edge: f64) -> Result<TriMesh> {
+    let raw = crate::track::isosurface::isosurface(bbox, h, |p| field(p))?;
+    crate::track::remesh::remesh_to(&raw, edge)
+}
+
+/// A boat hull 100 × 36 × 18 mm with a cabin aft of midships and to starboard: in PLA it
+/// sinks, and even hollowed evenly it would trim and heel.
+pub fn boat_with_cabin() -> Result<TriMesh> {
+    let hull = implicit::hull(50.0, 18.0, 18.0);
+    let cabin = implicit::rounded_box(DVec3::new(-32.0, -12.0, 14.0), DVec3::new(2.0, 4.0, 32.0), 2.0);
+    let f = implicit::smooth_union(hull, cabin, 2.0);
+    let bb = Aabb { min: DVec3::new(-52.0, -20.0, -2.0), max: DVec3::new(52.0, 20.0, 34.0) };
+    let mut m = mesh_field(&f, bb, 0.7, 1.6)?;
+    let z = m.bbox().min.z;
+    m.translate(DVec3::new(0.0, 0.0, -z));
+    Ok(m)
+}
+
+/// A top: a body of revolution on a point, with a lump on one side of its shoulder, so the
+/// solid's centre of mass is off the axis and its principal axis tilted.
+pub fn asymmetric_top() -> Result<TriMesh> {
+    let body = implicit::revolution(0.0, 0.0, 0.0, 40.0, |z| {
+        // A point at z = 0 widening to a 30 mm disc at z = 18, then a rounded crown.
+        if z < 18.0 { 1.0 + 29.0 * (z / 18.0).powf(0.8) } else { 30.0 * (1.0 - ((z - 18.0) / 22.0).powi(2)).max(0.0).sqrt().max(0.05) }
+    });
+    let lump = implicit::ball(DVec3::new(18.0, 6.0, 26.0), 11.0);
+    let f = implicit::smooth_union(body, lump, 3.0);
+    let bb = Aabb { min: DVec3::new(-33.0, -33.0, -1.0), max: DVec3::new(33.0, 33.0, 42.0) };
+    let mut m = mesh_field(&f, bb, 0.6, 1.5)?;
+    let z = m.bbox().min.z;
+    m.translate(DVec3::new(0.0, 0.0, -z));
+    Ok(m)
+}
+
+/// A figure on a round base leaning 40° out over its edge: the solid falls over.
+pub fn leaning_figure() -> Result<TriMesh> {
+    let base = implicit::cylinder(0.0, 0.0, 18.0, 0.0, 10.0);
+    let body = implicit::capsule(DVec3::new(0.0, 0.0, 10.0), DVec3::new(0.0, 0.0, 70.0), 9.0);
+    let tilt = DMat3::from_rotation_y(40f64.to_radians());
+    let body = implicit::rotated(body, tilt, DVec3::new(0.0, 0.0, 8.0));
+    let head = implicit::rotated(implicit::ball(DVec3::new(0.0, 0.0, 82.0), 12.0), tilt, DVec3::new(0.0, 0.0, 8.0));
+    let f = implicit::smooth_union(implicit::smooth_union(base, body, 3.0), head, 3.0);
+    let bb = Aabb { min: DVec3::new(-20.0, -20.0, -1.0), max: DVec3::new(66.0, 20.0, 80.0) };
+    mesh_field(&f, bb, 0.7, 1.6)
+}
+
+fn section_plot(dir: &Path, title: &str, outer: &TriMesh, out: &CarveOutcome, waterline: Option<f64>, extra: Option<DVec3>) -> Result<()> {
+    let mut markers = vec![
+        section::Marker { label: "centre of mass, solid", at: out.before.com, color: plot::SOLID },
+        section::Marker { label: "centre of mass, carved", at: out.after.com, color: plot::CARVED },
+    ];
+    if let Some(b) = extra {
+        markers.push(section::Marker { label: "centre of buoyancy", at: b, color: plot::OTHER });
+    }
+    section::write_section(&dir.join("section.png"), title, outer, &out.void, out.after.com.y, &markers, waterline)
+}
+
+fn curve(points: &Value, x: &str, y: &str) -> Vec<(f64, f64)> {
+    points
+        .as_array()
+        .map(|a| a.iter().filter_map(|p| Some((p[x].as_f64()?, p[y].as_f64()?))).collect())
+        .unwrap_or_default()
+}
+
+pub fn demo(out: &Path) -> Result<u8> {
+    let mut rows = Vec::new();
+    // Float.
+    {
+        let dir = out.join("float-boat");
+        eprintln!("== float: boat hull with an off-centre cabin");
+        let outer = boat_with_cabin()?;
+        let opts = CarveOptions { thickness: 1.0, ..Default::default() };
+        let (rep, res) = run_float(&outer, 9.0, 1000.0, &opts, json!({"model": "built-in boat with cabin"}))?;
+        write_result(&dir, &outer, &res, &rep)?;
+        let gz = curve(&rep["after"]["gz_curve"], "heel_deg", "gz_mm");
+        let gm = rep["after"]["gm_mm"]["about_x"].as_f64().unwrap_or(0.0);
+        let tangent = vec![(0.0, 0.0), (57.2958, gm)];
+        plot::line_chart(
+            &dir.join("gz.png"),
+            "Righting lever of the carved boat (heel about x)",
+            "heel angle (°)",
+            "GZ (mm)",
+            &[
+                Series { name: "GZ, carved", points: gz, color: plot::CARVED, dashed: false },
+                Series { name: "GM·θ (slope at 0°)", points: tangent, color: plot::REFERENCE, dashed: true },
+            ],
+            &[(0.0, "")],
+        )?;
+        let cob = rep["target"]["cob_mm"].as_array().map(|a| DVec3::new(a[0].as_f64().unwrap_or(0.0), a[1].as_f64().unwrap_or(0.0), a[2].as_f64().unwrap_or(0.0)));
+        section_plot(&dir, "Boat: section through the centre of mass", &outer, &res, rep["target"]["waterline_z_mm"].as_f64(), cob)?;
+        rows.push(("float", dir, super::float_summary(&rep, &res)));
+    }
+    // Spin.
+    {
+        let dir = out.join("spin-top");
+        eprintln!("== spin: asymmetric top");
+        let outer = asymmetric_top()?;
+        let opts = CarveOptions { thickness: 1.0, ..Default::default() };
+        let (rep, res) = run_spin(&outer, None, &opts, json!({"model": "built-in asymmetric top"}))?;
+        write_result(&dir, &outer, &res, &rep)?;
+        section_plot(&dir, "Top: section through the centre of mass", &outer, &res, None, None)?;
+        rows.push(("spin", dir, super::spin_summary(&rep, &res)));
+    }
+    // Stand.
+    {
+        let dir = out.join("stand-figure");
+        eprintln!("== stand: leaning figure");
+        let outer = leaning_figure()?;
+        let opts = CarveOptions { thickness: 1.5, ..Default::default() };
+        let (rep, res) = run_stand(&outer, 0.5, None, &opts, json!({"model": "built-in leaning figure"}))?;
+        write_result(&dir, &outer, &res, &rep)?;
+        section_plot(&dir, "Leaning figure: section through the centre of mass", &outer, &res, None, None)?;
+        rows.push(("stand", dir, super::stand_summary(&rep, &res)));
+    }
+    println!("keel demo: results in {}", out.display());
+    for (app, dir, summary) in &rows {
+        println!("  {app:<6} {}: {summary}", dir.display());
+    }
+    Ok(0)
+}
