@@ -1,0 +1,331 @@
+//! A regular sampling grid and the two fields the tracker samples on it: exact
+//! winding numbers of a closed mesh (ray casting along z, one column per grid
+//! line) and the unsigned distance to a mesh in a narrow band around it.
+
+use super::geom::closest_point_triangle;
+use crate::error::{KeelError, Result};
+use crate::mesh::{Aabb, TriMesh};
+use glam::DVec3;
+
+/// Grids larger than this many points are refused (memory and time).
+pub const MAX_GRID_POINTS: usize = 40_000_000;
+
+/// A regular grid of `n[0]·n[1]·n[2]` points `origin + h·(i, j, k)` (mm).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid {
+    /// Position of point (0, 0, 0) (mm).
+    pub origin: DVec3,
+    /// Spacing (mm).
+    pub h: f64,
+    /// Number of points along x, y, z (each ≥ 2).
+    pub n: [usize; 3],
+}
+
+impl Grid {
+    /// A grid of spacing `h` covering `bbox` with at least `pad` spacings of margin on
+    /// every side. The origin is shifted by a fixed non-round fraction of `h` so that
+    /// axis-aligned model faces rarely fall exactly on grid planes.
+    pub fn covering(bbox: Aabb, h: f64, pad: usize) -> Result<Grid> {
+        if !(h > 0.0 && h.is_finite()) {
+            return Err(KeelError::InvalidArgument(format!("grid spacing must be positive, got {h} mm")));
+        }
+        if !(bbox.min.is_finite() && bbox.max.is_finite()) || bbox.min.cmpgt(bbox.max).any() {
+            return Err(KeelError::InvalidArgument("grid over an empty or non-finite box".into()));
+        }
+        let shift = DVec3::new(0.3713, 0.2917, 0.4139) * h;
+        let origin = bbox.min - h * pad as f64 - shift;
+        let ext = bbox.max + DVec3::splat(h * pad as f64) - origin;
+        let n = [
+            (ext.x / h).ceil() as usize + 1,
+            (ext.y / h).ceil() as usize + 1,
+            (ext.z / h).ceil() as usize + 1,
+        ];
+        let total = n[0].saturating_mul(n[1]).saturating_mul(n[2]);
+        if total > MAX_GRID_POINTS {
+            return Err(KeelError::InvalidArgument(format!(
+                "a sampling grid of spacing {h:.4} mm over a {:.1}×{:.1}×{:.1} mm box needs {total} points \
+                 (limit {MAX_GRID_POINTS}); choose a larger target edge length",
+                bbox.extent().x,
+                bbox.extent().y,
+                bbox.extent().z
+            )));
+        }
+        Ok(Grid { origin, h, n })
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.n[0] * self.n[1] * self.n[2]
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Linear index of point (i, j, k).
+    #[inline]
+    pub fn index(&self, i: usize, j: usize, k: usize) -> usize {
+        i + self.n[0] * (j + self.n[1] * k)
+    }
+
+    /// Position of point (i, j, k) (mm).
+    #[inline]
+    pub fn point(&self, i: usize, j: usize, k: usize) -> DVec3 {
+        self.origin + DVec3::new(i as f64, j as f64, k as f64) * self.h
+    }
+
+    /// Position of the point with linear index `idx`.
+    #[inline]
+    pub fn point_of(&self, idx: usize) -> DVec3 {
+        let i = idx % self.n[0];
+        let j = (idx / self.n[0]) % self.n[1];
+        let k = idx / (self.n[0] * self.n[1]);
+        self.point(i, j, k)
+    }
+
+    /// Index range `lo..=hi` of grid coordinates along `axis` whose positions lie in
+    /// `[a, b]`, clamped to the grid; `None` if empty.
+    #[inline]
+    fn range(&self, axis: usize, a: f64, b: f64) -> Option<(usize, usize)> {
+        let o = self.origin[axis];
+        let lo = ((a - o) / self.h).ceil().max(0.0);
+        let hi = ((b - o) / self.h).floor().min((self.n[axis] - 1) as f64);
+        if lo > hi || !lo.is_finite() || !hi.is_finite() {
+            None
+        } else {
+            Some((lo as usize, hi as usize))
+        }
+    }
+
+    /// A sub-grid of this one (same spacing and alignment) covering `bbox` plus `pad`
+    /// spacings, clamped to this grid, with the offset of its point (0,0,0) here.
+    pub fn sub_grid(&self, bbox: Aabb, pad: usize) -> Option<(Grid, [usize; 3])> {
+        let mut lo = [0usize; 3];
+        let mut n = [0usize; 3];
+        for a in 0..3 {
+            let p = pad as f64 * self.h;
+            let (l, h) = self.range(a, bbox.min[a] - p, bbox.max[a] + p)?;
+            let l = l.saturating_sub(1);
+            let h = (h + 1).min(self.n[a] - 1);
+            if h <= l {
+                return None;
+            }
+            lo[a] = l;
+            n[a] = h - l + 1;
+        }
+        let origin = self.point(lo[0], lo[1], lo[2]);
+        Some((Grid { origin, h: self.h, n }, lo))
+    }
+}
+
+/// Sign of the edge function of the directed edge `u → v` at `p` in the xy plane,
+/// under the symbolic perturbation p → p + (ε, ε²). The value is computed with the
+/// edge's endpoints in a canonical order so that the two triangles sharing an edge
+/// see exactly opposite values: this is what makes ray casting watertight.
+#[inline]
+fn edge_sign(u: DVec3, v: DVec3, px: f64, py: f64) -> i32 {
+    let swap = (u.x, u.y) > (v.x, v.y);
+    let (a, b) = if swap { (v, u) } else { (u, v) };
+    let e = (b.x - a.x) * (py - a.y) - (b.y - a.y) * (px - a.x);
+    let s = if e > 0.0 {
+        1
+    } else if e < 0.0 {
+        -1
+    } else {
+        // E(p + (ε, ε²)) = e + dx·ε² − dy·ε for the canonical direction (dx, dy).
+        let (dx, dy) = (b.x - a.x, b.y - a.y);
+        if dy != 0.0 {
+            if dy < 0.0 { 1 } else { -1 }
+        } else if dx > 0.0 {
+            1
+        } else if dx < 0.0 {
+            -1
+        } else {
+            0
+        }
+    };
+    if swap { -s } else { s }
+}
+
+/// Winding number of the closed oriented mesh at every grid point, counting the
+/// surface sheets above the point along +z (an upward-facing sheet counts +1, a
+/// downward-facing one −1). Exact for grid points not on the surface, for any
+/// closed mesh, self-intersecting or not: the xy inside test is watertight (see
+/// [`edge_sign`]). For an outward-oriented closed mesh the result is 1 inside and 0
+/// outside; overlapping parts add up, inverted parts count negatively.
+pub fn winding_numbers(grid: &Grid, mesh: &TriMesh) -> Vec<i32> {
+    let (nx, ny, nz) = (grid.n[0], grid.n[1], grid.n[2]);
+    // Crossings (column, z, sign).
+    let mut crossings: Vec<(u32, f64, i8)> = Vec::new();
+    for tri in &mesh.triangles {
+        let [a, b, c] = tri.map(|i| mesh.positions[i as usize]);
+        let (xmin, xmax) = (a.x.min(b.x).min(c.x), a.x.max(b.x).max(c.x));
+        let (ymin, ymax) = (a.y.min(b.y).min(c.y), a.y.max(b.y).max(c.y));
+        let Some((i0, i1)) = grid.range(0, xmin, xmax) else { continue };
+        let Some((j0, j1)) = grid.range(1, ymin, ymax) else { continue };
+        for j in j0..=j1 {
+            let py = grid.origin.y + j as f64 * grid.h;
+            for i in i0..=i1 {
+                let px = grid.origin.x + i as f64 * grid.h;
+                let s0 = edge_sign(b, c, px, py);
+                let s1 = edge_sign(c, a, px, py);
+                let s2 = edge_sign(a, b, px, py);
+                if s0 == 0 || s0 != s1 || s1 != s2 {
+                    continue;
+                }
+                // Barycentric weights from the (unsigned-consistent) sub-areas.
+                let w0 = ((c.x - b.x) * (py - b.y) - (c.y - b.y) * (px - b.x)).abs();
+                let w1 = ((a.x - c.x) * (py - c.y) - (a.y - c.y) * (px - c.x)).abs();
+                let w2 = ((b.x - a.x) * (py - a.y) - (b.y - a.y) * (px - a.x)).abs();
+                let ws = w0 + w1 + w2;
+                let z = if ws > 0.0 { (w0 * a.z + w1 * b.z + w2 * c.z) / ws } else { (a.z + b.z + c.z) / 3.0 };
+                crossings.push(((i + nx * j) as u32, z, s0 as i8));
+            }
+        }
+    }
+    crossings.sort_unstable_by(|p, q| p.0.cmp(&q.0).then(p.1.total_cmp(&q.1)));
+    let mut w = vec![0i32; grid.len()];
+    let mut start = 0;
+    while start < crossings.len() {
+        let col = crossings[start].0 as usize;
+        let mut end = start;
+        while end < crossings.len() && crossings[end].0 as usize == col {
+            end += 1;
+        }
+        let (i, j) = (col % nx, col / nx);
+        // Sweep down from the top: winding = sum of signs of crossings above.
+        let mut acc = 0i32;
+        let mut c = end;
+        for k in (0..nz).rev() {
+            let z = grid.origin.z + k as f64 * grid.h;
+            while c > start && crossings[c - 1].1 > z {
+                c -= 1;
+                acc += crossings[c].2 as i32;
+            }
+            w[grid.index(i, j, k)] = acc;
+        }
+        start = end;
+    }
+    let _ = ny;
+    w
+}
+
+/// Unsigned distance (mm) from every grid point to the mesh, exact where it is below
+/// `band` and `band` elsewhere. Cost: one point–triangle distance per grid point in
+/// each triangle's box grown by `band`.
+pub fn narrow_band_distance(grid: &Grid, mesh: &TriMesh, band: f64) -> Vec<f64> {
+    let mut d2 = vec![band * band; grid.len()];
+    for tri in &mesh.triangles {
+        let [a, b, c] = tri.map(|i| mesh.positions[i as usize]);
+        let lo = a.min(b).min(c) - DVec3::splat(band);
+        let hi = a.max(b).max(c) + DVec3::splat(band);
+        let Some((i0, i1)) = grid.range(0, lo.x, hi.x) else { continue };
+        let Some((j0, j1)) = grid.range(1, lo.y, hi.y) else { continue };
+        let Some((k0, k1)) = grid.range(2, lo.z, hi.z) else { continue };
+        let n = (b - a).cross(c - a);
+        let nl = n.length();
+        let nu = if nl > 0.0 { n / nl } else { DVec3::ZERO };
+        for k in k0..=k1 {
+            for j in j0..=j1 {
+                for i in i0..=i1 {
+                    let p = grid.point(i, j, k);
+                    let idx = grid.index(i, j, k);
+                    let cur = d2[idx];
+                    // Cheap rejection by the distance to the plane.
+                    let dp = (p - a).dot(nu);
+                    if dp * dp >= cur {
+                        continue;
+                    }
+                    let q = closest_point_triangle(p, a, b, c);
+                    let dd = q.distance_squared(p);
+                    if dd < cur {
+                        d2[idx] = dd;
+                    }
+                }
+            }
+        }
+    }
+    d2.into_iter().map(f64::sqrt).collect()
+}
+
+/// Signed distance to a closed mesh on the grid, clamped to `[-band, band]`:
+/// positive where the winding number is positive (inside), negative elsewhere.
+pub fn clamped_signed_distance(grid: &Grid, mesh: &TriMesh, band: f64) -> Vec<f64> {
+    let w = winding_numbers(grid, mesh);
+    let d = narrow_band_distance(grid, mesh, band);
+    w.iter().zip(d).map(|(&w, d)| if w > 0 { d } else { -d }).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes;
+
+    /// Winding numbers of a box (aligned with grid planes on purpose) and a sphere
+    /// agree with the exact point-in-solid test at every grid point.
+    #[test]
+    fn winding_matches_exact_inside_tests() {
+        // A box whose faces lie exactly on grid planes and grid lines through its edges.
+        let b = shapes::subdivided_cuboid(DVec3::new(-2.0, -1.0, -1.5), DVec3::new(2.0, 1.0, 1.5), 3);
+        let grid = Grid { origin: DVec3::splat(-3.0), h: 0.5, n: [13, 13, 13] };
+        let w = winding_numbers(&grid, &b);
+        for k in 0..13 {
+            for j in 0..13 {
+                for i in 0..13 {
+                    let p = grid.point(i, j, k);
+                    let strictly_in = p.x.abs() < 2.0 && p.y.abs() < 1.0 && p.z.abs() < 1.5;
+                    let strictly_out = p.x.abs() > 2.0 || p.y.abs() > 1.0 || p.z.abs() > 1.5;
+                    let wv = w[grid.index(i, j, k)];
+                    assert!(wv == 0 || wv == 1, "winding {wv} at {p}");
+                    if strictly_in {
+                        assert_eq!(wv, 1, "at {p}");
+                    }
+                    if strictly_out {
+                        assert_eq!(wv, 0, "at {p}");
+                    }
+                }
+            }
+        }
+        // Sphere: compare with |p| < r away from the surface (the mesh is inscribed).
+        let s = shapes::icosphere(5.0, 3);
+        let grid = Grid::covering(s.bbox(), 0.37, 2).unwrap();
+        let w = winding_numbers(&grid, &s);
+        for idx in 0..grid.len() {
+            let r = grid.point_of(idx).length();
+            if r < 4.8 {
+                assert_eq!(w[idx], 1);
+            } else if r > 5.0 {
+                assert_eq!(w[idx], 0);
+            }
+        }
+        // Two overlapping spheres count 2 in the overlap; a reversed one counts −1.
+        let mut two = shapes::icosphere(3.0, 2);
+        let mut other = shapes::icosphere(3.0, 2);
+        other.translate(DVec3::new(2.0, 0.1, 0.05));
+        two.append(&other);
+        let grid = Grid { origin: DVec3::new(0.97, 0.05, 0.03), h: 1.0, n: [2, 2, 2] };
+        assert_eq!(winding_numbers(&grid, &two)[0], 2);
+        let rev = shapes::icosphere(3.0, 2).reversed();
+        assert_eq!(winding_numbers(&grid, &rev)[0], -1);
+    }
+
+    /// The narrow-band distance equals |r − R| for a finely tessellated sphere up to
+    /// the tessellation error, and is clamped outside the band.
+    #[test]
+    fn narrow_band_distance_sphere() {
+        let s = shapes::icosphere(5.0, 4);
+        let grid = Grid::covering(s.bbox(), 0.5, 3).unwrap();
+        let band = 1.2;
+        let d = narrow_band_distance(&grid, &s, band);
+        // Sagitta of the level-4 icosphere bounds the tessellation error.
+        let tol = 0.02;
+        for idx in 0..grid.len() {
+            let exact = (grid.point_of(idx).length() - 5.0).abs();
+            if exact < band - tol {
+                assert!((d[idx] - exact).abs() < tol, "{} vs {exact}", d[idx]);
+            } else if exact > band + tol {
+                assert_eq!(d[idx], band);
+            }
+        }
+    }
+}

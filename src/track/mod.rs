@@ -1,0 +1,894 @@
+//! Explicit surface tracking of the void Ω (paper §3.4, DESIGN.md §4 "Initial void"
+//! and "Surface tracking").
+//!
+//! The void is a closed, 2-manifold, consistently oriented triangle mesh, possibly of
+//! several components, with normals pointing **out of the void, into the material**.
+//! The optimizer asks the [`Tracker`] for an initial void (the outer surface offset
+//! inward by the wall thickness m) and, each iteration, to advance the void by a
+//! normal velocity per vertex. The tracker moves the vertices, re-meshes, pushes
+//! vertices that came too close to the outer surface back onto the wall (Eq. 21),
+//! detects collisions, and changes the topology when parts of the void touch or a
+//! neck pinches, by re-extracting the void from an implicit function on a grid at the
+//! mesh's resolution.
+//!
+//! Parts: [`outer`] (φ and ∇φ, the distance to the outer surface), [`grid`]
+//! (winding numbers and narrow-band distances on a grid), [`isosurface`] (marching
+//! tetrahedra), [`remesh`] (isotropic, volume-preserving remeshing), [`collide`]
+//! (proximity and crossing detection), [`topology`] (manifold checks).
+
+pub mod collide;
+mod geom;
+pub mod grid;
+pub mod isosurface;
+pub mod outer;
+pub mod remesh;
+pub mod topology;
+
+pub use outer::{OuterSurface, WallSample};
+pub use remesh::{remesh, RemeshOptions, RemeshStats};
+
+use crate::error::{KeelError, MeshDefect, Result};
+use crate::mesh::TriMesh;
+use collide::{Collision, CollisionKind};
+use glam::DVec3;
+use grid::Grid;
+use std::time::Instant;
+
+/// Edge lengths of a valid void lie in `[EDGE_BAND.0·L, EDGE_BAND.1·L]`.
+pub const EDGE_BAND: (f64, f64) = (0.2, 2.0);
+/// Triangles of a valid void have no angle below this (degrees).
+pub const MIN_ANGLE_DEG: f64 = 1.0;
+
+/// Parameters of the tracker. Lengths in mm.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackParams {
+    /// Minimum wall thickness m (mm): every void vertex keeps φ ≥ m (Eq. 21)
+    /// (default: 1.5, the paper's value for most models).
+    pub min_wall: f64,
+    /// Target edge length L of the void mesh (mm) (default: 2.0; see
+    /// [`TrackParams::for_model`]).
+    pub target_edge: f64,
+    /// Tolerance on the wall, as a fraction of m: vertices with φ < m(1 − tol) are
+    /// projected back onto φ = m (default: 0.01).
+    pub wall_tolerance: f64,
+    /// Spacing of the sampling grid used for extraction, as a fraction of L
+    /// (default: 0.5).
+    pub grid_spacing: f64,
+    /// Vertex–triangle distance below which non-adjacent parts of the void are in
+    /// contact, as a fraction of L (default: 0.1).
+    pub collision_distance: f64,
+    /// Remeshing rounds after an extraction (default: 6).
+    pub extraction_remesh_iterations: usize,
+    /// Remeshing rounds per advance (default: 1).
+    pub advance_remesh_iterations: usize,
+    /// Void components smaller than this fraction of L³ are removed (default: 1.0).
+    pub min_component_volume: f64,
+    /// Re-extractions tried per advance before giving up (default: 3).
+    pub max_topology_attempts: usize,
+}
+
+impl Default for TrackParams {
+    fn default() -> Self {
+        TrackParams {
+            min_wall: 1.5,
+            target_edge: 2.0,
+            wall_tolerance: 0.01,
+            grid_spacing: 0.5,
+            collision_distance: 0.1,
+            extraction_remesh_iterations: 6,
+            advance_remesh_iterations: 1,
+            min_component_volume: 1.0,
+            max_topology_attempts: 3,
+        }
+    }
+}
+
+impl TrackParams {
+    /// Parameters for a model of bounding-box diagonal `diagonal` (mm) and wall
+    /// thickness `min_wall` (mm): L = D/70, which gives about 5 000 void vertices on a
+    /// 100 mm sphere, the paper's resolution (its Tables 1-3).
+    pub fn for_model(diagonal: f64, min_wall: f64) -> Self {
+        TrackParams { min_wall, target_edge: diagonal / 70.0, ..Default::default() }
+    }
+
+    fn validate(&self) -> Result<()> {
+        let pos = |x: f64, name: &str| {
+            if x > 0.0 && x.is_finite() {
+                Ok(())
+            } else {
+                Err(KeelError::InvalidArgument(format!("{name} must be positive and finite, got {x}")))
+            }
+        };
+        pos(self.min_wall, "minimum wall thickness")?;
+        pos(self.target_edge, "target edge length")?;
+        pos(self.grid_spacing, "grid spacing")?;
+        pos(self.collision_distance, "collision distance")?;
+        if !(0.0..0.5).contains(&self.wall_tolerance) {
+            return Err(KeelError::InvalidArgument(format!(
+                "wall tolerance must be in [0, 0.5) of the wall thickness, got {}",
+                self.wall_tolerance
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Counts and times (ms) of one [`Tracker::advance`] (or [`Tracker::initial_void`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AdvanceStats {
+    pub remesh_ms: f64,
+    pub wall_ms: f64,
+    pub collision_ms: f64,
+    pub reextract_ms: f64,
+    pub total_ms: f64,
+    /// Remeshing passes run (one per remesh call).
+    pub remeshes: usize,
+    /// Contacts found (proximity pairs, crossings and folds), summed over checks.
+    pub collisions: usize,
+    /// Re-extractions from the implicit function (topology changes).
+    pub reextractions: usize,
+    /// Vertices projected back onto the wall.
+    pub wall_projections: usize,
+    /// Void components removed (tiny or inside-out).
+    pub components_removed: usize,
+    /// Vertices of the result.
+    pub vertices: usize,
+}
+
+/// What [`Tracker::check_invariants`] measured on a valid void.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InvariantReport {
+    pub vertices: usize,
+    pub triangles: usize,
+    /// Volume of each component (mm³), all positive.
+    pub component_volumes: Vec<f64>,
+    /// Smallest φ over the vertices (mm).
+    pub min_phi: f64,
+    /// Shortest and longest edge (mm).
+    pub min_edge: f64,
+    pub max_edge: f64,
+    /// Smallest triangle angle (degrees).
+    pub min_angle_deg: f64,
+}
+
+/// The surface tracker: the outer surface, its distance field on a grid, and the
+/// parameters. Build once per model; then [`Tracker::initial_void`] and repeated
+/// [`Tracker::advance`].
+pub struct Tracker {
+    outer: OuterSurface,
+    params: TrackParams,
+    /// Sampling grid covering the model (spacing `grid_spacing·L`).
+    grid: Grid,
+    /// φ at the grid points, exact within `band` of the surface, clamped beyond.
+    phi: Vec<f64>,
+}
+
+impl Tracker {
+    /// Builds the tracker for a closed, outward-oriented outer surface.
+    ///
+    /// Errors: `InvalidArgument` for bad parameters, `InvalidMesh` if the outer mesh
+    /// is empty, open, inconsistently oriented or inside-out.
+    pub fn new(outer: &TriMesh, params: TrackParams) -> Result<Tracker> {
+        params.validate()?;
+        let surface = OuterSurface::new(outer)?;
+        let topo = topology::analyze(outer);
+        let bad = |defect| KeelError::InvalidMesh { what: "outer surface".into(), defect };
+        if topo.boundary_edges > 0 {
+            return Err(bad(MeshDefect::NotClosed { count: topo.boundary_edges }));
+        }
+        if topo.inconsistent_edges > 0 {
+            return Err(bad(MeshDefect::InconsistentOrientation { count: topo.inconsistent_edges }));
+        }
+        if outer.signed_volume() <= 0.0 {
+            return Err(KeelError::InvalidArgument(
+                "the outer surface is oriented inward (negative volume); flip its triangles".into(),
+            ));
+        }
+        let h = params.grid_spacing * params.target_edge;
+        let grid = Grid::covering(outer.bbox(), h, 3)?;
+        let band = params.min_wall + 3.0 * h;
+        let phi = grid::clamped_signed_distance(&grid, outer, band);
+        Ok(Tracker { outer: surface, params, grid, phi })
+    }
+
+    pub fn params(&self) -> &TrackParams {
+        &self.params
+    }
+
+    pub fn outer(&self) -> &OuterSurface {
+        &self.outer
+    }
+
+    /// The unit vertex normals `advance` moves along: area-weighted, pointing out of
+    /// the void (the direction of each vertex's volume gradient). The same as
+    /// [`TriMesh::vertex_normals`]; the optimizer should use these for Eq. 22.
+    pub fn vertex_normals(mesh: &TriMesh) -> Vec<DVec3> {
+        mesh.vertex_normals()
+    }
+
+    fn h(&self) -> f64 {
+        self.grid.h
+    }
+
+    /// The initial void: the outer surface offset inward by m (DESIGN.md §4).
+    /// φ sampled on the grid, the isosurface φ = m extracted (the void is {φ > m}),
+    /// remeshed to L, vertices below the wall projected onto φ = m, contacts resolved.
+    /// Regions thinner than 2m get no void.
+    ///
+    /// Errors: `Infeasible` if the model has no room for a void, naming the numbers.
+    pub fn initial_void(&self) -> Result<TriMesh> {
+        self.initial_void_with_stats().map(|(m, _)| m)
+    }
+
+    /// [`Tracker::initial_void`] with its counts and times.
+    pub fn initial_void_with_stats(&self) -> Result<(TriMesh, AdvanceStats)> {
+        let t0 = Instant::now();
+        let mut stats = AdvanceStats::default();
+        let m = self.params.min_wall;
+        let f: Vec<f64> = self.phi.iter().map(|&p| p - m).collect();
+        let t = Instant::now();
+        let iso = isosurface::marching_tetrahedra(&self.grid, &f);
+        stats.reextract_ms += ms(t);
+        let no_room = |what: &str| {
+            let phi_max = self.max_inscribed_distance();
+            KeelError::Infeasible(format!(
+                "no room for a void{what}: the model is at most about {:.2} mm thick (twice its largest \
+                 distance to the surface, {:.2} mm, sampled every {:.2} mm), but walls of {:.2} mm on both \
+                 sides need more than 2m = {:.2} mm; use thinner walls",
+                2.0 * phi_max,
+                phi_max,
+                self.h(),
+                m,
+                2.0 * m
+            ))
+        };
+        if iso.is_empty() {
+            return Err(no_room(""));
+        }
+        let mesh = self.remesh_full(&iso, &mut stats)?;
+        let mut mesh = mesh;
+        self.enforce_wall(&mut mesh, &mut stats);
+        let mesh = self.resolve_contacts(mesh, &mut stats)?;
+        if mesh.is_empty() {
+            return Err(no_room(" larger than the smallest allowed pocket"));
+        }
+        stats.total_ms = ms(t0);
+        stats.vertices = mesh.positions.len();
+        Ok((mesh, stats))
+    }
+
+    /// The largest distance from an interior point to the outer surface (mm): the best
+    /// grid sample refined by hill climbing on φ. Twice it is the model's thickness at
+    /// its thickest.
+    pub fn max_inscribed_distance(&self) -> f64 {
+        let best = (0..self.phi.len()).max_by(|&a, &b| self.phi[a].total_cmp(&self.phi[b])).unwrap_or(0);
+        let mut p = self.grid.point_of(best);
+        let mut s = self.outer.wall(p);
+        let mut step = 0.5 * self.h();
+        for _ in 0..60 {
+            let q = p + s.grad * step;
+            let sq = self.outer.wall(q);
+            if sq.phi > s.phi {
+                p = q;
+                s = sq;
+            } else {
+                step *= 0.5;
+                if step < 1e-6 * self.h() {
+                    break;
+                }
+            }
+        }
+        s.phi.max(self.phi[best])
+    }
+
+    /// Advances the void by `normal_velocity` (mm per step, Δt = 1): every vertex moves
+    /// by `v_i n_i` with `n_i` the unit area-weighted vertex normal of `void`
+    /// ([`Tracker::vertex_normals`], pointing out of the void, so `v > 0` grows it).
+    /// Then re-meshes, projects vertices with φ < m(1 − tol) back onto φ = m, and
+    /// resolves contacts and self-intersections by a topology change (re-extraction
+    /// from an implicit function: the union of the void's inside, by winding numbers,
+    /// intersected with {φ ≥ m}; see [`Tracker::reextract`]).
+    ///
+    /// The result satisfies [`Tracker::check_invariants`]. An empty result means the
+    /// void vanished. Errors: `InvalidArgument` for a velocity vector of the wrong
+    /// length or non-finite entries, `InvalidMesh` for an input that is not a closed
+    /// oriented manifold, `Topology` if contacts persist after
+    /// `max_topology_attempts` re-extractions.
+    pub fn advance(&self, void: &TriMesh, normal_velocity: &[f64]) -> Result<(TriMesh, AdvanceStats)> {
+        let t0 = Instant::now();
+        let mut stats = AdvanceStats::default();
+        if normal_velocity.len() != void.positions.len() {
+            return Err(KeelError::InvalidArgument(format!(
+                "{} normal velocities for {} void vertices",
+                normal_velocity.len(),
+                void.positions.len()
+            )));
+        }
+        if let Some(i) = normal_velocity.iter().position(|v| !v.is_finite()) {
+            return Err(KeelError::InvalidArgument(format!("normal velocity {i} is not finite")));
+        }
+        if void.is_empty() {
+            return Ok((TriMesh::default(), stats));
+        }
+        let normals = void.vertex_normals();
+        let moved = TriMesh {
+            positions: void.positions.iter().zip(&normals).zip(normal_velocity).map(|((&p, &n), &v)| p + n * v).collect(),
+            triangles: void.triangles.clone(),
+        };
+        let t = Instant::now();
+        let opts = RemeshOptions {
+            iterations: self.params.advance_remesh_iterations,
+            min_component_volume: self.params.min_component_volume * self.params.target_edge.powi(3),
+            ..RemeshOptions::new(self.params.target_edge)
+        };
+        let (mut mesh, rs) = remesh(&moved, &opts)?;
+        stats.remesh_ms += ms(t);
+        stats.remeshes += 1;
+        stats.components_removed += rs.components_removed;
+        self.enforce_wall(&mut mesh, &mut stats);
+        let mesh = self.resolve_contacts(mesh, &mut stats)?;
+        stats.total_ms = ms(t0);
+        stats.vertices = mesh.positions.len();
+        Ok((mesh, stats))
+    }
+
+    fn remesh_full(&self, mesh: &TriMesh, stats: &mut AdvanceStats) -> Result<TriMesh> {
+        let t = Instant::now();
+        let opts = RemeshOptions {
+            iterations: self.params.extraction_remesh_iterations,
+            min_component_volume: self.params.min_component_volume * self.params.target_edge.powi(3),
+            ..RemeshOptions::new(self.params.target_edge)
+        };
+        let (out, rs) = remesh(mesh, &opts)?;
+        stats.remesh_ms += ms(t);
+        stats.remeshes += 1;
+        stats.components_removed += rs.components_removed;
+        Ok(out)
+    }
+
+    /// Projects every vertex with φ < m(1 − tol) onto φ = m along ∇φ (a few Newton
+    /// steps, φ being 1-Lipschitz with |∇φ| = 1).
+    fn enforce_wall(&self, mesh: &mut TriMesh, stats: &mut AdvanceStats) {
+        let t = Instant::now();
+        let m = self.params.min_wall;
+        let lim = m * (1.0 - self.params.wall_tolerance);
+        for p in &mut mesh.positions {
+            let mut s = self.outer.wall(*p);
+            if s.phi >= lim {
+                continue;
+            }
+            stats.wall_projections += 1;
+            for _ in 0..6 {
+                *p += s.grad * (m - s.phi);
+                s = self.outer.wall(*p);
+                if s.phi >= m * (1.0 - 0.25 * self.params.wall_tolerance) {
+                    break;
+                }
+            }
+        }
+        stats.wall_ms += ms(t);
+    }
+
+    /// Contacts of the mesh: proximity and crossings ([`collide::detect`]).
+    fn contacts(&self, mesh: &TriMesh) -> Vec<Collision> {
+        let delta = self.params.collision_distance * self.params.target_edge;
+        collide::detect(mesh, &mesh.vertex_normals(), delta, 100_000)
+    }
+
+    /// Detects contacts; while there are any, re-extracts the void (forcing the
+    /// topology change at persistent proximity contacts) and re-meshes.
+    fn resolve_contacts(&self, mut mesh: TriMesh, stats: &mut AdvanceStats) -> Result<TriMesh> {
+        let mut attempt = 0;
+        loop {
+            let t = Instant::now();
+            let contacts = self.contacts(&mesh);
+            stats.collision_ms += ms(t);
+            stats.collisions += contacts.len();
+            if contacts.is_empty() {
+                return Ok(mesh);
+            }
+            if attempt >= self.params.max_topology_attempts {
+                return Err(KeelError::Topology(format!(
+                    "{} contact(s) remain after {attempt} re-extraction(s), e.g. at ({:.3}, {:.3}, {:.3}) mm",
+                    contacts.len(),
+                    contacts[0].point.x,
+                    contacts[0].point.y,
+                    contacts[0].point.z
+                )));
+            }
+            // Crossings resolve themselves through the winding-number union; proximity
+            // contacts need the implicit function nudged across the gap: dilated where
+            // two parts face each other across material (merge), eroded where a void
+            // neck is thinner than the contact distance (pinch). Stronger each attempt.
+            let amount = self.h() * (1.0 + attempt as f64);
+            let forcing: Vec<(DVec3, f64)> = contacts
+                .iter()
+                .filter_map(|c| match c.kind {
+                    CollisionKind::Proximity { through_material, .. } => {
+                        Some((c.point, if through_material { amount } else { -amount }))
+                    }
+                    CollisionKind::Crossing { .. } => None,
+                })
+                .collect();
+            let t = Instant::now();
+            let iso = self.reextract(&mesh, &forcing)?;
+            stats.reextract_ms += ms(t);
+            stats.reextractions += 1;
+            mesh = if iso.is_empty() { iso } else { self.remesh_full(&iso, stats)? };
+            self.enforce_wall(&mut mesh, stats);
+            attempt += 1;
+        }
+    }
+
+    /// Re-extracts the void from an implicit function on the tracker's grid: the
+    /// signed distance to `void` (positive where its winding number is positive, so
+    /// overlapping parts merge and inverted, inside-out parts vanish), plus the
+    /// `forcing` offsets (mm, positive dilates) applied with a tent of radius 2h around
+    /// each point, intersected with {φ ≥ m}. Returns the raw isosurface (not remeshed).
+    pub fn reextract(&self, void: &TriMesh, forcing: &[(DVec3, f64)]) -> Result<TriMesh> {
+        if void.is_empty() {
+            return Ok(TriMesh::default());
+        }
+        let h = self.h();
+        let Some((sub, off)) = self.grid.sub_grid(void.bbox(), 4) else {
+            return Ok(TriMesh::default()); // entirely outside the model
+        };
+        let band = 3.0 * h;
+        let mut s = grid::clamped_signed_distance(&sub, void, band);
+        let radius = 2.0 * h;
+        for &(c, amount) in forcing {
+            let lo = c - DVec3::splat(radius);
+            let hi = c + DVec3::splat(radius);
+            let r = |a: usize| {
+                let i0 = ((lo[a] - sub.origin[a]) / h).ceil().max(0.0) as usize;
+                let i1 = (((hi[a] - sub.origin[a]) / h).floor().max(-1.0) + 1.0) as usize;
+                (i0, i1.min(sub.n[a]))
+            };
+            let ((i0, i1), (j0, j1), (k0, k1)) = (r(0), r(1), r(2));
+            for k in k0..k1 {
+                for j in j0..j1 {
+                    for i in i0..i1 {
+                        let w = 1.0 - sub.point(i, j, k).distance(c) / radius;
+                        if w > 0.0 {
+                            let idx = sub.index(i, j, k);
+                            // Keep the strongest push at each point (tents do not add up).
+                            let base = s[idx];
+                            let pushed = base + amount * w;
+                            s[idx] = if amount > 0.0 { pushed.max(base) } else { pushed.min(base) };
+                        }
+                    }
+                }
+            }
+        }
+        let m = self.params.min_wall;
+        for k in 0..sub.n[2] {
+            for j in 0..sub.n[1] {
+                for i in 0..sub.n[0] {
+                    let g = self.grid.index(i + off[0], j + off[1], k + off[2]);
+                    let idx = sub.index(i, j, k);
+                    s[idx] = s[idx].min(self.phi[g] - m);
+                }
+            }
+        }
+        Ok(isosurface::marching_tetrahedra(&sub, &s))
+    }
+
+    /// Checks the tracker's invariants on `void`:
+    /// - closed, 2-manifold, consistently oriented (an empty void is valid);
+    /// - every component encloses a positive volume (normals out of the void);
+    /// - no two triangles intersect (other than along shared edges and vertices);
+    /// - every vertex has φ ≥ m(1 − tol);
+    /// - every edge length lies in [`EDGE_BAND`]·L;
+    /// - no triangle has an angle below [`MIN_ANGLE_DEG`].
+    ///
+    /// Returns what it measured, or a description of every violated invariant.
+    pub fn check_invariants(&self, void: &TriMesh) -> std::result::Result<InvariantReport, String> {
+        let mut problems = Vec::new();
+        let topo = topology::analyze(void);
+        if !void.is_empty() && !topo.is_closed_manifold_oriented() {
+            problems.push(format!(
+                "not a closed oriented 2-manifold: {} boundary, {} non-manifold, {} inconsistent edges, {} non-manifold vertices",
+                topo.boundary_edges, topo.nonmanifold_edges, topo.inconsistent_edges, topo.nonmanifold_vertices
+            ));
+        }
+        let volumes: Vec<f64> = topo.components.iter().map(|c| c.volume).collect();
+        if let Some(v) = volumes.iter().find(|&&v| v <= 0.0) {
+            problems.push(format!("a component has non-positive volume {v:.4} mm³ (normals into the void)"));
+        }
+        let crossings = self_intersection_count(void);
+        if crossings > 0 {
+            problems.push(format!("{crossings} pair(s) of intersecting triangles"));
+        }
+        let m = self.params.min_wall;
+        let lim = m * (1.0 - self.params.wall_tolerance);
+        let walls = self.outer.wall_all(&void.positions);
+        let min_phi = walls.iter().map(|w| w.phi).fold(f64::INFINITY, f64::min);
+        let below = walls.iter().filter(|w| w.phi < lim).count();
+        if below > 0 {
+            problems.push(format!("{below} vertex/vertices closer than m(1 − tol) = {lim:.4} mm to the outer surface (min φ = {min_phi:.4})"));
+        }
+        let l = self.params.target_edge;
+        let (mut min_edge, mut max_edge) = (f64::INFINITY, 0.0f64);
+        let mut min_angle = std::f64::consts::PI;
+        for t in 0..void.triangles.len() {
+            let [a, b, c] = void.corners(t);
+            for (p, q) in [(a, b), (b, c), (c, a)] {
+                let d = p.distance(q);
+                min_edge = min_edge.min(d);
+                max_edge = max_edge.max(d);
+            }
+            min_angle = min_angle.min(geom::min_angle(a, b, c));
+        }
+        if !void.is_empty() {
+            if min_edge < EDGE_BAND.0 * l || max_edge > EDGE_BAND.1 * l {
+                problems.push(format!(
+                    "edge lengths [{min_edge:.4}, {max_edge:.4}] mm outside [{:.4}, {:.4}] mm",
+                    EDGE_BAND.0 * l,
+                    EDGE_BAND.1 * l
+                ));
+            }
+            if min_angle.to_degrees() < MIN_ANGLE_DEG {
+                problems.push(format!("a triangle has an angle of {:.3}° (< {MIN_ANGLE_DEG}°)", min_angle.to_degrees()));
+            }
+        }
+        if problems.is_empty() {
+            Ok(InvariantReport {
+                vertices: void.positions.len(),
+                triangles: void.triangles.len(),
+                component_volumes: volumes,
+                min_phi,
+                min_edge,
+                max_edge,
+                min_angle_deg: min_angle.to_degrees(),
+            })
+        } else {
+            Err(problems.join("; "))
+        }
+    }
+}
+
+/// Number of intersecting triangle pairs (other than at shared features).
+fn self_intersection_count(mesh: &TriMesh) -> usize {
+    collide::detect(mesh, &mesh.vertex_normals(), 0.0, usize::MAX)
+        .iter()
+        .filter(|c| matches!(c.kind, CollisionKind::Crossing { .. }))
+        .count()
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes;
+    use std::f64::consts::PI;
+
+    fn assert_valid(tr: &Tracker, void: &TriMesh, what: &str) -> InvariantReport {
+        match tr.check_invariants(void) {
+            Ok(r) => r,
+            Err(e) => panic!("{what}: invariants violated: {e}"),
+        }
+    }
+
+    /// Initial void of a 40×30×20 box with m = 2: the box shrunk by 2, volume
+    /// 36·26·16 within 1 %, every vertex with φ in [m(1 − tol), m + h].
+    #[test]
+    fn initial_void_of_a_box() {
+        let outer = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(40.0, 30.0, 20.0), 4);
+        let params = TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() };
+        let tr = Tracker::new(&outer, params).unwrap();
+        let (void, st) = tr.initial_void_with_stats().unwrap();
+        let rep = assert_valid(&tr, &void, "box void");
+        let exact = 36.0 * 26.0 * 16.0;
+        let v = void.signed_volume();
+        eprintln!("box void: {} vertices, volume {v:.1} vs {exact} ({:+.3} %), {rep:?}, {st:?}", void.positions.len(), 100.0 * (v - exact) / exact);
+        assert!((v - exact).abs() / exact < 0.01);
+        assert_eq!(rep.component_volumes.len(), 1);
+        let h = tr.h();
+        for w in tr.outer().wall_all(&void.positions) {
+            assert!(w.phi >= 2.0 * (1.0 - 0.01) && w.phi <= 2.0 + h, "φ = {}", w.phi);
+        }
+    }
+
+    /// Initial void of a sphere of radius 20 with m = 2: a sphere of radius 18.
+    #[test]
+    fn initial_void_of_a_sphere() {
+        let outer = shapes::icosphere(20.0, 4);
+        let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
+        let void = tr.initial_void().unwrap();
+        let rep = assert_valid(&tr, &void, "sphere void");
+        // The outer icosphere is itself inscribed in the sphere: compare with its
+        // exact inward offset volume to first order (V_outer − m·A_outer + m²·...).
+        let exact = 4.0 / 3.0 * PI * 18f64.powi(3) * outer.signed_volume() / (4.0 / 3.0 * PI * 20f64.powi(3));
+        let v = void.signed_volume();
+        eprintln!("sphere void: {} vertices, volume {v:.1} vs {exact:.1} ({:+.3} %)", void.positions.len(), 100.0 * (v - exact) / exact);
+        assert!((v - exact).abs() / exact < 0.01);
+        assert_eq!(rep.component_volumes.len(), 1);
+        for p in &void.positions {
+            assert!((p.length() - 18.0).abs() < 0.15, "radius {}", p.length());
+        }
+    }
+
+    /// A dumbbell whose neck is thinner than 2m gets one void per bulb.
+    #[test]
+    fn dumbbell_gets_two_voids() {
+        // Bulbs of radius 10, neck radius 1.5 < m = 2.
+        let outer = shapes::dumbbell(10.0, 1.5, 6.0, 48);
+        let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
+        let void = tr.initial_void().unwrap();
+        let rep = assert_valid(&tr, &void, "dumbbell void");
+        assert_eq!(rep.component_volumes.len(), 2, "{rep:?}");
+        let bulb = 4.0 / 3.0 * PI * 8f64.powi(3);
+        for v in &rep.component_volumes {
+            assert!(*v > 0.9 * bulb && *v < 1.02 * bulb, "component volume {v} vs {bulb}");
+        }
+    }
+
+    /// A plate thinner than 2m has no room: Infeasible, with the numbers.
+    #[test]
+    fn thin_box_is_infeasible() {
+        let outer = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(40.0, 30.0, 3.5), 2);
+        let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
+        match tr.initial_void() {
+            Err(KeelError::Infeasible(msg)) => {
+                eprintln!("{msg}");
+                assert!(msg.contains("2m = 4.00 mm"), "{msg}");
+                assert!(msg.contains("3.5"), "{msg}");
+            }
+            other => panic!("expected Infeasible, got {other:?}"),
+        }
+    }
+
+    /// Uniform inflation v = +0.2 mm of a sphere void of radius 15 inside a sphere of
+    /// radius 20 with m = 2: the radius grows by 0.2 per step until the wall at 18
+    /// stops it; invariants hold after every step.
+    #[test]
+    fn inflation_stops_at_the_wall() {
+        let outer = shapes::icosphere(20.0, 4);
+        let l = 1.5;
+        let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: l, ..Default::default() }).unwrap();
+        let (mut void, _) = remesh(&shapes::icosphere(15.0, 3), &RemeshOptions::new(l)).unwrap();
+        for step in 1..=20 {
+            let v = vec![0.2; void.positions.len()];
+            let (next, st) = tr.advance(&void, &v).unwrap();
+            void = next;
+            let rep = assert_valid(&tr, &void, &format!("inflation step {step}"));
+            let r_mean = void.positions.iter().map(|p| p.length()).sum::<f64>() / void.positions.len() as f64;
+            let expect = (15.0 + 0.2 * step as f64).min(18.0);
+            assert!((r_mean - expect).abs() < 0.1, "step {step}: mean radius {r_mean} vs {expect}");
+            if step == 20 {
+                eprintln!("inflation: {rep:?} {st:?}");
+                assert!(rep.min_phi >= 2.0 * 0.99);
+            }
+        }
+    }
+
+    /// Uniform shrink v = −0.2 mm keeps the invariants and the expected radius.
+    #[test]
+    fn shrink_keeps_invariants() {
+        let outer = shapes::icosphere(20.0, 4);
+        let l = 1.5;
+        let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: l, ..Default::default() }).unwrap();
+        let mut void = tr.initial_void().unwrap();
+        for step in 1..=15 {
+            let v = vec![-0.2; void.positions.len()];
+            void = tr.advance(&void, &v).unwrap().0;
+            assert_valid(&tr, &void, &format!("shrink step {step}"));
+            let r_mean = void.positions.iter().map(|p| p.length()).sum::<f64>() / void.positions.len() as f64;
+            assert!((r_mean - (18.0 - 0.2 * step as f64)).abs() < 0.1, "step {step}: {r_mean}");
+        }
+    }
+
+    /// Two sphere voids in a box moved toward each other (a rigid translation as a
+    /// normal velocity, v = u·n·d̂) merge into one component; invariants hold at every
+    /// step and the merged volume lies between one and two spheres.
+    #[test]
+    fn two_voids_merge() {
+        let outer = shapes::subdivided_cuboid(DVec3::new(-30.0, -15.0, -15.0), DVec3::new(30.0, 15.0, 15.0), 4);
+        let l = 1.5;
+        let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: l, ..Default::default() }).unwrap();
+        let (ball, _) = remesh(&shapes::icosphere(8.0, 3), &RemeshOptions::new(l)).unwrap();
+        let mut void = ball.clone();
+        void.translate(DVec3::new(-10.0, 0.0, 0.0));
+        let mut right = ball.clone();
+        right.translate(DVec3::new(10.0, 0.0, 0.0));
+        void.append(&right);
+        let sphere = ball.signed_volume();
+        let mut merged_at = None;
+        for step in 1..=14 {
+            let n = void.vertex_normals();
+            let v: Vec<f64> = void
+                .positions
+                .iter()
+                .zip(&n)
+                .map(|(p, n)| 0.3 * n.dot(DVec3::new(-p.x.signum(), 0.0, 0.0)))
+                .collect();
+            let (next, st) = tr.advance(&void, &v).unwrap();
+            void = next;
+            let rep = assert_valid(&tr, &void, &format!("merge step {step}"));
+            if rep.component_volumes.len() == 1 && merged_at.is_none() {
+                merged_at = Some(step);
+                eprintln!("merged at step {step}: {rep:?} {st:?}");
+            }
+            let total: f64 = rep.component_volumes.iter().sum();
+            assert!(total > 0.95 * sphere && total < 2.05 * sphere, "step {step}: volume {total}");
+        }
+        let at = merged_at.expect("the voids never merged");
+        // Gap 4 mm closed at 0.6 mm per step: contact near step 7.
+        assert!((5..=8).contains(&at), "merged at step {at}");
+    }
+
+    /// A dumbbell-shaped void whose neck shrinks pinches into two components.
+    #[test]
+    fn neck_pinches_off() {
+        let outer = shapes::subdivided_cuboid(DVec3::new(-15.0, -15.0, -5.0), DVec3::new(15.0, 15.0, 40.0), 4);
+        let l = 1.0;
+        let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: l, ..Default::default() }).unwrap();
+        let db = shapes::dumbbell(6.0, 2.0, 6.0, 48);
+        let (mut void, _) = remesh(&db, &RemeshOptions::new(l)).unwrap();
+        let bb = db.bbox();
+        let zc = 0.5 * (bb.min.z + bb.max.z);
+        let mut split_at = None;
+        for step in 1..=14 {
+            // Shrink the neck region only, with a smooth profile.
+            let v: Vec<f64> = void
+                .positions
+                .iter()
+                .map(|p| {
+                    let t = ((p.z - zc) / 5.0).abs();
+                    if t < 1.0 { -0.3 * (1.0 - t * t) } else { 0.0 }
+                })
+                .collect();
+            let (next, st) = tr.advance(&void, &v).unwrap();
+            void = next;
+            let rep = assert_valid(&tr, &void, &format!("pinch step {step}"));
+            // Count the bulbs (a droplet left in the neck may linger a step or two
+            // until it shrinks below the smallest component volume).
+            let bulbs = rep.component_volumes.iter().filter(|&&v| v > 400.0).count();
+            assert!(bulbs >= 1 && bulbs <= 2, "step {step}: {:?}", rep.component_volumes);
+            if bulbs == 2 && split_at.is_none() {
+                split_at = Some(step);
+                eprintln!("split at step {step}: {rep:?} {st:?}");
+            }
+        }
+        let at = split_at.expect("the neck never pinched off");
+        assert_eq!(tr.check_invariants(&void).unwrap().component_volumes.len(), 2);
+        // Neck radius 2 shrinking at 0.3 per step closes near step 7.
+        assert!((4..=9).contains(&at), "split at step {at}");
+    }
+}
+
+/// Timings on realistic sizes (run with `cargo test --release --lib track::bench -- --ignored --nocapture`).
+#[cfg(test)]
+mod bench {
+    use super::*;
+    use crate::mesh::shapes;
+
+    /// Minimal OBJ reader for the benchmark meshes (`v` and `f` lines only).
+    fn read_obj(path: &str) -> Option<TriMesh> {
+        let text = std::fs::read_to_string(path).ok()?;
+        let mut m = TriMesh::default();
+        for line in text.lines() {
+            let mut it = line.split_whitespace();
+            match it.next() {
+                Some("v") => {
+                    let c: Vec<f64> = it.take(3).filter_map(|s| s.parse().ok()).collect();
+                    m.positions.push(DVec3::new(c[0], c[1], c[2]));
+                }
+                Some("f") => {
+                    let idx: Vec<u32> = it.filter_map(|s| s.split('/').next()?.parse::<u32>().ok()).map(|i| i - 1).collect();
+                    for k in 1..idx.len() - 1 {
+                        m.triangles.push([idx[0], idx[k], idx[k + 1]]);
+                    }
+                }
+                _ => {}
+            }
+        }
+        Some(m)
+    }
+
+    fn run(name: &str, outer: &TriMesh, steps: usize) {
+        let d = outer.bbox().diagonal();
+        let params = TrackParams::for_model(d, 1.5);
+        let t = Instant::now();
+        let tr = Tracker::new(outer, params.clone()).unwrap();
+        let build = ms(t);
+        let (mut void, st) = tr.initial_void_with_stats().unwrap();
+        let rep = tr.check_invariants(&void).unwrap();
+        eprintln!(
+            "{name}: D = {d:.1} mm, L = {:.3} mm, grid {:?} (h = {:.3}), tracker build {build:.0} ms; initial void {} vertices, {} components, \
+             {:.0} ms (extract {:.0}, remesh {:.0}, wall {:.1}, collisions {:.1}, {} re-extractions)",
+            params.target_edge,
+            tr.grid.n,
+            tr.h(),
+            rep.vertices,
+            rep.component_volumes.len(),
+            st.total_ms,
+            st.reextract_ms,
+            st.remesh_ms,
+            st.wall_ms,
+            st.collision_ms,
+            st.reextractions
+        );
+        let u = d / 500.0;
+        let mut sum = AdvanceStats::default();
+        for step in 0..steps {
+            // Bang-bang pattern like an LP solution: ±u in slabs, clipped by Eq. 22.
+            let walls = tr.outer().wall_all(&void.positions);
+            let n = void.vertex_normals();
+            let v: Vec<f64> = void
+                .positions
+                .iter()
+                .zip(&walls)
+                .zip(&n)
+                .map(|((p, w), n)| {
+                    let want = if ((p.x + p.z) / 12.0 + step as f64 * 0.1).sin() > 0.0 { u } else { -u };
+                    let gn = w.grad.dot(*n);
+                    // φ + ∇φ·n v ≥ m  (Eq. 22)
+                    if gn < -1e-9 { want.min((w.phi - params.min_wall) / -gn) } else { want }
+                })
+                .collect();
+            let (next, st) = tr.advance(&void, &v).unwrap();
+            void = next;
+            if let Err(e) = tr.check_invariants(&void) {
+                remesh::debug_short_edges(&void, params.target_edge, 0.2);
+                panic!("{name} step {step}: {e}");
+            }
+            sum.remesh_ms += st.remesh_ms;
+            sum.wall_ms += st.wall_ms;
+            sum.collision_ms += st.collision_ms;
+            sum.reextract_ms += st.reextract_ms;
+            sum.total_ms += st.total_ms;
+            sum.reextractions += st.reextractions;
+            sum.vertices += st.vertices;
+        }
+        let k = steps as f64;
+        eprintln!(
+            "{name}: advance mean over {steps} steps at {:.0} vertices: total {:.1} ms (remesh {:.1}, wall {:.1}, collisions {:.1}, \
+             re-extraction {:.1}), {} re-extractions",
+            sum.vertices as f64 / k,
+            sum.total_ms / k,
+            sum.remesh_ms / k,
+            sum.wall_ms / k,
+            sum.collision_ms / k,
+            sum.reextract_ms / k,
+            sum.reextractions
+        );
+        // One forced global re-extraction + remesh at this size.
+        let t = Instant::now();
+        let iso = tr.reextract(&void, &[]).unwrap();
+        let t_ex = ms(t);
+        let mut st = AdvanceStats::default();
+        let t = Instant::now();
+        let re = tr.remesh_full(&iso, &mut st).unwrap();
+        eprintln!(
+            "{name}: global re-extraction {t_ex:.0} ms ({} raw vertices), remesh {:.0} ms -> {} vertices, volume {:.1} -> {:.1} mm³",
+            iso.positions.len(),
+            ms(t),
+            re.positions.len(),
+            void.signed_volume(),
+            re.signed_volume()
+        );
+    }
+
+    #[test]
+    #[ignore]
+    fn timings() {
+        if std::env::var("KEEL_BENCH_ONLY").is_err() {
+            run("sphere 100 mm", &shapes::icosphere(50.0, 5), 20);
+        }
+        let only = std::env::var("KEEL_BENCH_ONLY").ok();
+        for name in ["spot", "bunny", "teapot", "fertility"] {
+            if only.as_deref().is_some_and(|o| o != name) {
+                continue;
+            }
+            let path = format!("/work/shared/meshes/{name}.obj");
+            match read_obj(&path) {
+                Some(m) => run(name, &m, 20),
+                None => eprintln!("{path} absent: skipped"),
+            }
+        }
+    }
+}

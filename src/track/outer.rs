@@ -1,0 +1,231 @@
+//! Distance to the outer surface: the wall-thickness field φ of the paper's Eq. 21-22.
+
+use crate::error::{KeelError, MeshDefect, Result};
+use crate::mesh::TriMesh;
+use glam::DVec3;
+use parry3d_f64::query::PointQueryWithLocation;
+use parry3d_f64::shape::{TriMesh as ParryTriMesh, TriMeshFlags, TrianglePointLocation};
+
+/// φ and ∇φ at a point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallSample {
+    /// Signed distance to the outer surface (mm): positive inside the model.
+    pub phi: f64,
+    /// Unit gradient of φ: the unit vector from the closest surface point to the query
+    /// point for points inside, its opposite for points outside; in both cases it
+    /// points into the model's interior, away from the wall (Eq. 22's ∇φ).
+    pub grad: DVec3,
+    /// Closest point on the outer surface (mm).
+    pub closest: DVec3,
+}
+
+/// The model's outer surface with a bounding-volume hierarchy for distance queries.
+/// φ is the exact distance to the triangle mesh; its sign comes from the angle-
+/// weighted pseudo-normals (Bærentzen & Aanæs), robust on edges and vertices.
+pub struct OuterSurface {
+    mesh: ParryTriMesh,
+    source: TriMesh,
+}
+
+impl OuterSurface {
+    /// Builds the query structure for a closed, outward-oriented mesh.
+    /// Errors: `InvalidMesh` for an empty mesh or non-finite coordinates.
+    pub fn new(outer: &TriMesh) -> Result<Self> {
+        let bad = |defect| KeelError::InvalidMesh { what: "outer surface".into(), defect };
+        if outer.triangles.is_empty() {
+            return Err(bad(MeshDefect::Empty));
+        }
+        let nonfinite = outer.positions.iter().filter(|p| !p.is_finite()).count();
+        if nonfinite > 0 {
+            return Err(bad(MeshDefect::NonFiniteCoordinates { count: nonfinite }));
+        }
+        let nv = outer.positions.len();
+        let oob: Vec<&[u32; 3]> = outer.triangles.iter().filter(|t| t.iter().any(|&v| v as usize >= nv)).collect();
+        if !oob.is_empty() {
+            let max_index = oob.iter().flat_map(|t| t.iter()).map(|&v| v as u64).max().unwrap_or(0);
+            return Err(bad(MeshDefect::IndexOutOfRange { count: oob.len(), max_index, vertices: nv }));
+        }
+        let mesh = ParryTriMesh::with_flags(outer.positions.clone(), outer.triangles.clone(), TriMeshFlags::ORIENTED)
+            .map_err(|e| KeelError::InvalidMesh {
+                what: format!("outer surface ({e})"),
+                defect: MeshDefect::Empty,
+            })?;
+        Ok(OuterSurface { mesh, source: outer.clone() })
+    }
+
+    /// The mesh this was built from.
+    pub fn mesh(&self) -> &TriMesh {
+        &self.source
+    }
+
+    /// φ, ∇φ and the closest point at `p` (mm). About a microsecond per query on a
+    /// mesh of a few thousand vertices.
+    pub fn wall(&self, p: DVec3) -> WallSample {
+        let (proj, (tri, loc)) = self.mesh.project_local_point_and_get_location(p, false);
+        let closest = proj.point;
+        let d = p.distance(closest);
+        let phi = if proj.is_inside { d } else { -d };
+        let scale = 1e-9 * (1.0 + p.abs().max_element());
+        let grad = if d > scale {
+            let u = (p - closest) / d;
+            if proj.is_inside { u } else { -u }
+        } else {
+            // On the surface: the inward pseudo-normal of the feature hit.
+            -self.pseudo_normal(tri, loc)
+        };
+        WallSample { phi, grad, closest }
+    }
+
+    /// [`Self::wall`] at every point.
+    pub fn wall_all(&self, points: &[DVec3]) -> Vec<WallSample> {
+        points.iter().map(|&p| self.wall(p)).collect()
+    }
+
+    /// Outward unit pseudo-normal of the feature `loc` of triangle `tri`.
+    fn pseudo_normal(&self, tri: u32, loc: TrianglePointLocation) -> DVec3 {
+        let face = self.mesh.triangle(tri).normal().unwrap_or(DVec3::Z);
+        let Some(pn) = self.mesh.pseudo_normals_if_oriented() else { return face };
+        let n = match loc {
+            TrianglePointLocation::OnEdge(i, _) => pn.edges_pseudo_normal.get(tri as usize).map(|e| e[i as usize]),
+            TrianglePointLocation::OnVertex(i) => {
+                let v = self.mesh.indices()[tri as usize][i as usize];
+                pn.vertices_pseudo_normal.get(v as usize).copied()
+            }
+            _ => None,
+        };
+        n.and_then(|n| n.try_normalize()).unwrap_or(face)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes;
+    use std::time::Instant;
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Closed form for an axis-aligned box [-a, a]: inside, φ = min distance to the
+    /// faces and ∇φ the inward normal of the nearest face; outside, φ = −|p − clamp(p)|
+    /// and ∇φ points from p to its clamp. Sampled at random points in and around it,
+    /// including the edge and corner regions outside.
+    #[test]
+    fn box_closed_form() {
+        let a = DVec3::new(20.0, 15.0, 10.0);
+        let outer = OuterSurface::new(&shapes::subdivided_cuboid(-a, a, 4)).unwrap();
+        let mut seed = 1u64;
+        for _ in 0..4000 {
+            let p = DVec3::new(lcg(&mut seed), lcg(&mut seed), lcg(&mut seed)) * 2.0 - DVec3::ONE;
+            let p = p * (a + DVec3::splat(6.0));
+            let s = outer.wall(p);
+            let inside = p.abs().cmplt(a).all();
+            if inside {
+                let gaps = a - p.abs();
+                let phi = gaps.min_element();
+                assert!((s.phi - phi).abs() < 1e-9, "{p}: {} vs {phi}", s.phi);
+                // Skip points equidistant from two faces (φ not differentiable there).
+                let mut g = gaps.to_array();
+                g.sort_by(f64::total_cmp);
+                if g[1] - g[0] > 1e-6 {
+                    let axis = (0..3).find(|&k| gaps[k] == phi).unwrap();
+                    let mut n = DVec3::ZERO;
+                    n[axis] = -p[axis].signum();
+                    assert!((s.grad - n).length() < 1e-9, "{p}: grad {} vs {n}", s.grad);
+                }
+            } else {
+                let q = p.clamp(-a, a);
+                let d = p.distance(q);
+                if d < 1e-9 {
+                    continue;
+                }
+                assert!((s.phi + d).abs() < 1e-9, "{p}: {} vs {}", s.phi, -d);
+                assert!((s.grad - (q - p) / d).length() < 1e-9);
+                assert!((s.closest - q).length() < 1e-9);
+            }
+        }
+    }
+
+    /// Sphere of radius R: φ = R − |p| up to the tessellation, ∇φ = −p/|p|; and ∇φ
+    /// agrees with central differences of φ on a smooth model (an ellipsoid).
+    #[test]
+    fn sphere_closed_form_and_finite_differences() {
+        let r = 30.0;
+        let sphere = shapes::icosphere(r, 5);
+        let outer = OuterSurface::new(&sphere).unwrap();
+        // Tessellation error: largest sagitta of the level-5 icosphere.
+        let sag = (0..sphere.triangles.len())
+            .map(|t| {
+                let [a, b, c] = sphere.corners(t);
+                r - ((a + b + c) / 3.0).length()
+            })
+            .fold(0.0, f64::max);
+        let mut seed = 9u64;
+        for _ in 0..2000 {
+            let dir = DVec3::new(lcg(&mut seed) - 0.5, lcg(&mut seed) - 0.5, lcg(&mut seed) - 0.5).normalize();
+            let rho = 2.0 + lcg(&mut seed) * 36.0;
+            let p = dir * rho;
+            let s = outer.wall(p);
+            assert!((s.phi - (r - rho)).abs() <= sag + 1e-9, "{} vs {}", s.phi, r - rho);
+            assert!(s.grad.dot(-dir) > 0.995, "grad {} vs {}", s.grad, -dir);
+        }
+        let ell = OuterSurface::new(&shapes::ellipsoid(DVec3::new(30.0, 20.0, 12.0), 5)).unwrap();
+        let hh = 1e-4;
+        let mut checked = 0;
+        for _ in 0..500 {
+            let p = (DVec3::new(lcg(&mut seed), lcg(&mut seed), lcg(&mut seed)) * 2.0 - DVec3::ONE)
+                * DVec3::new(34.0, 24.0, 16.0);
+            let s = ell.wall(p);
+            if s.phi.abs() < 0.05 {
+                continue;
+            }
+            let fd = DVec3::new(
+                ell.wall(p + DVec3::X * hh).phi - ell.wall(p - DVec3::X * hh).phi,
+                ell.wall(p + DVec3::Y * hh).phi - ell.wall(p - DVec3::Y * hh).phi,
+                ell.wall(p + DVec3::Z * hh).phi - ell.wall(p - DVec3::Z * hh).phi,
+            ) / (2.0 * hh);
+            // Near the medial axis φ has a kink; skip points where the differences see it.
+            if (fd.length() - 1.0).abs() > 1e-3 {
+                continue;
+            }
+            assert!((fd - s.grad).length() < 1e-4, "{p}: fd {fd} vs grad {}", s.grad);
+            checked += 1;
+        }
+        assert!(checked > 300, "only {checked} points checked");
+    }
+
+    /// On the surface the gradient is the inward normal.
+    #[test]
+    fn on_surface_gradient() {
+        let a = DVec3::new(2.0, 3.0, 4.0);
+        let outer = OuterSurface::new(&shapes::cuboid(-a, a)).unwrap();
+        let s = outer.wall(DVec3::new(2.0, 0.5, 0.7));
+        assert!(s.phi.abs() < 1e-12);
+        assert!((s.grad - DVec3::new(-1.0, 0.0, 0.0)).length() < 1e-9);
+    }
+
+    /// Timing: distance queries on a 6 000-vertex torus (printed; run with --nocapture).
+    #[test]
+    fn query_speed() {
+        let torus = shapes::torus(40.0, 15.0, 100, 60);
+        assert_eq!(torus.positions.len(), 6000);
+        let outer = OuterSurface::new(&torus).unwrap();
+        let mut seed = 3u64;
+        let pts: Vec<DVec3> = (0..20000)
+            .map(|_| (DVec3::new(lcg(&mut seed), lcg(&mut seed), lcg(&mut seed)) * 2.0 - DVec3::ONE) * DVec3::new(56.0, 56.0, 16.0))
+            .collect();
+        let t = Instant::now();
+        let s = outer.wall_all(&pts);
+        let us = t.elapsed().as_secs_f64() * 1e6 / pts.len() as f64;
+        // Near-surface points (what the tracker queries): vertices of an offset torus.
+        let near: Vec<DVec3> = shapes::torus(40.0, 13.5, 100, 60).positions;
+        let t = Instant::now();
+        let s2 = outer.wall_all(&near);
+        let us_near = t.elapsed().as_secs_f64() * 1e6 / near.len() as f64;
+        eprintln!("wall query on a 6000-vertex torus: {us:.2} µs (random points), {us_near:.2} µs (1.5 mm inside)");
+        assert!(s.iter().all(|w| w.phi.is_finite()));
+        assert!(s2.iter().all(|w| (w.phi - 1.5).abs() < 0.05));
+    }
+}
