@@ -41,7 +41,7 @@ impl TriangleGrid {
         let ext = bb.max + DVec3::splat(grow + cell) - origin;
         let mut cell = cell;
         // Keep the cell count bounded (a few per triangle at most).
-        let budget = (8 * mesh.triangles.len()).max(64) as f64;
+        let budget = (32 * mesh.triangles.len()).max(64) as f64;
         while (ext.x / cell).ceil() * (ext.y / cell).ceil() * (ext.z / cell).ceil() > budget {
             cell *= 1.25;
         }
@@ -102,10 +102,12 @@ impl TriangleGrid {
 }
 
 /// Finds vertex–triangle pairs closer than `delta` (mm) whose triangle does not
-/// contain the vertex, and edges crossing triangles that share no vertex with them.
-/// `normals` are the vertex normals (pointing out of the void). At most `limit`
-/// contacts are returned (the first found).
-pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize) -> Vec<Collision> {
+/// contain the vertex, and, if `crossings`, edges crossing triangles that share no
+/// vertex with them (a fast floating-point test; the exact test of every kind of
+/// intersection, folds of neighbours included, is
+/// [`crate::mesh::intersect::self_intersections`]). `normals` are the vertex
+/// normals (pointing out of the void). At most `limit` contacts are returned.
+pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, crossings: bool) -> Vec<Collision> {
     let mut out = Vec::new();
     if mesh.triangles.is_empty() {
         return out;
@@ -119,22 +121,38 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize) -> Ve
         s / (3 * mesh.triangles.len()) as f64
     };
     let grid = TriangleGrid::new(mesh, mean_edge.max(delta), delta);
+    // Per triangle: unit normal, plane offset and box, for cheap rejections.
+    struct Tri {
+        n: DVec3,
+        d: f64,
+        lo: DVec3,
+        hi: DVec3,
+    }
+    let tris: Vec<Tri> = (0..mesh.triangles.len())
+        .map(|t| {
+            let [a, b, c] = mesh.corners(t);
+            let n = (b - a).cross(c - a).normalize_or_zero();
+            Tri { n, d: n.dot(a), lo: a.min(b).min(c), hi: a.max(b).max(c) }
+        })
+        .collect();
     let mut stamp = vec![u32::MAX; mesh.triangles.len()];
     // Proximity: each vertex against the triangles of its cell.
     for (v, &p) in mesh.positions.iter().enumerate() {
         let r = grid.cell_range(p, p);
         let c = r[0] + grid.n[0] * (r[2] + grid.n[1] * r[4]);
         for &t in grid.cell_items(c) {
+            let tr = &tris[t as usize];
+            if (tr.n.dot(p) - tr.d).abs() >= delta
+                || p.cmplt(tr.lo - DVec3::splat(delta)).any()
+                || p.cmpgt(tr.hi + DVec3::splat(delta)).any()
+            {
+                continue;
+            }
             let tri = mesh.triangles[t as usize];
             if tri.contains(&(v as u32)) {
                 continue;
             }
             let [a, b, cc] = mesh.corners(t as usize);
-            let lo = a.min(b).min(cc) - DVec3::splat(delta);
-            let hi = a.max(b).max(cc) + DVec3::splat(delta);
-            if p.cmplt(lo).any() || p.cmpgt(hi).any() {
-                continue;
-            }
             let q = closest_point_triangle(p, a, b, cc);
             let d = q.distance(p);
             if d < delta {
@@ -149,6 +167,9 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize) -> Ve
             }
         }
     }
+    if !crossings {
+        return out;
+    }
     // Crossings: each edge once against the triangles of the cells its box overlaps.
     let mut query = 0u32;
     for tri in &mesh.triangles {
@@ -158,7 +179,8 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize) -> Ve
                 continue; // the other triangle at this edge visits it
             }
             let (p, q) = (mesh.positions[u as usize], mesh.positions[w as usize]);
-            let r = grid.cell_range(p.min(q), p.max(q));
+            let (lo, hi) = (p.min(q), p.max(q));
+            let r = grid.cell_range(lo, hi);
             query = query.wrapping_add(1);
             for kk in r[4]..=r[5] {
                 for j in r[2]..=r[3] {
@@ -169,6 +191,14 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize) -> Ve
                                 continue;
                             }
                             stamp[t as usize] = query;
+                            let tr = &tris[t as usize];
+                            if hi.cmplt(tr.lo).any() || lo.cmpgt(tr.hi).any() {
+                                continue;
+                            }
+                            let (sp, sq) = (tr.n.dot(p) - tr.d, tr.n.dot(q) - tr.d);
+                            if (sp > 0.0 && sq > 0.0) || (sp < 0.0 && sq < 0.0) {
+                                continue;
+                            }
                             let other = mesh.triangles[t as usize];
                             if other.contains(&u) || other.contains(&w) {
                                 continue;
@@ -200,26 +230,51 @@ mod tests {
     #[test]
     fn contacts_are_found_and_classified() {
         let s = shapes::icosphere(5.0, 3);
-        assert!(detect(&s, &s.vertex_normals(), 0.1, 100).is_empty());
+        assert!(detect(&s, &s.vertex_normals(), 0.1, 100, true).is_empty());
 
         let mut two = s.clone();
         let mut b = s.clone();
         b.translate(DVec3::new(9.0, 0.0, 0.0));
         two.append(&b);
-        let c = detect(&two, &two.vertex_normals(), 0.1, 1000);
+        let c = detect(&two, &two.vertex_normals(), 0.1, 1000, true);
         assert!(c.iter().any(|c| matches!(c.kind, CollisionKind::Crossing { .. })));
 
         let mut near = s.clone();
         let mut b = s.clone();
         b.translate(DVec3::new(10.05, 0.0, 0.0));
         near.append(&b);
-        let c = detect(&near, &near.vertex_normals(), 0.1, 1000);
+        let c = detect(&near, &near.vertex_normals(), 0.1, 1000, true);
         assert!(!c.is_empty());
         assert!(c.iter().all(|c| matches!(c.kind, CollisionKind::Proximity { through_material: true, .. })));
 
         // A flat box 0.05 thick: its two big faces are in proximity through void.
         let thin = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(5.0, 5.0, 0.05), 5);
-        let c = detect(&thin, &thin.vertex_normals(), 0.1, 1000);
+        let c = detect(&thin, &thin.vertex_normals(), 0.1, 1000, true);
         assert!(c.iter().any(|c| matches!(c.kind, CollisionKind::Proximity { through_material: false, .. })));
+    }
+}
+
+#[cfg(test)]
+mod bench {
+    use super::*;
+    use crate::mesh::shapes;
+    use std::time::Instant;
+
+    #[test]
+    #[ignore]
+    fn detect_speed() {
+        let s = shapes::icosphere(48.0, 5); // 10 242 vertices
+        let n = s.vertex_normals();
+        let t = Instant::now();
+        for _ in 0..10 {
+            assert!(detect(&s, &n, 0.25, 100, true).is_empty());
+        }
+        eprintln!("detect on {} vertices: {:.2} ms", s.positions.len(), t.elapsed().as_secs_f64() * 100.0);
+        let t = Instant::now();
+        for _ in 0..10 {
+            assert!(crate::mesh::intersect::self_intersections(&s).is_empty());
+        }
+        eprintln!("mesh::intersect::self_intersections: {:.2} ms", t.elapsed().as_secs_f64() * 100.0);
+
     }
 }

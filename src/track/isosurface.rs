@@ -178,7 +178,7 @@ pub fn isosurface(bbox: Aabb, h: f64, field: impl Fn(DVec3) -> f64) -> crate::Re
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::track::topology::analyze;
+    use crate::track::topology::closed_components;
 
     fn ball(c: DVec3, r: f64) -> impl Fn(DVec3) -> f64 {
         move |p: DVec3| r - (p - c).length()
@@ -211,11 +211,10 @@ mod tests {
         let mut errs = Vec::new();
         for h in [2.0, 1.0, 0.5] {
             let m = isosurface(aabb(-r, r), h, ball(DVec3::new(0.1, -0.2, 0.3), r)).unwrap();
-            let t = analyze(&m);
-            assert!(t.is_closed_manifold_oriented(), "h={h}: {t:?}");
-            assert_eq!(t.components.len(), 1);
-            assert_eq!(t.components[0].euler, 2);
-            assert_eq!(t.degenerate, 0, "h={h}");
+            let t = closed_components(&m).expect("valid closed mesh");
+            assert_eq!(t.len(), 1);
+            assert_eq!(t[0].euler, 2);
+            assert!(crate::mesh::intersect::self_intersections(&m).is_empty());
             let v = m.signed_volume();
             assert!(v > 0.0);
             errs.push(((v - exact) / exact).abs());
@@ -233,10 +232,9 @@ mod tests {
             small - (q * q + p.z * p.z).sqrt()
         };
         let m = isosurface(Aabb { min: DVec3::new(-11.0, -11.0, -3.0), max: DVec3::new(11.0, 11.0, 3.0) }, 0.6, f).unwrap();
-        let t = analyze(&m);
-        assert!(t.is_closed_manifold_oriented(), "{t:?}");
-        assert_eq!(t.components.len(), 1);
-        assert_eq!(t.components[0].euler, 0);
+        let t = closed_components(&m).expect("valid closed mesh");
+        assert_eq!(t.len(), 1);
+        assert_eq!(t[0].euler, 0);
         let exact = 2.0 * std::f64::consts::PI.powi(2) * big * small * small;
         assert!((m.signed_volume() - exact).abs() / exact < 0.01);
     }
@@ -249,20 +247,17 @@ mod tests {
         let b = ball(DVec3::new(6.0, 0.0, 0.0), 4.0);
         let m = isosurface(Aabb { min: DVec3::new(-10.0, -4.0, -4.0), max: DVec3::new(10.0, 4.0, 4.0) }, 0.7, |p| a(p).max(b(p)))
             .unwrap();
-        let t = analyze(&m);
-        assert!(t.is_closed_manifold_oriented());
-        assert_eq!(t.components.len(), 2);
-        assert!(t.components.iter().all(|c| c.euler == 2 && c.volume > 0.0));
+        let t = closed_components(&m).expect("valid closed mesh");
+        assert_eq!(t.len(), 2);
+        assert!(t.iter().all(|c| c.euler == 2 && c.volume > 0.0));
 
         // Field zero on whole grid planes: max-norm box of half-size 2 on a unit grid.
         let grid = Grid { origin: DVec3::splat(-4.0), h: 1.0, n: [9, 9, 9] };
         let vals: Vec<f64> = (0..grid.len()).map(|i| 2.0 - grid.point_of(i).abs().max_element()).collect();
         let m = marching_tetrahedra(&grid, &vals);
-        let t = analyze(&m);
-        assert!(t.is_closed_manifold_oriented(), "{t:?}");
-        assert_eq!(t.components.len(), 1);
-        assert_eq!(t.components[0].euler, 2);
-        assert_eq!(t.degenerate, 0);
+        let t = closed_components(&m).expect("valid closed mesh");
+        assert_eq!(t.len(), 1);
+        assert_eq!(t[0].euler, 2);
         // Zero counts as outside, pushed by 1e-3 h: the box of half-size 2 − 1e-3 is
         // recovered, but the edges are chamfered by the grid, so the volume is lower.
         assert!(m.signed_volume() > 0.0 && m.signed_volume() <= 64.0);
@@ -273,9 +268,8 @@ mod tests {
     fn positive_boundary_is_closed() {
         let grid = Grid { origin: DVec3::ZERO, h: 1.0, n: [5, 5, 5] };
         let m = marching_tetrahedra(&grid, &vec![1.0; grid.len()]);
-        let t = analyze(&m);
-        assert!(t.is_closed_manifold_oriented());
-        assert_eq!(t.components.len(), 1);
+        let t = closed_components(&m).expect("valid closed mesh");
+        assert_eq!(t.len(), 1);
         assert!(m.signed_volume() > 0.0);
     }
 }

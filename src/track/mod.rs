@@ -27,9 +27,9 @@ pub mod topology;
 pub use outer::{OuterSurface, WallSample};
 pub use remesh::{remesh, RemeshOptions, RemeshStats};
 
-use crate::error::{KeelError, MeshDefect, Result};
-use crate::mesh::TriMesh;
-use collide::{Collision, CollisionKind};
+use crate::error::{KeelError, Result};
+use crate::mesh::{check, intersect, TriMesh};
+use collide::CollisionKind;
 use glam::DVec3;
 use grid::Grid;
 use std::time::Instant;
@@ -113,6 +113,14 @@ impl TrackParams {
     }
 }
 
+/// A place calling for a topology change, and which way to force it: `Some(true)`
+/// dilates (merge across material), `Some(false)` erodes (pinch a void neck), `None`
+/// leaves it to the winding numbers (crossings).
+struct Contact {
+    point: DVec3,
+    dilate: Option<bool>,
+}
+
 /// Counts and times (ms) of one [`Tracker::advance`] (or [`Tracker::initial_void`]).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct AdvanceStats {
@@ -127,6 +135,8 @@ pub struct AdvanceStats {
     pub collisions: usize,
     /// Re-extractions from the implicit function (topology changes).
     pub reextractions: usize,
+    /// Change of the enclosed volume across the re-extractions (mm³; 0 without).
+    pub reextraction_volume_change: f64,
     /// Vertices projected back onto the wall.
     pub wall_projections: usize,
     /// Void components removed (tiny or inside-out).
@@ -171,14 +181,7 @@ impl Tracker {
     pub fn new(outer: &TriMesh, params: TrackParams) -> Result<Tracker> {
         params.validate()?;
         let surface = OuterSurface::new(outer)?;
-        let topo = topology::analyze(outer);
-        let bad = |defect| KeelError::InvalidMesh { what: "outer surface".into(), defect };
-        if topo.boundary_edges > 0 {
-            return Err(bad(MeshDefect::NotClosed { count: topo.boundary_edges }));
-        }
-        if topo.inconsistent_edges > 0 {
-            return Err(bad(MeshDefect::InconsistentOrientation { count: topo.inconsistent_edges }));
-        }
+        check::check_topology(outer).map_err(|defect| KeelError::InvalidMesh { what: "outer surface".into(), defect })?;
         if outer.signed_volume() <= 0.0 {
             return Err(KeelError::InvalidArgument(
                 "the outer surface is oriented inward (negative volume); flip its triangles".into(),
@@ -353,6 +356,11 @@ impl Tracker {
         let m = self.params.min_wall;
         let lim = m * (1.0 - self.params.wall_tolerance);
         for p in &mut mesh.positions {
+            // φ is 1-Lipschitz: the nearest grid sample bounds it from below, which
+            // spares the exact query for vertices well inside.
+            if self.phi_lower_bound(*p) >= lim {
+                continue;
+            }
             let mut s = self.outer.wall(*p);
             if s.phi >= lim {
                 continue;
@@ -369,22 +377,78 @@ impl Tracker {
         stats.wall_ms += ms(t);
     }
 
-    /// Contacts of the mesh: proximity and crossings ([`collide::detect`]).
-    fn contacts(&self, mesh: &TriMesh) -> Vec<Collision> {
-        let delta = self.params.collision_distance * self.params.target_edge;
-        collide::detect(mesh, &mesh.vertex_normals(), delta, 100_000)
+    /// A lower bound of φ at `p` from the nearest grid sample (−∞ off the grid).
+    fn phi_lower_bound(&self, p: DVec3) -> f64 {
+        let g = &self.grid;
+        let f = (p - g.origin) / g.h;
+        let r = f.round();
+        if r.cmplt(DVec3::ZERO).any() || r.x >= g.n[0] as f64 || r.y >= g.n[1] as f64 || r.z >= g.n[2] as f64 {
+            return f64::NEG_INFINITY;
+        }
+        let idx = g.index(r.x as usize, r.y as usize, r.z as usize);
+        self.phi[idx] - (f - r).length() * g.h * (1.0 + 1e-9)
+    }
+
+    /// Everything that calls for a topology change: proximity closer than the
+    /// collision distance ([`collide::detect`]), intersecting triangles
+    /// ([`intersect::self_intersections`]) and edges shorter
+    /// than [`EDGE_BAND`]`.0·L` that remeshing could not remove (under-resolved
+    /// tubes, [`remesh::short_edges`]).
+    fn contacts(&self, mesh: &TriMesh) -> Result<Vec<Contact>> {
+        let l = self.params.target_edge;
+        let delta = self.params.collision_distance * l;
+        let mut out: Vec<Contact> = collide::detect(mesh, &mesh.vertex_normals(), delta, 100_000, false)
+            .into_iter()
+            .map(|c| Contact {
+                point: c.point,
+                dilate: match c.kind {
+                    CollisionKind::Proximity { through_material, .. } => Some(through_material),
+                    CollisionKind::Crossing { .. } => None,
+                },
+            })
+            .collect();
+        // Crossings, folds of neighbours included, with the exact test the invariants use.
+        for (a, _) in intersect::self_intersections(mesh) {
+            let [p, q, r] = mesh.corners(a as usize);
+            out.push(Contact { point: (p + q + r) / 3.0, dilate: None });
+        }
+        for e in remesh::short_edges(mesh, EDGE_BAND.0 * l)? {
+            out.push(Contact { point: e.point, dilate: Some(e.through_material) });
+        }
+        Ok(out)
     }
 
     /// Detects contacts; while there are any, re-extracts the void (forcing the
-    /// topology change at persistent proximity contacts) and re-meshes.
+    /// topology change at contacts that do not resolve themselves), re-meshes, and
+    /// puts the vertices away from every contact back onto the surface as it was
+    /// (so the change stays local up to resampling).
     fn resolve_contacts(&self, mut mesh: TriMesh, stats: &mut AdvanceStats) -> Result<TriMesh> {
+        let reference = mesh.clone();
+        let mut sites: Vec<DVec3> = Vec::new();
         let mut attempt = 0;
+        // Positions of the last re-extraction before snapping (walled), to fall back
+        // on where snapping caused a contact.
+        let mut unsnapped: Option<Vec<DVec3>> = None;
         loop {
             let t = Instant::now();
-            let contacts = self.contacts(&mesh);
+            let mut contacts = self.contacts(&mesh)?;
+            if !contacts.is_empty() {
+                if let Some(alt) = unsnapped.take() {
+                    let r2 = (3.0 * self.h()).powi(2);
+                    for (p, &q) in mesh.positions.iter_mut().zip(&alt) {
+                        if contacts.iter().any(|c| c.point.distance_squared(q) < r2 || c.point.distance_squared(*p) < r2) {
+                            *p = q;
+                        }
+                    }
+                    contacts = self.contacts(&mesh)?;
+                }
+            }
             stats.collision_ms += ms(t);
             stats.collisions += contacts.len();
             if contacts.is_empty() {
+                if attempt > 0 {
+                    stats.reextraction_volume_change += mesh.signed_volume() - reference.signed_volume();
+                }
                 return Ok(mesh);
             }
             if attempt >= self.params.max_topology_attempts {
@@ -403,20 +467,79 @@ impl Tracker {
             let amount = self.h() * (1.0 + attempt as f64);
             let forcing: Vec<(DVec3, f64)> = contacts
                 .iter()
-                .filter_map(|c| match c.kind {
-                    CollisionKind::Proximity { through_material, .. } => {
-                        Some((c.point, if through_material { amount } else { -amount }))
-                    }
-                    CollisionKind::Crossing { .. } => None,
-                })
+                .filter_map(|c| c.dilate.map(|d| (c.point, if d { amount } else { -amount })))
                 .collect();
+            sites.extend(contacts.iter().map(|c| c.point));
             let t = Instant::now();
             let iso = self.reextract(&mesh, &forcing)?;
             stats.reextract_ms += ms(t);
             stats.reextractions += 1;
             mesh = if iso.is_empty() { iso } else { self.remesh_full(&iso, stats)? };
+            let mut alt = mesh.clone();
+            self.enforce_wall(&mut alt, stats);
+            let t = Instant::now();
+            self.snap_away_from(&mut mesh, &reference, &sites);
+            stats.reextract_ms += ms(t);
             self.enforce_wall(&mut mesh, stats);
+            unsnapped = Some(alt.positions);
             attempt += 1;
+        }
+    }
+
+    /// Moves every vertex of `mesh` farther than 3h from all `sites` onto `reference`:
+    /// to its closest point there (when within h and facing the same way), lifted
+    /// onto the smooth Phong surface through the reference's vertices and normals
+    /// (Boubekeur & Alexa 2008), which the reference's own vertices lie on. A global
+    /// re-extraction thereby changes the surface only near the topology change; the
+    /// rest is resampled from the surface it came from. (Landing on the flat faces
+    /// instead would cut every corner twice and lose volume systematically.)
+    fn snap_away_from(&self, mesh: &mut TriMesh, reference: &TriMesh, sites: &[DVec3]) {
+        if mesh.is_empty() || reference.is_empty() {
+            return;
+        }
+        let h = self.h();
+        let r = 3.0 * h;
+        let cell = |p: DVec3| ((p.x / r).floor() as i64, (p.y / r).floor() as i64, (p.z / r).floor() as i64);
+        let mut hash: geom::FastMap<(i64, i64, i64), Vec<DVec3>> = geom::fast_map(sites.len());
+        for &p in sites {
+            hash.entry(cell(p)).or_default().push(p);
+        }
+        let near_site = |p: DVec3| {
+            let (i, j, k) = cell(p);
+            for di in -1..=1 {
+                for dj in -1..=1 {
+                    for dk in -1..=1 {
+                        if let Some(v) = hash.get(&(i + di, j + dj, k + dk)) {
+                            if v.iter().any(|q| q.distance_squared(p) < r * r) {
+                                return true;
+                            }
+                        }
+                    }
+                }
+            }
+            false
+        };
+        let Ok(tree) = parry3d_f64::shape::TriMesh::new(reference.positions.clone(), reference.triangles.clone()) else {
+            return;
+        };
+        let normals = mesh.vertex_normals();
+        let ref_normals = reference.vertex_normals();
+        for (p, n) in mesh.positions.iter_mut().zip(&normals) {
+            if near_site(*p) {
+                continue;
+            }
+            use parry3d_f64::query::PointQueryWithLocation;
+            if let Some((proj, (tri, _))) = tree.project_local_point_and_get_location_with_max_dist(*p, false, h) {
+                let face = reference.triangle_cross(tri as usize).normalize_or_zero();
+                if face.dot(*n) > 0.5 {
+                    let ids = reference.triangles[tri as usize];
+                    *p = geom::phong_point(
+                        proj.point,
+                        ids.map(|i| reference.positions[i as usize]),
+                        ids.map(|i| ref_normals[i as usize]),
+                    );
+                }
+            }
         }
     }
 
@@ -433,7 +556,9 @@ impl Tracker {
         let Some((sub, off)) = self.grid.sub_grid(void.bbox(), 4) else {
             return Ok(TriMesh::default()); // entirely outside the model
         };
-        let band = 3.0 * h;
+        // Exact values are needed where the forced field can cross zero in a cell.
+        let push = forcing.iter().map(|f| f.1.abs()).fold(0.0, f64::max);
+        let band = 2.0 * h + push;
         let mut s = grid::clamped_signed_distance(&sub, void, band);
         let radius = 2.0 * h;
         for &(c, amount) in forcing {
@@ -484,18 +609,17 @@ impl Tracker {
     /// Returns what it measured, or a description of every violated invariant.
     pub fn check_invariants(&self, void: &TriMesh) -> std::result::Result<InvariantReport, String> {
         let mut problems = Vec::new();
-        let topo = topology::analyze(void);
-        if !void.is_empty() && !topo.is_closed_manifold_oriented() {
-            problems.push(format!(
-                "not a closed oriented 2-manifold: {} boundary, {} non-manifold, {} inconsistent edges, {} non-manifold vertices",
-                topo.boundary_edges, topo.nonmanifold_edges, topo.inconsistent_edges, topo.nonmanifold_vertices
-            ));
+        let mut volumes = Vec::new();
+        if !void.is_empty() {
+            match topology::closed_components(void) {
+                Ok(comps) => volumes = comps.iter().map(|c| c.volume).collect(),
+                Err(defect) => problems.push(format!("not a valid closed mesh: {defect}")),
+            }
         }
-        let volumes: Vec<f64> = topo.components.iter().map(|c| c.volume).collect();
         if let Some(v) = volumes.iter().find(|&&v| v <= 0.0) {
             problems.push(format!("a component has non-positive volume {v:.4} mm³ (normals into the void)"));
         }
-        let crossings = self_intersection_count(void);
+        let crossings = if problems.is_empty() { intersect::self_intersections(void).len() } else { 0 };
         if crossings > 0 {
             problems.push(format!("{crossings} pair(s) of intersecting triangles"));
         }
@@ -545,14 +669,6 @@ impl Tracker {
             Err(problems.join("; "))
         }
     }
-}
-
-/// Number of intersecting triangle pairs (other than at shared features).
-fn self_intersection_count(mesh: &TriMesh) -> usize {
-    collide::detect(mesh, &mesh.vertex_normals(), 0.0, usize::MAX)
-        .iter()
-        .filter(|c| matches!(c.kind, CollisionKind::Crossing { .. }))
-        .count()
 }
 
 fn ms(t: Instant) -> f64 {
@@ -683,7 +799,7 @@ mod tests {
 
     /// Two sphere voids in a box moved toward each other (a rigid translation as a
     /// normal velocity, v = u·n·d̂) merge into one component; invariants hold at every
-    /// step and the merged volume lies between one and two spheres.
+    /// step and the merged volume lies between one and two spheres (plus the bridge).
     #[test]
     fn two_voids_merge() {
         let outer = shapes::subdivided_cuboid(DVec3::new(-30.0, -15.0, -15.0), DVec3::new(30.0, 15.0, 15.0), 4);
@@ -713,7 +829,11 @@ mod tests {
                 eprintln!("merged at step {step}: {rep:?} {st:?}");
             }
             let total: f64 = rep.component_volumes.iter().sum();
-            assert!(total > 0.95 * sphere && total < 2.05 * sphere, "step {step}: volume {total}");
+            eprintln!("merge step {step}: {:?} ({} re-extractions, {} contacts, dV {:+.1})", rep.component_volumes, st.reextractions, st.collisions, st.reextraction_volume_change);
+            // Before the merge each sphere gains a little (moving points along the normal
+            // by u·(n·d) grows a sphere by O(R u²) per step); the bridge the merge forms
+            // adds a few percent.
+            assert!(total > 0.95 * sphere && total < 2.1 * sphere, "step {step}: volume {total}");
         }
         let at = merged_at.expect("the voids never merged");
         // Gap 4 mm closed at 0.6 mm per step: contact near step 7.
@@ -830,6 +950,33 @@ mod bench {
                     if gn < -1e-9 { want.min((w.phi - params.min_wall) / -gn) } else { want }
                 })
                 .collect();
+            if std::env::var("KEEL_BENCH_CONTACTS").is_ok() {
+                // Which contacts the plain advance would meet (diagnostics).
+                let normals = void.vertex_normals();
+                let moved = TriMesh {
+                    positions: void.positions.iter().zip(&normals).zip(&v).map(|((&p, &n), &v)| p + n * v).collect(),
+                    triangles: void.triangles.clone(),
+                };
+                let opts = RemeshOptions { iterations: 1, ..RemeshOptions::new(params.target_edge) };
+                let (mut m2, _) = remesh(&moved, &opts).unwrap();
+                let mut st2 = AdvanceStats::default();
+                tr.enforce_wall(&mut m2, &mut st2);
+                let delta = params.collision_distance * params.target_edge;
+                let cs = collide::detect(&m2, &m2.vertex_normals(), delta, 100000, true);
+                let (mut pm, mut pv, mut cr) = (0, 0, 0);
+                for c in &cs {
+                    match c.kind {
+                        CollisionKind::Proximity { through_material: true, .. } => pm += 1,
+                        CollisionKind::Proximity { through_material: false, .. } => pv += 1,
+                        CollisionKind::Crossing { .. } => cr += 1,
+                    }
+                }
+                let se = remesh::short_edges(&m2, EDGE_BAND.0 * params.target_edge).unwrap();
+                if !cs.is_empty() || !se.is_empty() {
+                    eprintln!("  step {step}: proximity across material {pm}, across void {pv}, crossings {cr}, short edges {}, first at {:?}",
+                        se.len(), cs.first().map(|c| c.point).or(se.first().map(|e| e.point)));
+                }
+            }
             let (next, st) = tr.advance(&void, &v).unwrap();
             void = next;
             if let Err(e) = tr.check_invariants(&void) {
@@ -843,6 +990,16 @@ mod bench {
             sum.total_ms += st.total_ms;
             sum.reextractions += st.reextractions;
             sum.vertices += st.vertices;
+            if st.reextractions > 0 {
+                eprintln!(
+                    "  step {step}: {} re-extraction(s), {} contacts, volume change {:+.2} mm³ ({:+.4} % of the void), {:.0} ms",
+                    st.reextractions,
+                    st.collisions,
+                    st.reextraction_volume_change,
+                    100.0 * st.reextraction_volume_change / void.signed_volume(),
+                    st.total_ms
+                );
+            }
         }
         let k = steps as f64;
         eprintln!(
@@ -862,7 +1019,12 @@ mod bench {
         let t_ex = ms(t);
         let mut st = AdvanceStats::default();
         let t = Instant::now();
-        let re = tr.remesh_full(&iso, &mut st).unwrap();
+        let mut re = tr.remesh_full(&iso, &mut st).unwrap();
+        let v_raw = re.signed_volume();
+        tr.snap_away_from(&mut re, &void, &[]);
+        let v_snap = re.signed_volume();
+        tr.enforce_wall(&mut re, &mut st);
+        eprintln!("  volume: raw {v_raw:.1}, snapped {v_snap:.1}, walled {:.1}, contacts after: {}", re.signed_volume(), tr.contacts(&re).unwrap().len());
         eprintln!(
             "{name}: global re-extraction {t_ex:.0} ms ({} raw vertices), remesh {:.0} ms -> {} vertices, volume {:.1} -> {:.1} mm³",
             iso.positions.len(),

@@ -453,8 +453,8 @@ impl HalfEdgeMesh {
     /// Where the merged vertex of collapsing `h` goes, or why the collapse is refused.
     /// Candidates are the edge's midpoint and its two ends, each moved along the
     /// volume gradient onto the plane where the enclosed volume is unchanged (the
-    /// volume is affine in the merged vertex); the candidate whose worst face is best
-    /// wins. Refused if the topology would break, a face would flip or turn by more
+    /// volume is affine in the merged vertex); the midpoint unless its worst face is
+    /// poor, else the candidate whose worst face is best. Refused if the topology would break, a face would flip or turn by more
     /// than 60°, a face would become a needle (quality below min(0.1, q_old/2); for
     /// edges under L/5, min(0.02, q_old/2)), an edge would grow beyond `max_edge`, or
     /// the volume fix would move the vertex by more than a quarter of the edge.
@@ -545,6 +545,11 @@ impl HalfEdgeMesh {
             }
             if best.is_none_or(|(q, _)| worst > q) {
                 best = Some((worst, x));
+            }
+            // The midpoint is the usual choice; the ends are tried only if it fails or
+            // leaves a poor triangle.
+            if worst > 0.3 {
+                break;
             }
         }
         best.map(|(_, x)| x).ok_or(why)
@@ -914,11 +919,69 @@ impl HalfEdgeMesh {
     }
 }
 
+/// An edge shorter than wanted that remeshing could not remove, and which way a
+/// topology change should resolve it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShortEdge {
+    /// Midpoint of the edge (mm).
+    pub point: DVec3,
+    /// Length (mm).
+    pub length: f64,
+    /// True when the edge lies on a thin strut of the *outside* wrapped by the
+    /// surface (normals pointing towards the strut), false when it lies on a thin
+    /// tube of the inside (normals pointing away), the usual reason a collapse is
+    /// blocked: a cycle of three edges around a tube narrower than the edge length.
+    pub through_material: bool,
+}
+
+/// Edges of the closed manifold `mesh` shorter than `min_len` (mm). A short edge
+/// whose collapse breaks the link condition sits on a separating cycle of three
+/// edges (v0, v1, w): a tube of triangular section, an under-resolved feature that
+/// only a topology change removes. Errors as [`remesh`] for invalid input.
+pub fn short_edges(mesh: &TriMesh, min_len: f64) -> Result<Vec<ShortEdge>> {
+    let any = mesh.triangles.iter().any(|t| {
+        (0..3).any(|k| mesh.positions[t[k] as usize].distance(mesh.positions[t[(k + 1) % 3] as usize]) < min_len)
+    });
+    if !any {
+        return Ok(Vec::new());
+    }
+    let m = HalfEdgeMesh::from_trimesh(mesh)?;
+    let normals = mesh.vertex_normals();
+    let mut out = Vec::new();
+    let mut buf = Vec::new();
+    for h in 0..m.to.len() as u32 {
+        if !m.live(h) || h > m.twin[h as usize] {
+            continue;
+        }
+        let length = m.edge_len(h);
+        if length >= min_len {
+            continue;
+        }
+        let (v0, v1) = (m.from(h), m.to[h as usize]);
+        let vl = m.to[m.next[h as usize] as usize];
+        let vr = m.to[m.next[m.twin[h as usize] as usize] as usize];
+        // A third common neighbour closes a cycle around a tube.
+        m.ring(v0, &mut buf);
+        let n0: Vec<u32> = buf.iter().map(|&o| m.to[o as usize]).collect();
+        m.ring(v1, &mut buf);
+        let w = buf.iter().map(|&o| m.to[o as usize]).find(|w| *w != vl && *w != vr && n0.contains(w));
+        let cycle: Vec<u32> = match w {
+            Some(w) => vec![v0, v1, w],
+            None => vec![v0, v1, vl, vr],
+        };
+        let c = cycle.iter().map(|&v| m.pos[v as usize]).sum::<DVec3>() / cycle.len() as f64;
+        let s: f64 = cycle.iter().map(|&v| normals[v as usize].dot(m.pos[v as usize] - c)).sum();
+        let p = 0.5 * (m.pos[v0 as usize] + m.pos[v1 as usize]);
+        out.push(ShortEdge { point: p, length, through_material: s < 0.0 });
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::mesh::shapes;
-    use crate::track::topology::analyze;
+    use crate::track::topology::closed_components;
 
     fn edge_stats(m: &TriMesh) -> (f64, f64, f64) {
         let mut lens = Vec::new();
@@ -955,10 +1018,9 @@ mod tests {
             let s = shapes::icosphere(20.0, level);
             let l = 1.5;
             let (r, st) = remesh(&s, &RemeshOptions::new(l)).unwrap();
-            let t = analyze(&r);
-            assert!(t.is_closed_manifold_oriented(), "{t:?}");
-            assert_eq!(t.components.len(), 1);
-            assert_eq!(t.components[0].euler, 2);
+            let t = closed_components(&r).expect("valid closed mesh");
+            assert_eq!(t.len(), 1);
+            assert_eq!(t[0].euler, 2);
             let dv = (st.volume_after - st.volume_before).abs() / st.volume_before;
             let (emin, emean, emax) = edge_stats(&r);
             let dev = r.positions.iter().map(|p| (p.length() - 20.0).abs()).fold(0.0, f64::max);
@@ -1000,9 +1062,8 @@ mod tests {
         m.append(&inv);
         let (r, st) = remesh(&m, &RemeshOptions::new(1.0)).unwrap();
         assert_eq!(st.components_removed, 2);
-        let t = analyze(&r);
-        assert_eq!(t.components.len(), 1);
-        assert!(t.is_closed_manifold_oriented());
+        let t = closed_components(&r).expect("valid closed mesh");
+        assert_eq!(t.len(), 1);
         assert!((r.signed_volume() - shapes::icosphere(10.0, 3).signed_volume()).abs() < 1e-6);
     }
 
@@ -1033,10 +1094,9 @@ mod tests {
         ];
         for (m, l, euler) in cases {
             let (r, st) = remesh(&m, &RemeshOptions::new(l)).unwrap();
-            let t = analyze(&r);
-            assert!(t.is_closed_manifold_oriented());
-            assert_eq!(t.components.len(), 1);
-            assert_eq!(t.components[0].euler, euler);
+            let t = closed_components(&r).expect("valid closed mesh");
+            assert_eq!(t.len(), 1);
+            assert_eq!(t[0].euler, euler);
             let dv = (st.volume_after - st.volume_before).abs() / st.volume_before;
             let (emin, emean, emax) = edge_stats(&r);
             eprintln!("dV/V {dv:.2e}, edges [{emin:.3} {emean:.3} {emax:.3}] L={l}, q {:.3}, {st:?}", min_quality(&r));

@@ -1,8 +1,9 @@
-//! Combinatorial checks of a triangle mesh: closed, 2-manifold, consistently
-//! oriented; connected components with their Euler characteristic and volume.
+//! Connected components of a closed mesh with their Euler characteristic and
+//! enclosed volume. Validity itself (closed, 2-manifold, oriented, no degenerate
+//! triangles) is [`crate::mesh::check::check_topology`]'s job.
 
-use crate::mesh::TriMesh;
-use super::geom::{fast_map, FastMap};
+use crate::error::MeshDefect;
+use crate::mesh::{check, TriMesh};
 
 /// A connected component (by shared vertices) of a mesh.
 #[derive(Clone, Debug, PartialEq)]
@@ -11,117 +12,16 @@ pub struct Component {
     pub triangles: Vec<u32>,
     /// Number of distinct vertices used.
     pub vertices: usize,
-    /// V − E + F (2 for a sphere, 0 for a torus; valid for closed manifold parts).
+    /// V − E + F (2 for a sphere, 0 for a torus).
     pub euler: i64,
     /// Signed enclosed volume (mm³), positive for outward normals.
     pub volume: f64,
 }
 
-/// What [`analyze`] found.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct TopologyReport {
-    /// Undirected edges used by exactly one triangle.
-    pub boundary_edges: usize,
-    /// Undirected edges used by more than two triangles.
-    pub nonmanifold_edges: usize,
-    /// Directed edges used by more than one triangle (the two triangles at an edge
-    /// must traverse it in opposite directions).
-    pub inconsistent_edges: usize,
-    /// Vertices whose triangles form more than one fan (or no closed fan).
-    pub nonmanifold_vertices: usize,
-    /// Triangles with a repeated vertex index or (numerically) zero area.
-    pub degenerate: usize,
-    /// Connected components.
-    pub components: Vec<Component>,
-}
-
-impl TopologyReport {
-    /// True if the mesh is closed, 2-manifold, consistently oriented and non-empty.
-    pub fn is_closed_manifold_oriented(&self) -> bool {
-        self.boundary_edges == 0
-            && self.nonmanifold_edges == 0
-            && self.inconsistent_edges == 0
-            && self.nonmanifold_vertices == 0
-            && !self.components.is_empty()
-    }
-}
-
-/// Relative area below which a triangle counts as degenerate: area ≤ this × (longest
-/// edge)². A needle with a 1e-8 rad angle is still counted as valid.
-pub(crate) const DEGENERATE_RELATIVE_AREA: f64 = 1e-12;
-
-/// Analyses the connectivity of `mesh`. Cost O(n) with hashing.
-pub fn analyze(mesh: &TriMesh) -> TopologyReport {
-    let mut rep = TopologyReport::default();
+/// Components of `mesh` (indices must be in range), in the order of their first
+/// triangle.
+pub fn components(mesh: &TriMesh) -> Vec<Component> {
     let nv = mesh.positions.len();
-    let mut directed: FastMap<(u32, u32), u32> = fast_map(mesh.triangles.len() * 3);
-    let mut undirected: FastMap<(u32, u32), u32> = fast_map(mesh.triangles.len() * 3 / 2);
-    for (t, tri) in mesh.triangles.iter().enumerate() {
-        let [a, b, c] = *tri;
-        if a == b || b == c || c == a || tri.iter().any(|&v| v as usize >= nv) {
-            rep.degenerate += 1;
-            continue;
-        }
-        let [pa, pb, pc] = mesh.corners(t);
-        let l2 = (pb - pa).length_squared().max((pc - pb).length_squared()).max((pa - pc).length_squared());
-        if 0.5 * (pb - pa).cross(pc - pa).length() <= DEGENERATE_RELATIVE_AREA * l2 {
-            rep.degenerate += 1;
-        }
-        for (u, v) in [(a, b), (b, c), (c, a)] {
-            *directed.entry((u, v)).or_insert(0) += 1;
-            *undirected.entry((u.min(v), u.max(v))).or_insert(0) += 1;
-        }
-    }
-    rep.inconsistent_edges = directed.values().filter(|&&c| c > 1).count();
-    rep.boundary_edges = undirected.values().filter(|&&c| c == 1).count();
-    rep.nonmanifold_edges = undirected.values().filter(|&&c| c > 2).count();
-
-    // Fans: the link of a vertex v is the set of edges (a → b) of its triangles
-    // (v, a, b); for a manifold vertex they form one cycle.
-    let mut link: Vec<Vec<(u32, u32)>> = vec![Vec::new(); nv];
-    for tri in &mesh.triangles {
-        let [a, b, c] = *tri;
-        if a == b || b == c || c == a || tri.iter().any(|&v| v as usize >= nv) {
-            continue;
-        }
-        link[a as usize].push((b, c));
-        link[b as usize].push((c, a));
-        link[c as usize].push((a, b));
-    }
-    for l in &link {
-        if l.is_empty() {
-            continue;
-        }
-        let mut next: FastMap<u32, u32> = fast_map(l.len());
-        next.extend(l.iter().copied());
-        if next.len() != l.len() {
-            rep.nonmanifold_vertices += 1;
-            continue;
-        }
-        let start = l[0].0;
-        let mut cur = start;
-        let mut steps = 0;
-        loop {
-            match next.get(&cur) {
-                Some(&n) => {
-                    cur = n;
-                    steps += 1;
-                    if cur == start || steps > l.len() {
-                        break;
-                    }
-                }
-                None => {
-                    steps = usize::MAX;
-                    break;
-                }
-            }
-        }
-        if cur != start || steps != l.len() {
-            rep.nonmanifold_vertices += 1;
-        }
-    }
-
-    // Components by union-find over vertices.
     let mut parent: Vec<u32> = (0..nv as u32).collect();
     fn find(p: &mut [u32], mut x: u32) -> u32 {
         while p[x as usize] != x {
@@ -131,9 +31,6 @@ pub fn analyze(mesh: &TriMesh) -> TopologyReport {
         x
     }
     for tri in &mesh.triangles {
-        if tri.iter().any(|&v| v as usize >= nv) {
-            continue;
-        }
         let r0 = find(&mut parent, tri[0]);
         for &v in &tri[1..] {
             let r = find(&mut parent, v);
@@ -142,19 +39,17 @@ pub fn analyze(mesh: &TriMesh) -> TopologyReport {
             }
         }
     }
-    let mut comp_of_root: FastMap<u32, usize> = fast_map(16);
+    let mut comp_of_root = vec![usize::MAX; nv];
+    let mut comps: Vec<Component> = Vec::new();
     for (t, tri) in mesh.triangles.iter().enumerate() {
-        if tri.iter().any(|&v| v as usize >= nv) {
-            continue;
+        let r = find(&mut parent, tri[0]) as usize;
+        if comp_of_root[r] == usize::MAX {
+            comp_of_root[r] = comps.len();
+            comps.push(Component { triangles: Vec::new(), vertices: 0, euler: 0, volume: 0.0 });
         }
-        let r = find(&mut parent, tri[0]);
-        let id = *comp_of_root.entry(r).or_insert_with(|| {
-            rep.components.push(Component { triangles: Vec::new(), vertices: 0, euler: 0, volume: 0.0 });
-            rep.components.len() - 1
-        });
-        rep.components[id].triangles.push(t as u32);
+        comps[comp_of_root[r]].triangles.push(t as u32);
     }
-    for c in &mut rep.components {
+    for c in &mut comps {
         let mut verts: Vec<u32> = c.triangles.iter().flat_map(|&t| mesh.triangles[t as usize]).collect();
         verts.sort_unstable();
         verts.dedup();
@@ -170,8 +65,8 @@ pub fn analyze(mesh: &TriMesh) -> TopologyReport {
         edges.sort_unstable();
         edges.dedup();
         c.euler = c.vertices as i64 - edges.len() as i64 + c.triangles.len() as i64;
-        // Volume relative to the component's first vertex (translation invariant for
-        // closed parts, better conditioned far from the origin).
+        // Relative to the component's first vertex: translation invariant for closed
+        // parts, and better conditioned far from the origin.
         let o = mesh.positions[verts[0] as usize];
         c.volume = c
             .triangles
@@ -183,7 +78,14 @@ pub fn analyze(mesh: &TriMesh) -> TopologyReport {
             .sum::<f64>()
             / 6.0;
     }
-    rep
+    comps
+}
+
+/// The components of a valid closed mesh: [`check::check_topology`] first (closed,
+/// 2-manifold, consistently oriented, no degenerate triangle), then [`components`].
+pub fn closed_components(mesh: &TriMesh) -> Result<Vec<Component>, MeshDefect> {
+    check::check_topology(mesh)?;
+    Ok(components(mesh))
 }
 
 #[cfg(test)]
@@ -193,42 +95,18 @@ mod tests {
     use glam::DVec3;
 
     #[test]
-    fn closed_shapes_pass_and_defects_are_counted() {
-        let s = shapes::icosphere(1.0, 2);
-        let r = analyze(&s);
-        assert!(r.is_closed_manifold_oriented());
-        assert_eq!(r.components.len(), 1);
-        assert_eq!(r.components[0].euler, 2);
-        let t = analyze(&shapes::torus(3.0, 1.0, 16, 8));
-        assert!(t.is_closed_manifold_oriented());
-        assert_eq!(t.components[0].euler, 0);
-
-        let mut open = s.clone();
-        open.triangles.pop();
-        assert_eq!(analyze(&open).boundary_edges, 3);
-        let mut flipped = s.clone();
-        flipped.triangles[0].swap(1, 2);
-        assert!(analyze(&flipped).inconsistent_edges > 0);
-        // Two spheres sharing one vertex: a non-manifold vertex.
-        let mut a = shapes::icosphere(1.0, 1);
-        let mut b = shapes::icosphere(1.0, 1);
-        let shift = a.positions[0] - (-b.positions[0]);
-        b.translate(DVec3::ZERO);
-        for p in &mut b.positions {
-            *p = -*p + shift;
-        }
-        b.reverse_orientation();
-        let off = a.positions.len() as u32;
-        a.append(&b);
-        for t in &mut a.triangles {
-            for v in t.iter_mut() {
-                if *v == off {
-                    *v = 0;
-                }
-            }
-        }
-        let r = analyze(&a);
-        assert_eq!(r.nonmanifold_vertices, 1);
-        assert_eq!(r.boundary_edges, 0);
+    fn components_of_shapes() {
+        let c = closed_components(&shapes::icosphere(1.0, 2)).unwrap();
+        assert_eq!(c.len(), 1);
+        assert_eq!(c[0].euler, 2);
+        assert!((c[0].volume - shapes::icosphere(1.0, 2).signed_volume()).abs() < 1e-12);
+        let mut two = shapes::torus(3.0, 1.0, 16, 8);
+        let mut s = shapes::icosphere(1.0, 1).reversed();
+        s.translate(DVec3::new(10.0, 0.0, 0.0));
+        two.append(&s);
+        let c = closed_components(&two).unwrap();
+        assert_eq!(c.len(), 2);
+        assert_eq!((c[0].euler, c[1].euler), (0, 2));
+        assert!(c[0].volume > 0.0 && c[1].volume < 0.0);
     }
 }
