@@ -1,0 +1,112 @@
+//! Connected components of a closed mesh with their Euler characteristic and
+//! enclosed volume. Validity itself (closed, 2-manifold, oriented, no degenerate
+//! triangles) is [`crate::mesh::check::check_topology`]'s job.
+
+use crate::error::MeshDefect;
+use crate::mesh::{check, TriMesh};
+
+/// A connected component (by shared vertices) of a mesh.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Component {
+    /// Triangle indices of the component.
+    pub triangles: Vec<u32>,
+    /// Number of distinct vertices used.
+    pub vertices: usize,
+    /// V − E + F (2 for a sphere, 0 for a torus).
+    pub euler: i64,
+    /// Signed enclosed volume (mm³), positive for outward normals.
+    pub volume: f64,
+}
+
+/// Components of `mesh` (indices must be in range), in the order of their first
+/// triangle.
+pub fn components(mesh: &TriMesh) -> Vec<Component> {
+    let nv = mesh.positions.len();
+    let mut parent: Vec<u32> = (0..nv as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    }
+    for tri in &mesh.triangles {
+        let r0 = find(&mut parent, tri[0]);
+        for &v in &tri[1..] {
+            let r = find(&mut parent, v);
+            if r != r0 {
+                parent[r as usize] = r0;
+            }
+        }
+    }
+    let mut comp_of_root = vec![usize::MAX; nv];
+    let mut comps: Vec<Component> = Vec::new();
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        let r = find(&mut parent, tri[0]) as usize;
+        if comp_of_root[r] == usize::MAX {
+            comp_of_root[r] = comps.len();
+            comps.push(Component { triangles: Vec::new(), vertices: 0, euler: 0, volume: 0.0 });
+        }
+        comps[comp_of_root[r]].triangles.push(t as u32);
+    }
+    for c in &mut comps {
+        let mut verts: Vec<u32> = c.triangles.iter().flat_map(|&t| mesh.triangles[t as usize]).collect();
+        verts.sort_unstable();
+        verts.dedup();
+        c.vertices = verts.len();
+        let mut edges: Vec<(u32, u32)> = c
+            .triangles
+            .iter()
+            .flat_map(|&t| {
+                let [a, b, cc] = mesh.triangles[t as usize];
+                [(a.min(b), a.max(b)), (b.min(cc), b.max(cc)), (cc.min(a), cc.max(a))]
+            })
+            .collect();
+        edges.sort_unstable();
+        edges.dedup();
+        c.euler = c.vertices as i64 - edges.len() as i64 + c.triangles.len() as i64;
+        // Relative to the component's first vertex: translation invariant for closed
+        // parts, and better conditioned far from the origin.
+        let o = mesh.positions[verts[0] as usize];
+        c.volume = c
+            .triangles
+            .iter()
+            .map(|&t| {
+                let [a, b, cc] = mesh.corners(t as usize);
+                (a - o).dot((b - o).cross(cc - o))
+            })
+            .sum::<f64>()
+            / 6.0;
+    }
+    comps
+}
+
+/// The components of a valid closed mesh: [`check::check_topology`] first (closed,
+/// 2-manifold, consistently oriented, no degenerate triangle), then [`components`].
+pub fn closed_components(mesh: &TriMesh) -> Result<Vec<Component>, MeshDefect> {
+    check::check_topology(mesh)?;
+    Ok(components(mesh))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes;
+    use glam::DVec3;
+
+    #[test]
+    fn components_of_shapes() {
+        let c = closed_components(&shapes::icosphere(1.0, 2)).unwrap();
+        assert_eq!(c.len(), 1);
+        assert_eq!(c[0].euler, 2);
+        assert!((c[0].volume - shapes::icosphere(1.0, 2).signed_volume()).abs() < 1e-12);
+        let mut two = shapes::torus(3.0, 1.0, 16, 8);
+        let mut s = shapes::icosphere(1.0, 1).reversed();
+        s.translate(DVec3::new(10.0, 0.0, 0.0));
+        two.append(&s);
+        let c = closed_components(&two).unwrap();
+        assert_eq!(c.len(), 2);
+        assert_eq!((c[0].euler, c[1].euler), (0, 2));
+        assert!(c[0].volume > 0.0 && c[1].volume < 0.0);
+    }
+}
