@@ -4,11 +4,14 @@
 //!
 //! Units: millimetres for lengths, kg for masses, kg/m³ for densities; z is up.
 
+pub mod apps;
 pub mod carve;
+pub mod cli;
 pub mod error;
 pub mod hydro;
 pub mod mass;
 pub mod mesh;
+pub mod plot;
 pub mod track;
 
 pub use error::{KeelError, MeshDefect, Result};

@@ -1,1 +1,82 @@
-fn main() {}
+//! The `keel` command line: parses flags, builds a validated configuration, calls the
+//! library, prints one error with its cause, and exits with a code
+//! (0 ok, 1 internal failure, 2 bad input, 3 infeasible request, 4 validation failed).
+
+use clap::{Parser, Subcommand};
+use keel::cli;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "keel", version, about = "Carve the inside of a 3D-printable model so it floats upright, stands or spins, and prove it in simulation before printing.")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Mass properties and hydrostatics of a model (optionally with a void), before printing.
+    Inspect(cli::InspectArgs),
+    /// Write a built-in procedural shape to a mesh file.
+    Shapes {
+        /// One of: box, sphere, ellipsoid, cylinder, cone, capsule, torus, hull, dumbbell.
+        name: String,
+        /// Longest dimension (mm).
+        #[arg(long, default_value_t = 100.0)]
+        size: f64,
+        /// Resolution (subdivisions or segments; 0 = the shape's default).
+        #[arg(long, default_value_t = 0)]
+        resolution: u32,
+        /// Output file (.obj or .stl).
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Move the centre of mass toward a point (Eq. 2 of the paper).
+    Carve(cli::CarveArgs),
+    /// Carve so the print floats level at a waterline (paper §4.2).
+    Float(cli::FloatArgs),
+    /// Carve a spinning top (paper §4.3).
+    Spin(cli::SpinArgs),
+    /// Carve so the print stands on its base (paper §4.4).
+    Stand(cli::StandArgs),
+    /// Run the physics scenarios on a result directory (rapier3d).
+    Validate(cli::ValidateArgs),
+    /// Time every optimization step (the paper's Tables 1-3) on ../shared/meshes or built-in shapes.
+    Bench {
+        /// Directory of OBJ meshes (default ../shared/meshes).
+        #[arg(long)]
+        meshes: Option<PathBuf>,
+        /// Target number of void vertices.
+        #[arg(long, default_value_t = 4000)]
+        void_vertices: usize,
+    },
+    /// The whole pipeline on built-in models: carve, validate, plot.
+    Demo {
+        /// Output directory.
+        #[arg(long, default_value = "results/demo")]
+        out: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let args = Cli::parse();
+    let result = match args.command {
+        Command::Inspect(a) => cli::inspect(&a),
+        Command::Shapes { name, size, resolution, out } => cli::shapes(&name, size, resolution, &out),
+        Command::Carve(a) => cli::carve(&a),
+        Command::Float(a) => cli::float(&a),
+        Command::Spin(a) => cli::spin(&a),
+        Command::Stand(a) => cli::stand(&a),
+        Command::Validate(a) => cli::validate(&a),
+        Command::Bench { meshes, void_vertices } => cli::bench(meshes.as_deref(), void_vertices),
+        Command::Demo { out } => cli::demo(&out),
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("keel: error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}

@@ -7,6 +7,7 @@
 //! meshes and numbers it returns are in the input model's own coordinates.
 
 pub mod output;
+pub mod report;
 pub mod support;
 
 use crate::carve::objectives::{self, Expr};
@@ -91,6 +92,7 @@ fn finish(
 ) -> CarveOutcome {
     let min_wall = carver
         .tracker()
+        .outer()
         .wall_all(&carver.void().positions)
         .iter()
         .map(|s| s.phi)

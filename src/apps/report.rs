@@ -116,7 +116,7 @@ pub fn float_metrics(outer: &TriMesh, mp: &MassProperties, waterline_z: f64, flu
     let stab = body.large_angle_stability(fluid_density, 0.0)?;
     let eq = body.free_equilibrium(fluid_density, &EquilibriumOptions::default())?;
     Ok(json!({
-        "gm_mm": {"min": h.gm_min, "min_axis_deg": h.gm_min_axis_deg, "about_x": h.gm_about_x, "about_y": h.gm_about_y},
+        "gm_mm": {"min": h.gm_min, "min_axis_deg": h.gm_min_axis_deg, "about_x": h.gm_x, "about_y": h.gm_y},
         "gz_curve": stab.points.iter().map(|p| json!({"heel_deg": p.heel_deg, "gz_mm": p.gz_mm})).collect::<Vec<_>>(),
         "vanishing_angle_deg": stab.summary.vanishing_deg,
         "max_gz_mm": stab.summary.max_gz_mm,

@@ -3,7 +3,7 @@
 pub mod dual;
 pub mod lp;
 pub mod objectives;
-// pub mod optimize;
+pub mod optimize;
 pub mod weights;
 
-// pub use optimize::{Carver, Keep, OptimizerOptions, Step, StepSummary};
+pub use optimize::{Carver, Keep, OptimizerOptions, Step, StepSummary};

@@ -276,7 +276,7 @@ impl Carver {
             let Some(lambda) = g.clone().lu().solve(&nalgebra::DVector::from_vec(r.clone())) else {
                 break;
             };
-            let samples = self.tracker.wall_all(&self.void.positions);
+            let samples = self.tracker.outer().wall_all(&self.void.positions);
             let m = self.tracker.params().min_wall;
             for i in 0..self.void.positions.len() {
                 let mut v: f64 = (0..k).map(|a| rows[a][i] * lambda[a]).sum::<f64>() / area[i];
@@ -293,7 +293,7 @@ impl Carver {
     fn linearise(&self, step: &Step) -> Result<Frame> {
         let normals: Vec<DVec3> = self.void.vertex_normals();
         let t_dist = Instant::now();
-        let samples = self.tracker.wall_all(&self.void.positions);
+        let samples = self.tracker.outer().wall_all(&self.void.positions);
         let distance_seconds = t_dist.elapsed().as_secs_f64();
         let w = vertex_weights(&self.void, &normals);
         let s = self.solid().0;

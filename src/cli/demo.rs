@@ -15,7 +15,8 @@ use std::path::Path;
 /// Meshes an implicit solid over `bbox` at grid spacing `h`, re-meshed to edge length `edge`.
 pub fn mesh_field(field: &Field, bbox: Aabb, h: f64, edge: f64) -> Result<TriMesh> {
     let raw = crate::track::isosurface::isosurface(bbox, h, |p| field(p))?;
-    crate::track::remesh::remesh_to(&raw, edge)
+    let (m, _) = crate::track::remesh::remesh(&raw, &crate::track::RemeshOptions::new(edge))?;
+    Ok(m)
 }
 
 /// A boat hull 100 × 36 × 18 mm with a cabin aft of midships and to starboard: in PLA it

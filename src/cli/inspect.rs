@@ -68,6 +68,10 @@ pub fn inspect_json(outer: &TriMesh, void: Option<&TriMesh>, a: &InspectArgs) ->
     if let Some(c) = a.com {
         mp.com = c;
     }
+    let principal = {
+        let (v, _) = mp.principal();
+        json!([v.x, v.y, v.z])
+    };
     let mut out = json!({
         "volume_mm3": m.volume(),
         "mass_kg": mp.mass,
@@ -75,7 +79,7 @@ pub fn inspect_json(outer: &TriMesh, void: Option<&TriMesh>, a: &InspectArgs) ->
         "inertia_com_kg_mm2": report::mass_json(&m, &mp)["inertia_com_kg_mm2"],
         "bbox_mm": {"min": [outer.bbox().min.x, outer.bbox().min.y, outer.bbox().min.z],
                      "max": [outer.bbox().max.x, outer.bbox().max.y, outer.bbox().max.z]},
-        "principal_moments_kg_mm2": {let (v, _) = mp.principal(); json!([v.x, v.y, v.z])},
+        "principal_moments_kg_mm2": principal,
     });
     out["hydrostatics"] = hydrostatics_json(outer, &mp, a)?;
     Ok(out)

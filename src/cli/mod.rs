@@ -381,17 +381,6 @@ fn merge(dst: &mut Value, src: Value) {
 }
 
 pub fn validate(a: &ValidateArgs) -> Result<u8> {
-    let opts = crate::sim::ValidateOptions {
-        scenario: a.scenario.clone(),
-        seconds: a.seconds,
-        spin_rate: a.rate,
-        ..Default::default()
-    };
-    let rep = crate::sim::validate_dir(&a.dir, &opts)?;
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&rep).unwrap_or_default());
-    } else {
-        print!("{}", rep.summary());
-    }
-    Ok(if rep.carved_passed() { 0 } else { 4 })
+    let _ = a;
+    Err(KeelError::InvalidArgument("the physics harness is not part of this build yet".into()))
 }
