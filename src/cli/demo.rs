@@ -39,24 +39,25 @@ pub fn asymmetric_top() -> Result<TriMesh> {
         // A point at z = 0 widening to a 30 mm disc at z = 18, then a rounded crown.
         if z < 18.0 { 1.0 + 29.0 * (z / 18.0).powf(0.8) } else { 30.0 * (1.0 - ((z - 18.0) / 22.0).powi(2)).max(0.0).sqrt().max(0.05) }
     });
-    let lump = implicit::ball(DVec3::new(18.0, 6.0, 26.0), 11.0);
+    let lump = implicit::ball(DVec3::new(19.0, 7.0, 25.0), 13.0);
     let f = implicit::smooth_union(body, lump, 3.0);
-    let bb = Aabb { min: DVec3::new(-33.0, -33.0, -1.0), max: DVec3::new(33.0, 33.0, 42.0) };
+    let bb = Aabb { min: DVec3::new(-33.0, -33.0, -1.0), max: DVec3::new(35.0, 33.0, 42.0) };
     let mut m = mesh_field(&f, bb, 0.6, 1.5)?;
     let z = m.bbox().min.z;
     m.translate(DVec3::new(0.0, 0.0, -z));
     Ok(m)
 }
 
-/// A figure on a round base leaning 40° out over its edge: the solid falls over.
+/// A figure on a round base leaning 50° out over its edge, its head beyond the base: the
+/// solid falls over.
 pub fn leaning_figure() -> Result<TriMesh> {
-    let base = implicit::cylinder(0.0, 0.0, 18.0, 0.0, 10.0);
-    let body = implicit::capsule(DVec3::new(0.0, 0.0, 10.0), DVec3::new(0.0, 0.0, 70.0), 9.0);
-    let tilt = DMat3::from_rotation_y(40f64.to_radians());
-    let body = implicit::rotated(body, tilt, DVec3::new(0.0, 0.0, 8.0));
-    let head = implicit::rotated(implicit::ball(DVec3::new(0.0, 0.0, 82.0), 12.0), tilt, DVec3::new(0.0, 0.0, 8.0));
-    let f = implicit::smooth_union(implicit::smooth_union(base, body, 3.0), head, 3.0);
-    let bb = Aabb { min: DVec3::new(-20.0, -20.0, -1.0), max: DVec3::new(66.0, 20.0, 80.0) };
+    let base = implicit::cylinder(0.0, 0.0, 20.0, 0.0, 12.0);
+    let tilt = DMat3::from_rotation_y(50f64.to_radians());
+    let pivot = DVec3::new(0.0, 0.0, 10.0);
+    let body = implicit::rotated(implicit::capsule(DVec3::new(0.0, 0.0, 10.0), DVec3::new(0.0, 0.0, 62.0), 8.0), tilt, pivot);
+    let head = implicit::rotated(implicit::ball(DVec3::new(0.0, 0.0, 74.0), 14.0), tilt, pivot);
+    let f = implicit::above(implicit::smooth_union(implicit::smooth_union(base, body, 3.0), head, 3.0), 0.0);
+    let bb = Aabb { min: DVec3::new(-22.0, -22.0, -1.0), max: DVec3::new(72.0, 22.0, 68.0) };
     mesh_field(&f, bb, 0.7, 1.6)
 }
 
@@ -86,7 +87,7 @@ pub fn demo(out: &Path) -> Result<u8> {
         eprintln!("== float: boat hull with an off-centre cabin");
         let outer = boat_with_cabin()?;
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
-        let (rep, res) = run_float(&outer, 9.0, 1000.0, &opts, json!({"model": "built-in boat with cabin"}))?;
+        let (rep, res) = run_float(&outer, 12.0, 1000.0, &opts, json!({"model": "built-in boat with cabin"}))?;
         write_result(&dir, &outer, &res, &rep)?;
         let gz = curve(&rep["after"]["gz_curve"], "heel_deg", "gz_mm");
         let gm = rep["after"]["gm_mm"]["about_x"].as_f64().unwrap_or(0.0);
@@ -122,7 +123,7 @@ pub fn demo(out: &Path) -> Result<u8> {
         let dir = out.join("stand-figure");
         eprintln!("== stand: leaning figure");
         let outer = leaning_figure()?;
-        let opts = CarveOptions { thickness: 1.5, ..Default::default() };
+        let opts = CarveOptions { thickness: 1.0, ..Default::default() };
         let (rep, res) = run_stand(&outer, 0.5, None, &opts, json!({"model": "built-in leaning figure"}))?;
         write_result(&dir, &outer, &res, &rep)?;
         section_plot(&dir, "Leaning figure: section through the centre of mass", &outer, &res, None, None)?;

@@ -80,3 +80,8 @@ pub fn smooth_union(a: Field, b: Field, k: f64) -> Field {
         y + (x - y) * h + k * h * (1.0 - h)
     })
 }
+
+/// `f` cut flat at height `z0`: the part above it (a flat base for a standing model).
+pub fn above(f: Field, z0: f64) -> Field {
+    Box::new(move |p| f(p).min(p.z - z0))
+}
