@@ -135,6 +135,13 @@ pub fn carve_to_point(outer: &TriMesh, target: DVec3, opts: &CarveOptions) -> Re
         goal: Some(1e-12),
     };
     let s = carver.run_step(&step)?;
+    // Close the last gap when the target was reachable: the polish moves at most u0/8 per round.
+    let keeps: Vec<Keep> = ["com x", "com y", "com z"]
+        .iter()
+        .enumerate()
+        .map(|(a, name)| keep(name, objectives::com_component(a), [p.x, p.y, p.z][a]))
+        .collect();
+    carver.polish(&keeps, 6)?;
     Ok(finish(carver, outer, origin, vec![s], n0, opts))
 }
 

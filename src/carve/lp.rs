@@ -3,9 +3,11 @@
 //! of Eq. 18 intersected with the linearised wall bound of Eq. 22).
 //!
 //! An infeasible problem (the compensated equalities of Eqs. 30-42 cannot all be met
-//! within the step box) is relaxed to the closest feasible step: a first LP finds the
-//! least total violation of the rows, a second minimises the cost among the steps
-//! that violate them by no more than that.
+//! within the step box) is relaxed to the closest feasible step: every row gets
+//! non-negative slacks whose sum is charged at a price far above any cost the
+//! normalised objective can gain per unit of row violation (an exact penalty), so one
+//! solve returns the plain solution when the rows can be met and otherwise the step that
+//! violates them least, with the cost minimised among those.
 
 use crate::error::{KeelError, Result};
 use good_lp::{
@@ -112,69 +114,50 @@ pub fn solve(
         })
         .collect();
 
-    let build = |slack: bool, phase_one: bool, budget: f64| {
-        let mut vars = ProblemVariables::new();
-        let v: Vec<Variable> =
-            (0..n).map(|i| vars.add(variable().min(lower[i]).max(upper[i]))).collect();
-        let mut extra = Vec::new();
-        let mut constraints = Vec::with_capacity(rows.len() + 1);
-        let mut violation = Expression::with_capacity(2 * rows.len());
-        for r in &rows {
-            let mut e = Expression::with_capacity(n + 2);
-            for (i, &c) in r.coeffs.iter().enumerate() {
-                if c != 0.0 {
-                    e.add_mul(c, v[i]);
-                }
-            }
-            if slack {
-                let (p, m) = (vars.add(variable().min(0.0)), vars.add(variable().min(0.0)));
-                e.add_mul(1.0, p);
-                if r.kind == RowKind::Equal {
-                    e.add_mul(-1.0, m);
-                    violation.add_mul(1.0, m);
-                }
-                violation.add_mul(1.0, p);
-                extra.push(p);
-                extra.push(m);
-            }
-            constraints.push(match r.kind {
-                RowKind::Equal => e.eq(r.rhs),
-                RowKind::LessEqual => e.leq(r.rhs),
-            });
+    let mut vars = ProblemVariables::new();
+    let v: Vec<Variable> = (0..n).map(|i| vars.add(variable().min(lower[i]).max(upper[i]))).collect();
+    let mut slacks = Vec::with_capacity(2 * rows.len());
+    let mut constraints = Vec::with_capacity(rows.len());
+    let mut objective = Expression::with_capacity(n + 2 * rows.len());
+    for i in 0..n {
+        if cost[i] != 0.0 {
+            objective.add_mul(cost[i] / cscale, v[i]);
         }
-        let objective = if phase_one {
-            violation
-        } else {
-            if slack {
-                constraints.push(violation.leq(budget));
-            }
-            let mut o = Expression::with_capacity(n);
-            for i in 0..n {
-                if cost[i] != 0.0 {
-                    o.add_mul(cost[i] / cscale, v[i]);
-                }
-            }
-            o
-        };
-        (vars, objective, constraints, v, extra)
-    };
-
-    let failed = |e: ResolutionError| KeelError::Solver(format!("LP solver failed: {e}"));
-    let (vars, obj, cons, v, extra) = build(false, false, 0.0);
-    match solve_with(backend, vars, obj, cons, &v, &extra) {
-        Ok((x, _)) => Ok(LpSolution { v: x, relaxed: false, violation: 0.0, seconds: t0.elapsed().as_secs_f64() }),
-        Err(ResolutionError::Infeasible) => {
-            let (vars, obj, cons, v, extra) = build(true, true, 0.0);
-            let (_, s) = solve_with(backend, vars, obj, cons, &v, &extra).map_err(failed)?;
-            let least: f64 = s.iter().sum();
-            let budget = least * (1.0 + 1e-9) + 1e-12;
-            let (vars, obj, cons, v, extra) = build(true, false, budget);
-            let (x, _) = solve_with(backend, vars, obj, cons, &v, &extra).map_err(failed)?;
-            Ok(LpSolution { v: x, relaxed: true, violation: least, seconds: t0.elapsed().as_secs_f64() })
-        }
-        Err(e) => Err(failed(e)),
     }
+    for r in &rows {
+        let mut e = Expression::with_capacity(n + 2);
+        for (i, &c) in r.coeffs.iter().enumerate() {
+            if c != 0.0 {
+                e.add_mul(c, v[i]);
+            }
+        }
+        let p = vars.add(variable().min(0.0));
+        e.add_mul(1.0, p);
+        objective.add_mul(PENALTY, p);
+        slacks.push(p);
+        if r.kind == RowKind::Equal {
+            let m = vars.add(variable().min(0.0));
+            e.add_mul(-1.0, m);
+            objective.add_mul(PENALTY, m);
+            slacks.push(m);
+        }
+        constraints.push(match r.kind {
+            RowKind::Equal => e.eq(r.rhs),
+            RowKind::LessEqual => e.leq(r.rhs),
+        });
+    }
+    let (x, s) = solve_with(backend, vars, objective, constraints, &v, &slacks)
+        .map_err(|e| KeelError::Solver(format!("LP solver failed: {e}")))?;
+    let violation: f64 = s.iter().sum();
+    // Below the solvers' feasibility tolerance the rows are met.
+    let relaxed = violation > 1e-9;
+    Ok(LpSolution { v: x, relaxed, violation: if relaxed { violation } else { 0.0 }, seconds: t0.elapsed().as_secs_f64() })
 }
+
+/// Price of one unit of (normalised) row violation. The normalised cost changes by at most
+/// `max|c|/max|a|`-like ratios per unit of row activity, which are O(1) for the smooth
+/// fields of the optimizer, so this exceeds every row's multiplier by orders of magnitude.
+const PENALTY: f64 = 1e5;
 
 #[cfg(test)]
 mod tests {
@@ -195,15 +178,15 @@ mod tests {
     /// violating the row by 3, and the cost is minimised among such steps.
     #[test]
     fn infeasible_rows_relax_to_the_closest_step() {
-        for backend in [LpBackend::MicroLp, LpBackend::Clarabel] {
-            let rows = [
-                Row { coeffs: vec![1.0, 1.0, 0.0], rhs: 5.0, kind: RowKind::Equal },
-            ];
+        // The simplex lands on the vertex exactly; the interior-point method stops within its
+        // tolerance relative to the objective, which the penalty makes about 3e5 here.
+        for (backend, tol) in [(LpBackend::MicroLp, 1e-9), (LpBackend::Clarabel, 1e-4)] {
+            let rows = [Row { coeffs: vec![1.0, 1.0, 0.0], rhs: 5.0, kind: RowKind::Equal }];
             let s = solve(&[0.0, 0.0, 1.0], &[0.0, 0.0, -1.0], &[1.0, 1.0, 1.0], &rows, backend).unwrap();
             assert!(s.relaxed);
-            assert!((s.violation - 3.0).abs() < 1e-6, "{}", s.violation);
-            assert!((s.v[0] - 1.0).abs() < 1e-6 && (s.v[1] - 1.0).abs() < 1e-6);
-            assert!((s.v[2] + 1.0).abs() < 1e-6, "cost still minimised: {:?}", s.v);
+            assert!((s.violation - 3.0).abs() < tol, "{}", s.violation);
+            assert!((s.v[0] - 1.0).abs() < tol && (s.v[1] - 1.0).abs() < tol);
+            assert!((s.v[2] + 1.0).abs() < tol, "cost still minimised: {:?}", s.v);
         }
     }
 

@@ -247,23 +247,32 @@ impl Carver {
     }
 
     /// Drives the kept quantities to their targets by minimum-norm normal motions
-    /// (Gauss-Newton on the few equalities alone), without re-meshing: the motions
-    /// are far below the edge length. Returns the largest remaining relative residual.
-    pub fn polish(&mut self, keep: &[Keep], rounds: usize) -> Result<f64> {
-        let mut worst = 0.0;
+    /// (damped Gauss-Newton on the few equalities alone), without re-meshing: each round
+    /// moves no vertex further than `u0/8`, respects the wall bound of Eq. 22, and is kept
+    /// only if it shrinks every residual's share of the total and leaves the tracker's
+    /// invariants intact. Returns the number of rounds kept.
+    pub fn polish(&mut self, keep: &[Keep], rounds: usize) -> Result<usize> {
+        if keep.is_empty() {
+            return Ok(0);
+        }
+        let cap = self.u0 * self.opts.min_step_fraction;
+        let m = self.tracker.params().min_wall;
+        let mut kept = 0;
         for _ in 0..rounds {
             let normals = self.void.vertex_normals();
             let w = vertex_weights(&self.void, &normals);
             let s = self.solid().0;
             let evals: Vec<Dual> = keep.iter().map(|k| evaluate(&k.quantity, &s)).collect();
             let r: Vec<f64> = keep.iter().zip(&evals).map(|(k, e)| k.target - e.v).collect();
-            worst = keep
-                .iter()
-                .zip(&r)
-                .map(|(k, r)| r.abs() / k.target.abs().max(1e-9))
-                .fold(0.0, f64::max);
             let rows: Vec<Vec<f64>> = evals.iter().map(|e| row_coefficients(&e.d, &w)).collect();
-            // Minimise Σ a_i v_i² subject to A v = r, with a_i the vertex areas (W_i0):
+            // Residual of each row in units of what one full step of size u0 can change it by.
+            let reach: Vec<f64> = rows.iter().map(|a| a.iter().map(|x| x.abs()).sum::<f64>() * self.u0).collect();
+            let size = |r: &[f64]| r.iter().zip(&reach).map(|(r, q)| (r / q.max(1e-300)).abs()).fold(0.0, f64::max);
+            let before = size(&r);
+            if before < 1e-13 {
+                break;
+            }
+            // Minimise Σ a_i v_i² subject to A v = r (a_i the vertex areas, W_i0):
             // v = M⁻¹ Aᵀ (A M⁻¹ Aᵀ)⁻¹ r.
             let area: Vec<f64> = w.iter().map(|wi| wi[0].max(1e-12)).collect();
             let k = rows.len();
@@ -273,21 +282,34 @@ impl Carver {
                     g[(a, b)] = (0..area.len()).map(|i| rows[a][i] * rows[b][i] / area[i]).sum();
                 }
             }
-            let Some(lambda) = g.clone().lu().solve(&nalgebra::DVector::from_vec(r.clone())) else {
+            let Some(lambda) = g.lu().solve(&nalgebra::DVector::from_vec(r.clone())) else {
                 break;
             };
-            let samples = self.tracker.outer().wall_all(&self.void.positions);
-            let m = self.tracker.params().min_wall;
-            for i in 0..self.void.positions.len() {
-                let mut v: f64 = (0..k).map(|a| rows[a][i] * lambda[a]).sum::<f64>() / area[i];
-                let gd = samples[i].grad.dot(normals[i]);
-                if gd < -1e-9 {
-                    v = v.min(((samples[i].phi - m) / -gd).max(0.0));
-                }
-                self.void.positions[i] += normals[i] * v;
+            let mut v: Vec<f64> =
+                (0..area.len()).map(|i| (0..k).map(|a| rows[a][i] * lambda[a]).sum::<f64>() / area[i]).collect();
+            let vmax = v.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+            if vmax > cap {
+                v.iter_mut().for_each(|x| *x *= cap / vmax);
             }
+            let samples = self.tracker.outer().wall_all(&self.void.positions);
+            let mut next = self.void.clone();
+            for i in 0..next.positions.len() {
+                let gd = samples[i].grad.dot(normals[i]);
+                let mut vi = v[i];
+                if gd < -1e-9 {
+                    vi = vi.min(((samples[i].phi - m) / -gd).max(0.0));
+                }
+                next.positions[i] += normals[i] * vi;
+            }
+            let s_next = (self.outer - Moments::of_mesh(&next)).0;
+            let r_next: Vec<f64> = keep.iter().map(|k| k.target - evaluate(&k.quantity, &s_next).v).collect();
+            if size(&r_next) >= before || self.tracker.check_invariants(&next).is_err() {
+                break;
+            }
+            self.void = next;
+            kept += 1;
         }
-        Ok(worst)
+        Ok(kept)
     }
 
     fn linearise(&self, step: &Step) -> Result<Frame> {

@@ -292,15 +292,22 @@ pub fn run_spin(outer: &TriMesh, contact: Option<DVec3>, opts: &CarveOptions, mu
 
 pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
     let a = &rep["after"];
+    let num = |k: &str| a[k].as_f64().unwrap_or(f64::NAN);
+    let (off, tilt, rate) = (num("com_axis_offset_mm"), num("axis_tilt_deg"), num("min_spin_rate_rad_s"));
+    let head = if off < 0.01 && tilt < 0.1 {
+        "spins about z".to_string()
+    } else {
+        format!(
+            "will NOT spin true: the carving could not balance it about the vertical through the contact              (in this pose the solid's largest principal axis is {:.1}° from z); stand the model on its tip              with its broad side horizontal",
+            rep["before"]["axis_tilt_deg"].as_f64().unwrap_or(f64::NAN)
+        )
+    };
     format!(
-        "spins about z: centre of mass {:.4} mm off the axis, principal axis {:.4}° from z, I_a/I_c = {:.3}, I_b/I_c = {:.3}; \
-         spin it faster than {:.1} rad/s ({:.0} rpm); {}",
-        a["com_axis_offset_mm"].as_f64().unwrap_or(f64::NAN),
-        a["axis_tilt_deg"].as_f64().unwrap_or(f64::NAN),
-        a["ia_over_ic"].as_f64().unwrap_or(f64::NAN),
-        a["ib_over_ic"].as_f64().unwrap_or(f64::NAN),
-        a["min_spin_rate_rad_s"].as_f64().unwrap_or(f64::NAN),
-        a["min_spin_rate_rad_s"].as_f64().unwrap_or(f64::NAN) * 60.0 / (2.0 * std::f64::consts::PI),
+        "{head}: centre of mass {off:.4} mm off the axis, principal axis {tilt:.4}° from z, I_a/I_c = {:.3}, \
+         I_b/I_c = {:.3}; spin it faster than {rate:.1} rad/s ({:.0} rpm); {}",
+        num("ia_over_ic"),
+        num("ib_over_ic"),
+        rate * 60.0 / (2.0 * std::f64::consts::PI),
         wall_text(out)
     )
 }
