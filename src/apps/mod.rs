@@ -141,7 +141,7 @@ pub fn carve_to_point(outer: &TriMesh, target: DVec3, opts: &CarveOptions) -> Re
         .enumerate()
         .map(|(a, name)| keep(name, objectives::com_component(a), [p.x, p.y, p.z][a]))
         .collect();
-    carver.polish(&keeps, 6)?;
+    carver.polish(&keeps, 30)?;
     Ok(finish(carver, outer, origin, vec![s], n0, opts))
 }
 
@@ -233,7 +233,7 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
         keep: keeps.clone(),
         goal: None,
     })?);
-    carver.polish(&keeps, 4)?;
+    carver.polish(&keeps, 30)?;
     Ok(finish(carver, outer, origin, steps, n0, opts))
 }
 
@@ -267,7 +267,7 @@ pub fn spin(outer: &TriMesh, contact: DVec3, opts: &CarveOptions) -> Result<Carv
         keep: keeps.clone(),
         goal: None,
     })?);
-    carver.polish(&keeps, 4)?;
+    carver.polish(&keeps, 30)?;
     Ok(finish(carver, outer, origin, steps, n0, opts))
 }
 
@@ -295,6 +295,6 @@ pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Resul
         keep: keeps.clone(),
         goal: None,
     })?);
-    carver.polish(&keeps, 4)?;
+    carver.polish(&keeps, 30)?;
     Ok(finish(carver, outer, origin, steps, n0, opts))
 }

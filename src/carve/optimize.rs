@@ -80,6 +80,12 @@ pub struct IterationRecord {
     pub accepted: bool,
     pub lp_relaxed: bool,
     pub void_vertices: usize,
+    /// Connected components of the void after the advance.
+    pub void_components: usize,
+    /// Topology changes (re-extractions from the implicit function) during the advance.
+    pub reextractions: usize,
+    /// Void components the advance removed (vanished pockets).
+    pub components_removed: usize,
     pub lp_seconds: f64,
     pub tracking_seconds: f64,
     pub distance_seconds: f64,
@@ -177,6 +183,9 @@ impl Carver {
             iterations += 1;
             let t_iter = Instant::now();
             let frame = self.linearise(step)?;
+            // Each attempt's wall time; the first one includes the linearisation.
+            let mut t_attempt = t_iter;
+            let mut distance_seconds = frame.distance_seconds;
             // Retry with halved step limits until J does not rise (§3.4).
             let accepted = loop {
                 let t_lp = Instant::now();
@@ -184,7 +193,7 @@ impl Carver {
                 let sol = lp::solve(&frame.cost, &lo, &hi, &frame.rows, self.opts.backend)?;
                 let lp_seconds = t_lp.elapsed().as_secs_f64();
                 let t_track = Instant::now();
-                let (next, _stats) = self.tracker.advance(&self.void, &sol.v)?;
+                let (next, stats) = self.tracker.advance(&self.void, &sol.v)?;
                 let tracking_seconds = t_track.elapsed().as_secs_f64();
                 let s_next = (self.outer - Moments::of_mesh(&next)).0;
                 let j_next = evaluate(&step.objective, &s_next).v;
@@ -198,12 +207,17 @@ impl Carver {
                     accepted: ok,
                     lp_relaxed: sol.relaxed,
                     void_vertices: next.vertex_count(),
+                    void_components: crate::track::topology::components(&next).len(),
+                    reextractions: stats.reextractions,
+                    components_removed: stats.components_removed,
                     lp_seconds,
                     tracking_seconds,
-                    distance_seconds: frame.distance_seconds,
-                    wall_seconds: t_iter.elapsed().as_secs_f64(),
+                    distance_seconds,
+                    wall_seconds: t_attempt.elapsed().as_secs_f64(),
                 };
                 self.trace.push(record);
+                t_attempt = Instant::now();
+                distance_seconds = 0.0;
                 if ok {
                     break Some((next, j_next));
                 }

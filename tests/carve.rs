@@ -1,0 +1,155 @@
+//! The carving engine end to end through the real binary, on procedural shapes: the
+//! result files are checked by recomputation independent of the optimizer.
+
+use assert_cmd::Command;
+use glam::DVec3;
+use keel::mass::{MassProperties, Moments};
+use keel::mesh::{check, intersect, io, shapes, TriMesh};
+use keel::track::{TrackParams, Tracker};
+use serde_json::Value;
+use std::path::Path;
+
+fn keel() -> Command {
+    Command::cargo_bin("keel").expect("binary")
+}
+
+/// Distance from `p` to triangle `abc`, by the closest-point regions (Ericson §5.1.5),
+/// written out here so that the wall check does not share code with the tracker.
+fn point_triangle_distance(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.length();
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.length();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return (p - (a + ab * (d1 / (d1 - d3)))).length();
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.length();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return (p - (a + ac * (d2 / (d2 - d6)))).length();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).length();
+    }
+    let denom = 1.0 / (va + vb + vc);
+    (p - (a + ab * (vb * denom) + ac * (vc * denom))).length()
+}
+
+/// Smallest distance from any void vertex to the outer surface, by brute force.
+fn min_wall(outer: &TriMesh, void: &TriMesh) -> f64 {
+    let corners: Vec<[DVec3; 3]> = (0..outer.triangle_count()).map(|t| outer.corners(t)).collect();
+    void.positions
+        .iter()
+        .map(|&p| corners.iter().map(|[a, b, c]| point_triangle_distance(p, *a, *b, *c)).fold(f64::INFINITY, f64::min))
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn vec3(v: &Value) -> DVec3 {
+    DVec3::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap(), v[2].as_f64().unwrap())
+}
+
+/// Everything a result directory promises, recomputed from its files.
+fn check_result(dir: &Path, outer: &TriMesh, thickness: f64, density: f64) -> (Value, TriMesh) {
+    let report: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    let void = io::read_mesh(&dir.join("interior.obj")).unwrap();
+    // The void is a valid closed manifold, oriented out of the void, inside the model.
+    let (void_checked, info) = check::validate_model(void.clone()).expect("the void is a valid closed mesh");
+    assert!(!info.flipped, "the void's normals point out of the void");
+    assert!(!intersect::meshes_intersect(outer, &void), "the void crosses the outer surface");
+    let tracker = Tracker::new(outer, TrackParams { min_wall: thickness, ..TrackParams::default() }).unwrap();
+    let walls = tracker.outer().wall_all(&void.positions);
+    assert!(walls.iter().all(|w| w.phi > 0.0), "every void vertex lies inside the model");
+    // Walls: at least 0.99 m, measured by brute force.
+    let wall = min_wall(outer, &void);
+    assert!(wall >= 0.99 * thickness, "minimum wall {wall} mm < 0.99 × {thickness} mm");
+    let reported = report["min_wall_mm"].as_f64().unwrap();
+    assert!((reported - wall).abs() < 1e-6 * thickness, "reported wall {reported} vs {wall}");
+    // Mass properties of outer − void equal the report's "after".
+    let m = Moments::of_mesh(outer) - Moments::of_mesh(&void_checked);
+    let mp = MassProperties::from_moments(&m, density);
+    let after = &report["after"];
+    assert!((after["volume_mm3"].as_f64().unwrap() - m.volume()).abs() < 1e-9 * m.volume());
+    assert!((after["mass_kg"].as_f64().unwrap() - mp.mass).abs() < 1e-9 * mp.mass);
+    assert!((vec3(&after["com_mm"]) - mp.com).length() < 1e-9 * outer.bbox().diagonal());
+    // The printable mesh is the outer surface plus the reversed void: same solid.
+    let hollow = io::read_mesh(&dir.join("hollow.stl")).unwrap();
+    let hv = Moments::of_mesh(&hollow).volume();
+    assert!((hv - m.volume()).abs() < 1e-4 * m.volume(), "hollow.stl volume {hv} vs {}", m.volume());
+    (report, void)
+}
+
+fn carve(model: &Path, target: DVec3, thickness: f64, out: &Path) -> std::process::Output {
+    keel()
+        .arg("carve")
+        .arg(model)
+        .args(["--target-com", &format!("{},{},{}", target.x, target.y, target.z)])
+        .args(["--thickness", &thickness.to_string(), "--void-vertices", "1500", "--quiet", "--out"])
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+/// Eq. 2 on an ellipsoid and a torus: the centre of mass moves at least half-way to a target
+/// inside the model (all the way on the ellipsoid, where it is feasible), with valid walls.
+#[test]
+fn carve_moves_the_centre_of_mass_toward_the_target() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        ("ellipsoid", shapes::ellipsoid(DVec3::new(35.0, 25.0, 20.0), 4), DVec3::new(4.0, -2.0, 1.5), true),
+        ("torus", shapes::torus(30.0, 12.0, 64, 32), DVec3::new(10.0, 6.0, 2.0), false),
+    ];
+    for (name, mesh, target, reachable) in cases {
+        let model = dir.path().join(format!("{name}.obj"));
+        io::write_mesh(&model, &mesh).unwrap();
+        let out = dir.path().join(name);
+        let res = carve(&model, target, 1.5, &out);
+        assert!(res.status.success(), "{name}: {}", String::from_utf8_lossy(&res.stderr));
+        let (report, _) = check_result(&out, &mesh, 1.5, 1200.0);
+        let before = report["before"]["distance_to_target_mm"].as_f64().unwrap();
+        let after = report["after"]["distance_to_target_mm"].as_f64().unwrap();
+        assert!(after <= 0.5 * before, "{name}: moved from {before} to {after} mm of the target");
+        if reachable {
+            assert!(after < 1e-3, "{name}: a reachable target is reached, {after} mm left");
+        }
+    }
+}
+
+/// A dumbbell whose neck is thinner than two walls starts with two voids; moving the centre
+/// of mass into the lower ball fills the lower void until it vanishes or splits — a topology
+/// change — and every invariant holds at the end.
+#[test]
+fn topology_changes_keep_the_invariants() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = shapes::dumbbell(18.0, 1.2, 6.0, 48);
+    let model = dir.path().join("dumbbell.obj");
+    io::write_mesh(&model, &mesh).unwrap();
+    let out = dir.path().join("out");
+    let z_top = mesh.bbox().max.z;
+    let res = carve(&model, DVec3::new(0.0, 0.0, 0.8 * z_top), 1.5, &out);
+    assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+    let (_, void) = check_result(&out, &mesh, 1.5, 1200.0);
+    let trace: Vec<Value> = serde_json::from_str(&std::fs::read_to_string(out.join("trace.json")).unwrap()).unwrap();
+    let first = trace.first().unwrap()["void_components"].as_u64().unwrap();
+    assert_eq!(first, 2, "the neck separates two voids at the start");
+    let changes: u64 = trace
+        .iter()
+        .filter(|r| r["accepted"].as_bool() == Some(true))
+        .map(|r| r["reextractions"].as_u64().unwrap() + r["components_removed"].as_u64().unwrap())
+        .sum();
+    assert!(changes > 0, "the run changed the void's topology");
+    let tracker = Tracker::new(&mesh, TrackParams { min_wall: 1.5, ..TrackParams::default() }).unwrap();
+    let _ = tracker;
+    assert!(intersect::self_intersections(&void).is_empty());
+}
