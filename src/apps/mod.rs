@@ -286,8 +286,10 @@ pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Resul
         goal: Some(0.5 * 1e-8),
     })?);
     let reached = carver.solid().centroid();
-    // Keep the target itself when reached (within 1 µm), else the closest point reached.
-    let (kx, ky) = if reached.x.hypot(reached.y) < 1e-3 { (0.0, 0.0) } else { (reached.x, reached.y) };
+    // Keep the target itself when Step 1 came within one step limit of it (the compensated
+    // equalities close such a gap); otherwise it is out of reach and Step 2 keeps the
+    // closest position reached.
+    let (kx, ky) = if reached.x.hypot(reached.y) < carver.initial_step() { (0.0, 0.0) } else { (reached.x, reached.y) };
     let keeps = vec![keep("com x", objectives::com_component(0), kx), keep("com y", objectives::com_component(1), ky)];
     steps.push(carver.run_step(&Step {
         name: "lower com".into(),

@@ -148,6 +148,11 @@ impl Carver {
         })
     }
 
+    /// The initial step limit `u0` (mm).
+    pub fn initial_step(&self) -> f64 {
+        self.u0
+    }
+
     /// The current void (normals out of the void).
     pub fn void(&self) -> &TriMesh {
         &self.void

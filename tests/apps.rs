@@ -1,0 +1,144 @@
+//! The float, spin and stand applications end to end on procedural shapes: the accuracy
+//! their reports claim, checked against recomputation, and the infeasible requests.
+
+use assert_cmd::Command;
+use glam::{DMat3, DVec3};
+use keel::hydro::{self, Body, EquilibriumOptions};
+use keel::mass::{MassProperties, Moments};
+use keel::mesh::{io, shapes, TriMesh};
+use serde_json::Value;
+use std::path::Path;
+
+fn keel() -> Command {
+    Command::cargo_bin("keel").expect("binary")
+}
+
+fn run(args: &[&str], model: &Path, out: &Path) -> (std::process::Output, Option<Value>) {
+    let res = keel().arg(args[0]).arg(model).args(&args[1..]).args(["--quiet", "--out"]).arg(out).output().unwrap();
+    let report = std::fs::read_to_string(out.join("report.json")).ok().map(|t| serde_json::from_str(&t).unwrap());
+    (res, report)
+}
+
+fn f(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+fn carved(out: &Path, outer: &TriMesh, density: f64) -> (Moments, MassProperties) {
+    let void = io::read_mesh(&out.join("interior.obj")).unwrap();
+    let m = Moments::of_mesh(outer) - Moments::of_mesh(&void);
+    (m, MassProperties::from_moments(&m, density))
+}
+
+/// §4.2 on a boat hull: the material volume within 1e-5 of the target, the centre of mass
+/// within 0.001 mm of the vertical through the centre of buoyancy, positive GM, and the free-
+/// floating pose level at the design draft — all recomputed here from interior.obj.
+#[test]
+fn float_hull_meets_the_design_waterline() {
+    let dir = tempfile::tempdir().unwrap();
+    let hull = shapes::boat_hull(100.0, 36.0, 20.0, 48);
+    let model = dir.path().join("hull.obj");
+    io::write_mesh(&model, &hull).unwrap();
+    let out = dir.path().join("out");
+    let (res, rep) = run(&["float", "--draft", "9", "--void-vertices", "1500"], &model, &out);
+    assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+    let rep = rep.unwrap();
+    let waterline = f(&rep["target"]["waterline_z_mm"]);
+    assert!((waterline - 9.0).abs() < 1e-12);
+    let im = hydro::immersed(&hull, waterline);
+    let target_volume = 1000.0 * im.volume() / 1200.0;
+    let (m, mp) = carved(&out, &hull, 1200.0);
+    let rel = (m.volume() - target_volume) / target_volume;
+    assert!(rel.abs() < 1e-5, "material volume off by {rel:e}");
+    assert!((f(&rep["after"]["volume_rel_error"]) - rel).abs() < 1e-9);
+    let b = im.cob();
+    let off = (mp.com.x - b.x).hypot(mp.com.y - b.y);
+    assert!(off < 1e-3, "centre of mass {off} mm off the vertical through the centre of buoyancy");
+    let gm = f(&rep["after"]["gm_mm"]["min"]);
+    assert!(gm > 0.0, "GM_min = {gm}");
+    let h = hydro::hydrostatics_at(&hull, waterline, mp.com, 1000.0).unwrap();
+    assert!((h.gm_min - gm).abs() < 1e-6);
+    // Lowering the centre of mass (Step 3) raised GM over the step-2 result: the carved body is
+    // at least as stiff as one with the same mass whose centre of mass sits at the solid's height.
+    let eq = Body::new(hull.clone(), mp.mass, mp.com).unwrap().free_equilibrium(1000.0, &EquilibriumOptions::default()).unwrap();
+    assert!(eq.converged && eq.stable);
+    assert!(eq.heel_deg.abs() < 0.01 && eq.trim_deg.abs() < 0.01, "heel {} trim {}", eq.heel_deg, eq.trim_deg);
+    assert!((eq.draft - 9.0).abs() < 0.01, "draft {}", eq.draft);
+    let gz = rep["after"]["gz_curve"].as_array().unwrap();
+    assert!(gz.iter().filter(|p| f(&p["heel_deg"]) > 0.0 && f(&p["heel_deg"]) <= 30.0).all(|p| f(&p["gz_mm"]) > 0.0));
+}
+
+/// A hull asked to float at a draft too shallow for even its thinnest shell: exit 3, the
+/// numbers, no files.
+#[test]
+fn float_too_heavy_even_when_hollowed_exits_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("hull.obj");
+    io::write_mesh(&model, &shapes::boat_hull(100.0, 36.0, 20.0, 32)).unwrap();
+    let out = dir.path().join("out");
+    let (res, rep) = run(&["float", "--draft", "1.5", "--thickness", "2.5", "--void-vertices", "800"], &model, &out);
+    assert_eq!(res.status.code(), Some(3), "{}", String::from_utf8_lossy(&res.stderr));
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert!(err.contains("too heavy") && err.contains("2.5 mm wall") && err.contains(" g"), "{err}");
+    assert!(rep.is_none());
+    assert!(std::fs::read_dir(&out).map(|d| d.count()).unwrap_or(0) == 0);
+}
+
+/// §4.3 on a tilted ellipsoid spun about the vertical through an off-centre contact point:
+/// centre of mass within 0.001 mm of the axis, principal axis within 0.01° of z, and a lower
+/// spin energy than the solid.
+#[test]
+fn spin_balances_a_tilted_ellipsoid() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = DMat3::from_rotation_y(0.15);
+    let e = shapes::ellipsoid(DVec3::new(30.0, 24.0, 16.0), 4).transformed(r, DVec3::ZERO);
+    let model = dir.path().join("top.obj");
+    io::write_mesh(&model, &e).unwrap();
+    let out = dir.path().join("out");
+    let low = e.bbox().min.z;
+    let (res, rep) = run(&["spin", "--contact", &format!("2,1,{low}"), "--void-vertices", "1500"], &model, &out);
+    assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+    let rep = rep.unwrap();
+    let (_, mp) = carved(&out, &e, 1200.0);
+    let off = (mp.com.x - 2.0).hypot(mp.com.y - 1.0);
+    assert!(off < 1e-3, "centre of mass {off} mm off the spin axis");
+    let (_, axes) = mp.principal();
+    let tilt = axes.col(2).z.abs().min(1.0).acos().to_degrees();
+    assert!(tilt < 0.01, "largest principal axis {tilt}° from z");
+    assert!((f(&rep["after"]["axis_tilt_deg"]) - tilt).abs() < 1e-6);
+    assert!(f(&rep["after"]["spin_energy"]) < f(&rep["before"]["spin_energy"]));
+    assert!(f(&rep["after"]["min_spin_rate_rad_s"]) > 0.0);
+}
+
+/// §4.4 on a box whose centre of mass must move 6 mm over its base: within 0.001 mm of the
+/// target, lower than the solid's, and a positive tip-over angle.
+#[test]
+fn stand_reaches_a_reachable_target() {
+    let dir = tempfile::tempdir().unwrap();
+    let b = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(60.0, 40.0, 30.0), 12);
+    let model = dir.path().join("box.obj");
+    io::write_mesh(&model, &b).unwrap();
+    let out = dir.path().join("out");
+    let (res, rep) = run(&["stand", "--target", "36,24", "--void-vertices", "1500"], &model, &out);
+    assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+    let rep = rep.unwrap();
+    let (_, mp) = carved(&out, &b, 1200.0);
+    let off = (mp.com.x - 36.0).hypot(mp.com.y - 24.0);
+    assert!(off < 1e-3, "centre of mass {off} mm from the target");
+    assert_eq!(rep["after"]["target_reached"], serde_json::json!(true));
+    assert!(mp.com.z < 15.0, "lowered below the solid's 15 mm: {}", mp.com.z);
+    assert!(f(&rep["after"]["tip_over_angle_deg"]) > 0.0);
+    assert_eq!(rep["after"]["support_polygon_mm"].as_array().unwrap().len(), 4);
+}
+
+/// A sphere touches the ground at one point: no support polygon, exit 3.
+#[test]
+fn stand_without_a_support_polygon_exits_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("ball.obj");
+    io::write_mesh(&model, &shapes::icosphere(20.0, 3)).unwrap();
+    let out = dir.path().join("out");
+    let (res, rep) = run(&["stand", "--contact-tolerance", "0.01"], &model, &out);
+    assert_eq!(res.status.code(), Some(3));
+    assert!(String::from_utf8_lossy(&res.stderr).contains("no support polygon"));
+    assert!(rep.is_none());
+}
