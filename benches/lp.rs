@@ -26,7 +26,7 @@ fn main() {
                 let t = Instant::now();
                 let mut c = 0.0;
                 for _ in 0..reps {
-                    let s = solve(&cost, &lo, &hi, &rs, backend).expect("solve");
+                    let s = solve(&cost, &lo, &hi, &rs, backend, None).expect("solve");
                     c = s.v.iter().zip(&cost).map(|(a, b)| a * b).sum();
                 }
                 println!("| {n} | {rows} | {backend:?} | {:.1} | {c:.6} |", t.elapsed().as_secs_f64() * 1e3 / reps as f64);

@@ -52,6 +52,9 @@ pub struct LpSolution {
     pub violation: f64,
     /// Wall time spent in the solver (s).
     pub seconds: f64,
+    /// Multipliers of the (normalised) rows at the solution: a good start for the next,
+    /// similar LP ([`solve`]'s `hint`).
+    pub multipliers: Vec<f64>,
 }
 
 fn solve_with(
@@ -86,12 +89,15 @@ fn solve_with(
 }
 
 /// Solves `min cost·v` s.t. `rows`, `lower ≤ v ≤ upper`. Requires `lower ≤ upper`.
+/// `hint`: the multipliers of a similar LP solved before (e.g. the previous iteration's),
+/// which lets the working set start close to the optimum.
 pub fn solve(
     cost: &[f64],
     lower: &[f64],
     upper: &[f64],
     rows: &[Row],
     backend: LpBackend,
+    hint: Option<&[f64]>,
 ) -> Result<LpSolution> {
     let n = cost.len();
     if lower.len() != n || upper.len() != n || rows.iter().any(|r| r.coeffs.len() != n) {
@@ -114,44 +120,219 @@ pub fn solve(
         })
         .collect();
 
-    let mut vars = ProblemVariables::new();
-    let v: Vec<Variable> = (0..n).map(|i| vars.add(variable().min(lower[i]).max(upper[i]))).collect();
-    let mut slacks = Vec::with_capacity(2 * rows.len());
-    let mut constraints = Vec::with_capacity(rows.len());
-    let mut objective = Expression::with_capacity(n + 2 * rows.len());
-    for i in 0..n {
-        if cost[i] != 0.0 {
-            objective.add_mul(cost[i] / cscale, v[i]);
-        }
+    let c: Vec<f64> = cost.iter().map(|x| x / cscale).collect();
+    let (v, slack, multipliers) = if rows.is_empty() {
+        // Bounds only: each variable sits at the bound its cost points to.
+        ((0..n).map(|i| bang_bang(c[i], lower[i], upper[i])).collect(), Vec::new(), Vec::new())
+    } else {
+        let hint = hint.filter(|h| h.len() == rows.len() && h.iter().all(|x| x.is_finite() && x.abs() < PENALTY));
+        working_set(&c, lower, upper, &rows, backend, hint)?
+    };
+    let violation: f64 = slack.iter().map(|(p, m)| p + m).sum();
+    // Below the solvers' feasibility tolerance the rows are met.
+    let relaxed = violation > 1e-9;
+    Ok(LpSolution {
+        v,
+        relaxed,
+        violation: if relaxed { violation } else { 0.0 },
+        seconds: t0.elapsed().as_secs_f64(),
+        multipliers,
+    })
+}
+
+/// The minimiser of `c v` over `[lo, hi]`; 0 (clamped) when the cost is zero.
+fn bang_bang(c: f64, lo: f64, hi: f64) -> f64 {
+    if c > 0.0 {
+        lo
+    } else if c < 0.0 {
+        hi
+    } else {
+        0.0f64.clamp(lo, hi)
     }
-    for r in &rows {
-        let mut e = Expression::with_capacity(n + 2);
-        for (i, &c) in r.coeffs.iter().enumerate() {
-            if c != 0.0 {
-                e.add_mul(c, v[i]);
+}
+
+/// Working-set solution of the elastic LP. At an optimum every variable whose reduced cost
+/// `d_i = c_i − λ·a_i` is non-zero sits at the bound it points to, and only about as many
+/// variables as there are rows lie strictly inside their range. So good_lp solves the LP
+/// over a working set of the variables with the smallest reduced costs, the others fixed at
+/// their bounds; the row multipliers λ are recovered from the reduced solution, and if any
+/// fixed variable's reduced cost then points the other way it joins the set and the reduced
+/// LP is solved again. When no fixed variable disagrees, the KKT conditions of the full LP
+/// hold: the solution is the full LP's optimum, found with LPs of a few hundred variables
+/// instead of thousands.
+fn working_set(
+    c: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    rows: &[Row],
+    backend: LpBackend,
+    hint: Option<&[f64]>,
+) -> Result<(Vec<f64>, Vec<(f64, f64)>, Vec<f64>)> {
+    let n = c.len();
+    let k = rows.len();
+    let reduced = |lambda: &[f64], i: usize| c[i] - (0..k).map(|j| lambda[j] * rows[j].coeffs[i]).sum::<f64>();
+    // Without a hint the whole LP is solved once; its multipliers seed the next ones.
+    let mut lambda = hint.map(<[f64]>::to_vec).unwrap_or_else(|| vec![0.0; k]);
+    let mut size = if hint.is_some() { (WORKING_SET_BASE + WORKING_SET_PER_ROW * k).min(n) } else { n };
+    let mut in_set = vec![false; n];
+    let pick = |lambda: &[f64], size: usize, in_set: &mut Vec<bool>| {
+        let mut order: Vec<usize> = (0..n).filter(|&i| !in_set[i]).collect();
+        let have = n - order.len();
+        let want = size.saturating_sub(have).min(order.len());
+        if want > 0 && want < order.len() {
+            order.select_nth_unstable_by(want, |&a, &b| reduced(lambda, a).abs().total_cmp(&reduced(lambda, b).abs()));
+        }
+        for &i in &order[..want] {
+            in_set[i] = true;
+        }
+    };
+    pick(&lambda, size, &mut in_set);
+    loop {
+        let set: Vec<usize> = (0..n).filter(|&i| in_set[i]).collect();
+        let mut v: Vec<f64> = (0..n).map(|i| bang_bang(reduced(&lambda, i), lower[i], upper[i])).collect();
+        let (vs, slack) = elastic(c, lower, upper, rows, &set, &v, backend)?;
+        for (&i, &x) in set.iter().zip(&vs) {
+            v[i] = x;
+        }
+        let relaxed = slack.iter().any(|&(p, m)| p > 1e-12 || m > 1e-12);
+        if set.len() == n {
+            let mu = multipliers(c, lower, upper, rows, &set, &v, &slack);
+            return Ok((v, slack, mu));
+        }
+        if relaxed {
+            // The fixed variables leave the rows out of reach of this set: its multipliers
+            // are penalty prices, no guide. Grow the set around the current estimate.
+            size = (2 * set.len()).min(n);
+            pick(&lambda, size, &mut in_set);
+            continue;
+        }
+        lambda = multipliers(c, lower, upper, rows, &set, &v, &slack);
+        let tol = 1e-9;
+        let mut added = 0;
+        for i in 0..n {
+            if in_set[i] || upper[i] - lower[i] <= 0.0 {
+                continue;
+            }
+            let d = reduced(&lambda, i);
+            let at_lower = v[i] <= lower[i];
+            // A variable at its lower bound needs d ≥ 0, at its upper bound d ≤ 0.
+            if (at_lower && d < -tol) || (!at_lower && d > tol) {
+                in_set[i] = true;
+                added += 1;
             }
         }
-        let p = vars.add(variable().min(0.0));
-        e.add_mul(1.0, p);
-        objective.add_mul(PENALTY, p);
-        slacks.push(p);
-        if r.kind == RowKind::Equal {
-            let m = vars.add(variable().min(0.0));
-            e.add_mul(-1.0, m);
-            objective.add_mul(PENALTY, m);
-            slacks.push(m);
+        if added == 0 {
+            return Ok((v, slack, lambda));
         }
+    }
+}
+
+/// Variables the working set starts with, plus this many per row.
+const WORKING_SET_BASE: usize = 200;
+const WORKING_SET_PER_ROW: usize = 100;
+
+/// Solves the elastic LP over the variables `set`, the others held at `fixed`. Returns the
+/// set's values and each row's slacks (excess, deficit).
+fn elastic(
+    c: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    rows: &[Row],
+    set: &[usize],
+    fixed: &[f64],
+    backend: LpBackend,
+) -> Result<(Vec<f64>, Vec<(f64, f64)>)> {
+    let mut member = vec![false; c.len()];
+    for &i in set {
+        member[i] = true;
+    }
+    let mut vars = ProblemVariables::new();
+    let v: Vec<Variable> = set.iter().map(|&i| vars.add(variable().min(lower[i]).max(upper[i]))).collect();
+    let mut slacks = Vec::with_capacity(2 * rows.len());
+    let mut constraints = Vec::with_capacity(rows.len());
+    let mut objective = Expression::with_capacity(set.len() + 2 * rows.len());
+    for (x, &i) in v.iter().zip(set) {
+        if c[i] != 0.0 {
+            objective.add_mul(c[i], *x);
+        }
+    }
+    for r in rows {
+        let rest: f64 = (0..c.len()).filter(|&i| !member[i]).map(|i| r.coeffs[i] * fixed[i]).sum();
+        let mut e = Expression::with_capacity(set.len() + 2);
+        for (x, &i) in v.iter().zip(set) {
+            if r.coeffs[i] != 0.0 {
+                e.add_mul(r.coeffs[i], *x);
+            }
+        }
+        // Excess p and deficit m: a·v − p + m = rhs (a ≤ row has no deficit to pay for).
+        let p = vars.add(variable().min(0.0));
+        let m = vars.add(variable().min(0.0).max(if r.kind == RowKind::Equal { f64::INFINITY } else { 0.0 }));
+        e.add_mul(-1.0, p);
+        e.add_mul(1.0, m);
+        objective.add_mul(PENALTY, p);
+        objective.add_mul(PENALTY, m);
+        slacks.push(p);
+        slacks.push(m);
         constraints.push(match r.kind {
-            RowKind::Equal => e.eq(r.rhs),
-            RowKind::LessEqual => e.leq(r.rhs),
+            RowKind::Equal => e.eq(r.rhs - rest),
+            RowKind::LessEqual => e.leq(r.rhs - rest),
         });
     }
     let (x, s) = solve_with(backend, vars, objective, constraints, &v, &slacks)
         .map_err(|e| KeelError::Solver(format!("LP solver failed: {e}")))?;
-    let violation: f64 = s.iter().sum();
-    // Below the solvers' feasibility tolerance the rows are met.
-    let relaxed = violation > 1e-9;
-    Ok(LpSolution { v: x, relaxed, violation: if relaxed { violation } else { 0.0 }, seconds: t0.elapsed().as_secs_f64() })
+    Ok((x, s.chunks(2).map(|p| (p[0], p[1])).collect()))
+}
+
+/// Row multipliers of a solution: a row with a positive slack is priced at the penalty;
+/// the others follow from `c_i = λ·a_i` over the variables strictly inside their range
+/// (least squares).
+fn multipliers(
+    c: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    rows: &[Row],
+    set: &[usize],
+    v: &[f64],
+    slack: &[(f64, f64)],
+) -> Vec<f64> {
+    let k = rows.len();
+    let mut lambda = vec![0.0; k];
+    let mut free = Vec::new();
+    for j in 0..k {
+        let (p, m) = slack[j];
+        if p > 1e-12 {
+            lambda[j] = -PENALTY;
+        } else if m > 1e-12 {
+            lambda[j] = PENALTY;
+        } else {
+            free.push(j);
+        }
+    }
+    if free.is_empty() {
+        return lambda;
+    }
+    let inner: Vec<usize> = set
+        .iter()
+        .copied()
+        .filter(|&i| {
+            let w = (upper[i] - lower[i]).max(1e-300);
+            v[i] > lower[i] + 1e-9 * w && v[i] < upper[i] - 1e-9 * w
+        })
+        .collect();
+    if inner.is_empty() {
+        return lambda;
+    }
+    let a = nalgebra::DMatrix::from_fn(inner.len(), free.len(), |r, q| rows[free[q]].coeffs[inner[r]]);
+    let b = nalgebra::DVector::from_fn(inner.len(), |r, _| {
+        let i = inner[r];
+        c[i] - (0..k).filter(|j| !free.contains(j)).map(|j| lambda[j] * rows[j].coeffs[i]).sum::<f64>()
+    });
+    if let Ok(x) = a.svd(true, true).solve(&b, 1e-12) {
+        for (q, &j) in free.iter().enumerate() {
+            lambda[j] = x[q];
+        }
+    }
+    lambda
 }
 
 /// Price of one unit of (normalised) row violation. The normalised cost changes by at most
@@ -168,7 +349,7 @@ mod tests {
     fn small_lp_has_the_vertex_solution() {
         for backend in [LpBackend::MicroLp, LpBackend::Clarabel] {
             let row = Row { coeffs: vec![1.0, 1.0], rhs: 1.0, kind: RowKind::Equal };
-            let s = solve(&[-1.0, -2.0], &[0.0, 0.0], &[1.0, 1.0], &[row], backend).unwrap();
+            let s = solve(&[-1.0, -2.0], &[0.0, 0.0], &[1.0, 1.0], &[row], backend, None).unwrap();
             assert!(!s.relaxed);
             assert!((s.v[0] - 0.0).abs() < 1e-6 && (s.v[1] - 1.0).abs() < 1e-6, "{backend:?}: {:?}", s.v);
         }
@@ -182,7 +363,7 @@ mod tests {
         // tolerance relative to the objective, which the penalty makes about 3e5 here.
         for (backend, tol) in [(LpBackend::MicroLp, 1e-9), (LpBackend::Clarabel, 1e-4)] {
             let rows = [Row { coeffs: vec![1.0, 1.0, 0.0], rhs: 5.0, kind: RowKind::Equal }];
-            let s = solve(&[0.0, 0.0, 1.0], &[0.0, 0.0, -1.0], &[1.0, 1.0, 1.0], &rows, backend).unwrap();
+            let s = solve(&[0.0, 0.0, 1.0], &[0.0, 0.0, -1.0], &[1.0, 1.0, 1.0], &rows, backend, None).unwrap();
             assert!(s.relaxed);
             assert!((s.violation - 3.0).abs() < tol, "{}", s.violation);
             assert!((s.v[0] - 1.0).abs() < tol && (s.v[1] - 1.0).abs() < tol);
@@ -190,9 +371,57 @@ mod tests {
         }
     }
 
+    /// The working set reaches the optimum of the full LP: on random problems of the
+    /// optimizer's shape (thousands of boxed variables, a few dense rows, some of them
+    /// infeasible), its objective equals that of good_lp solving the whole LP at once.
+    #[test]
+    fn working_set_matches_the_full_lp() {
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
+        };
+        for (n, k, rhs_scale) in [(3000usize, 1usize, 0.1), (3000, 4, 0.1), (2500, 3, 50.0), (4000, 5, 1.0)] {
+            let c: Vec<f64> = (0..n).map(|i| (i as f64 * 0.01).sin() + 0.3 * rnd()).collect();
+            let lo: Vec<f64> = (0..n).map(|_| -0.3 + 0.05 * rnd()).collect();
+            let hi: Vec<f64> = (0..n).map(|_| 0.3 + 0.05 * rnd()).collect();
+            let rows: Vec<Row> = (0..k)
+                .map(|j| Row {
+                    coeffs: (0..n).map(|i| ((i * (j + 1)) as f64 * 0.003).cos() + 0.2 * rnd()).collect(),
+                    rhs: rhs_scale * rnd(),
+                    kind: RowKind::Equal,
+                })
+                .collect();
+            // The full solve (no hint), then a perturbed problem started from its multipliers.
+            let first = solve(&c, &lo, &hi, &rows, LpBackend::MicroLp, None).unwrap();
+            let c: Vec<f64> = c.iter().map(|x| x * (1.0 + 0.02 * rnd())).collect();
+            let ws = solve(&c, &lo, &hi, &rows, LpBackend::MicroLp, Some(&first.multipliers)).unwrap();
+            let cscale = c.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+            let cn: Vec<f64> = c.iter().map(|x| x / cscale).collect();
+            let all: Vec<usize> = (0..n).collect();
+            let rn: Vec<Row> = rows
+                .iter()
+                .map(|r| {
+                    let s = r.coeffs.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+                    Row { coeffs: r.coeffs.iter().map(|x| x / s).collect(), rhs: r.rhs / s, kind: r.kind }
+                })
+                .collect();
+            let (full, slack) = elastic(&cn, &lo, &hi, &rn, &all, &vec![0.0; n], LpBackend::MicroLp).unwrap();
+            let c = cn;
+            let obj = |v: &[f64], viol: f64| v.iter().zip(&c).map(|(a, b)| a * b).sum::<f64>() + PENALTY * viol;
+            let full_viol: f64 = slack.iter().map(|(p, m)| p + m).sum();
+            let (a, b) = (obj(&ws.v, ws.violation), obj(&full, full_viol));
+            assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "n={n} k={k}: working set {a} vs full {b}");
+            assert_eq!(ws.relaxed, full_viol > 1e-9, "n={n} k={k}");
+            for i in 0..n {
+                assert!(ws.v[i] >= lo[i] - 1e-12 && ws.v[i] <= hi[i] + 1e-12);
+            }
+        }
+    }
+
     /// An empty range is reported, not solved.
     #[test]
     fn empty_range_is_an_error() {
-        assert!(solve(&[1.0], &[1.0], &[0.0], &[], LpBackend::MicroLp).is_err());
+        assert!(solve(&[1.0], &[1.0], &[0.0], &[], LpBackend::MicroLp, None).is_err());
     }
 }

@@ -176,6 +176,8 @@ impl Carver {
         let j_start = j;
         let bar = self.progress_bar(&step.name);
         let mut iterations = 0;
+        // The LP's row multipliers carry over between iterations of a step.
+        let mut hint: Option<Vec<f64>> = None;
         let stop = loop {
             if let Some(goal) = step.goal {
                 if j <= goal {
@@ -195,7 +197,8 @@ impl Carver {
             let accepted = loop {
                 let t_lp = Instant::now();
                 let (lo, hi) = frame.bounds(u);
-                let sol = lp::solve(&frame.cost, &lo, &hi, &frame.rows, self.opts.backend)?;
+                let sol = lp::solve(&frame.cost, &lo, &hi, &frame.rows, self.opts.backend, hint.as_deref())?;
+                hint = Some(sol.multipliers.clone());
                 let lp_seconds = t_lp.elapsed().as_secs_f64();
                 let t_track = Instant::now();
                 let (next, stats) = self.tracker.advance(&self.void, &sol.v)?;
