@@ -88,11 +88,12 @@ pub fn line_chart(
         .draw()
         .map_err(plot_err(path))?;
     for &(y, label) in hlines {
-        chart
+        let anno = chart
             .draw_series(LineSeries::new(vec![(x0, y), (x1, y)], REFERENCE.stroke_width(1)))
-            .map_err(plot_err(path))?
-            .label(label)
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], REFERENCE.stroke_width(1)));
+            .map_err(plot_err(path))?;
+        if !label.is_empty() {
+            anno.label(label).legend(|(x, y)| PathElement::new(vec![(x, y), (x + 30, y)], REFERENCE.stroke_width(1)));
+        }
     }
     for s in series {
         let style = s.color.stroke_width(3);
@@ -139,29 +140,40 @@ pub fn write_convergence(path: &Path, trace: &[IterationRecord], steps: &[StepSu
             }
         }
         let (x0, x1, y0, y1) = bounds(&[Series { name: "", points: pts.clone(), color: CARVED, dashed: false }], &[]);
-        let mut chart = ChartBuilder::on(panel)
-            .caption(format!("{} ({} iterations)", step.name, step.iterations), (FONT, 24))
-            .margin(12)
-            .x_label_area_size(45)
-            .y_label_area_size(110)
-            .build_cartesian_2d(x0..x1.max(x0 + 1e-3), y0..y1)
-            .map_err(plot_err(path))?;
-        chart
-            .configure_mesh()
-            .x_desc("time (s)")
-            .y_desc("objective J")
-            .label_style((FONT, 18))
-            .axis_desc_style((FONT, 20))
-            .y_label_formatter(&|v| format!("{v:.3e}"))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(plot_err(path))?;
-        chart.draw_series(LineSeries::new(pts.iter().copied(), CARVED.stroke_width(3))).map_err(plot_err(path))?;
-        chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, CARVED.filled())))
-            .map_err(plot_err(path))?;
-        if let Some(&last) = pts.last() {
-            chart.draw_series(std::iter::once(Circle::new(last, 8, RED.filled()))).map_err(plot_err(path))?;
+        let x1 = x1.max(x0 + 1e-3);
+        let caption = format!("{} ({} iterations)", step.name, step.iterations);
+        let (ymin, ymax) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
+        // Objectives driven toward zero span decades: show them on a log axis.
+        macro_rules! panel {
+            ($y:expr, $fmt:expr) => {{
+                let mut chart = ChartBuilder::on(panel)
+                    .caption(caption, (FONT, 24))
+                    .margin(12)
+                    .x_label_area_size(45)
+                    .y_label_area_size(110)
+                    .build_cartesian_2d(x0..x1, $y)
+                    .map_err(plot_err(path))?;
+                chart
+                    .configure_mesh()
+                    .x_desc("time (s)")
+                    .y_desc("objective J")
+                    .label_style((FONT, 18))
+                    .axis_desc_style((FONT, 20))
+                    .y_label_formatter(&$fmt)
+                    .light_line_style(RGBColor(235, 235, 235))
+                    .draw()
+                    .map_err(plot_err(path))?;
+                chart.draw_series(LineSeries::new(pts.iter().copied(), CARVED.stroke_width(3))).map_err(plot_err(path))?;
+                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, CARVED.filled()))).map_err(plot_err(path))?;
+                if let Some(&last) = pts.last() {
+                    chart.draw_series(std::iter::once(Circle::new(last, 8, RED.filled()))).map_err(plot_err(path))?;
+                }
+            }};
+        }
+        if ymin > 0.0 && ymax / ymin > 100.0 {
+            panel!((ymin * 0.7..ymax * 1.4).log_scale(), |v: &f64| format!("{v:.0e}"));
+        } else {
+            panel!(y0..y1, |v: &f64| format!("{v:.4}"));
         }
     }
     root.present().map_err(plot_err(path))?;
