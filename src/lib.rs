@@ -8,6 +8,7 @@ pub mod error;
 pub mod hydro;
 pub mod mass;
 pub mod mesh;
+pub mod sim;
 
 pub use error::{KeelError, MeshDefect, Result};
 pub use mass::{MassProperties, Moments};

@@ -1,0 +1,566 @@
+//! Float scenario (DESIGN.md §6): no floor; at every step a buoyancy force field from the
+//! immersed part of the outer surface in its current pose (§2: `ρ_f g V` upward at the
+//! centre of buoyancy) plus damping proportional to the velocities, which vanishes at
+//! rest and so leaves the rest pose where the hydrostatics put it. Released from the
+//! design pose with a heel, the body passes when it settles level at the design draft.
+//! Quasi-static heel tests (rotation held, heave free) give GZ points to compare with the
+//! hydrostatic GZ curve of §3.
+
+use super::body::{SimBody, MM};
+use super::trace::{stride, Trace};
+use super::world::{BodyPose, InitialState, SimParams, World};
+use crate::error::{KeelError, Result};
+use crate::hydro;
+use crate::mesh::TriMesh;
+use glam::{DMat3, DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+/// Options of the float scenario (angles in degrees).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FloatOptions {
+    /// Initial heel about x through the centre of mass (°) (default: `10`).
+    pub initial_heel_deg: f64,
+    /// Duration (s) (default: `8`).
+    pub seconds: f64,
+    /// Time step of this contact-free scenario (s) (default: `1/500`): the only stiffness
+    /// is hydrostatic (heave and roll at a few tens of rad/s for prints, `ω·dt < 0.1`), and
+    /// the rest pose does not depend on the step; see the `sim` module docs.
+    pub timestep_s: f64,
+    /// Damping ratio of the heave and of the slowest roll mode of the carved body in its
+    /// design pose; sets the damping coefficients of the fluid (default: `0.3`).
+    pub damping_ratio: f64,
+    /// Level when the tilt settles within this (°) (default: `2`).
+    pub level_limit_deg: f64,
+    /// Draft must settle within this fraction of the design draft (default: `0.03`).
+    pub draft_tolerance: f64,
+    /// Final window over which the limits must hold (s) (default: `1`).
+    pub settle_window_s: f64,
+    /// Heel angles of the quasi-static GZ test (°) (default: 0 to 60 by 10).
+    pub gz_angles_deg: Vec<f64>,
+    /// GZ points must match the hydrostatic curve within this fraction of its largest
+    /// |GZ| over the tested angles (default: `0.02`).
+    pub gz_tolerance: f64,
+    /// Trace sampling rate (Hz) (default: `100`).
+    pub sample_hz: f64,
+}
+
+impl Default for FloatOptions {
+    fn default() -> Self {
+        FloatOptions {
+            initial_heel_deg: 10.0,
+            seconds: 8.0,
+            timestep_s: 1.0 / 500.0,
+            damping_ratio: 0.3,
+            level_limit_deg: 2.0,
+            draft_tolerance: 0.03,
+            settle_window_s: 1.0,
+            gz_angles_deg: (0..=6).map(|k| 10.0 * k as f64).collect(),
+            gz_tolerance: 0.02,
+            sample_hz: 100.0,
+        }
+    }
+}
+
+/// The fluid: density, waterline and the damping that models its drag.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Fluid {
+    /// Density (kg/m³).
+    pub density: f64,
+    /// Waterline z (m).
+    pub waterline_z: f64,
+    /// Linear damping: force `−linear_damping · v_com` (N·s/m).
+    pub linear_damping: f64,
+    /// Angular damping: torque `−angular_damping · ω` about the centre of mass (N·m·s).
+    pub angular_damping: f64,
+}
+
+/// Buoyancy of one pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Buoyancy {
+    /// Displaced volume (m³).
+    pub volume: f64,
+    /// Centre of buoyancy (m, world); undefined (NaN) when nothing is immersed.
+    pub cob: DVec3,
+    /// Upward force `ρ_f g V` (N).
+    pub force: f64,
+    /// Waterplane area (m²).
+    pub waterplane_area: f64,
+    /// Lowest and highest z of the posed surface (m).
+    pub z_min: f64,
+    pub z_max: f64,
+}
+
+/// The buoyancy field of a body: holds a scratch copy of the surface to pose it without
+/// allocating at every step.
+pub struct BuoyancyField<'a> {
+    surface: &'a TriMesh,
+    scratch: Vec<DVec3>,
+    pub fluid: Fluid,
+    pub gravity: f64,
+}
+
+impl<'a> BuoyancyField<'a> {
+    pub fn new(body: &'a SimBody, fluid: Fluid, gravity: f64) -> BuoyancyField<'a> {
+        BuoyancyField {
+            surface: &body.surface,
+            scratch: Vec::with_capacity(body.surface.positions.len()),
+            fluid,
+            gravity,
+        }
+    }
+
+    /// Buoyancy of the surface in `pose`, from the exact immersed moments
+    /// (`keel::hydro::immersed`, unit-free: the surface is in metres here).
+    pub fn at(&mut self, pose: BodyPose) -> Buoyancy {
+        self.scratch.clear();
+        let r = DMat3::from_quat(pose.rotation);
+        let (mut z_min, mut z_max) = (f64::INFINITY, f64::NEG_INFINITY);
+        for &p in &self.surface.positions {
+            let q = r * p + pose.translation;
+            z_min = z_min.min(q.z);
+            z_max = z_max.max(q.z);
+            self.scratch.push(q);
+        }
+        let imm = hydro::immersed_parts(&self.scratch, &self.surface.triangles, self.fluid.waterline_z);
+        let volume = imm.volume().max(0.0);
+        Buoyancy {
+            volume,
+            cob: imm.cob(),
+            force: self.fluid.density * self.gravity * volume,
+            waterplane_area: imm.waterplane.area,
+            z_min,
+            z_max,
+        }
+    }
+
+    /// Replaces the body's user forces by the buoyancy and damping of its current state;
+    /// returns the buoyancy.
+    pub fn apply(&mut self, world: &mut World) -> Buoyancy {
+        let pose = world.pose();
+        let b = self.at(pose);
+        let fluid = self.fluid;
+        let body = world.body_mut();
+        body.reset_forces(false);
+        body.reset_torques(false);
+        if b.volume > 0.0 {
+            body.add_force_at_point(DVec3::Z * b.force, b.cob, false);
+        }
+        let (v, w) = (body.linvel(), body.angvel());
+        body.add_force(-fluid.linear_damping * v, false);
+        body.add_torque(-fluid.angular_damping * w, false);
+        b
+    }
+}
+
+/// Heel (about x, positive raises +y) and trim (about y, positive lowers +x) of a rotation,
+/// in the convention of `keel::hydro` (`R = R_y(trim)·R_x(heel)`), radians, after taking
+/// out the yaw: `R = R_z(yaw)·R_y(trim)·R_x(heel)`. A floating body is free to yaw, so heel
+/// and trim are measured about its own horizontal axes.
+pub fn heel_trim(r: DQuat) -> (f64, f64) {
+    let x = r * DVec3::X;
+    let yaw = x.y.atan2(x.x);
+    let a = DQuat::from_rotation_z(-yaw) * (r * DVec3::Z);
+    ((-a.y).atan2((a.x * a.x + a.z * a.z).sqrt()), a.x.atan2(a.z))
+}
+
+/// Damping coefficients giving `zeta` of critical damping to the heave and to the slowest
+/// roll mode of `body` floating upright at `waterline_z` (m): `b = 2ζ sqrt(k m)` with heave
+/// stiffness `k = ρ g A_wp`, and `b = 2ζ sqrt(k_θ I)` with roll stiffness `k_θ = m g GM_min`
+/// and `I` the largest horizontal moment of inertia. A body with `GM_min ≤ 0` gets the
+/// roll damping of its heave frequency.
+pub fn damping_for(body: &SimBody, density: f64, waterline_z: f64, gravity: f64, zeta: f64) -> Result<(f64, f64)> {
+    let mesh_mm = body
+        .surface
+        .transformed(DMat3::from_diagonal(DVec3::splat(1.0 / MM)), DVec3::ZERO);
+    let h = hydro::hydrostatics_at(&mesh_mm, waterline_z / MM, body.mass.com / MM, density)?;
+    let m = body.mass.mass;
+    let k_heave = density * gravity * h.waterplane.area * MM * MM;
+    let linear = 2.0 * zeta * (k_heave * m).sqrt();
+    let i = body.mass.inertia.x_axis.x.max(body.mass.inertia.y_axis.y);
+    let omega_heave = (k_heave / m).sqrt();
+    let k_roll = m * gravity * h.gm_min * MM;
+    let angular = if k_roll > 0.0 {
+        2.0 * zeta * (k_roll * i).sqrt()
+    } else {
+        2.0 * zeta * omega_heave * i
+    };
+    Ok((linear, angular))
+}
+
+/// A quasi-static GZ point: simulated against hydrostatic.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GzCheckPoint {
+    pub heel_deg: f64,
+    /// Restoring moment about the heel axis / (m g) at heave rest in the simulation (mm).
+    pub gz_sim_mm: f64,
+    /// `keel::hydro::gz_curve` (mm).
+    pub gz_hydro_mm: f64,
+}
+
+/// The quasi-static GZ test of one body.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GzCheck {
+    pub points: Vec<GzCheckPoint>,
+    /// Largest |GZ_sim − GZ_hydro| / max |GZ_hydro| over the points.
+    pub max_relative_error: f64,
+    pub tolerance: f64,
+    pub passed: bool,
+}
+
+/// Metrics of one float run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FloatMetrics {
+    pub passed: bool,
+    pub verdict: String,
+    /// Heel, trim and tilt (angle of the body z axis from vertical) at the end (°).
+    pub final_heel_deg: f64,
+    pub final_trim_deg: f64,
+    pub final_tilt_deg: f64,
+    /// Largest tilt over the final window (°).
+    pub settled_tilt_deg: f64,
+    /// Draft at the end: waterline above the lowest point (mm); `None` when sunk.
+    pub final_draft_mm: Option<f64>,
+    /// Design draft (mm).
+    pub design_draft_mm: f64,
+    /// `(final − design) / design`.
+    pub draft_error: Option<f64>,
+    /// Largest |draft − final draft| / design draft over the final window.
+    pub draft_spread: Option<f64>,
+    /// Time after which the tilt stays within the limit and the draft within tolerance (s).
+    pub settle_time_s: Option<f64>,
+    /// Whether the body sank (its top went under the waterline).
+    pub sank: bool,
+    /// The hydrostatic free-floating equilibrium from the same initial heel
+    /// (`keel::hydro::free_equilibrium`): heel, trim (°), draft (mm).
+    pub hydrostatic_heel_deg: Option<f64>,
+    pub hydrostatic_trim_deg: Option<f64>,
+    pub hydrostatic_draft_mm: Option<f64>,
+    /// The quasi-static GZ test (absent when the body sinks).
+    pub gz: Option<GzCheck>,
+    pub wall_time_s: f64,
+}
+
+/// Result of the float scenario on one body.
+#[derive(Clone, Debug)]
+pub struct FloatRun {
+    pub metrics: FloatMetrics,
+    /// The state the body was released in.
+    pub initial: InitialState,
+    /// Columns `heel_deg`, `trim_deg`, `draft_mm`.
+    pub trace: Trace,
+}
+
+/// Runs the float scenario on `body` (file pose = design pose) in `fluid`, the design
+/// draft being `design_draft` (m).
+/// The time step is `opts.timestep_s` (the other world parameters come from `params`).
+pub fn run_float(
+    body: &SimBody,
+    fluid: Fluid,
+    design_draft: f64,
+    opts: &FloatOptions,
+    params: &SimParams,
+) -> Result<FloatRun> {
+    let params = &SimParams {
+        dt: opts.timestep_s,
+        ..params.clone()
+    };
+    if !(design_draft.is_finite() && design_draft > 0.0) {
+        return Err(KeelError::InvalidArgument(format!(
+            "design draft must be positive, got {} mm",
+            design_draft / MM
+        )));
+    }
+    let start = std::time::Instant::now();
+    let heel0 = opts.initial_heel_deg.to_radians();
+    let pose = BodyPose::IDENTITY.rotated_about(DQuat::from_axis_angle(DVec3::X, heel0), body.mass.com);
+    let initial = InitialState::at_rest(pose);
+    let mut world = World::new(body, initial, false, params)?;
+    let mut field = BuoyancyField::new(body, fluid, params.gravity);
+    let steps = (opts.seconds / params.dt).round() as usize;
+    let every = stride(params.dt, opts.sample_hz);
+    let mut trace = Trace::default();
+    let window_start = opts.seconds - opts.settle_window_s;
+    let (mut settled_tilt, mut sank) = (0.0f64, false);
+    let (mut dmin, mut dmax) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut last_unsettled = 0.0;
+    let level = opts.level_limit_deg.to_radians();
+    let mut b = field.apply(&mut world);
+    let sample = |w: &World, b: &Buoyancy, trace: &mut Trace| {
+        let (heel, trim) = heel_trim(w.pose().rotation);
+        trace.push(
+            w.time,
+            &[
+                ("heel_deg", heel.to_degrees()),
+                ("trim_deg", trim.to_degrees()),
+                ("draft_mm", (fluid.waterline_z - b.z_min) / MM),
+            ],
+        );
+    };
+    sample(&world, &b, &mut trace);
+    for i in 1..=steps {
+        world.step();
+        b = field.apply(&mut world);
+        if b.z_max < fluid.waterline_z {
+            sank = true;
+            sample(&world, &b, &mut trace);
+            break;
+        }
+        let tilt = world.tilt();
+        let draft = fluid.waterline_z - b.z_min;
+        if tilt > level || ((draft - design_draft) / design_draft).abs() > opts.draft_tolerance {
+            last_unsettled = world.time;
+        }
+        if world.time >= window_start {
+            settled_tilt = settled_tilt.max(tilt);
+            dmin = dmin.min(draft);
+            dmax = dmax.max(draft);
+        }
+        if i % every == 0 {
+            sample(&world, &b, &mut trace);
+        }
+    }
+    let (heel, trim) = heel_trim(world.pose().rotation);
+    let tilt = world.tilt();
+    let draft = (!sank).then_some(fluid.waterline_z - b.z_min);
+    let draft_error = draft.map(|d| (d - design_draft) / design_draft);
+    let spread = (!sank).then_some((dmax - dmin).max(0.0) / design_draft);
+    let level_ok = !sank && settled_tilt <= level;
+    let draft_ok = !sank
+        && draft_error.is_some_and(|e| e.abs() <= opts.draft_tolerance)
+        && (dmin - design_draft).abs() <= opts.draft_tolerance * design_draft
+        && (dmax - design_draft).abs() <= opts.draft_tolerance * design_draft;
+    let passed = level_ok && draft_ok;
+    let limit = opts.level_limit_deg;
+    let tol = 100.0 * opts.draft_tolerance;
+    let verdict = if sank {
+        let full = body.surface.signed_volume() * fluid.density;
+        format!(
+            "sinks: {:.1} g but displaces at most {:.1} g of fluid",
+            body.mass.mass * 1e3,
+            full * 1e3
+        )
+    } else {
+        let e = 100.0 * draft_error.unwrap_or(f64::NAN);
+        let d = draft.unwrap_or(f64::NAN) / MM;
+        match (level_ok, draft_ok) {
+            (true, true) => format!(
+                "floats level: heel settles at {:.1}°, trim {:.1}° (limit {limit:.0}°), draft {d:.1} mm ({e:+.1} % of design, limit {tol:.0} %)",
+                heel.to_degrees(), trim.to_degrees()
+            ),
+            (false, _) => format!(
+                "lists: settles at heel {:.1}°, trim {:.1}° (limit {limit:.0}°), draft {d:.1} mm ({e:+.1} % of design)",
+                heel.to_degrees(), trim.to_degrees()
+            ),
+            (true, false) => format!(
+                "floats level but at the wrong depth: draft {d:.1} mm is {e:+.1} % off the design {:.1} mm (limit {tol:.0} %)",
+                design_draft / MM
+            ),
+        }
+    };
+    let mesh_mm = body
+        .surface
+        .transformed(DMat3::from_diagonal(DVec3::splat(1.0 / MM)), DVec3::ZERO);
+    let com_mm = body.mass.com / MM;
+    let eq = hydro::free_equilibrium(
+        &mesh_mm,
+        body.mass.mass,
+        com_mm,
+        fluid.density,
+        &hydro::EquilibriumOptions {
+            start_heel_deg: opts.initial_heel_deg,
+            ..Default::default()
+        },
+    )
+    .ok();
+    let gz = if sank {
+        None
+    } else {
+        Some(gz_check(body, fluid, opts, params)?)
+    };
+    let metrics = FloatMetrics {
+        passed,
+        verdict,
+        final_heel_deg: heel.to_degrees(),
+        final_trim_deg: trim.to_degrees(),
+        final_tilt_deg: tilt.to_degrees(),
+        settled_tilt_deg: settled_tilt.to_degrees(),
+        final_draft_mm: draft.map(|d| d / MM),
+        design_draft_mm: design_draft / MM,
+        draft_error,
+        draft_spread: spread,
+        settle_time_s: passed.then_some(last_unsettled),
+        sank,
+        hydrostatic_heel_deg: eq.map(|e| e.heel_deg),
+        hydrostatic_trim_deg: eq.map(|e| e.trim_deg),
+        hydrostatic_draft_mm: eq.map(|e| e.draft),
+        gz,
+        wall_time_s: start.elapsed().as_secs_f64(),
+    };
+    Ok(FloatRun {
+        metrics,
+        initial,
+        trace,
+    })
+}
+
+/// Quasi-static heel test: at each heel θ about x through the centre of mass, the body is
+/// held with its rotation locked and its heave free, the heave critically damped for the
+/// waterplane of the moment (`b = 2 sqrt(ρ g A_wp m)`), until it rests (weight and buoyancy
+/// balance to 1e-9 and the heave speed is below 1 µm/s); then `GZ = −M_x / (m g)`, `M` the
+/// buoyancy moment about the centre of mass. Compared with `keel::hydro::gz_curve` about
+/// the same axis (trim fixed, heave solved).
+pub fn gz_check(body: &SimBody, fluid: Fluid, opts: &FloatOptions, params: &SimParams) -> Result<GzCheck> {
+    let params = &SimParams {
+        dt: opts.timestep_s,
+        ..params.clone()
+    };
+    let mesh_mm = body
+        .surface
+        .transformed(DMat3::from_diagonal(DVec3::splat(1.0 / MM)), DVec3::ZERO);
+    let com_mm = body.mass.com / MM;
+    let hydro_points = hydro::gz_curve(
+        &mesh_mm,
+        body.mass.mass,
+        com_mm,
+        fluid.density,
+        0.0,
+        &opts.gz_angles_deg,
+    )?;
+    let m = body.mass.mass;
+    let weight = m * params.gravity;
+    // At most this long per angle: many heave time constants of the smallest print.
+    let max_steps = (30.0 / params.dt).round() as usize;
+    let mut points = Vec::with_capacity(hydro_points.len());
+    for hp in &hydro_points {
+        let r = DQuat::from_axis_angle(DVec3::X, hp.heel_deg.to_radians());
+        let pose = BodyPose::IDENTITY.rotated_about(r, body.mass.com);
+        let mut world = World::new(body, InitialState::at_rest(pose), false, params)?;
+        world.body_mut().lock_rotations(true, true);
+        let mut field = BuoyancyField::new(
+            body,
+            Fluid {
+                angular_damping: 0.0,
+                ..fluid
+            },
+            params.gravity,
+        );
+        let mut rested = false;
+        for _ in 0..max_steps {
+            let b = field.at(world.pose());
+            if b.waterplane_area > 0.0 {
+                let k = fluid.density * params.gravity * b.waterplane_area;
+                field.fluid.linear_damping = 2.0 * (k * m).sqrt();
+            }
+            if ((b.force - weight) / weight).abs() < 1e-9 && world.body().linvel().length() < 1e-6 {
+                rested = true;
+                break;
+            }
+            field.apply(&mut world);
+            world.step();
+        }
+        if !rested {
+            return Err(KeelError::Solver(format!(
+                "quasi-static heel test at {}°: the heave did not come to rest in {} s",
+                hp.heel_deg,
+                max_steps as f64 * params.dt
+            )));
+        }
+        let b = field.at(world.pose());
+        let lever = b.cob - world.com();
+        let moment = lever.cross(DVec3::Z * b.force);
+        points.push(GzCheckPoint {
+            heel_deg: hp.heel_deg,
+            gz_sim_mm: -moment.x / weight / MM,
+            gz_hydro_mm: hp.gz_mm,
+        });
+    }
+    let scale = points.iter().fold(0.0f64, |a, p| a.max(p.gz_hydro_mm.abs()));
+    let err = points
+        .iter()
+        .fold(0.0f64, |a, p| a.max((p.gz_sim_mm - p.gz_hydro_mm).abs()));
+    let rel = if scale > 0.0 { err / scale } else { err };
+    Ok(GzCheck {
+        points,
+        max_relative_error: rel,
+        tolerance: opts.gz_tolerance,
+        passed: rel <= opts.gz_tolerance,
+    })
+}
+
+/// Design draft (m) of the carved body: the waterline above the lowest point of the
+/// surface in its file pose.
+pub fn design_draft(body: &SimBody, waterline_z: f64) -> f64 {
+    let z_min = body.surface.positions.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+    waterline_z - z_min
+}
+
+/// Waterline (m) at which `body` floats upright in its file pose (heave equilibrium), for
+/// results that carry no design waterline.
+pub fn equilibrium_waterline(body: &SimBody, density: f64) -> Result<f64> {
+    let mesh_mm = body
+        .surface
+        .transformed(DMat3::from_diagonal(DVec3::splat(1.0 / MM)), DVec3::ZERO);
+    Ok(hydro::equilibrium_draft(&mesh_mm, body.mass.mass, density)? * MM)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes;
+    use crate::sim::body::RigidMass;
+    use crate::{MassProperties, Moments};
+
+    /// heel_trim inverts keel::hydro's `R = R_y(trim)·R_x(heel)`.
+    #[test]
+    fn heel_and_trim_follow_the_hydro_convention() {
+        for (h, t) in [(10.0f64, 0.0f64), (0.0, -7.0), (25.0, 12.0), (-40.0, 3.0)] {
+            let r = DQuat::from_rotation_y(t.to_radians()) * DQuat::from_rotation_x(h.to_radians());
+            let (hh, tt) = heel_trim(r);
+            assert!(
+                (hh.to_degrees() - h).abs() < 1e-12 && (tt.to_degrees() - t).abs() < 1e-12,
+                "{h} {t}: {hh} {tt}"
+            );
+        }
+    }
+
+    /// A box 60×40×20 mm at a 15 mm deep waterline, heeled 10° about x: the field's volume and
+    /// centre of buoyancy are those of the wall-sided prism (closed form).
+    #[test]
+    fn buoyancy_of_a_heeled_box_matches_the_prism() {
+        let m = shapes::cuboid(DVec3::new(-30.0, -20.0, -10.0), DVec3::new(30.0, 20.0, 10.0));
+        let p = MassProperties::from_moments(&Moments::of_mesh(&m), 500.0);
+        let b = SimBody::new(&m, RigidMass::from_properties(&p).unwrap()).unwrap();
+        let fluid = Fluid {
+            density: 1000.0,
+            waterline_z: 0.0,
+            linear_damping: 0.0,
+            angular_damping: 0.0,
+        };
+        let mut f = BuoyancyField::new(&b, fluid, 9.81);
+        let theta = 10f64.to_radians();
+        let pose = BodyPose {
+            rotation: DQuat::from_rotation_x(theta),
+            translation: DVec3::ZERO,
+        };
+        let got = f.at(pose);
+        // Centre at the waterline: half the box is immersed whatever the (wall-sided) heel.
+        let want_v = 0.5 * 60.0 * 40.0 * 20.0 * 1e-9;
+        assert!((got.volume - want_v).abs() < 1e-12 * want_v);
+        assert!((got.force - 1000.0 * 9.81 * want_v).abs() < 1e-12);
+        // In the body frame the water line runs through the centre at slope tanθ: the immersed
+        // section (beam B, depth D) is the lower half, with a wedge (legs B/2, (B/2) tanθ)
+        // moved from one side to the other. Its first moments: B³ tanθ / 12 in y and
+        // B³ tan²θ / 24 in z, over the area B D / 2.
+        let (bb, dd) = (40.0f64, 20.0f64);
+        let t = theta.tan();
+        let area = bb * dd / 2.0;
+        let y_b = (bb.powi(3) * t / 12.0) / area;
+        let z_b = -(dd / 4.0) + (bb.powi(3) * t * t / 24.0) / area;
+        let cob_body = pose.rotation.inverse() * (got.cob / MM);
+        assert!(
+            (cob_body.y + y_b).abs() < 1e-9 && (cob_body.z - z_b).abs() < 1e-9,
+            "{cob_body} vs y {} z {z_b}",
+            -y_b
+        );
+    }
+}

@@ -1,0 +1,80 @@
+//! Rigid-body validation of a carved result with rapier (DESIGN.md §6).
+//!
+//! A result is simulated twice, as the solid model ("before") and as the carved one
+//! ("after"): the same outer surface, with mass, centre of mass and full inertia tensor set
+//! explicitly from the report ([`RigidMass`]), never derived from a collider density (the
+//! collider has zero density; the body carries the explicit properties). SI units inside
+//! (m, kg, s), converted from the files' mm at the boundary.
+//!
+//! Scenarios: [`stand`] (release just above a plane with a tilt, and a search for the
+//! largest recoverable tilt), [`spin`] (a top spun on a plane with friction), [`float`] (a
+//! buoyancy force field from the exact immersed part of the outer surface, and the
+//! quasi-static GZ test). [`validate_dir`] runs them on a result directory and writes
+//! `validation.json` and `scene.json` (schemas in [`mod@validate`] and [`scene`]);
+//! `validate/mujoco_check.py` rebuilds the scene in MuJoCo and compares.
+//!
+//! # Decisions
+//!
+//! **Contact shape: the convex hull of the outer surface** ([`ContactShape::Hull`]). A
+//! plane touches a body only on its convex hull, so the hull is exact for contact with a
+//! plane, whatever is carved inside or hollowed into the outer surface. rapier sees it as
+//! parry's convex polyhedron meeting a half-space z ≤ 0, which touches through the hull face
+//! turned most toward the plane, keeping at most four of that face's vertices (the first four
+//! stored): a face with more (the 64-gon base of a cylinder) is then not represented
+//! faithfully, and on its own the cylinder does not rest flat. So the hull's faces with
+//! more than four vertices are also kept as a triangle mesh, and whenever such a face is the
+//! one turned toward the plane the mesh replaces the polyhedron for that step (meeting the
+//! plane as the top of a slab laid under the body's lowest points: a half-space or a large
+//! slab would, in the body's frame, overlap every triangle's bounding box). Rejected: the
+//! hull as one triangle mesh (exact as well, but every hull triangle near the plane makes its
+//! own manifold: 5 s for a 4 s spin of a top whose apex joins 1024 triangles, against 0.3 s),
+//! a convex decomposition (V-HACD approximates the surface, and its parts are polyhedra with
+//! the same four-vertex limit), the whole surface as a mesh (exact, with every non-hull
+//! triangle too). Measured: a released body's largest recoverable tilt equals the static
+//! tip-over angle to the search resolution (boxes, a 64-gon cylinder, an L shape; tests
+//! `tall_box_falls_beyond_its_tip_over_angle`, `com_outside_support_falls_and_over_support_stands`,
+//! `hull_contact_is_faithful_where_the_convex_polyhedron_is_not`), and MuJoCo (which collides
+//! with a mesh's convex hull) finds the same, also on a tall body rocking on a rounded,
+//! finely faceted rim (9.60° against 9.91°).
+//!
+//! **Time step: 1/1000 s with contact, 1/500 s afloat.** Convergence (test
+//! `default_step_is_converged`): a top at 1.5 × its minimal rate reaches a largest tilt of
+//! 4.74°, 3.33°, 2.82°, 2.68° at steps of 4, 2, 1, 0.5 ms (first order; 1 ms is within
+//! 0.2° of the limit and ~6 % of the 2° initial tilt) and precesses at 5.9705 and 5.9696
+//! rad/s at 1 and 0.5 ms against the Lagrange top's 5.958; the stand search gives the same
+//! recoverable tilt at 1 and 0.5 ms. Afloat, the only stiffness is hydrostatic
+//! (`ω·dt < 0.1` for prints), and the rest pose does not depend on the step (identical to
+//! 1e-12 at 4, 2 and 1 ms), so 2 ms halves the cost of the buoyancy field.
+//!
+//! **Contact model.** rapier's soft contacts (static contacts at 60 Hz, so a resting body
+//! sinks `g/(2π·60 Hz)² = 0.069 mm`), Coulomb friction per contact point with no "twist"
+//! constraint (which would brake a top on its point: a top keeps its spin rate to 1 % over
+//! 4 s), friction 0.6, no restitution, no sleeping, gyroscopic terms on, angular speed not
+//! clamped. A stand run stops once the body rests fallen, a spin run half a second after
+//! its tilt passes the limit: the verdict is then settled.
+//!
+//! **Float damping.** Force `−b_l v` and torque `−b_a ω`, proportional to the velocities so
+//! that they vanish at rest and leave the rest pose to the hydrostatics. The coefficients
+//! come from the carved body in its design pose, `b = 2ζ sqrt(k m)` for the heave
+//! (`k = ρ g A_wp`) and `2ζ sqrt(k_θ I)` for the slowest roll (`k_θ = m g GM_min`), ζ = 0.3,
+//! and are the same for the solid body (a property of the fluid and the hull, not of the
+//! mass). The quasi-static GZ test critically damps the heave instead.
+//!
+//! **Determinism.** Fixed steps, one thread (rapier without its `parallel` feature), no
+//! randomness: the same inputs give bit-identical traces (test `runs_are_deterministic`).
+
+pub mod body;
+pub mod float;
+pub mod report;
+pub mod scene;
+pub mod spin;
+pub mod stand;
+pub mod support;
+pub mod trace;
+pub mod validate;
+pub mod world;
+
+pub use body::{ContactShape, RigidMass, SimBody};
+pub use report::ResultReport;
+pub use validate::{validate, validate_dir, Scenario, ValidateOptions, ValidationReport};
+pub use world::{BodyPose, InitialState, SimParams, World};

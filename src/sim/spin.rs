@@ -1,0 +1,283 @@
+//! Spin scenario (DESIGN.md §6): the body spun about its z axis on a plane with friction,
+//! with a small initial tilt; it passes when the tilt stays below a limit. Compared with
+//! the minimal spin rate of a sleeping top, `ω_min = sqrt(4 m g l I_⊥) / I_c` (§5).
+
+use super::body::{SimBody, MM};
+use super::trace::{stride, Trace};
+use super::world::{BodyPose, InitialState, SimParams, World};
+use crate::error::{KeelError, Result};
+use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+/// Options of the spin scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpinOptions {
+    /// Spin rate (rad/s); `None`: `rate_factor` × the carved body's minimal rate.
+    pub rate_rad_s: Option<f64>,
+    /// Multiple of the minimal spin rate used by default (default: `1.5`).
+    pub rate_factor: f64,
+    /// Initial tilt of the spin axis (°), about the x axis through the contact (default: `2`).
+    pub initial_tilt_deg: f64,
+    /// Duration (s) (default: `4`).
+    pub seconds: f64,
+    /// Passed while the tilt stays below this (°) (default: `15`).
+    pub tilt_limit_deg: f64,
+    /// Trace sampling rate (Hz) (default: `100`).
+    pub sample_hz: f64,
+}
+
+impl Default for SpinOptions {
+    fn default() -> Self {
+        SpinOptions {
+            rate_rad_s: None,
+            rate_factor: 1.5,
+            initial_tilt_deg: 2.0,
+            seconds: 4.0,
+            tilt_limit_deg: 15.0,
+            sample_hz: 100.0,
+        }
+    }
+}
+
+/// Top figures of a body spinning about the vertical through `contact` (body frame, m).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TopFigures {
+    /// Height of the centre of mass above the contact (m).
+    pub com_height_m: f64,
+    /// Horizontal offset of the centre of mass from the spin axis (m).
+    pub com_offset_m: f64,
+    /// Moment of inertia about the vertical through the centre of mass (kg·m²).
+    pub i_spin: f64,
+    /// Larger horizontal principal moment about the contact point (kg·m²).
+    pub i_perp_contact: f64,
+    /// Minimal spin rate of a sleeping top, `sqrt(4 m g l I_⊥) / I_c` (rad/s); 0 when the
+    /// centre of mass is at or below the contact.
+    pub min_spin_rate_rad_s: f64,
+}
+
+/// Figures of the Lagrange top for `body` on `contact` under gravity `g` (m/s²). The
+/// larger horizontal moment makes the rate conservative for an asymmetric body.
+pub fn top_figures(body: &SimBody, contact: DVec3, g: f64) -> TopFigures {
+    let m = &body.mass;
+    let l = m.com.z - contact.z;
+    let ic = m.inertia.z_axis.z;
+    let ip = m.inertia_about(contact);
+    let (a, b, c) = (ip.x_axis.x, ip.y_axis.y, ip.y_axis.x);
+    let i_perp = 0.5 * (a + b) + (0.25 * (a - b) * (a - b) + c * c).sqrt();
+    let rate = if l > 0.0 {
+        (4.0 * m.mass * g * l * i_perp).sqrt() / ic
+    } else {
+        0.0
+    };
+    TopFigures {
+        com_height_m: l,
+        com_offset_m: (m.com - contact).truncate().length(),
+        i_spin: ic,
+        i_perp_contact: i_perp,
+        min_spin_rate_rad_s: rate,
+    }
+}
+
+/// Metrics of one spin run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpinMetrics {
+    pub passed: bool,
+    pub verdict: String,
+    /// Spin rate at release (rad/s).
+    pub rate_rad_s: f64,
+    /// This body's minimal spin rate from its mass properties (rad/s).
+    pub min_spin_rate_rad_s: f64,
+    /// The application's minimal spin rate from report.json (rad/s), if given.
+    pub report_min_spin_rate_rad_s: Option<f64>,
+    /// Largest tilt over the run (°).
+    pub max_tilt_deg: f64,
+    /// Tilt at the end (°).
+    pub final_tilt_deg: f64,
+    /// Time the tilt first exceeded the limit (s), if it did.
+    pub time_over_limit_s: Option<f64>,
+    /// Mean precession rate of the axis, about +z (rad/s), over the run (which stops
+    /// [`FALLEN_RUN_S`] after the tilt passes the limit).
+    pub mean_precession_rad_s: f64,
+    /// Slow steady precession of a Lagrange top at the initial tilt θ: the smaller root of
+    /// `I_⊥ cos θ Ω² − I_c ω Ω + m g l = 0` (rad/s); `None` below the minimal rate, where no
+    /// steady precession exists. For a fast top it tends to `m g l / (I_c ω)`.
+    pub expected_precession_rad_s: Option<f64>,
+    /// Spin rate about the body axis at the end (rad/s).
+    pub final_spin_rad_s: f64,
+    /// Lowest and highest centre-of-mass height (mm).
+    pub min_com_height_mm: f64,
+    pub max_com_height_mm: f64,
+    pub wall_time_s: f64,
+}
+
+/// How long a spin run goes on after the tilt passes the limit (s).
+pub const FALLEN_RUN_S: f64 = 0.5;
+
+/// Result of the spin scenario on one body.
+#[derive(Clone, Debug)]
+pub struct SpinRun {
+    pub metrics: SpinMetrics,
+    /// The state the body was released in.
+    pub initial: InitialState,
+    /// Columns `tilt_deg`, `precession_deg`, `com_height_mm`, `spin_rad_s`.
+    pub trace: Trace,
+}
+
+/// Initial state of the spin scenario: contact point on z = 0, body z axis tilted by
+/// `tilt` (rad) about x through the contact, spinning at `rate` (rad/s) about that axis
+/// with the contact point at rest.
+pub fn spin_state(body: &SimBody, contact: DVec3, tilt: f64, rate: f64) -> InitialState {
+    let r = DQuat::from_axis_angle(DVec3::X, tilt);
+    let pose = BodyPose::IDENTITY.rotated_about(r, contact);
+    let low = body.lowest_z(pose.rotation, pose.translation);
+    let pose = pose.translated(DVec3::new(0.0, 0.0, -low));
+    let axis = pose.rotation * DVec3::Z;
+    let omega = axis * rate;
+    let lever = pose.apply(body.mass.com) - pose.apply(contact);
+    InitialState {
+        pose,
+        linvel: omega.cross(lever),
+        angvel: omega,
+    }
+}
+
+/// Runs the spin scenario at `rate` (rad/s) about the vertical through `contact` (body frame, m).
+pub fn run_spin(
+    body: &SimBody,
+    contact: DVec3,
+    rate: f64,
+    opts: &SpinOptions,
+    params: &SimParams,
+    report_min_rate: Option<f64>,
+) -> Result<SpinRun> {
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(KeelError::InvalidArgument(format!(
+            "spin rate must be positive, got {rate} rad/s"
+        )));
+    }
+    let start = std::time::Instant::now();
+    let fig = top_figures(body, contact, params.gravity);
+    let state = spin_state(body, contact, opts.initial_tilt_deg.to_radians(), rate);
+    let mut world = World::new(body, state, true, params)?;
+    let initial = state;
+    let steps = (opts.seconds / params.dt).round() as usize;
+    let every = stride(params.dt, opts.sample_hz);
+    let limit = opts.tilt_limit_deg;
+    let mut trace = Trace::default();
+    let (mut max_tilt, mut over) = (0.0f64, None);
+    let (mut zmin, mut zmax) = (f64::INFINITY, f64::NEG_INFINITY);
+    // Precession: azimuth of the tilted axis, unwrapped. Undefined at zero tilt, so the
+    // azimuth only advances while the axis is visibly tilted.
+    let azimuth = |w: &World| {
+        let a = w.pose().rotation * DVec3::Z;
+        (a.truncate().length() > 1e-6).then(|| a.y.atan2(a.x))
+    };
+    let mut last_az = azimuth(&world);
+    let mut precession = 0.0;
+    let spin_of = |w: &World| w.body().angvel().dot(w.pose().rotation * DVec3::Z);
+    let record = |w: &World, precession: f64, trace: &mut Trace| {
+        trace.push(
+            w.time,
+            &[
+                ("tilt_deg", w.tilt().to_degrees()),
+                ("precession_deg", precession.to_degrees()),
+                ("com_height_mm", w.com().z / MM),
+                ("spin_rad_s", spin_of(w)),
+            ],
+        );
+    };
+    record(&world, precession, &mut trace);
+    for i in 1..=steps {
+        world.step();
+        let tilt = world.tilt().to_degrees();
+        max_tilt = max_tilt.max(tilt);
+        if over.is_none() && tilt > limit {
+            over = Some(world.time);
+        }
+        let z = world.com().z;
+        zmin = zmin.min(z);
+        zmax = zmax.max(z);
+        if let Some(az) = azimuth(&world) {
+            if let Some(prev) = last_az {
+                let mut d = az - prev;
+                d -= (d / std::f64::consts::TAU).round() * std::f64::consts::TAU;
+                precession += d;
+            }
+            last_az = Some(az);
+        }
+        if i % every == 0 {
+            record(&world, precession, &mut trace);
+        }
+        // Half a second past the limit the verdict is settled; a fallen top rolling on its
+        // side is where the contact costs most and tells nothing.
+        if over.is_some_and(|t| world.time >= t + FALLEN_RUN_S) {
+            if i % every != 0 {
+                record(&world, precession, &mut trace);
+            }
+            break;
+        }
+    }
+    let duration = world.time;
+    let final_tilt = world.tilt().to_degrees();
+    let passed = over.is_none() && max_tilt.is_finite();
+    let verdict = match over {
+        None => format!(
+            "spins: tilt stays below {max_tilt:.1}° for {:.0} s (limit {limit:.0}°)",
+            opts.seconds
+        ),
+        Some(t) => format!("falls: tilt passes {limit:.0}° after {t:.1} s (reaches {max_tilt:.0}°)"),
+    };
+    let mgl = body.mass.mass * params.gravity * fig.com_height_m;
+    let metrics = SpinMetrics {
+        passed,
+        verdict,
+        rate_rad_s: rate,
+        min_spin_rate_rad_s: fig.min_spin_rate_rad_s,
+        report_min_spin_rate_rad_s: report_min_rate,
+        max_tilt_deg: max_tilt,
+        final_tilt_deg: final_tilt,
+        time_over_limit_s: over,
+        mean_precession_rad_s: precession / duration,
+        expected_precession_rad_s: slow_precession(
+            fig.i_perp_contact,
+            fig.i_spin,
+            rate,
+            mgl,
+            opts.initial_tilt_deg.to_radians(),
+        ),
+        final_spin_rad_s: spin_of(&world),
+        min_com_height_mm: zmin / MM,
+        max_com_height_mm: zmax / MM,
+        wall_time_s: start.elapsed().as_secs_f64(),
+    };
+    Ok(SpinRun {
+        metrics,
+        initial,
+        trace,
+    })
+}
+
+/// Smaller root of `i_perp cos θ Ω² − i_spin ω Ω + m g l = 0` (rad/s), the slow steady
+/// precession of a top, by the cancellation-free form `2c / (b + sqrt(b² − 4ac))`.
+pub fn slow_precession(i_perp: f64, i_spin: f64, rate: f64, mgl: f64, tilt: f64) -> Option<f64> {
+    let (a, b, c) = (i_perp * tilt.cos(), i_spin * rate, mgl);
+    let disc = b * b - 4.0 * a * c;
+    (disc >= 0.0 && b > 0.0).then(|| 2.0 * c / (b + disc.sqrt()))
+}
+
+/// The contact point of a top: `contact` if given, otherwise the lowest hull vertex
+/// (the centroid of the lowest ones, within `tolerance` m).
+pub fn contact_point(body: &SimBody, contact: Option<DVec3>, tolerance: f64) -> DVec3 {
+    if let Some(c) = contact {
+        return c;
+    }
+    let z = body.hull.positions.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+    let low: Vec<DVec3> = body
+        .hull
+        .positions
+        .iter()
+        .copied()
+        .filter(|p| p.z <= z + tolerance)
+        .collect();
+    low.iter().copied().sum::<DVec3>() / low.len() as f64
+}

@@ -1,0 +1,332 @@
+//! Stand scenario (DESIGN.md §6): released from rest just above a plane with a small tilt,
+//! the body stands when its tilt settles below a limit. A search on the initial tilt
+//! finds the largest tilt it recovers from, to compare with the static tip-over angle
+//! of §5.
+
+use super::body::{SimBody, MM};
+use super::support::{support, Support, TipAxis};
+use super::trace::{stride, Trace};
+use super::world::{BodyPose, InitialState, SimParams, World};
+use crate::error::Result;
+use glam::{DQuat, DVec3};
+use serde::{Deserialize, Serialize};
+
+/// Options of the stand scenario (lengths in mm, angles in degrees).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StandOptions {
+    /// Clearance of the lowest point above the plane at release (mm) (default: `1`).
+    pub release_height_mm: f64,
+    /// Initial tilt (°), about the weakest tip axis, toward it (default: `1`).
+    pub initial_tilt_deg: f64,
+    /// The body stands when its tilt settles below this (°) (default: `5`).
+    pub tilt_limit_deg: f64,
+    /// Duration of the run (s) (default: `3`).
+    pub seconds: f64,
+    /// The tilt must stay below the limit over this final window (s) (default: `0.5`).
+    pub settle_window_s: f64,
+    /// Points within this height of the lowest form the support (mm) (default: `0.05`).
+    pub support_tolerance_mm: f64,
+    /// Number of weakest tip axes searched for the largest recoverable tilt (default: `2`).
+    pub search_axes: usize,
+    /// Resolution of the search (°) (default: `0.05`).
+    pub search_resolution_deg: f64,
+    /// Longest run of one search trial (s) (default: `2`).
+    pub search_seconds: f64,
+    /// Trace sampling rate (Hz) (default: `100`).
+    pub sample_hz: f64,
+}
+
+impl Default for StandOptions {
+    fn default() -> Self {
+        StandOptions {
+            release_height_mm: 1.0,
+            initial_tilt_deg: 1.0,
+            tilt_limit_deg: 5.0,
+            seconds: 3.0,
+            settle_window_s: 0.5,
+            support_tolerance_mm: 0.05,
+            search_axes: 2,
+            search_resolution_deg: 0.05,
+            search_seconds: 2.0,
+            sample_hz: 100.0,
+        }
+    }
+}
+
+/// Largest recoverable tilt about one axis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AxisSearch {
+    /// A point of the axis on the support plane (mm, body frame).
+    pub point_mm: [f64; 3],
+    /// Axis direction (unit, body frame).
+    pub direction: [f64; 3],
+    /// Static tip-over angle about the axis (°).
+    pub static_tip_angle_deg: f64,
+    /// Largest initial tilt (°) from which the body returns upright (search resolution
+    /// `search_resolution_deg`); 0 when it falls even from upright.
+    pub recoverable_tilt_deg: f64,
+    /// Trials run.
+    pub trials: usize,
+}
+
+/// Metrics of one stand run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StandMetrics {
+    pub passed: bool,
+    pub verdict: String,
+    /// Largest tilt over the final window, or the tilt it came to rest at when fallen (°).
+    pub final_tilt_deg: f64,
+    /// Largest tilt over the run (°).
+    pub max_tilt_deg: f64,
+    /// Time the tilt first exceeded the limit (s), if it did.
+    pub time_over_limit_s: Option<f64>,
+    /// Time the run stopped early, the body at rest beyond the limit (s), if it did.
+    pub fallen_at_rest_s: Option<f64>,
+    /// Static tip-over angle from the support polygon and the centre of mass (°), weakest axis.
+    pub static_tip_angle_deg: f64,
+    /// The application's tip-over angle from report.json (°), if given.
+    pub report_tip_angle_deg: Option<f64>,
+    /// Largest recoverable initial tilt, minimum over the searched axes (°).
+    pub recoverable_tilt_deg: f64,
+    /// `recoverable_tilt_deg − static_tip_angle_deg` (°).
+    pub recoverable_minus_static_deg: f64,
+    /// `recoverable_tilt_deg − report_tip_angle_deg` (°), if the report gives one.
+    pub recoverable_minus_report_deg: Option<f64>,
+    pub search: Vec<AxisSearch>,
+    /// Wall time of the run and the search (s).
+    pub wall_time_s: f64,
+}
+
+/// Result of the stand scenario on one body.
+#[derive(Clone, Debug)]
+pub struct StandRun {
+    pub metrics: StandMetrics,
+    /// The state the body was released in (main run).
+    pub initial: InitialState,
+    /// The weakest tip axis, about which the initial tilt is applied.
+    pub weakest_axis: TipAxis,
+    /// Columns `tilt_deg`, `com_height_mm`.
+    pub trace: Trace,
+}
+
+/// The support of `body` in its file pose.
+pub fn body_support(body: &SimBody, opts: &StandOptions) -> Support {
+    support(&body.hull.positions, body.mass.com, opts.support_tolerance_mm * MM, 8)
+}
+
+/// The pose that rests the body on z = 0 tilted by `angle` (rad) about `axis`
+/// (body frame, on the support plane), lowest point raised by `clearance` (m).
+pub fn tilted_pose(body: &SimBody, axis: &TipAxis, angle: f64, clearance: f64) -> BodyPose {
+    let r = DQuat::from_axis_angle(axis.direction, angle);
+    let pose = BodyPose::IDENTITY.rotated_about(r, axis.point);
+    let low = body.lowest_z(pose.rotation, pose.translation);
+    pose.translated(DVec3::new(0.0, 0.0, clearance - low))
+}
+
+/// Runs the stand scenario: release, then the recoverable-tilt search.
+/// `report_tip_deg` is the application's tip-over angle, for comparison only.
+pub fn run_stand(
+    body: &SimBody,
+    opts: &StandOptions,
+    params: &SimParams,
+    report_tip_deg: Option<f64>,
+) -> Result<StandRun> {
+    let start = std::time::Instant::now();
+    let sup = body_support(body, opts);
+    let weakest = sup.axes[0];
+    let pose = tilted_pose(
+        body,
+        &weakest,
+        opts.initial_tilt_deg.to_radians(),
+        opts.release_height_mm * MM,
+    );
+    let initial = InitialState::at_rest(pose);
+    let mut world = World::new(body, initial, true, params)?;
+    let steps = (opts.seconds / params.dt).round() as usize;
+    let every = stride(params.dt, opts.sample_hz);
+    let limit = opts.tilt_limit_deg;
+    let window_start = opts.seconds - opts.settle_window_s;
+    let mut trace = Trace::default();
+    let (mut max_tilt, mut final_tilt, mut t_max) = (0.0f64, 0.0f64, 0.0);
+    let mut over: Option<f64> = None;
+    let record = |w: &World, trace: &mut Trace| {
+        trace.push(
+            w.time,
+            &[("tilt_deg", w.tilt().to_degrees()), ("com_height_mm", w.com().z / MM)],
+        );
+    };
+    record(&world, &mut trace);
+    let (mut calm, mut stopped) = (0.0, None);
+    for i in 1..=steps {
+        world.step();
+        let tilt = world.tilt().to_degrees();
+        if tilt > max_tilt {
+            max_tilt = tilt;
+            t_max = world.time;
+        }
+        if world.time >= window_start {
+            final_tilt = final_tilt.max(tilt);
+        }
+        if over.is_none() && tilt > limit {
+            over = Some(world.time);
+        }
+        if i % every == 0 {
+            record(&world, &mut trace);
+        }
+        // At rest beyond the limit: fallen for good (a resting body stays at rest). Stop,
+        // since lying on its side is where the contact costs most and tells nothing.
+        let b = world.body();
+        if tilt > limit && b.angvel().length() < 0.05 && b.linvel().length() < 1e-3 {
+            calm += params.dt;
+            if calm >= 0.1 {
+                if i % every != 0 {
+                    record(&world, &mut trace);
+                }
+                final_tilt = tilt;
+                stopped = Some(world.time);
+                break;
+            }
+        } else {
+            calm = 0.0;
+        }
+    }
+    let passed = stopped.is_none() && final_tilt < limit && final_tilt.is_finite();
+
+    let mut search = Vec::new();
+    for axis in sup.axes.iter().take(opts.search_axes.max(1)) {
+        search.push(search_axis(body, axis, opts, params)?);
+    }
+    let recoverable = search
+        .iter()
+        .map(|s| s.recoverable_tilt_deg)
+        .fold(f64::INFINITY, f64::min);
+    let static_tip = weakest.tip_angle.to_degrees();
+    let recovery = if recoverable > 0.0 {
+        format!(
+            "; recovers from tilts up to {recoverable:.1}° (tip-over angle {:.1}°)",
+            static_tip.max(0.0)
+        )
+    } else {
+        String::from("; falls even when released upright")
+    };
+    let verdict = if passed {
+        format!("stands: tilt settles at {final_tilt:.1}° (limit {limit:.0}°){recovery}")
+    } else {
+        format!("falls over: tilt reaches {max_tilt:.0}° after {t_max:.1} s (limit {limit:.0}°){recovery}")
+    };
+    let metrics = StandMetrics {
+        passed,
+        verdict,
+        final_tilt_deg: final_tilt,
+        max_tilt_deg: max_tilt,
+        time_over_limit_s: over,
+        fallen_at_rest_s: stopped,
+        static_tip_angle_deg: static_tip,
+        report_tip_angle_deg: report_tip_deg,
+        recoverable_tilt_deg: recoverable,
+        recoverable_minus_static_deg: recoverable - static_tip.max(0.0),
+        recoverable_minus_report_deg: report_tip_deg.map(|r| recoverable - r),
+        search,
+        wall_time_s: start.elapsed().as_secs_f64(),
+    };
+    Ok(StandRun {
+        metrics,
+        initial,
+        weakest_axis: weakest,
+        trace,
+    })
+}
+
+/// Largest tilt tried by the search (°): beyond it the body lies on its side.
+const MAX_SEARCH_TILT_DEG: f64 = 89.0;
+
+/// Bisection on the initial tilt about `axis` for the largest tilt the body recovers from.
+pub fn search_axis(body: &SimBody, axis: &TipAxis, opts: &StandOptions, params: &SimParams) -> Result<AxisSearch> {
+    let mut trials = 0;
+    let mut test = |deg: f64| -> Result<bool> {
+        trials += 1;
+        recovers(body, axis, deg, opts, params)
+    };
+    let guess = axis.tip_angle.to_degrees().clamp(0.0, MAX_SEARCH_TILT_DEG);
+    // Bracket around the static angle first: a released body at rest tips exactly when its
+    // centre of mass is past the axis, so the bracket usually holds and saves trials.
+    let (mut lo, mut hi) = ((guess - 2.0).max(0.0), (guess + 2.0).min(MAX_SEARCH_TILT_DEG));
+    let result = if !test(lo)? {
+        if lo > 0.0 && test(0.0)? {
+            hi = lo;
+            lo = 0.0;
+            None
+        } else {
+            Some(0.0)
+        }
+    } else if test(hi)? {
+        if hi < MAX_SEARCH_TILT_DEG && !test(MAX_SEARCH_TILT_DEG)? {
+            lo = hi;
+            hi = MAX_SEARCH_TILT_DEG;
+            None
+        } else {
+            Some(MAX_SEARCH_TILT_DEG)
+        }
+    } else {
+        None
+    };
+    let recoverable = match result {
+        Some(v) => v,
+        None => {
+            while hi - lo > opts.search_resolution_deg {
+                let mid = 0.5 * (lo + hi);
+                if test(mid)? {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            lo
+        }
+    };
+    Ok(AxisSearch {
+        point_mm: (axis.point / MM).to_array(),
+        direction: axis.direction.to_array(),
+        static_tip_angle_deg: axis.tip_angle.to_degrees(),
+        recoverable_tilt_deg: recoverable,
+        trials,
+    })
+}
+
+/// Whether the body, released at rest resting on the plane tilted by `deg` about `axis`,
+/// recovers: it has fallen once the tilt exceeds the initial tilt by 10° (released at
+/// rest below its barrier it can never swing higher than it started, energy only
+/// dissipates, on any side, since `axis` is among the weakest); it has recovered when it is
+/// back below the tilt limit and still, or when it has been back below the limit and the
+/// trial ends without a fall (a body rocking on a rounded base may take long to come to
+/// rest; one that is going to fall leaves an unstable balance within a few tenths of a
+/// second, unless started within a hair of it, and then the answer is within the search
+/// resolution either way).
+pub fn recovers(body: &SimBody, axis: &TipAxis, deg: f64, opts: &StandOptions, params: &SimParams) -> Result<bool> {
+    let pose = tilted_pose(body, axis, deg.to_radians(), 0.0);
+    let mut world = World::new(body, InitialState::at_rest(pose), true, params)?;
+    let steps = (opts.search_seconds / params.dt).round() as usize;
+    let fall = (deg + 10.0).to_radians();
+    let limit = opts.tilt_limit_deg.to_radians();
+    let mut calm = 0.0;
+    let mut came_back = deg <= opts.tilt_limit_deg;
+    for _ in 0..steps {
+        world.step();
+        let tilt = world.tilt();
+        if tilt > fall || !tilt.is_finite() {
+            return Ok(false);
+        }
+        came_back |= tilt < limit;
+        // Back upright from a tilt above the limit and still for 0.1 s: it has recovered.
+        // (Started below the limit, only the full run can tell a slow fall from rest.)
+        if deg > opts.tilt_limit_deg && tilt < limit && world.body().angvel().length() < 0.05 {
+            calm += params.dt;
+            if calm >= 0.1 {
+                return Ok(true);
+            }
+        } else {
+            calm = 0.0;
+        }
+    }
+    Ok(came_back)
+}

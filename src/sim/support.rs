@@ -1,0 +1,163 @@
+//! The support polygon of a body resting on a plane and the tip-over angle about each
+//! of its edges (DESIGN.md §5, stand: `atan(d_edge / (c_z − z_min))`).
+
+use glam::{DVec2, DVec3};
+
+/// A line the body can tip about: a support edge, or a horizontal axis through a single
+/// support point when the support is not a polygon.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TipAxis {
+    /// A point on the axis, on the support plane (body frame, m).
+    pub point: DVec3,
+    /// Unit horizontal direction; tilting by a positive angle about it moves the centre of
+    /// mass toward (and past) the axis.
+    pub direction: DVec3,
+    /// Signed horizontal distance from the centre of mass to the axis (m): positive when
+    /// the centre of mass is on the inner side.
+    pub inner_distance: f64,
+    /// Static tip-over angle about this axis (rad): negative when the centre of mass is
+    /// already outside.
+    pub tip_angle: f64,
+}
+
+/// The support of a body: the hull of its lowest points and the axes it can tip about,
+/// weakest first.
+#[derive(Clone, Debug)]
+pub struct Support {
+    /// z of the support plane (body frame, m).
+    pub z_min: f64,
+    /// Support polygon, counter-clockwise seen from above (m).
+    pub polygon: Vec<DVec2>,
+    /// Tip axes sorted by increasing tip angle.
+    pub axes: Vec<TipAxis>,
+}
+
+/// Support of `positions` (body frame, m) resting on z = z_min with the centre of mass
+/// `com`: the convex hull of the points within `tolerance` (m) of the lowest, and one tip
+/// axis per hull edge. With fewer than three support points (a point or a line), the
+/// axes are `directions` horizontal lines through the lowest point, evenly spread.
+pub fn support(positions: &[DVec3], com: DVec3, tolerance: f64, directions: usize) -> Support {
+    let z_min = positions.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+    let low: Vec<DVec2> = positions
+        .iter()
+        .filter(|p| p.z <= z_min + tolerance)
+        .map(|p| p.truncate())
+        .collect();
+    let polygon = convex_hull_2d(&low);
+    let h = com.z - z_min;
+    let c = com.truncate();
+    let mut axes = Vec::new();
+    let area2: f64 = (0..polygon.len())
+        .map(|i| polygon[i].perp_dot(polygon[(i + 1) % polygon.len()]))
+        .sum();
+    let extent = low
+        .iter()
+        .map(|p| (*p - low[0]).length())
+        .fold(0.0, f64::max)
+        .max(1e-12);
+    if polygon.len() >= 3 && area2 > 1e-6 * extent * extent {
+        for i in 0..polygon.len() {
+            let (a, b) = (polygon[i], polygon[(i + 1) % polygon.len()]);
+            let e = (b - a).normalize();
+            // Counter-clockwise polygon: the interior is to the left of a→b.
+            let d = e.perp_dot(c - a);
+            axes.push(TipAxis {
+                point: a.extend(z_min),
+                direction: e.extend(0.0),
+                inner_distance: d,
+                tip_angle: d.atan2(h),
+            });
+        }
+    } else {
+        // Point or line support: tilt about horizontal lines through the lowest point.
+        let lowest = positions
+            .iter()
+            .copied()
+            .fold(DVec3::splat(f64::INFINITY), |a, p| if p.z < a.z { p } else { a });
+        let n = directions.max(1);
+        for k in 0..n {
+            let phi = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+            let e = DVec2::new(phi.cos(), phi.sin());
+            let d = e.perp_dot(c - lowest.truncate());
+            axes.push(TipAxis {
+                point: lowest.truncate().extend(z_min),
+                direction: e.extend(0.0),
+                inner_distance: d,
+                tip_angle: d.atan2(h),
+            });
+        }
+    }
+    axes.sort_by(|a, b| a.tip_angle.total_cmp(&b.tip_angle));
+    Support { z_min, polygon, axes }
+}
+
+/// Convex hull of 2-D points, counter-clockwise, without collinear points (monotone chain).
+pub fn convex_hull_2d(points: &[DVec2]) -> Vec<DVec2> {
+    let mut p: Vec<DVec2> = points.to_vec();
+    p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let cross = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
+    let mut hull: Vec<DVec2> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for &q in iter {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0 {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A box 20×20×60 mm on its base: the tip-over angle about every edge is atan(10/30).
+    #[test]
+    fn box_support_and_tip_angles() {
+        let m = crate::mesh::shapes::subdivided_cuboid(DVec3::new(-10.0, -10.0, 0.0), DVec3::new(10.0, 10.0, 60.0), 3);
+        let s = support(&m.positions, DVec3::new(0.0, 0.0, 30.0), 1e-9, 8);
+        assert_eq!(s.polygon.len(), 4, "collinear edge points are dropped");
+        assert_eq!(s.axes.len(), 4);
+        for a in &s.axes {
+            assert!((a.tip_angle - (10.0f64 / 30.0).atan()).abs() < 1e-12);
+        }
+        // Moving the centre of mass toward +x weakens the +x edge; its axis tilts +x down.
+        let s = support(&m.positions, DVec3::new(4.0, 0.0, 30.0), 1e-9, 8);
+        let w = s.axes[0];
+        assert!((w.tip_angle - (6.0f64 / 30.0).atan()).abs() < 1e-12);
+        let r = glam::DQuat::from_axis_angle(w.direction, 0.3);
+        let moved = r * (DVec3::new(4.0, 0.0, 30.0) - w.point);
+        assert!(
+            moved.x > 4.0 - w.point.x,
+            "a positive tilt about the axis moves the centre of mass outward"
+        );
+    }
+
+    #[test]
+    fn hull_2d_is_ccw() {
+        let pts = [
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(0.0, 1.0),
+            DVec2::new(0.5, 0.5),
+            DVec2::new(0.5, 0.0),
+        ];
+        let h = convex_hull_2d(&pts);
+        assert_eq!(h.len(), 4);
+        let area2: f64 = (0..4).map(|i| h[i].perp_dot(h[(i + 1) % 4])).sum();
+        assert!((area2 - 2.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,510 @@
+//! `keel validate`: runs the scenarios of a result directory on the solid and the carved
+//! body and writes `validation.json` and `scene.json` (DESIGN.md §6).
+//!
+//! `validation.json` (lengths mm, angles °, times s, as the file names of the keys say):
+//! ```text
+//! {"scenarios": [{
+//!    "name": "stand" | "spin" | "float",
+//!    "solid":  {"passed": bool, "verdict": str, ...metrics},
+//!    "carved": {"passed": bool, "verdict": str, ...metrics},
+//!    "traces": {"solid": {"t_s": [..], <column>: [..], ...}, "carved": {...}},
+//!    "wall_time_s": f}]}
+//! ```
+//! Metrics: [`StandMetrics`] (final_tilt_deg, max_tilt_deg, time_over_limit_s,
+//! static_tip_angle_deg, report_tip_angle_deg, recoverable_tilt_deg,
+//! recoverable_minus_static_deg, search[{point_mm, direction, static_tip_angle_deg,
+//! recoverable_tilt_deg, trials}], wall_time_s), [`SpinMetrics`] (rate_rad_s,
+//! min_spin_rate_rad_s, report_min_spin_rate_rad_s, max_tilt_deg, final_tilt_deg,
+//! time_over_limit_s, mean_precession_rad_s, expected_precession_rad_s, final_spin_rad_s,
+//! min/max_com_height_mm, wall_time_s), [`FloatMetrics`] (final_heel_deg, final_trim_deg,
+//! final_tilt_deg, settled_tilt_deg, final_draft_mm, design_draft_mm, draft_error,
+//! draft_spread, settle_time_s, sank, hydrostatic_heel_deg/trim_deg/draft_mm,
+//! gz{points[{heel_deg, gz_sim_mm, gz_hydro_mm}], max_relative_error, tolerance, passed},
+//! wall_time_s). Trace columns: stand `tilt_deg`, `com_height_mm`; spin `tilt_deg`,
+//! `precession_deg`, `com_height_mm`, `spin_rad_s`; float `heel_deg`, `trim_deg`, `draft_mm`.
+//! Traces are sampled at 100 Hz and rounded to 6 decimals.
+//!
+//! `scene.json`: see [`Scene`].
+
+use super::body::{RigidMass, SimBody, MM};
+use super::float::{damping_for, design_draft, equilibrium_waterline, run_float, FloatMetrics, FloatOptions, Fluid};
+use super::report::{App, ResultReport};
+use super::scene::*;
+use super::spin::{contact_point, run_spin, top_figures, SpinMetrics, SpinOptions};
+use super::stand::{run_stand, StandMetrics, StandOptions};
+use super::trace::{round_to, Trace};
+use super::world::SimParams;
+use crate::error::{KeelError, Result};
+use crate::mesh::TriMesh;
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use std::path::Path;
+
+/// A validation scenario.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scenario {
+    Stand,
+    Spin,
+    Float,
+}
+
+impl Scenario {
+    pub fn name(self) -> &'static str {
+        match self {
+            Scenario::Stand => "stand",
+            Scenario::Spin => "spin",
+            Scenario::Float => "float",
+        }
+    }
+
+    /// The scenario that checks what an application designed (carve: standing).
+    pub fn for_app(app: App) -> Scenario {
+        match app {
+            App::Float => Scenario::Float,
+            App::Spin => Scenario::Spin,
+            App::Stand | App::Carve => Scenario::Stand,
+        }
+    }
+}
+
+impl std::str::FromStr for Scenario {
+    type Err = KeelError;
+    fn from_str(s: &str) -> Result<Scenario> {
+        match s {
+            "stand" => Ok(Scenario::Stand),
+            "spin" => Ok(Scenario::Spin),
+            "float" => Ok(Scenario::Float),
+            _ => Err(KeelError::InvalidArgument(format!(
+                "unknown scenario '{s}' (expected stand, spin or float)"
+            ))),
+        }
+    }
+}
+
+/// Options of [`validate_dir`]; the CLI fills them.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ValidateOptions {
+    /// Scenarios to run (default, when empty: the one matching the report's application).
+    pub scenarios: Vec<Scenario>,
+    /// Overrides the duration of every scenario's main run (s).
+    pub seconds: Option<f64>,
+    /// Overrides the spin rate (rad/s).
+    pub spin_rate_rad_s: Option<f64>,
+    pub params: SimParams,
+    pub stand: StandOptions,
+    pub spin: SpinOptions,
+    pub float: FloatOptions,
+}
+
+/// Metrics of one body in one scenario; every kind carries `passed` and `verdict`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Outcome {
+    Stand(StandMetrics),
+    Spin(SpinMetrics),
+    Float(FloatMetrics),
+}
+
+impl Outcome {
+    pub fn passed(&self) -> bool {
+        match self {
+            Outcome::Stand(m) => m.passed,
+            Outcome::Spin(m) => m.passed,
+            Outcome::Float(m) => m.passed,
+        }
+    }
+
+    pub fn verdict(&self) -> &str {
+        match self {
+            Outcome::Stand(m) => &m.verdict,
+            Outcome::Spin(m) => &m.verdict,
+            Outcome::Float(m) => &m.verdict,
+        }
+    }
+
+    /// Whether the simulation agrees with the hydrostatics where it is checked (the
+    /// quasi-static GZ test of the float scenario); true elsewhere.
+    pub fn consistent(&self) -> bool {
+        match self {
+            Outcome::Float(m) => m.gz.as_ref().is_none_or(|g| g.passed),
+            _ => true,
+        }
+    }
+
+    fn to_value(&self) -> serde_json::Value {
+        serde_json::to_value(self).unwrap_or(serde_json::Value::Null)
+    }
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Traces {
+    pub solid: Trace,
+    pub carved: Trace,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ScenarioReport {
+    pub name: Scenario,
+    pub solid: Outcome,
+    pub carved: Outcome,
+    /// Traces sampled at the scenario's rate; column names carry their units.
+    pub traces: Traces,
+    /// Wall time of the scenario, both bodies (s).
+    pub wall_time_s: f64,
+}
+
+/// Contents of `validation.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ValidationReport {
+    pub scenarios: Vec<ScenarioReport>,
+}
+
+impl ValidationReport {
+    /// Whether the carved body passes every scenario run, with the simulation consistent
+    /// with the hydrostatics (exit status 0 of `keel validate`; 4 otherwise).
+    pub fn carved_passed(&self) -> bool {
+        !self.scenarios.is_empty()
+            && self
+                .scenarios
+                .iter()
+                .all(|s| s.carved.passed() && s.carved.consistent())
+    }
+
+    /// One line per scenario and body, for the terminal.
+    pub fn summary(&self) -> String {
+        let mut out = String::new();
+        for s in &self.scenarios {
+            out += &format!("{}: solid {}\n", s.name.name(), s.solid.verdict());
+            out += &format!("{}: carved {}\n", s.name.name(), s.carved.verdict());
+        }
+        out
+    }
+}
+
+/// The solid and the carved body of a report, on its outer surface (mm).
+pub fn bodies_of(report: &ResultReport, outer_mm: &TriMesh) -> Result<(SimBody, SimBody)> {
+    let mass = |b: &super::report::ReportBody, which: &str| {
+        RigidMass::from_file_units(b.mass_kg, b.com_mm, b.inertia_com_kg_mm2)
+            .map_err(|e| KeelError::InvalidArgument(format!("report.json, {which}: {e}")))
+    };
+    Ok((
+        SimBody::new(outer_mm, mass(&report.before, "before")?)?,
+        SimBody::new(outer_mm, mass(&report.after, "after")?)?,
+    ))
+}
+
+/// Runs the scenarios on the bodies of `report` with outer surface `outer_mm` (mm, file
+/// pose). `mesh_path` is recorded in the scene. Returns the report and the scene.
+pub fn validate(
+    report: &ResultReport,
+    outer_mm: &TriMesh,
+    mesh_path: &str,
+    opts: &ValidateOptions,
+) -> Result<(ValidationReport, Scene)> {
+    if let Some(s) = opts.seconds {
+        if !(s.is_finite() && s > 0.0) {
+            return Err(KeelError::InvalidArgument(format!(
+                "--seconds must be positive, got {s}"
+            )));
+        }
+    }
+    let (solid, carved) = bodies_of(report, outer_mm)?;
+    let params = &opts.params;
+    let mut scenarios_to_run: Vec<Scenario> = Vec::new();
+    let wanted = if opts.scenarios.is_empty() {
+        vec![Scenario::for_app(report.app)]
+    } else {
+        opts.scenarios.clone()
+    };
+    for s in wanted {
+        if !scenarios_to_run.contains(&s) {
+            scenarios_to_run.push(s);
+        }
+    }
+    let mut scenarios = Vec::new();
+    let mut scene_scenarios = Vec::new();
+    for sc in scenarios_to_run {
+        let start = std::time::Instant::now();
+        let (solid_out, carved_out, traces, scene) = match sc {
+            Scenario::Stand => {
+                let mut o = opts.stand.clone();
+                if let Some(s) = opts.seconds {
+                    o.seconds = s;
+                    o.settle_window_s = o.settle_window_s.min(0.5 * s);
+                }
+                let a = run_stand(&solid, &o, params, report.before.tip_over_angle_deg)?;
+                let b = run_stand(&carved, &o, params, report.after.tip_over_angle_deg)?;
+                let axis = |r: &super::stand::StandRun| {
+                    json!({"point_m": r.weakest_axis.point.to_array(), "direction": r.weakest_axis.direction.to_array(),
+                           "static_tip_angle_deg": r.weakest_axis.tip_angle.to_degrees()})
+                };
+                let parameters = json!({
+                    "release_height_m": o.release_height_mm * MM,
+                    "initial_tilt_deg": o.initial_tilt_deg,
+                    "tilt_limit_deg": o.tilt_limit_deg,
+                    "settle_window_s": o.settle_window_s,
+                    "sample_hz": o.sample_hz,
+                    "tip_axis": {"solid": axis(&a), "carved": axis(&b)},
+                    "search": {"resolution_deg": o.search_resolution_deg, "trial_seconds": o.search_seconds,
+                               "fall_margin_deg": 10.0, "rest_angular_speed_rad_s": 0.05, "rest_time_s": 0.1},
+                });
+                let scene = (
+                    o.seconds,
+                    params.dt,
+                    true,
+                    SceneInitial {
+                        solid: (&a.initial).into(),
+                        carved: (&b.initial).into(),
+                    },
+                    parameters,
+                );
+                (
+                    Outcome::Stand(a.metrics),
+                    Outcome::Stand(b.metrics),
+                    Traces {
+                        solid: a.trace,
+                        carved: b.trace,
+                    },
+                    scene,
+                )
+            }
+            Scenario::Spin => {
+                let mut o = opts.spin.clone();
+                if let Some(s) = opts.seconds {
+                    o.seconds = s;
+                }
+                let contact = contact_point(
+                    &carved,
+                    report.input.contact_mm.map(|c| DVec3::from_array(c) * MM),
+                    1e-6,
+                );
+                let carved_min = report
+                    .after
+                    .min_spin_rate_rad_s
+                    .unwrap_or_else(|| top_figures(&carved, contact, params.gravity).min_spin_rate_rad_s);
+                let rate = opts
+                    .spin_rate_rad_s
+                    .or(o.rate_rad_s)
+                    .unwrap_or(o.rate_factor * carved_min);
+                if !(rate.is_finite() && rate > 0.0) {
+                    return Err(KeelError::InvalidArgument(format!(
+                        "no usable spin rate ({rate} rad/s): give one, or a carved body whose centre of mass is above its contact"
+                    )));
+                }
+                let a = run_spin(&solid, contact, rate, &o, params, report.before.min_spin_rate_rad_s)?;
+                let b = run_spin(&carved, contact, rate, &o, params, report.after.min_spin_rate_rad_s)?;
+                let parameters = json!({
+                    "rate_rad_s": rate,
+                    "initial_tilt_deg": o.initial_tilt_deg,
+                    "tilt_limit_deg": o.tilt_limit_deg,
+                    "contact_point_m": contact.to_array(),
+                    "sample_hz": o.sample_hz,
+                });
+                let scene = (
+                    o.seconds,
+                    params.dt,
+                    true,
+                    SceneInitial {
+                        solid: (&a.initial).into(),
+                        carved: (&b.initial).into(),
+                    },
+                    parameters,
+                );
+                (
+                    Outcome::Spin(a.metrics),
+                    Outcome::Spin(b.metrics),
+                    Traces {
+                        solid: a.trace,
+                        carved: b.trace,
+                    },
+                    scene,
+                )
+            }
+            Scenario::Float => {
+                let mut o = opts.float.clone();
+                if let Some(s) = opts.seconds {
+                    o.seconds = s;
+                    o.settle_window_s = o.settle_window_s.min(0.5 * s);
+                }
+                let density = report.input.fluid_density_kg_m3;
+                // Without a design waterline (a result of another application), the carved
+                // body's own upright heave equilibrium; if even the carved body sinks, the
+                // waterline over its top, and the run shows it sinking.
+                let waterline = match report.target.waterline_z_mm {
+                    Some(z) => z * MM,
+                    None => match equilibrium_waterline(&carved, density) {
+                        Ok(z) => z,
+                        Err(KeelError::Infeasible(_)) => carved
+                            .surface
+                            .positions
+                            .iter()
+                            .map(|p| p.z)
+                            .fold(f64::NEG_INFINITY, f64::max),
+                        Err(e) => return Err(e),
+                    },
+                };
+                let draft = design_draft(&carved, waterline);
+                let (lin, ang) = damping_for(&carved, density, waterline, params.gravity, o.damping_ratio)?;
+                let fluid = Fluid {
+                    density,
+                    waterline_z: waterline,
+                    linear_damping: lin,
+                    angular_damping: ang,
+                };
+                let a = run_float(&solid, fluid, draft, &o, params)?;
+                let b = run_float(&carved, fluid, draft, &o, params)?;
+                let parameters = json!({
+                    "fluid": fluid,
+                    "design_draft_m": draft,
+                    "initial_heel_deg": o.initial_heel_deg,
+                    "level_limit_deg": o.level_limit_deg,
+                    "draft_tolerance": o.draft_tolerance,
+                    "settle_window_s": o.settle_window_s,
+                    "damping_ratio": o.damping_ratio,
+                    "gz_angles_deg": o.gz_angles_deg,
+                    "gz_tolerance": o.gz_tolerance,
+                    "sample_hz": o.sample_hz,
+                    "buoyancy_rule": "each step: force rho_f*g*V up at the centre of buoyancy of the outer surface below z = waterline_z (exact clipped-triangle moments), plus force -linear_damping*v_com and torque -angular_damping*omega (world frame, about the centre of mass)",
+                });
+                let scene = (
+                    o.seconds,
+                    o.timestep_s,
+                    false,
+                    SceneInitial {
+                        solid: (&a.initial).into(),
+                        carved: (&b.initial).into(),
+                    },
+                    parameters,
+                );
+                (
+                    Outcome::Float(a.metrics),
+                    Outcome::Float(b.metrics),
+                    Traces {
+                        solid: a.trace,
+                        carved: b.trace,
+                    },
+                    scene,
+                )
+            }
+        };
+        let (duration_s, timestep_s, ground, initial, parameters) = scene;
+        scene_scenarios.push(SceneScenario {
+            name: sc.name().into(),
+            duration_s,
+            timestep_s,
+            ground,
+            initial,
+            parameters,
+            rapier: json!({"solid": solid_out.to_value(), "carved": carved_out.to_value()}),
+        });
+        scenarios.push(ScenarioReport {
+            name: sc,
+            solid: solid_out,
+            carved: carved_out,
+            traces: round_traces(traces),
+            wall_time_s: start.elapsed().as_secs_f64(),
+        });
+    }
+    let scene = Scene {
+        format: "keel-scene".into(),
+        version: SCENE_VERSION,
+        units: Units::default(),
+        gravity_m_s2: params.gravity,
+        timestep_s: params.dt,
+        engine: EngineInfo {
+            name: "rapier3d-f64".into(),
+            version: "0.36.1".into(),
+            params: params.clone(),
+            pose_convention: "world = R(quaternion) * body + position; body frame = mesh file frame scaled to metres"
+                .into(),
+        },
+        mesh: SceneMesh {
+            path: mesh_path.into(),
+            scale_to_m: MM,
+            vertices: outer_mm.vertex_count(),
+            triangles: outer_mm.triangle_count(),
+            volume_m3: solid.surface.signed_volume(),
+            contact_shape: serde_json::to_value(params.contact)
+                .ok()
+                .and_then(|v| v.as_str().map(str::to_string))
+                .unwrap_or_default(),
+        },
+        ground: Ground {
+            plane_z_m: 0.0,
+            friction: params.friction,
+            restitution: params.restitution,
+        },
+        bodies: SceneBodies {
+            solid: (&solid.mass).into(),
+            carved: (&carved.mass).into(),
+        },
+        scenarios: scene_scenarios,
+    };
+    Ok((ValidationReport { scenarios }, scene))
+}
+
+/// Traces are for plots: six significant digits after the point are plenty.
+fn round_traces(mut t: Traces) -> Traces {
+    for tr in [&mut t.solid, &mut t.carved] {
+        for v in tr.t_s.iter_mut() {
+            *v = round_to(*v, 6);
+        }
+        for col in tr.series.values_mut() {
+            for v in col.iter_mut() {
+                *v = round_to(*v, 6);
+            }
+        }
+    }
+    t
+}
+
+/// Reads `dir/report.json` and the outer mesh, runs the scenarios, and writes
+/// `dir/validation.json` and `dir/scene.json` (each to a temporary name, then renamed;
+/// nothing is written when anything fails before). Returns the report.
+pub fn validate_dir(dir: &Path, opts: &ValidateOptions) -> Result<ValidationReport> {
+    let report = ResultReport::read(&dir.join("report.json"))?;
+    let mesh_path = dir.join(&report.outer_mesh);
+    let outer = crate::mesh::io::read_mesh(&mesh_path)?;
+    let (validation, scene) = validate(&report, &outer, &report.outer_mesh, opts)?;
+    let encode = |v: &dyn erased::Json, name: &str| -> Result<Vec<u8>> {
+        v.to_json()
+            .map_err(|e| KeelError::InvalidArgument(format!("cannot encode {name}: {e}")))
+    };
+    let files = [
+        ("validation.json", encode(&validation, "validation.json")?),
+        ("scene.json", encode(&scene, "scene.json")?),
+    ];
+    let mut temps = Vec::new();
+    for (name, bytes) in &files {
+        let tmp = dir.join(format!(".{name}.tmp"));
+        if let Err(source) = std::fs::write(&tmp, bytes) {
+            for t in &temps {
+                let _ = std::fs::remove_file(t);
+            }
+            let _ = std::fs::remove_file(&tmp);
+            return Err(KeelError::Io { path: tmp, source });
+        }
+        temps.push(tmp);
+    }
+    for ((name, _), tmp) in files.iter().zip(&temps) {
+        let path = dir.join(name);
+        std::fs::rename(tmp, &path).map_err(|source| KeelError::Io { path, source })?;
+    }
+    Ok(validation)
+}
+
+mod erased {
+    /// Pretty JSON of anything serialisable, behind a trait object.
+    pub trait Json {
+        fn to_json(&self) -> serde_json::Result<Vec<u8>>;
+    }
+    impl<T: serde::Serialize> Json for T {
+        fn to_json(&self) -> serde_json::Result<Vec<u8>> {
+            let mut v = serde_json::to_vec_pretty(self)?;
+            v.push(b'\n');
+            Ok(v)
+        }
+    }
+}

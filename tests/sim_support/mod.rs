@@ -1,0 +1,235 @@
+//! Procedural result directories for the simulation tests: outer surfaces from
+//! `keel::mesh::shapes` or small extrusions, "carved" mass properties from the exact
+//! moments of `outer − void` (keel::mass::Moments), written as keel's applications do.
+#![allow(dead_code)]
+
+use glam::{DMat3, DVec3};
+use keel::mesh::{shapes, TriMesh};
+use keel::{MassProperties, Moments};
+use serde_json::json;
+use std::path::Path;
+
+/// PLA-like material (kg/m³).
+pub const PLA: f64 = 1200.0;
+
+/// Mass properties of `outer − voids` at `density` (kg/m³).
+pub fn props(outer: &TriMesh, voids: &[&TriMesh], density: f64) -> MassProperties {
+    let mut m = Moments::of_mesh(outer);
+    for v in voids {
+        m -= Moments::of_mesh(v);
+    }
+    MassProperties::from_moments(&m, density)
+}
+
+/// A prism: the polygon `profile` (x, z), counter-clockwise seen from −y, extruded from
+/// y = `y0` to `y1`, with the caps triangulated by `cap` (index triples into `profile`,
+/// counter-clockwise in the same view).
+pub fn extrude_xz(profile: &[(f64, f64)], cap: &[[usize; 3]], y0: f64, y1: f64) -> TriMesh {
+    let n = profile.len();
+    let mut positions = Vec::with_capacity(2 * n);
+    for &(x, z) in profile {
+        positions.push(DVec3::new(x, y0, z));
+    }
+    for &(x, z) in profile {
+        positions.push(DVec3::new(x, y1, z));
+    }
+    let mut triangles = Vec::new();
+    for t in cap {
+        // Seen from −y the profile is CCW in (x, z); the y0 cap faces −y.
+        triangles.push([t[0] as u32, t[2] as u32, t[1] as u32]);
+        triangles.push([(t[0] + n) as u32, (t[1] + n) as u32, (t[2] + n) as u32]);
+    }
+    for i in 0..n {
+        let j = (i + 1) % n;
+        let (a, b, c, d) = (i as u32, j as u32, (j + n) as u32, (i + n) as u32);
+        triangles.push([a, b, c]);
+        triangles.push([a, c, d]);
+    }
+    let mut m = TriMesh::new(positions, triangles);
+    shapes::orient_outward(&mut m);
+    m
+}
+
+/// An "L": a column 20×20×60 mm on the base [0,20]×[0,20] with an arm reaching out to
+/// x = 70 at the top (z 40..60). Solid, its centre of mass is beyond the base's +x edge;
+/// with the arm hollowed (`l_arm_void`) it is back over the base.
+pub fn l_shape() -> TriMesh {
+    let profile = [
+        (0.0, 0.0),
+        (20.0, 0.0),
+        (20.0, 40.0),
+        (70.0, 40.0),
+        (70.0, 60.0),
+        (0.0, 60.0),
+        (0.0, 40.0),
+    ];
+    let cap = [[0, 1, 2], [0, 2, 6], [6, 2, 5], [2, 4, 5], [2, 3, 4]];
+    extrude_xz(&profile, &cap, 0.0, 20.0)
+}
+
+/// The void inside the arm of [`l_shape`] (1 mm walls).
+pub fn l_arm_void() -> TriMesh {
+    shapes::cuboid(DVec3::new(21.0, 1.0, 41.0), DVec3::new(69.0, 19.0, 59.0))
+}
+
+/// A top: a cone from the tip at the origin to a disc of radius 30 mm (z 12..16) with a
+/// column of radius 12 mm up to z = 70. Solid, the column makes it top-heavy.
+pub fn top_shape() -> TriMesh {
+    shapes::revolve(
+        &[
+            (0.0, 0.0),
+            (30.0, 12.0),
+            (30.0, 16.0),
+            (12.0, 16.0),
+            (12.0, 70.0),
+            (0.0, 70.0),
+        ],
+        48,
+    )
+}
+
+/// The column of [`top_shape`] hollowed to 1.5 mm walls.
+pub fn top_void() -> TriMesh {
+    shapes::revolve(&[(0.0, 18.0), (10.5, 18.0), (10.5, 68.5), (0.0, 68.5)], 48)
+}
+
+fn body_json(p: &MassProperties) -> serde_json::Value {
+    let i = p.inertia_com.transpose().to_cols_array_2d();
+    json!({"mass_kg": p.mass, "com_mm": p.com.to_array(), "inertia_com_kg_mm2": i})
+}
+
+/// Writes `dir/report.json` and `dir/outer.obj` as a carving application does, with the
+/// given `input` and `target` objects.
+pub fn write_result_dir(
+    dir: &Path,
+    app: &str,
+    outer: &TriMesh,
+    before: &MassProperties,
+    after: &MassProperties,
+    input: serde_json::Value,
+    target: serde_json::Value,
+) {
+    std::fs::create_dir_all(dir).unwrap();
+    keel::mesh::io::write_obj(&dir.join("outer.obj"), outer).unwrap();
+    let (b, a) = (body_json(before), body_json(after));
+    let report = json!({
+        "app": app, "outer_mesh": "outer.obj", "interior_mesh": "interior.obj",
+        "input": input, "before": b, "after": a, "target": target,
+    });
+    std::fs::write(dir.join("report.json"), serde_json::to_vec_pretty(&report).unwrap()).unwrap();
+}
+
+/// The three procedural result directories: stand (L shape), spin (top), float (box barge).
+pub fn write_stand_dir(dir: &Path) {
+    let outer = l_shape();
+    let before = props(&outer, &[], PLA);
+    let after = props(&outer, &[&l_arm_void()], PLA);
+    write_result_dir(
+        dir,
+        "stand",
+        &outer,
+        &before,
+        &after,
+        json!({"density_kg_m3": PLA, "fluid_density_kg_m3": 1000.0}),
+        json!({}),
+    );
+}
+
+pub fn write_spin_dir(dir: &Path) {
+    let outer = top_shape();
+    let before = props(&outer, &[], PLA);
+    let after = props(&outer, &[&top_void()], PLA);
+    write_result_dir(
+        dir,
+        "spin",
+        &outer,
+        &before,
+        &after,
+        json!({"density_kg_m3": PLA, "fluid_density_kg_m3": 1000.0, "contact_mm": [0.0, 0.0, 0.0]}),
+        json!({}),
+    );
+}
+
+/// A box barge 60×40×20 mm of PLA: solid it sinks; hollowed to 2 mm walls it floats at
+/// the draft where it displaces its mass, which is the design waterline.
+pub fn write_barge_dir(dir: &Path) {
+    let outer = shapes::cuboid(DVec3::new(-30.0, -20.0, 0.0), DVec3::new(30.0, 20.0, 20.0));
+    let void = shapes::cuboid(DVec3::new(-28.0, -18.0, 2.0), DVec3::new(28.0, 18.0, 18.0));
+    let before = props(&outer, &[], PLA);
+    let after = props(&outer, &[&void], PLA);
+    let draft = after.mass / (1000.0 * 1e-9 * 60.0 * 40.0);
+    write_result_dir(
+        dir,
+        "float",
+        &outer,
+        &before,
+        &after,
+        json!({"density_kg_m3": PLA, "fluid_density_kg_m3": 1000.0, "draft_mm": draft}),
+        json!({"waterline_z_mm": draft}),
+    );
+}
+
+/// Material of the cabin boat (kg/m³): light enough that the solid boat floats.
+pub const BOAT_DENSITY: f64 = 700.0;
+
+/// A boat with a cabin at the stern: hull 80×40×16 mm (x 0..80) with a cabin 30×40×20 mm
+/// on top of its stern end (x 0..30). Solid, its centre of mass is aft of the hull's centre
+/// of buoyancy and it floats trimmed by the stern.
+pub fn cabin_boat() -> TriMesh {
+    let profile = [
+        (0.0, 0.0),
+        (80.0, 0.0),
+        (80.0, 16.0),
+        (30.0, 16.0),
+        (30.0, 36.0),
+        (0.0, 36.0),
+        (0.0, 16.0),
+    ];
+    let cap = [[0, 1, 2], [0, 2, 3], [0, 3, 6], [6, 3, 4], [6, 4, 5]];
+    extrude_xz(&profile, &cap, 0.0, 40.0)
+}
+
+/// Voids of the carved cabin boat: the cabin hollowed (1 mm walls) and the hull hollowed
+/// from the stern (1 mm walls) up to the length that brings the centre of mass over the
+/// upright centre of buoyancy (x = 40 mm: the hull is a box below the waterline), found by
+/// bisection on the exact moments.
+pub fn cabin_boat_voids() -> Vec<TriMesh> {
+    let outer = cabin_boat();
+    let cabin = shapes::cuboid(DVec3::new(1.0, 1.0, 17.0), DVec3::new(29.0, 39.0, 35.0));
+    let hull = |x1: f64| shapes::cuboid(DVec3::new(1.0, 1.0, 1.0), DVec3::new(x1, 39.0, 15.0));
+    let com_x = |x1: f64| props(&outer, &[&cabin, &hull(x1)], BOAT_DENSITY).com.x;
+    let (mut lo, mut hi) = (1.5, 79.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if com_x(mid) < 40.0 {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    vec![cabin, hull(0.5 * (lo + hi))]
+}
+
+/// The cabin boat as a float result: design waterline from the carved boat's heave
+/// equilibrium upright (keel::hydro), where it floats level.
+pub fn write_float_dir(dir: &Path) {
+    let outer = cabin_boat();
+    let voids = cabin_boat_voids();
+    let before = props(&outer, &[], BOAT_DENSITY);
+    let after = props(&outer, &[&voids[0], &voids[1]], BOAT_DENSITY);
+    let waterline = keel::hydro::equilibrium_draft(&outer, after.mass, 1000.0).unwrap();
+    write_result_dir(
+        dir,
+        "float",
+        &outer,
+        &before,
+        &after,
+        json!({"density_kg_m3": BOAT_DENSITY, "fluid_density_kg_m3": 1000.0, "draft_mm": waterline}),
+        json!({"waterline_z_mm": waterline}),
+    );
+}
+
+/// Rotation helper for tests.
+pub fn rot_x(deg: f64) -> DMat3 {
+    DMat3::from_rotation_x(deg.to_radians())
+}

@@ -1,0 +1,267 @@
+//! `keel::sim::validate_dir` end to end on procedural result directories: the files it
+//! writes, their schema, the verdicts, and what happens on bad input.
+
+mod sim_support;
+
+use keel::sim::scene::Scene;
+use keel::sim::validate::Outcome;
+use keel::sim::*;
+use serde_json::Value;
+use std::path::Path;
+
+fn read_json(path: &Path) -> Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+/// Runs one directory and checks the files and the shared schema; returns the report.
+fn run(dir: &Path, opts: &ValidateOptions) -> ValidationReport {
+    let r = validate_dir(dir, opts).unwrap();
+    let v = read_json(&dir.join("validation.json"));
+    let scenarios = v["scenarios"].as_array().unwrap();
+    assert_eq!(scenarios.len(), r.scenarios.len());
+    for s in scenarios {
+        for body in ["solid", "carved"] {
+            assert!(s[body]["passed"].is_boolean(), "{body}.passed");
+            assert!(!s[body]["verdict"].as_str().unwrap().is_empty(), "{body}.verdict");
+            let t = &s["traces"][body];
+            let n = t["t_s"].as_array().unwrap().len();
+            assert!(n >= 2, "traces sampled");
+            for (k, col) in t.as_object().unwrap() {
+                assert_eq!(col.as_array().unwrap().len(), n, "column {k}");
+            }
+        }
+    }
+    let back: ValidationReport = serde_json::from_value(v).unwrap();
+    assert_eq!(back.carved_passed(), r.carved_passed());
+    let scene: Scene = serde_json::from_value(read_json(&dir.join("scene.json"))).unwrap();
+    assert_eq!(scene.format, "keel-scene");
+    assert_eq!(scene.mesh.path, "outer.obj");
+    assert!(dir.join(&scene.mesh.path).exists());
+    assert_eq!(scene.units.length, "m");
+    assert_eq!(scene.scenarios.len(), r.scenarios.len());
+    for s in &scene.scenarios {
+        assert!(s.rapier["carved"]["passed"].is_boolean());
+        let q = s.initial.carved.quaternion_wxyz;
+        assert!(((q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt() - 1.0).abs() < 1e-12);
+    }
+    for s in &r.scenarios {
+        eprintln!("{}: {:.2} s wall\n{}", s.name.name(), s.wall_time_s, r.summary());
+        assert!(s.wall_time_s < 5.0, "{} took {:.2} s", s.name.name(), s.wall_time_s);
+    }
+    assert!(!dir.join(".validation.json.tmp").exists() && !dir.join(".scene.json.tmp").exists());
+    r
+}
+
+/// Stand: the solid L falls (its centre of mass is beyond its base), the carved one stands;
+/// its recoverable tilt matches the report-free static angle, and the scene records the
+/// weakest tip axis.
+#[test]
+fn stand_directory_solid_falls_carved_stands() {
+    let tmp = tempfile::tempdir().unwrap();
+    sim_support::write_stand_dir(tmp.path());
+    let r = run(tmp.path(), &ValidateOptions::default());
+    let s = &r.scenarios[0];
+    assert_eq!(s.name, Scenario::Stand);
+    assert!(!s.solid.passed() && s.carved.passed(), "{}", r.summary());
+    assert!(r.carved_passed());
+    let Outcome::Stand(m) = &s.carved else {
+        panic!("stand metrics")
+    };
+    assert!((m.recoverable_tilt_deg - m.static_tip_angle_deg).abs() < 0.1);
+    let scene: Scene = serde_json::from_value(read_json(&tmp.path().join("scene.json"))).unwrap();
+    let axis = &scene.scenarios[0].parameters["tip_axis"]["carved"];
+    assert!((axis["static_tip_angle_deg"].as_f64().unwrap() - m.static_tip_angle_deg).abs() < 1e-12);
+}
+
+/// Spin: at 1.5× the carved top's minimal rate, the solid (top-heavy) top falls and the
+/// carved one spins; the default rate is recorded in the scene.
+#[test]
+fn spin_directory_solid_falls_carved_spins() {
+    let tmp = tempfile::tempdir().unwrap();
+    sim_support::write_spin_dir(tmp.path());
+    let r = run(tmp.path(), &ValidateOptions::default());
+    let s = &r.scenarios[0];
+    assert!(!s.solid.passed() && s.carved.passed(), "{}", r.summary());
+    let Outcome::Spin(m) = &s.carved else {
+        panic!("spin metrics")
+    };
+    assert!((m.rate_rad_s - 1.5 * m.min_spin_rate_rad_s).abs() < 1e-9 * m.rate_rad_s);
+    let scene: Scene = serde_json::from_value(read_json(&tmp.path().join("scene.json"))).unwrap();
+    assert!((scene.scenarios[0].parameters["rate_rad_s"].as_f64().unwrap() - m.rate_rad_s).abs() < 1e-12);
+    // A duration override reaches the run; a rate override too: at half its minimal rate the
+    // carved top falls, and the run stops half a second after the tilt passes the limit.
+    let short = ValidateOptions {
+        seconds: Some(1.0),
+        ..Default::default()
+    };
+    let r = run(tmp.path(), &short);
+    assert!((r.scenarios[0].traces.carved.t_s.last().unwrap() - 1.0).abs() < 1e-9);
+    let slow = ValidateOptions {
+        spin_rate_rad_s: Some(0.5 * m.min_spin_rate_rad_s),
+        ..Default::default()
+    };
+    let r = run(tmp.path(), &slow);
+    assert!(!r.scenarios[0].carved.passed() && !r.carved_passed(), "{}", r.summary());
+    let Outcome::Spin(m) = &r.scenarios[0].carved else {
+        panic!()
+    };
+    let end = m.time_over_limit_s.unwrap() + keel::sim::spin::FALLEN_RUN_S;
+    assert!((r.scenarios[0].traces.carved.t_s.last().unwrap() - end).abs() < 2e-3);
+}
+
+/// Float: the solid cabin boat floats trimmed by the stern, at the pose the hydrostatic
+/// free equilibrium predicts; the carved one settles in the design pose (level, design
+/// draft); the quasi-static GZ points match the hydrostatic curve within 2 % of its maximum.
+#[test]
+fn float_directory_rest_pose_is_the_design_pose() {
+    let tmp = tempfile::tempdir().unwrap();
+    sim_support::write_float_dir(tmp.path());
+    let r = run(tmp.path(), &ValidateOptions::default());
+    let s = &r.scenarios[0];
+    let (Outcome::Float(a), Outcome::Float(b)) = (&s.solid, &s.carved) else {
+        panic!("float metrics")
+    };
+    assert!(!a.passed && b.passed, "{}", r.summary());
+    assert!(a.final_trim_deg < -5.0, "the stern goes down: {}", a.final_trim_deg);
+    assert!((a.final_trim_deg - a.hydrostatic_trim_deg.unwrap()).abs() < 0.05);
+    assert!((a.final_draft_mm.unwrap() - a.hydrostatic_draft_mm.unwrap()).abs() < 0.01);
+    assert!(b.final_tilt_deg < 0.05 && b.draft_error.unwrap().abs() < 1e-3, "{b:?}");
+    for m in [a, b] {
+        let g = m.gz.as_ref().unwrap();
+        assert!(g.passed && g.max_relative_error < 0.02, "{g:?}");
+    }
+    // The barge: solid PLA sinks.
+    let tmp = tempfile::tempdir().unwrap();
+    sim_support::write_barge_dir(tmp.path());
+    let r = run(tmp.path(), &ValidateOptions::default());
+    let Outcome::Float(a) = &r.scenarios[0].solid else {
+        panic!()
+    };
+    assert!(a.sank && !a.passed && a.gz.is_none(), "{}", a.verdict);
+    assert!(r.carved_passed());
+}
+
+/// Options: an explicit scenario list replaces the default one, `--seconds` sets every
+/// duration; a carved body that fails makes `carved_passed` false.
+#[test]
+fn options_choose_scenarios_and_durations() {
+    let tmp = tempfile::tempdir().unwrap();
+    sim_support::write_stand_dir(tmp.path());
+    let opts = ValidateOptions {
+        scenarios: vec![Scenario::Stand, Scenario::Float],
+        seconds: Some(1.5),
+        ..Default::default()
+    };
+    let r = run(tmp.path(), &opts);
+    assert_eq!(
+        r.scenarios.iter().map(|s| s.name).collect::<Vec<_>>(),
+        vec![Scenario::Stand, Scenario::Float]
+    );
+    for s in &r.scenarios {
+        // The carved L floats; the solid one (PLA) sinks, and its trace stops there.
+        assert!((s.traces.carved.t_s.last().unwrap() - 1.5).abs() < 1e-9);
+    }
+    let Outcome::Float(f) = &r.scenarios[1].solid else {
+        panic!()
+    };
+    assert!(f.sank, "{}", f.verdict);
+    // The L floats lying on its side whatever is carved: the float scenario fails it.
+    assert!(!r.carved_passed(), "{}", r.summary());
+}
+
+/// The float scenario on a result without a design waterline (here a stand result) uses
+/// the carved body's own heave equilibrium; a body too heavy to float at all is reported
+/// as sinking, not as an error.
+#[test]
+fn float_scenario_without_a_waterline() {
+    let tmp = tempfile::tempdir().unwrap();
+    let outer = sim_support::l_shape();
+    let heavy = 3000.0;
+    let before = sim_support::props(&outer, &[], heavy);
+    let after = sim_support::props(&outer, &[&sim_support::l_arm_void()], heavy);
+    sim_support::write_result_dir(
+        tmp.path(),
+        "stand",
+        &outer,
+        &before,
+        &after,
+        serde_json::json!({"density_kg_m3": heavy, "fluid_density_kg_m3": 1000.0}),
+        serde_json::json!({}),
+    );
+    let opts = ValidateOptions {
+        scenarios: vec![Scenario::Float],
+        seconds: Some(1.0),
+        ..Default::default()
+    };
+    let r = run(tmp.path(), &opts);
+    for o in [&r.scenarios[0].solid, &r.scenarios[0].carved] {
+        let Outcome::Float(m) = o else { panic!() };
+        assert!(m.sank && !m.passed && m.verdict.starts_with("sinks"), "{}", m.verdict);
+    }
+    assert!(!r.carved_passed());
+}
+
+/// Bad input is an error and leaves the directory untouched.
+#[test]
+fn errors_write_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    assert!(
+        validate_dir(dir, &ValidateOptions::default()).is_err(),
+        "no report.json"
+    );
+    sim_support::write_stand_dir(dir);
+    std::fs::remove_file(dir.join("outer.obj")).unwrap();
+    let e = validate_dir(dir, &ValidateOptions::default()).unwrap_err();
+    assert!(matches!(e, keel::KeelError::Io { .. }), "{e}");
+    sim_support::write_stand_dir(dir);
+    let text = std::fs::read_to_string(dir.join("report.json")).unwrap();
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["after"]["inertia_com_kg_mm2"][2][2] = Value::from(-1.0);
+    std::fs::write(dir.join("report.json"), serde_json::to_vec(&v).unwrap()).unwrap();
+    let e = validate_dir(dir, &ValidateOptions::default()).unwrap_err();
+    assert_eq!(e.exit_code(), 2, "{e}");
+    assert!(e.to_string().contains("after"), "{e}");
+    let bad_seconds = ValidateOptions {
+        seconds: Some(-1.0),
+        ..Default::default()
+    };
+    sim_support::write_stand_dir(dir);
+    assert!(validate_dir(dir, &bad_seconds).is_err());
+    for f in [
+        "validation.json",
+        "scene.json",
+        ".validation.json.tmp",
+        ".scene.json.tmp",
+    ] {
+        assert!(!dir.join(f).exists(), "{f} written on error");
+    }
+}
+
+/// The MuJoCo cross-check (validate/mujoco_check.py) agrees with rapier on the three
+/// directories. Needs a Python with mujoco and numpy: set KEEL_PYTHON to it and run with
+/// `--ignored`.
+#[test]
+#[ignore]
+fn mujoco_agrees() {
+    let python = std::env::var("KEEL_PYTHON").expect("set KEEL_PYTHON to a python with mujoco and numpy");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("validate/mujoco_check.py");
+    for write in [
+        sim_support::write_stand_dir as fn(&Path),
+        sim_support::write_spin_dir,
+        sim_support::write_float_dir,
+    ] {
+        let tmp = tempfile::tempdir().unwrap();
+        write(tmp.path());
+        validate_dir(tmp.path(), &ValidateOptions::default()).unwrap();
+        let out = std::process::Command::new(&python)
+            .arg(&script)
+            .arg(tmp.path())
+            .output()
+            .unwrap();
+        eprintln!("{}", String::from_utf8_lossy(&out.stdout));
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v = read_json(&tmp.path().join("mujoco_check.json"));
+        assert_eq!(v["agree"], Value::Bool(true));
+    }
+}
