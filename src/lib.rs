@@ -12,6 +12,7 @@ pub mod hydro;
 pub mod mass;
 pub mod mesh;
 pub mod plot;
+pub mod sim;
 pub mod track;
 
 pub use error::{KeelError, MeshDefect, Result};

@@ -56,6 +56,9 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "results/demo")]
         out: PathBuf,
+        /// Carve and plot only; skip the physics validation.
+        #[arg(long)]
+        no_validate: bool,
     },
 }
 
@@ -70,7 +73,7 @@ fn main() -> ExitCode {
         Command::Stand(a) => cli::stand(&a),
         Command::Validate(a) => cli::validate(&a),
         Command::Bench { meshes, void_vertices } => cli::bench(meshes.as_deref(), void_vertices),
-        Command::Demo { out } => cli::demo(&out),
+        Command::Demo { out, no_validate } => cli::demo(&out, !no_validate),
     };
     match result {
         Ok(code) => ExitCode::from(code),

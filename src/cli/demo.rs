@@ -36,8 +36,8 @@ pub fn boat_with_cabin() -> Result<TriMesh> {
 /// solid's centre of mass is off the axis and its principal axis tilted.
 pub fn asymmetric_top() -> Result<TriMesh> {
     let body = implicit::revolution(0.0, 0.0, 0.0, 40.0, |z| {
-        // A point at z = 0 widening to a 30 mm disc at z = 18, then a rounded crown.
-        if z < 18.0 { 1.0 + 29.0 * (z / 18.0).powf(0.8) } else { 30.0 * (1.0 - ((z - 18.0) / 22.0).powi(2)).max(0.0).sqrt().max(0.05) }
+        // A point at z = 0 widening to a 30 mm radius at z = 18, then a rounded crown.
+        if z < 18.0 { 30.0 * (z / 18.0).powf(0.8) } else { 30.0 * (1.0 - ((z - 18.0) / 22.0).powi(2)).max(0.0).sqrt().max(0.05) }
     });
     let lump = implicit::ball(DVec3::new(19.0, 7.0, 25.0), 13.0);
     let f = implicit::smooth_union(body, lump, 3.0);
@@ -72,6 +72,31 @@ fn section_plot(dir: &Path, title: &str, outer: &TriMesh, out: &CarveOutcome, wa
     section::write_section(&dir.join("section.png"), title, outer, &out.void, out.after.com.y, &markers, waterline)
 }
 
+/// Runs the physics scenarios on a result directory and plots `column` against time, solid
+/// against carved. Returns the one-line verdicts.
+fn validate_and_plot(dir: &Path, column: &str, label: &str, limit: Option<(f64, &str)>) -> Result<String> {
+    let rep = crate::sim::validate_dir(dir, &crate::sim::ValidateOptions::default())?;
+    for sc in &rep.scenarios {
+        let pts = |t: &crate::sim::trace::Trace| -> Vec<(f64, f64)> {
+            t.t_s.iter().copied().zip(t.column(column).iter().copied()).collect()
+        };
+        let name = sc.name.name();
+        let hl: Vec<(f64, &str)> = limit.into_iter().collect();
+        plot::line_chart(
+            &dir.join(format!("sim-{name}.png")),
+            &format!("{name} in rapier3d: solid against carved"),
+            "time (s)",
+            label,
+            &[
+                Series { name: "solid", points: pts(&sc.traces.solid), color: plot::SOLID, dashed: false },
+                Series { name: "carved", points: pts(&sc.traces.carved), color: plot::CARVED, dashed: false },
+            ],
+            &hl,
+        )?;
+    }
+    Ok(rep.summary().trim_end().replace('\n', "; "))
+}
+
 fn curve(points: &Value, x: &str, y: &str) -> Vec<(f64, f64)> {
     points
         .as_array()
@@ -79,7 +104,7 @@ fn curve(points: &Value, x: &str, y: &str) -> Vec<(f64, f64)> {
         .unwrap_or_default()
 }
 
-pub fn demo(out: &Path) -> Result<u8> {
+pub fn demo(out: &Path, validate: bool) -> Result<u8> {
     let mut rows = Vec::new();
     // Float.
     {
@@ -105,7 +130,11 @@ pub fn demo(out: &Path) -> Result<u8> {
         )?;
         let cob = rep["target"]["cob_mm"].as_array().map(|a| DVec3::new(a[0].as_f64().unwrap_or(0.0), a[1].as_f64().unwrap_or(0.0), a[2].as_f64().unwrap_or(0.0)));
         section_plot(&dir, "Boat: section through the centre of mass", &outer, &res, rep["target"]["waterline_z_mm"].as_f64(), cob)?;
-        rows.push(("float", dir, super::float_summary(&rep, &res)));
+        let mut line = super::float_summary(&rep, &res);
+        if validate {
+            line += &format!("\n         physics: {}", validate_and_plot(&dir, "heel_deg", "heel (°)", None)?);
+        }
+        rows.push(("float", dir, line));
     }
     // Spin.
     {
@@ -116,7 +145,11 @@ pub fn demo(out: &Path) -> Result<u8> {
         let (rep, res) = run_spin(&outer, None, &opts, json!({"model": "built-in asymmetric top"}))?;
         write_result(&dir, &outer, &res, &rep)?;
         section_plot(&dir, "Top: section through the centre of mass", &outer, &res, None, None)?;
-        rows.push(("spin", dir, super::spin_summary(&rep, &res)));
+        let mut line = super::spin_summary(&rep, &res);
+        if validate {
+            line += &format!("\n         physics: {}", validate_and_plot(&dir, "tilt_deg", "tilt of the body axis (°)", Some((15.0, "limit 15°")))?);
+        }
+        rows.push(("spin", dir, line));
     }
     // Stand.
     {
@@ -127,7 +160,11 @@ pub fn demo(out: &Path) -> Result<u8> {
         let (rep, res) = run_stand(&outer, 0.5, None, &opts, json!({"model": "built-in leaning figure"}))?;
         write_result(&dir, &outer, &res, &rep)?;
         section_plot(&dir, "Leaning figure: section through the centre of mass", &outer, &res, None, None)?;
-        rows.push(("stand", dir, super::stand_summary(&rep, &res)));
+        let mut line = super::stand_summary(&rep, &res);
+        if validate {
+            line += &format!("\n         physics: {}", validate_and_plot(&dir, "tilt_deg", "tilt (°)", Some((5.0, "limit 5°")))?);
+        }
+        rows.push(("stand", dir, line));
     }
     println!("keel demo: results in {}", out.display());
     for (app, dir, summary) in &rows {

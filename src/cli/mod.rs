@@ -388,6 +388,17 @@ fn merge(dst: &mut Value, src: Value) {
 }
 
 pub fn validate(a: &ValidateArgs) -> Result<u8> {
-    let _ = a;
-    Err(KeelError::InvalidArgument("the physics harness is not part of this build yet".into()))
+    let mut opts = crate::sim::ValidateOptions { seconds: a.seconds, spin_rate_rad_s: a.rate, ..Default::default() };
+    if let Some(name) = &a.scenario {
+        opts.scenarios = vec![name.parse::<crate::sim::Scenario>()?];
+    }
+    let rep = crate::sim::validate_dir(&a.dir, &opts)?;
+    if a.json {
+        let text = serde_json::to_string_pretty(&rep)
+            .map_err(|e| KeelError::InvalidArgument(format!("cannot serialise the validation: {e}")))?;
+        println!("{text}");
+    } else {
+        print!("{}", rep.summary());
+    }
+    Ok(if rep.carved_passed() { 0 } else { 4 })
 }
