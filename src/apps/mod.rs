@@ -141,7 +141,7 @@ pub fn carve_to_point(outer: &TriMesh, target: DVec3, opts: &CarveOptions) -> Re
         .enumerate()
         .map(|(a, name)| keep(name, objectives::com_component(a), [p.x, p.y, p.z][a]))
         .collect();
-    carver.polish(&keeps, 30)?;
+    carver.polish(&Step { keep: keeps, ..step }, 8)?;
     Ok(finish(carver, outer, origin, vec![s], n0, opts))
 }
 
@@ -227,13 +227,14 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
         goal: Some(0.5 * 1e-8),
     })?);
     let keeps = vec![kv, keep("com x", objectives::com_component(0), 0.0), keep("com y", objectives::com_component(1), 0.0)];
-    steps.push(carver.run_step(&Step {
+    let last = Step {
         name: "lower com".into(),
         objective: objectives::com_height(),
-        keep: keeps.clone(),
+        keep: keeps,
         goal: None,
-    })?);
-    carver.polish(&keeps, 30)?;
+    };
+    steps.push(carver.run_step(&last)?);
+    carver.polish(&last, 8)?;
     Ok(finish(carver, outer, origin, steps, n0, opts))
 }
 
@@ -261,13 +262,14 @@ pub fn spin(outer: &TriMesh, contact: DVec3, opts: &CarveOptions) -> Result<Carv
     let mut keeps = com_keeps;
     keeps.push(keep("tilt x", objectives::axis_tilt_component(0), 0.0));
     keeps.push(keep("tilt y", objectives::axis_tilt_component(1), 0.0));
-    steps.push(carver.run_step(&Step {
+    let last = Step {
         name: "spin energy".into(),
         objective: objectives::spin_energy(),
-        keep: keeps.clone(),
+        keep: keeps,
         goal: None,
-    })?);
-    carver.polish(&keeps, 30)?;
+    };
+    steps.push(carver.run_step(&last)?);
+    carver.polish(&last, 8)?;
     Ok(finish(carver, outer, origin, steps, n0, opts))
 }
 
@@ -291,12 +293,13 @@ pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Resul
     // closest position reached.
     let (kx, ky) = if reached.x.hypot(reached.y) < carver.initial_step() { (0.0, 0.0) } else { (reached.x, reached.y) };
     let keeps = vec![keep("com x", objectives::com_component(0), kx), keep("com y", objectives::com_component(1), ky)];
-    steps.push(carver.run_step(&Step {
+    let last = Step {
         name: "lower com".into(),
         objective: objectives::com_height(),
-        keep: keeps.clone(),
+        keep: keeps,
         goal: None,
-    })?);
-    carver.polish(&keeps, 30)?;
+    };
+    steps.push(carver.run_step(&last)?);
+    carver.polish(&last, 8)?;
     Ok(finish(carver, outer, origin, steps, n0, opts))
 }

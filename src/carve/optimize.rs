@@ -1,7 +1,6 @@
 //! Algorithm 1 of the paper: per iteration, the LP of Eq. 17 for a normal velocity,
 //! an advance of the void's surface, and the step control of §3.4.
 
-use super::dual::Dual;
 use super::lp::{self, LpBackend, Row, RowKind};
 use super::objectives::{evaluate, Expr};
 use super::weights::{smoothness_gradient, vertex_weights};
@@ -268,67 +267,43 @@ impl Carver {
         })
     }
 
-    /// Drives the kept quantities to their targets by minimum-norm normal motions
-    /// (damped Gauss-Newton on the few equalities alone), without re-meshing: each round
-    /// moves no vertex further than `u0/8`, respects the wall bound of Eq. 22, and is kept
-    /// only if it shrinks every residual's share of the total and leaves the tracker's
-    /// invariants intact. Returns the number of rounds kept.
-    pub fn polish(&mut self, keep: &[Keep], rounds: usize) -> Result<usize> {
-        if keep.is_empty() {
+    /// Drives the kept quantities of `step` to their targets after the step has converged
+    /// (the compensated equalities of Eqs. 30-42 alone, without the re-meshing noise of a
+    /// full iteration): each round solves the iteration's LP with the step box shrunk to
+    /// `u0/8`, so the equalities are met to first order by motions far below the edge
+    /// length, and moves the vertices without re-meshing. A round is kept only if it
+    /// shrinks the residuals and leaves the tracker's invariants intact. Returns the number
+    /// of rounds kept.
+    pub fn polish(&mut self, step: &Step, rounds: usize) -> Result<usize> {
+        if step.keep.is_empty() {
             return Ok(0);
         }
         let cap = self.u0 * self.opts.min_step_fraction;
-        let m = self.tracker.params().min_wall;
+        let residual = |c: &Carver| -> f64 {
+            let s = c.solid().0;
+            step.keep.iter().map(|k| (k.target - evaluate(&k.quantity, &s).v).abs() / k.target.abs().max(c.u0)).fold(0.0, f64::max)
+        };
         let mut kept = 0;
+        let mut hint: Option<Vec<f64>> = None;
         for _ in 0..rounds {
+            let before = residual(self);
+            if before < 1e-14 {
+                break;
+            }
+            let frame = self.linearise(step)?;
+            let (lo, hi) = frame.bounds(cap);
+            let sol = lp::solve(&frame.cost, &lo, &hi, &frame.rows, self.opts.backend, hint.as_deref())?;
+            hint = Some(sol.multipliers);
             let normals = self.void.vertex_normals();
-            let w = vertex_weights(&self.void, &normals);
-            let s = self.solid().0;
-            let evals: Vec<Dual> = keep.iter().map(|k| evaluate(&k.quantity, &s)).collect();
-            let r: Vec<f64> = keep.iter().zip(&evals).map(|(k, e)| k.target - e.v).collect();
-            let rows: Vec<Vec<f64>> = evals.iter().map(|e| row_coefficients(&e.d, &w)).collect();
-            // Residual of each row in units of what one full step of size u0 can change it by.
-            let reach: Vec<f64> = rows.iter().map(|a| a.iter().map(|x| x.abs()).sum::<f64>() * self.u0).collect();
-            let size = |r: &[f64]| r.iter().zip(&reach).map(|(r, q)| (r / q.max(1e-300)).abs()).fold(0.0, f64::max);
-            let before = size(&r);
-            if before < 1e-13 {
-                break;
-            }
-            // Minimise Σ a_i v_i² subject to A v = r (a_i the vertex areas, W_i0):
-            // v = M⁻¹ Aᵀ (A M⁻¹ Aᵀ)⁻¹ r.
-            let area: Vec<f64> = w.iter().map(|wi| wi[0].max(1e-12)).collect();
-            let k = rows.len();
-            let mut g = nalgebra::DMatrix::<f64>::zeros(k, k);
-            for a in 0..k {
-                for b in 0..k {
-                    g[(a, b)] = (0..area.len()).map(|i| rows[a][i] * rows[b][i] / area[i]).sum();
-                }
-            }
-            let Some(lambda) = g.lu().solve(&nalgebra::DVector::from_vec(r.clone())) else {
-                break;
-            };
-            let mut v: Vec<f64> =
-                (0..area.len()).map(|i| (0..k).map(|a| rows[a][i] * lambda[a]).sum::<f64>() / area[i]).collect();
-            let vmax = v.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
-            if vmax > cap {
-                v.iter_mut().for_each(|x| *x *= cap / vmax);
-            }
-            let samples = self.tracker.outer().wall_all(&self.void.positions);
             let mut next = self.void.clone();
-            for i in 0..next.positions.len() {
-                let gd = samples[i].grad.dot(normals[i]);
-                let mut vi = v[i];
-                if gd < -1e-9 {
-                    vi = vi.min(((samples[i].phi - m) / -gd).max(0.0));
-                }
-                next.positions[i] += normals[i] * vi;
+            for (p, (n, v)) in next.positions.iter_mut().zip(normals.iter().zip(&sol.v)) {
+                *p += *n * *v;
             }
-            let s_next = (self.outer - Moments::of_mesh(&next)).0;
-            let r_next: Vec<f64> = keep.iter().map(|k| k.target - evaluate(&k.quantity, &s_next).v).collect();
-            if size(&r_next) >= before || self.tracker.check_invariants(&next).is_err() {
+            let previous = std::mem::replace(&mut self.void, next);
+            if residual(self) >= before || self.tracker.check_invariants(&self.void).is_err() {
+                self.void = previous;
                 break;
             }
-            self.void = next;
             kept += 1;
         }
         Ok(kept)

@@ -172,6 +172,15 @@ pub fn write_result(dir: &Path, outer: &TriMesh, out: &CarveOutcome, report: &Va
     crate::plot::write_convergence(&staged.staging_path("convergence.png"), &out.trace, &out.steps)?;
     staged.add_existing("convergence.png");
     staged.commit()?;
+    for s in &out.steps {
+        if s.stop == crate::carve::optimize::StopReason::IterationCap {
+            eprintln!(
+                "keel: note: step '{}' stopped at the iteration cap ({} iterations) before converging; \
+                 raise --max-iterations to let it finish",
+                s.name, s.iterations
+            );
+        }
+    }
     Ok(())
 }
 
@@ -298,7 +307,9 @@ pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
         "spins about z".to_string()
     } else {
         format!(
-            "will NOT spin true: the carving could not balance it about the vertical through the contact              (in this pose the solid's largest principal axis is {:.1}° from z); stand the model on its tip              with its broad side horizontal",
+            "will NOT spin true: the carving could not balance it about the vertical through the contact \
+             (in this pose the solid's largest principal axis is {:.1}° from z); stand the model on its tip \
+             with its broad side horizontal",
             rep["before"]["axis_tilt_deg"].as_f64().unwrap_or(f64::NAN)
         )
     };

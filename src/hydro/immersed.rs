@@ -32,7 +32,7 @@ impl Waterplane {
     }
 
     /// Smallest second moment over all horizontal axes through the centroid (mm⁴) and the
-    /// direction angle of that axis (radians in `[0, π)`). Closed form from the 2×2 tensor:
+    /// direction angle of that axis (radians in `(−π/2, π/2]`). Closed form from the 2×2 tensor:
     /// the smallest eigenvalue; the axis is perpendicular to its eigenvector.
     pub fn min_second(&self) -> (f64, f64) {
         let (sxx, sxy, syy) = (self.second.x_axis.x, self.second.x_axis.y, self.second.y_axis.y);
@@ -41,10 +41,9 @@ impl Waterplane {
         let radius = half.hypot(sxy);
         let smallest = mean - radius;
         // I(α) = mean − half·cos 2α − sxy·sin 2α is smallest where (cos 2α, sin 2α) ∥ (half, sxy).
-        let mut alpha = 0.5 * sxy.atan2(half);
-        if alpha < 0.0 {
-            alpha += std::f64::consts::PI;
-        }
+        // An axis is a line: report its direction in (−90°, 90°].
+        let alpha = 0.5 * sxy.atan2(half);
+        let alpha = if alpha <= -std::f64::consts::FRAC_PI_2 { alpha + std::f64::consts::PI } else { alpha };
         (smallest, alpha)
     }
 }

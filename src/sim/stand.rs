@@ -111,7 +111,9 @@ pub struct StandRun {
 
 /// The support of `body` in its file pose.
 pub fn body_support(body: &SimBody, opts: &StandOptions) -> Support {
-    support(&body.hull.positions, body.mass.com, opts.support_tolerance_mm * MM, 8)
+    // All surface vertices, as the stand application does: a vertex within the tolerance
+    // of the lowest point touches the ground even when it is not a vertex of the hull.
+    support(&body.surface.positions, body.mass.com, opts.support_tolerance_mm * MM, 8)
 }
 
 /// The pose that rests the body on z = 0 tilted by `angle` (rad) about `axis`
