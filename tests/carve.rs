@@ -153,3 +153,56 @@ fn topology_changes_keep_the_invariants() {
     let _ = tracker;
     assert!(intersect::self_intersections(&void).is_empty());
 }
+
+/// The real meshes when ../shared/meshes is present (skipped otherwise): spot (genus 0) and
+/// fertility (genus 4), a target inside each; at least half-way, walls ≥ 0.99 m, the report's
+/// mass properties equal to an independent recomputation.
+#[test]
+fn carve_real_meshes_when_present() {
+    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/meshes");
+    if !shared.exists() {
+        eprintln!("skipped: {} is absent", shared.display());
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for (name, target) in [("spot", DVec3::new(0.0, 10.0, 35.0)), ("fertility", DVec3::new(0.0, 0.0, 18.0))] {
+        let model = shared.join(format!("{name}.obj"));
+        let mesh = io::read_mesh(&model).unwrap();
+        let out = dir.path().join(name);
+        let res = carve(&model, target, 1.5, &out);
+        assert!(res.status.success(), "{name}: {}", String::from_utf8_lossy(&res.stderr));
+        let (report, _) = check_result(&out, &mesh, 1.5, 1200.0);
+        let before = report["before"]["distance_to_target_mm"].as_f64().unwrap();
+        let after = report["after"]["distance_to_target_mm"].as_f64().unwrap();
+        eprintln!("{name}: {before:.3} mm → {after:.4} mm from the target, {:.1} s", report["seconds_total"].as_f64().unwrap());
+        assert!(after <= 0.5 * before, "{name}: moved from {before} to {after} mm of the target");
+    }
+}
+
+/// The smoothness energy of Eqs. 23-24: with a positive weight the carved void is smoother
+/// (lower |Lx|² per vertex) than without, and the centre of mass still moves most of the way.
+#[test]
+fn smoothness_weight_smooths_the_void() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = shapes::ellipsoid(DVec3::new(35.0, 25.0, 20.0), 4);
+    let model = dir.path().join("e.obj");
+    io::write_mesh(&model, &mesh).unwrap();
+    let target = "5,-3,2";
+    let mut energy = Vec::new();
+    for w in ["0", "0.05"] {
+        let out = dir.path().join(format!("w{w}"));
+        let res = keel()
+            .arg("carve").arg(&model)
+            .args(["--target-com", target, "--smooth", w, "--void-vertices", "1500", "--quiet", "--out"]).arg(&out)
+            .output().unwrap();
+        assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+        let void = io::read_mesh(&out.join("interior.obj")).unwrap();
+        let e = keel::carve::weights::smoothness_energy(&void) / void.vertex_count() as f64;
+        let report: Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+        let (b, a) = (report["before"]["distance_to_target_mm"].as_f64().unwrap(), report["after"]["distance_to_target_mm"].as_f64().unwrap());
+        eprintln!("w = {w}: |Lx|²/n = {e:.5} mm², target {b:.3} → {a:.4} mm");
+        assert!(a < 0.5 * b);
+        energy.push(e);
+    }
+    assert!(energy[1] < 0.9 * energy[0], "smoothing lowered |Lx|² per vertex: {energy:?}");
+}
