@@ -275,6 +275,11 @@ mod bench {
             assert!(crate::mesh::intersect::self_intersections(&s).is_empty());
         }
         eprintln!("mesh::intersect::self_intersections: {:.2} ms", t.elapsed().as_secs_f64() * 100.0);
+        let t = Instant::now();
+        for _ in 0..10 {
+            assert!(detect(&s, &n, 0.25, 100, false).is_empty());
+        }
+        eprintln!("proximity only: {:.2} ms", t.elapsed().as_secs_f64() * 100.0);
 
     }
 }

@@ -70,8 +70,15 @@ fn even_pair(i: usize, j: usize) -> [usize; 4] {
 /// the result is closed even where the positive region touches the boundary.
 /// Non-finite samples are treated as negative. Returns an empty mesh when the field
 /// is negative everywhere (or positive nowhere inside the boundary).
-pub fn marching_tetrahedra(grid: &Grid, values: &[f64]) -> TriMesh {
-    assert_eq!(values.len(), grid.len(), "one sample per grid point");
+/// Errors: `InvalidArgument` unless there is one sample per grid point.
+pub fn marching_tetrahedra(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
+    if values.len() != grid.len() || grid.n.iter().any(|&n| n < 2) {
+        return Err(crate::KeelError::InvalidArgument(format!(
+            "{} samples for a grid of {:?} points (need one per point, at least 2 along each axis)",
+            values.len(),
+            grid.n
+        )));
+    }
     let [nx, ny, nz] = grid.n;
     let snap = ZERO_SNAP * grid.h;
     let f: Vec<f64> = (0..grid.len())
@@ -137,11 +144,9 @@ pub fn marching_tetrahedra(grid: &Grid, values: &[f64]) -> TriMesh {
                         2 => {
                             let mut pair = [0usize; 2];
                             let mut m = 0;
-                            for q in 0..4 {
-                                if inside[q] {
-                                    pair[m] = q;
-                                    m += 1;
-                                }
+                            for (q, _) in inside.iter().enumerate().filter(|(_, &i)| i) {
+                                pair[m] = q;
+                                m += 1;
                             }
                             let [a, b, c, d] = even_pair(pair[0], pair[1]);
                             // Quad (ac, ad, bd, bc), normal towards {c, d}.
@@ -164,7 +169,7 @@ pub fn marching_tetrahedra(grid: &Grid, values: &[f64]) -> TriMesh {
             }
         }
     }
-    mesh
+    Ok(mesh)
 }
 
 /// Samples `field` on a grid of spacing `h` covering `bbox` (plus two spacings) and
@@ -172,7 +177,7 @@ pub fn marching_tetrahedra(grid: &Grid, values: &[f64]) -> TriMesh {
 pub fn isosurface(bbox: Aabb, h: f64, field: impl Fn(DVec3) -> f64) -> crate::Result<TriMesh> {
     let grid = Grid::covering(bbox, h, 2)?;
     let values: Vec<f64> = (0..grid.len()).map(|idx| field(grid.point_of(idx))).collect();
-    Ok(marching_tetrahedra(&grid, &values))
+    marching_tetrahedra(&grid, &values)
 }
 
 #[cfg(test)]
@@ -254,7 +259,7 @@ mod tests {
         // Field zero on whole grid planes: max-norm box of half-size 2 on a unit grid.
         let grid = Grid { origin: DVec3::splat(-4.0), h: 1.0, n: [9, 9, 9] };
         let vals: Vec<f64> = (0..grid.len()).map(|i| 2.0 - grid.point_of(i).abs().max_element()).collect();
-        let m = marching_tetrahedra(&grid, &vals);
+        let m = marching_tetrahedra(&grid, &vals).unwrap();
         let t = closed_components(&m).expect("valid closed mesh");
         assert_eq!(t.len(), 1);
         assert_eq!(t[0].euler, 2);
@@ -267,7 +272,8 @@ mod tests {
     #[test]
     fn positive_boundary_is_closed() {
         let grid = Grid { origin: DVec3::ZERO, h: 1.0, n: [5, 5, 5] };
-        let m = marching_tetrahedra(&grid, &vec![1.0; grid.len()]);
+        let m = marching_tetrahedra(&grid, &vec![1.0; grid.len()]).unwrap();
+        assert!(marching_tetrahedra(&grid, &[1.0; 3]).is_err());
         let t = closed_components(&m).expect("valid closed mesh");
         assert_eq!(t.len(), 1);
         assert!(m.signed_volume() > 0.0);

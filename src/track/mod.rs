@@ -11,10 +11,19 @@
 //! neck pinches, by re-extracting the void from an implicit function on a grid at the
 //! mesh's resolution.
 //!
+//! Conventions:
+//! - `advance(void, v)` moves vertex i by `v[i]·n_i`, `n_i` from
+//!   [`TriMesh::vertex_normals`] of `void` (area-weighted, out of the void); Δt = 1;
+//! - φ is the signed distance to the outer surface, positive inside the model; ∇φ
+//!   points away from the wall into the model ([`OuterSurface::wall`]);
+//! - the grid samples the void as `{f > 0}`; isosurfaces are oriented from `f > 0`
+//!   to `f < 0`, i.e. out of the void ([`isosurface`]);
+//! - after every call the void satisfies [`Tracker::check_invariants`].
+//!
 //! Parts: [`outer`] (φ and ∇φ, the distance to the outer surface), [`grid`]
 //! (winding numbers and narrow-band distances on a grid), [`isosurface`] (marching
 //! tetrahedra), [`remesh`] (isotropic, volume-preserving remeshing), [`collide`]
-//! (proximity and crossing detection), [`topology`] (manifold checks).
+//! (proximity detection), [`topology`] (components and their volumes).
 
 pub mod collide;
 mod geom;
@@ -202,13 +211,6 @@ impl Tracker {
         &self.outer
     }
 
-    /// The unit vertex normals `advance` moves along: area-weighted, pointing out of
-    /// the void (the direction of each vertex's volume gradient). The same as
-    /// [`TriMesh::vertex_normals`]; the optimizer should use these for Eq. 22.
-    pub fn vertex_normals(mesh: &TriMesh) -> Vec<DVec3> {
-        mesh.vertex_normals()
-    }
-
     fn h(&self) -> f64 {
         self.grid.h
     }
@@ -230,7 +232,7 @@ impl Tracker {
         let m = self.params.min_wall;
         let f: Vec<f64> = self.phi.iter().map(|&p| p - m).collect();
         let t = Instant::now();
-        let iso = isosurface::marching_tetrahedra(&self.grid, &f);
+        let iso = isosurface::marching_tetrahedra(&self.grid, &f)?;
         stats.reextract_ms += ms(t);
         let no_room = |what: &str| {
             let phi_max = self.max_inscribed_distance();
@@ -285,8 +287,10 @@ impl Tracker {
     }
 
     /// Advances the void by `normal_velocity` (mm per step, Δt = 1): every vertex moves
-    /// by `v_i n_i` with `n_i` the unit area-weighted vertex normal of `void`
-    /// ([`Tracker::vertex_normals`], pointing out of the void, so `v > 0` grows it).
+    /// by `v_i n_i` with `n_i` the unit area-weighted vertex normal of `void`,
+    /// [`TriMesh::vertex_normals`] (pointing out of the void, so `v > 0` grows it; the
+    /// direction of the vertex's volume gradient). The optimizer should use the same
+    /// normals in Eq. 22 and take φ, ∇φ from [`Tracker::outer`].
     /// Then re-meshes, projects vertices with φ < m(1 − tol) back onto φ = m, and
     /// resolves contacts and self-intersections by a topology change (re-extraction
     /// from an implicit function: the union of the void's inside, by winding numbers,
@@ -595,7 +599,7 @@ impl Tracker {
                 }
             }
         }
-        Ok(isosurface::marching_tetrahedra(&sub, &s))
+        isosurface::marching_tetrahedra(&sub, &s)
     }
 
     /// Checks the tracker's invariants on `void`:
@@ -824,12 +828,15 @@ mod tests {
             let (next, st) = tr.advance(&void, &v).unwrap();
             void = next;
             let rep = assert_valid(&tr, &void, &format!("merge step {step}"));
+            // The topology change is local: re-extraction, snapped back to the old
+            // surface away from the contacts, changes the volume only by the bridge.
+            let total_now: f64 = rep.component_volumes.iter().sum();
+            assert!(st.reextraction_volume_change.abs() < 0.02 * total_now, "step {step}: {st:?}");
             if rep.component_volumes.len() == 1 && merged_at.is_none() {
                 merged_at = Some(step);
                 eprintln!("merged at step {step}: {rep:?} {st:?}");
             }
             let total: f64 = rep.component_volumes.iter().sum();
-            eprintln!("merge step {step}: {:?} ({} re-extractions, {} contacts, dV {:+.1})", rep.component_volumes, st.reextractions, st.collisions, st.reextraction_volume_change);
             // Before the merge each sphere gains a little (moving points along the normal
             // by u·(n·d) grows a sphere by O(R u²) per step); the bridge the merge forms
             // adds a few percent.
@@ -877,6 +884,56 @@ mod tests {
         assert_eq!(tr.check_invariants(&void).unwrap().component_volumes.len(), 2);
         // Neck radius 2 shrinking at 0.3 per step closes near step 7.
         assert!((4..=9).contains(&at), "split at step {at}");
+    }
+}
+
+#[cfg(test)]
+mod stress {
+    use super::*;
+    use crate::mesh::shapes;
+
+    /// Bang-bang normal velocities like an LP's (±u in sectors that drift, clipped by
+    /// the linearised wall constraint, Eq. 22) on the initial void of a non-convex
+    /// genus-1 model: the invariants hold after every step, whatever topology
+    /// changes the shrinking slabs force.
+    #[test]
+    fn bang_bang_on_a_torus() {
+        // Tube radius 5: the void is a tube of radius 3.5 that the shrinking slabs
+        // (0.35 mm per step) pinch through within the 15 steps.
+        let outer = shapes::torus(30.0, 5.0, 120, 30);
+        let params = TrackParams { min_wall: 1.5, target_edge: 1.5, ..Default::default() };
+        let tr = Tracker::new(&outer, params.clone()).unwrap();
+        let mut void = tr.initial_void().unwrap();
+        tr.check_invariants(&void).unwrap();
+        let u: f64 = 0.35;
+        let mut reext = 0;
+        for step in 0..15 {
+            let walls = tr.outer().wall_all(&void.positions);
+            let n = void.vertex_normals();
+            let v: Vec<f64> = void
+                .positions
+                .iter()
+                .zip(&walls)
+                .zip(&n)
+                .map(|((p, w), n)| {
+                    // Three sectors shrink, three grow (until the wall stops them), with a
+                    // slow drift and a ripple across the tube.
+                    let a = 3.0 * p.y.atan2(p.x) + 0.05 * step as f64 + 0.3 * (p.z / 2.0).sin();
+                    let want = if a.sin() > 0.2 { -u } else { u };
+                    let gn = w.grad.dot(*n);
+                    if gn < -1e-9 { want.min((w.phi - params.min_wall) / -gn) } else { want }
+                })
+                .collect();
+            let (next, st) = tr.advance(&void, &v).unwrap();
+            void = next;
+            reext += st.reextractions;
+            if let Err(e) = tr.check_invariants(&void) {
+                panic!("step {step}: {e}");
+            }
+        }
+        let comps = topology::components(&void).len();
+        eprintln!("bang-bang torus: {} vertices, {comps} components at the end, {reext} re-extractions", void.positions.len());
+        assert!(reext > 0 && comps > 1, "the test should exercise topology changes");
     }
 }
 
@@ -950,33 +1007,6 @@ mod bench {
                     if gn < -1e-9 { want.min((w.phi - params.min_wall) / -gn) } else { want }
                 })
                 .collect();
-            if std::env::var("KEEL_BENCH_CONTACTS").is_ok() {
-                // Which contacts the plain advance would meet (diagnostics).
-                let normals = void.vertex_normals();
-                let moved = TriMesh {
-                    positions: void.positions.iter().zip(&normals).zip(&v).map(|((&p, &n), &v)| p + n * v).collect(),
-                    triangles: void.triangles.clone(),
-                };
-                let opts = RemeshOptions { iterations: 1, ..RemeshOptions::new(params.target_edge) };
-                let (mut m2, _) = remesh(&moved, &opts).unwrap();
-                let mut st2 = AdvanceStats::default();
-                tr.enforce_wall(&mut m2, &mut st2);
-                let delta = params.collision_distance * params.target_edge;
-                let cs = collide::detect(&m2, &m2.vertex_normals(), delta, 100000, true);
-                let (mut pm, mut pv, mut cr) = (0, 0, 0);
-                for c in &cs {
-                    match c.kind {
-                        CollisionKind::Proximity { through_material: true, .. } => pm += 1,
-                        CollisionKind::Proximity { through_material: false, .. } => pv += 1,
-                        CollisionKind::Crossing { .. } => cr += 1,
-                    }
-                }
-                let se = remesh::short_edges(&m2, EDGE_BAND.0 * params.target_edge).unwrap();
-                if !cs.is_empty() || !se.is_empty() {
-                    eprintln!("  step {step}: proximity across material {pm}, across void {pv}, crossings {cr}, short edges {}, first at {:?}",
-                        se.len(), cs.first().map(|c| c.point).or(se.first().map(|e| e.point)));
-                }
-            }
             let (next, st) = tr.advance(&void, &v).unwrap();
             void = next;
             if let Err(e) = tr.check_invariants(&void) {
