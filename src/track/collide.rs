@@ -40,6 +40,9 @@ impl TriangleGrid {
         let origin = bb.min - DVec3::splat(grow + cell);
         let ext = bb.max + DVec3::splat(grow + cell) - origin;
         let mut cell = cell;
+        if !(cell > 0.0 && cell.is_finite()) {
+            cell = (ext.max_element() / 64.0).max(1e-9);
+        }
         // Keep the cell count bounded (a few per triangle at most).
         let budget = (32 * mesh.triangles.len()).max(64) as f64;
         while (ext.x / cell).ceil() * (ext.y / cell).ceil() * (ext.z / cell).ceil() > budget {
@@ -101,8 +104,8 @@ impl TriangleGrid {
     }
 }
 
-/// Finds vertex–triangle pairs closer than `delta` (mm) whose triangle does not
-/// contain the vertex, and, if `crossings`, edges crossing triangles that share no
+/// Finds vertex–triangle pairs closer than `delta` (mm) whose triangle touches
+/// neither the vertex nor its neighbours, and, if `crossings`, edges crossing triangles that share no
 /// vertex with them (a fast floating-point test; the exact test of every kind of
 /// intersection, folds of neighbours included, is
 /// [`crate::mesh::intersect::self_intersections`]). `normals` are the vertex
@@ -136,7 +139,9 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
         })
         .collect();
     let mut stamp = vec![u32::MAX; mesh.triangles.len()];
-    // Proximity: each vertex against the triangles of its cell.
+    let ring = one_rings(mesh);
+    // Proximity: each vertex against the triangles of its cell, except those touching
+    // its one-ring (a sharp rim or crease brings those close by construction).
     for (v, &p) in mesh.positions.iter().enumerate() {
         let r = grid.cell_range(p, p);
         let c = r[0] + grid.n[0] * (r[2] + grid.n[1] * r[4]);
@@ -149,7 +154,8 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
                 continue;
             }
             let tri = mesh.triangles[t as usize];
-            if tri.contains(&(v as u32)) {
+            let near = &ring[v];
+            if tri.iter().any(|&w| w == v as u32 || near.contains(&w)) {
                 continue;
             }
             let [a, b, cc] = mesh.corners(t as usize);
@@ -213,6 +219,56 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
                         }
                     }
                 }
+            }
+        }
+    }
+    out
+}
+
+/// Neighbours of every vertex.
+fn one_rings(mesh: &TriMesh) -> Vec<Vec<u32>> {
+    let mut ring: Vec<Vec<u32>> = vec![Vec::new(); mesh.positions.len()];
+    for t in &mesh.triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if !ring[a as usize].contains(&b) {
+                ring[a as usize].push(b);
+            }
+            if !ring[b as usize].contains(&a) {
+                ring[b as usize].push(a);
+            }
+        }
+    }
+    ring
+}
+
+/// For every vertex, whether a triangle not containing it lies within `dist` (mm)
+/// and faces another way (its normal at more than 60° from the vertex normal):
+/// the vertex is near another part of the surface (across a thin sheet, a rim or
+/// a narrow gap), not merely near its own neighbourhood on a smooth sheet.
+pub fn near_other_parts(mesh: &TriMesh, normals: &[DVec3], dist: f64) -> Vec<bool> {
+    let mut out = vec![false; mesh.positions.len()];
+    if mesh.triangles.is_empty() || !(dist > 0.0) {
+        return out;
+    }
+    let grid = TriangleGrid::new(mesh, dist, dist);
+    let units: Vec<DVec3> = (0..mesh.triangles.len()).map(|t| mesh.triangle_cross(t).normalize_or_zero()).collect();
+    for (v, &p) in mesh.positions.iter().enumerate() {
+        let nv = normals.get(v).copied().unwrap_or(DVec3::ZERO);
+        let r = grid.cell_range(p, p);
+        let c = r[0] + grid.n[0] * (r[2] + grid.n[1] * r[4]);
+        for &t in grid.cell_items(c) {
+            if units[t as usize].dot(nv) >= 0.5 {
+                continue;
+            }
+            let tri = mesh.triangles[t as usize];
+            if tri.contains(&(v as u32)) {
+                continue;
+            }
+            let [a, b, cc] = mesh.corners(t as usize);
+            if closest_point_triangle(p, a, b, cc).distance_squared(p) < dist * dist {
+                out[v] = true;
+                break;
             }
         }
     }

@@ -256,6 +256,44 @@ pub fn clamped_signed_distance(grid: &Grid, mesh: &TriMesh, band: f64) -> Vec<f6
     w.iter().zip(d).map(|(&w, d)| if w > 0 { d } else { -d }).collect()
 }
 
+/// The largest value within `k` grid steps along each axis (a max filter over a
+/// cube of (2k+1)³ points; three separable passes).
+pub fn max_filter(grid: &Grid, values: &[f64], k: usize) -> Vec<f64> {
+    let mut cur = values.to_vec();
+    let mut next = vec![0.0; values.len()];
+    let strides = [1, grid.n[0], grid.n[0] * grid.n[1]];
+    for axis in 0..3 {
+        let (n, st) = (grid.n[axis], strides[axis]);
+        for idx in 0..cur.len() {
+            let i = (idx / st) % n;
+            let lo = i.saturating_sub(k);
+            let hi = (i + k).min(n - 1);
+            let base = idx - i * st;
+            let mut m = f64::NEG_INFINITY;
+            for j in lo..=hi {
+                m = m.max(cur[base + j * st]);
+            }
+            next[idx] = m;
+        }
+        std::mem::swap(&mut cur, &mut next);
+    }
+    cur
+}
+
+/// Removes the parts of `{f > 0}` thinner than about `2·tau` (mm) from a field that
+/// behaves like a signed distance (1-Lipschitz, positive inside): where no sample
+/// within two grid steps reaches `tau`, the region is a sheet or strand too thin to
+/// sample, and the field is lowered below zero there. Elsewhere the field is only
+/// capped `tau` below its local maximum, which leaves it unchanged near the surface
+/// of thick regions (moving two grid steps inward raises it by more than `tau`), so
+/// their surface is extracted exactly as before.
+pub fn remove_thin(grid: &Grid, f: &mut [f64], tau: f64) {
+    let g = max_filter(grid, f, 2);
+    for (v, m) in f.iter_mut().zip(g) {
+        *v = v.min(m - tau);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -307,6 +345,43 @@ mod tests {
         assert_eq!(winding_numbers(&grid, &two)[0], 2);
         let rev = shapes::icosphere(3.0, 2).reversed();
         assert_eq!(winding_numbers(&grid, &rev)[0], -1);
+    }
+
+    /// The max filter agrees with brute force; a thin slab is removed, a thick one kept.
+    #[test]
+    fn max_filter_and_thin_removal() {
+        let grid = Grid { origin: DVec3::ZERO, h: 1.0, n: [7, 5, 6] };
+        let vals: Vec<f64> = (0..grid.len()).map(|i| ((i * 7919) % 101) as f64).collect();
+        let m = max_filter(&grid, &vals, 1);
+        for k in 0..6usize {
+            for j in 0..5usize {
+                for i in 0..7usize {
+                    let mut b = f64::NEG_INFINITY;
+                    for kk in k.saturating_sub(1)..=(k + 1).min(5) {
+                        for jj in j.saturating_sub(1)..=(j + 1).min(4) {
+                            for ii in i.saturating_sub(1)..=(i + 1).min(6) {
+                                b = b.max(vals[grid.index(ii, jj, kk)]);
+                            }
+                        }
+                    }
+                    assert_eq!(m[grid.index(i, j, k)], b);
+                }
+            }
+        }
+        // Slabs |z − c| < t/2 as signed distances: t = 0.8 h goes, t = 4 h stays.
+        let grid = Grid { origin: DVec3::new(0.0, 0.0, -5.0), h: 0.5, n: [9, 9, 41] };
+        for (t, kept) in [(0.4, false), (2.0, true)] {
+            let mut f: Vec<f64> = (0..grid.len()).map(|i| t / 2.0 - grid.point_of(i).z.abs()).collect();
+            let before = f.clone();
+            remove_thin(&grid, &mut f, 0.3);
+            let any = f.iter().any(|&v| v > 0.0);
+            assert_eq!(any, kept, "t = {t}");
+            if kept {
+                // Near the surface the field, hence the extracted surface, is unchanged.
+                let changed = f.iter().zip(&before).filter(|(a, b)| b.abs() < 0.5 && a != b).count();
+                assert_eq!(changed, 0, "t = {t}");
+            }
+        }
     }
 
     /// The narrow-band distance equals |r − R| for a finely tessellated sphere up to

@@ -63,8 +63,9 @@ pub struct TrackParams {
     /// Spacing of the sampling grid used for extraction, as a fraction of L
     /// (default: 0.5).
     pub grid_spacing: f64,
-    /// Vertex–triangle distance below which non-adjacent parts of the void are in
-    /// contact, as a fraction of L (default: 0.1).
+    /// Vertex–triangle distance below which two parts of the void facing each
+    /// other across material are in contact and merge, as a fraction of L
+    /// (default: 0.02). Parts that cross merge in any case.
     pub collision_distance: f64,
     /// Remeshing rounds after an extraction (default: 6).
     pub extraction_remesh_iterations: usize,
@@ -74,6 +75,11 @@ pub struct TrackParams {
     pub min_component_volume: f64,
     /// Re-extractions tried per advance before giving up (default: 3).
     pub max_topology_attempts: usize,
+    /// Parts of the void thinner than this fraction of L are dropped whenever the
+    /// void is extracted from the grid (default: 0.6, i.e. 1.2 grid steps): sheets
+    /// that thin, where the model is barely thicker than 2m, cannot be sampled and
+    /// would come out torn; they are also useless for the print.
+    pub min_void_thickness: f64,
 }
 
 impl Default for TrackParams {
@@ -83,11 +89,12 @@ impl Default for TrackParams {
             target_edge: 2.0,
             wall_tolerance: 0.01,
             grid_spacing: 0.5,
-            collision_distance: 0.1,
+            collision_distance: 0.02,
             extraction_remesh_iterations: 6,
             advance_remesh_iterations: 1,
             min_component_volume: 1.0,
             max_topology_attempts: 3,
+            min_void_thickness: 0.6,
         }
     }
 }
@@ -112,6 +119,12 @@ impl TrackParams {
         pos(self.target_edge, "target edge length")?;
         pos(self.grid_spacing, "grid spacing")?;
         pos(self.collision_distance, "collision distance")?;
+        if !(0.0..=2.0).contains(&self.min_void_thickness) {
+            return Err(KeelError::InvalidArgument(format!(
+                "minimum void thickness must be in [0, 2] target edge lengths, got {}",
+                self.min_void_thickness
+            )));
+        }
         if !(0.0..0.5).contains(&self.wall_tolerance) {
             return Err(KeelError::InvalidArgument(format!(
                 "wall tolerance must be in [0, 0.5) of the wall thickness, got {}",
@@ -125,9 +138,12 @@ impl TrackParams {
 /// A place calling for a topology change, and which way to force it: `Some(true)`
 /// dilates (merge across material), `Some(false)` erodes (pinch a void neck), `None`
 /// leaves it to the winding numbers (crossings).
+/// `required` contacts (intersections, short edges) violate the invariants; the
+/// others (near-contacts across material) are resolved when possible.
 struct Contact {
     point: DVec3,
     dilate: Option<bool>,
+    required: bool,
 }
 
 /// Counts and times (ms) of one [`Tracker::advance`] (or [`Tracker::initial_void`]).
@@ -150,6 +166,9 @@ pub struct AdvanceStats {
     pub wall_projections: usize,
     /// Void components removed (tiny or inside-out).
     pub components_removed: usize,
+    /// Near-contacts across material still present after the last re-extraction
+    /// (valid, but closer than the collision distance).
+    pub unresolved_contacts: usize,
     /// Vertices of the result.
     pub vertices: usize,
 }
@@ -215,6 +234,11 @@ impl Tracker {
         self.grid.h
     }
 
+    /// Half the thinnest void the extraction keeps (mm).
+    fn thin_tau(&self) -> f64 {
+        0.5 * self.params.min_void_thickness * self.params.target_edge
+    }
+
     /// The initial void: the outer surface offset inward by m (DESIGN.md §4).
     /// φ sampled on the grid, the isosurface φ = m extracted (the void is {φ > m}),
     /// remeshed to L, vertices below the wall projected onto φ = m, contacts resolved.
@@ -230,8 +254,9 @@ impl Tracker {
         let t0 = Instant::now();
         let mut stats = AdvanceStats::default();
         let m = self.params.min_wall;
-        let f: Vec<f64> = self.phi.iter().map(|&p| p - m).collect();
+        let mut f: Vec<f64> = self.phi.iter().map(|&p| p - m).collect();
         let t = Instant::now();
+        grid::remove_thin(&self.grid, &mut f, self.thin_tau());
         let iso = isosurface::marching_tetrahedra(&self.grid, &f)?;
         stats.reextract_ms += ms(t);
         let no_room = |what: &str| {
@@ -250,10 +275,9 @@ impl Tracker {
         if iso.is_empty() {
             return Err(no_room(""));
         }
-        let mesh = self.remesh_full(&iso, &mut stats)?;
-        let mut mesh = mesh;
-        self.enforce_wall(&mut mesh, &mut stats);
-        let mesh = self.resolve_contacts(mesh, &mut stats)?;
+        let mut mesh = self.remesh_full(&iso, &mut stats)?;
+        let stuck = self.enforce_wall(&mut mesh, &mut stats)?;
+        let mesh = self.resolve_contacts(mesh, stuck, &mut stats)?;
         if mesh.is_empty() {
             return Err(no_room(" larger than the smallest allowed pocket"));
         }
@@ -332,8 +356,8 @@ impl Tracker {
         stats.remesh_ms += ms(t);
         stats.remeshes += 1;
         stats.components_removed += rs.components_removed;
-        self.enforce_wall(&mut mesh, &mut stats);
-        let mesh = self.resolve_contacts(mesh, &mut stats)?;
+        let stuck = self.enforce_wall(&mut mesh, &mut stats)?;
+        let mesh = self.resolve_contacts(mesh, stuck, &mut stats)?;
         stats.total_ms = ms(t0);
         stats.vertices = mesh.positions.len();
         Ok((mesh, stats))
@@ -354,12 +378,17 @@ impl Tracker {
     }
 
     /// Projects every vertex with φ < m(1 − tol) onto φ = m along ∇φ (a few Newton
-    /// steps, φ being 1-Lipschitz with |∇φ| = 1).
-    fn enforce_wall(&self, mesh: &mut TriMesh, stats: &mut AdvanceStats) {
+    /// steps, φ being 1-Lipschitz with |∇φ| = 1). Near other parts of the void a
+    /// projection that would make faces intersect or flip is not made: such vertices
+    /// (where the void is too thin to respect the wall on both sides) are returned,
+    /// for a topology change.
+    fn enforce_wall(&self, mesh: &mut TriMesh, stats: &mut AdvanceStats) -> Result<Vec<DVec3>> {
         let t = Instant::now();
         let m = self.params.min_wall;
         let lim = m * (1.0 - self.params.wall_tolerance);
-        for p in &mut mesh.positions {
+        let mut targets: Vec<Option<DVec3>> = vec![None; mesh.positions.len()];
+        let mut any = false;
+        for (p, target) in mesh.positions.iter().zip(targets.iter_mut()) {
             // φ is 1-Lipschitz: the nearest grid sample bounds it from below, which
             // spares the exact query for vertices well inside.
             if self.phi_lower_bound(*p) >= lim {
@@ -369,16 +398,26 @@ impl Tracker {
             if s.phi >= lim {
                 continue;
             }
-            stats.wall_projections += 1;
+            let mut x = *p;
             for _ in 0..6 {
-                *p += s.grad * (m - s.phi);
-                s = self.outer.wall(*p);
+                x += s.grad * (m - s.phi);
+                s = self.outer.wall(x);
                 if s.phi >= m * (1.0 - 0.25 * self.params.wall_tolerance) {
                     break;
                 }
             }
+            *target = Some(x);
+            any = true;
+        }
+        let mut stuck = Vec::new();
+        if any {
+            let (moved, left) = remesh::guarded_moves(mesh, &targets, self.params.target_edge)?;
+            stats.wall_projections += targets.iter().filter(|t| t.is_some()).count() - left.len();
+            stuck = left.iter().map(|&v| mesh.positions[v as usize]).collect();
+            *mesh = moved;
         }
         stats.wall_ms += ms(t);
+        Ok(stuck)
     }
 
     /// A lower bound of φ at `p` from the nearest grid sample (−∞ off the grid).
@@ -401,23 +440,25 @@ impl Tracker {
     fn contacts(&self, mesh: &TriMesh) -> Result<Vec<Contact>> {
         let l = self.params.target_edge;
         let delta = self.params.collision_distance * l;
+        // Two parts of the void about to touch across material merge. Thin void
+        // (two sides of a sheet close together) is left alone: it is valid, and it
+        // pinches by itself once its sides cross or its edges get too short.
         let mut out: Vec<Contact> = collide::detect(mesh, &mesh.vertex_normals(), delta, 100_000, false)
             .into_iter()
-            .map(|c| Contact {
-                point: c.point,
-                dilate: match c.kind {
-                    CollisionKind::Proximity { through_material, .. } => Some(through_material),
-                    CollisionKind::Crossing { .. } => None,
-                },
+            .filter_map(|c| match c.kind {
+                CollisionKind::Proximity { through_material: true, .. } => {
+                    Some(Contact { point: c.point, dilate: Some(true), required: false })
+                }
+                _ => None,
             })
             .collect();
         // Crossings, folds of neighbours included, with the exact test the invariants use.
         for (a, _) in intersect::self_intersections(mesh) {
             let [p, q, r] = mesh.corners(a as usize);
-            out.push(Contact { point: (p + q + r) / 3.0, dilate: None });
+            out.push(Contact { point: (p + q + r) / 3.0, dilate: None, required: true });
         }
         for e in remesh::short_edges(mesh, EDGE_BAND.0 * l)? {
-            out.push(Contact { point: e.point, dilate: Some(e.through_material) });
+            out.push(Contact { point: e.point, dilate: Some(e.through_material), required: true });
         }
         Ok(out)
     }
@@ -426,7 +467,7 @@ impl Tracker {
     /// topology change at contacts that do not resolve themselves), re-meshes, and
     /// puts the vertices away from every contact back onto the surface as it was
     /// (so the change stays local up to resampling).
-    fn resolve_contacts(&self, mut mesh: TriMesh, stats: &mut AdvanceStats) -> Result<TriMesh> {
+    fn resolve_contacts(&self, mut mesh: TriMesh, mut stuck: Vec<DVec3>, stats: &mut AdvanceStats) -> Result<TriMesh> {
         let reference = mesh.clone();
         let mut sites: Vec<DVec3> = Vec::new();
         let mut attempt = 0;
@@ -436,7 +477,7 @@ impl Tracker {
         loop {
             let t = Instant::now();
             let mut contacts = self.contacts(&mesh)?;
-            if !contacts.is_empty() {
+            if !contacts.is_empty() || !stuck.is_empty() {
                 if let Some(alt) = unsnapped.take() {
                     let r2 = (3.0 * self.h()).powi(2);
                     for (p, &q) in mesh.positions.iter_mut().zip(&alt) {
@@ -445,8 +486,11 @@ impl Tracker {
                         }
                     }
                     contacts = self.contacts(&mesh)?;
+                    stuck = self.enforce_wall(&mut mesh, stats)?;
                 }
             }
+            // Vertices the wall could not take back: the void is too thin there.
+            contacts.extend(stuck.drain(..).map(|p| Contact { point: p, dilate: Some(false), required: true }));
             stats.collision_ms += ms(t);
             stats.collisions += contacts.len();
             if contacts.is_empty() {
@@ -456,8 +500,16 @@ impl Tracker {
                 return Ok(mesh);
             }
             if attempt >= self.params.max_topology_attempts {
+                if contacts.iter().all(|c| !c.required) {
+                    // Near-contacts are not invalid: keep the mesh, report them.
+                    stats.unresolved_contacts += contacts.len();
+                    stats.reextraction_volume_change += mesh.signed_volume() - reference.signed_volume();
+                    return Ok(mesh);
+                }
+                let contacts: Vec<&Contact> = contacts.iter().filter(|c| c.required).collect();
                 return Err(KeelError::Topology(format!(
-                    "{} contact(s) remain after {attempt} re-extraction(s), e.g. at ({:.3}, {:.3}, {:.3}) mm",
+                    "{} intersection(s), unremovable short edge(s) or vertices stuck below the wall remain after \
+                     {attempt} re-extraction(s), e.g. at ({:.3}, {:.3}, {:.3}) mm",
                     contacts.len(),
                     contacts[0].point.x,
                     contacts[0].point.y,
@@ -480,11 +532,12 @@ impl Tracker {
             stats.reextractions += 1;
             mesh = if iso.is_empty() { iso } else { self.remesh_full(&iso, stats)? };
             let mut alt = mesh.clone();
-            self.enforce_wall(&mut alt, stats);
+            let alt_stuck = self.enforce_wall(&mut alt, stats)?;
             let t = Instant::now();
             self.snap_away_from(&mut mesh, &reference, &sites);
             stats.reextract_ms += ms(t);
-            self.enforce_wall(&mut mesh, stats);
+            stuck = self.enforce_wall(&mut mesh, stats)?;
+            let _ = alt_stuck;
             unsnapped = Some(alt.positions);
             attempt += 1;
         }
@@ -599,6 +652,7 @@ impl Tracker {
                 }
             }
         }
+        grid::remove_thin(&sub, &mut s, self.thin_tau());
         isosurface::marching_tetrahedra(&sub, &s)
     }
 
@@ -1010,7 +1064,6 @@ mod bench {
             let (next, st) = tr.advance(&void, &v).unwrap();
             void = next;
             if let Err(e) = tr.check_invariants(&void) {
-                remesh::debug_short_edges(&void, params.target_edge, 0.2);
                 panic!("{name} step {step}: {e}");
             }
             sum.remesh_ms += st.remesh_ms;
@@ -1053,7 +1106,7 @@ mod bench {
         let v_raw = re.signed_volume();
         tr.snap_away_from(&mut re, &void, &[]);
         let v_snap = re.signed_volume();
-        tr.enforce_wall(&mut re, &mut st);
+        tr.enforce_wall(&mut re, &mut st).unwrap();
         eprintln!("  volume: raw {v_raw:.1}, snapped {v_snap:.1}, walled {:.1}, contacts after: {}", re.signed_volume(), tr.contacts(&re).unwrap().len());
         eprintln!(
             "{name}: global re-extraction {t_ex:.0} ms ({} raw vertices), remesh {:.0} ms -> {} vertices, volume {:.1} -> {:.1} mm³",
@@ -1072,7 +1125,7 @@ mod bench {
             run("sphere 100 mm", &shapes::icosphere(50.0, 5), 20);
         }
         let only = std::env::var("KEEL_BENCH_ONLY").ok();
-        for name in ["spot", "bunny", "teapot", "fertility"] {
+        for name in ["spot", "bunny", "teapot", "fertility", "blub", "elephant", "armadillo"] {
             if only.as_deref().is_some_and(|o| o != name) {
                 continue;
             }

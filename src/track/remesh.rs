@@ -13,8 +13,14 @@
 //! moves one vertex at a time orthogonally to its volume gradient (the area-weighted
 //! normal, DESIGN.md §4), which leaves the volume unchanged. Only the removal of tiny
 //! or inside-out components changes the volume.
+//!
+//! Near another part of the surface (a sheet thinner than about L, a knife-edge
+//! rim, a narrow gap: vertices within 3/4·L of a face turned more than 60° away)
+//! every collapse, flip and relaxation move is also checked against the faces
+//! around it and refused if it would make two faces intersect, so thin parts are
+//! remeshed without passing through themselves.
 
-use super::geom::{fast_map, max_angle_cos, triangle_quality, FastMap};
+use super::geom::{fast_map, max_angle_cos, segment_crosses_triangle, triangle_quality, FastMap};
 use crate::error::{KeelError, MeshDefect, Result};
 use crate::mesh::TriMesh;
 use glam::DVec3;
@@ -22,6 +28,9 @@ use glam::DVec3;
 const NONE: u32 = u32::MAX;
 /// Flips never create an angle above 155° (cosine below this).
 const COS_MAX_ANGLE: f64 = -0.906;
+/// Vertices closer than this many target lengths to a part of the surface facing
+/// another way are "thin": operations on them are checked against intersections.
+const THIN_DISTANCE: f64 = 0.75;
 /// A triangle with an angle above 150° is a cap, which flipping may repair.
 const COS_CAP_ANGLE: f64 = -0.866;
 
@@ -84,15 +93,20 @@ pub fn remesh(mesh: &TriMesh, opts: &RemeshOptions) -> Result<(TriMesh, RemeshSt
     let mut stats = RemeshStats { volume_before: mesh.signed_volume(), ..Default::default() };
     let l = opts.target_edge;
     let (lo, hi) = (0.8 * l, 4.0 / 3.0 * l);
+    // Operations near another part of the surface are checked against intersections.
+    m.mark_thin(mesh, THIN_DISTANCE * l);
     for _ in 0..opts.iterations {
         stats.splits += m.split_long_edges(hi);
+        m.rebuild_hash();
         let (c, r) = m.collapse_short_edges(lo, hi, l);
         stats.collapses += c;
         stats.refused_collapses = r;
+        m.rebuild_hash();
         stats.flips += m.flip_edges(l);
+        m.rebuild_hash();
         m.relax(opts.smoothing, l);
-    }
-    // Relaxation can stretch an edge a little past 4/3·L: split once more so the
+        m.rebuild_hash();
+    }    // Relaxation can stretch an edge a little past 4/3·L: split once more so the
     // result's longest edge is bounded.
     stats.splits += m.split_long_edges(hi);
     stats.components_removed = m.remove_components(opts.min_component_volume, opts.remove_inverted);
@@ -115,6 +129,79 @@ struct HalfEdgeMesh {
     fhe: Vec<u32>,
     /// Valence per vertex, kept up to date by the operations.
     val: Vec<u32>,
+    /// Vertices near another part of the surface (thin sheets, rims, narrow gaps):
+    /// operations touching them are checked against intersections.
+    thin: Vec<bool>,
+    /// Faces by grid cell, for those checks (entries may be stale or repeated).
+    hash: FaceHash,
+    /// Whether any vertex is thin (the checks and the hash are active).
+    guard: bool,
+}
+
+/// Uniform hash of face boxes. Entries are appended when a face changes and the
+/// whole table is rebuilt between passes; queries filter deleted faces and test
+/// current geometry, so stale entries only cost time.
+struct FaceHash {
+    cell: f64,
+    map: FastMap<(i32, i32, i32), Vec<u32>>,
+}
+
+impl FaceHash {
+    fn key(&self, p: DVec3) -> (i32, i32, i32) {
+        let q = p / self.cell;
+        (q.x.floor() as i32, q.y.floor() as i32, q.z.floor() as i32)
+    }
+
+    fn insert(&mut self, f: u32, lo: DVec3, hi: DVec3) {
+        let (a, b) = (self.key(lo), self.key(hi));
+        for i in a.0..=b.0 {
+            for j in a.1..=b.1 {
+                for k in a.2..=b.2 {
+                    self.map.entry((i, j, k)).or_default().push(f);
+                }
+            }
+        }
+    }
+
+    /// Candidate faces whose entries overlap the box (sorted, deduplicated).
+    fn query(&self, lo: DVec3, hi: DVec3, out: &mut Vec<u32>) {
+        out.clear();
+        let (a, b) = (self.key(lo), self.key(hi));
+        for i in a.0..=b.0 {
+            for j in a.1..=b.1 {
+                for k in a.2..=b.2 {
+                    if let Some(v) = self.map.get(&(i, j, k)) {
+                        out.extend_from_slice(v);
+                    }
+                }
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+    }
+}
+
+/// Whether two triangles intersect other than at their shared vertices (a shared
+/// edge is not tested: folds along an edge are caught by the normal checks).
+/// Conservative: touching counts.
+fn triangles_cross(ia: [u32; 3], a: [DVec3; 3], ib: [u32; 3], b: [DVec3; 3]) -> bool {
+    let shared: Vec<(usize, usize)> =
+        (0..3).flat_map(|i| (0..3).map(move |j| (i, j))).filter(|&(i, j)| ia[i] == ib[j]).collect();
+    match shared.len() {
+        0 => {
+            (0..3).any(|k| segment_crosses_triangle(a[k], a[(k + 1) % 3], b[0], b[1], b[2]).is_some())
+                || (0..3).any(|k| segment_crosses_triangle(b[k], b[(k + 1) % 3], a[0], a[1], a[2]).is_some())
+        }
+        1 => {
+            // (v, a1, a2) and (v, b1, b2) meet beyond v iff a1a2 meets B or b1b2 meets A.
+            let (i, j) = shared[0];
+            let (a1, a2) = (a[(i + 1) % 3], a[(i + 2) % 3]);
+            let (b1, b2) = (b[(j + 1) % 3], b[(j + 2) % 3]);
+            segment_crosses_triangle(a1, a2, b[0], b[1], b[2]).is_some()
+                || segment_crosses_triangle(b1, b2, a[0], a[1], a[2]).is_some()
+        }
+        _ => false,
+    }
 }
 
 impl HalfEdgeMesh {
@@ -138,6 +225,9 @@ impl HalfEdgeMesh {
             face: Vec::with_capacity(3 * nt),
             fhe: Vec::with_capacity(nt),
             val: Vec::new(),
+            thin: vec![false; nv],
+            hash: FaceHash { cell: 1.0, map: fast_map(0) },
+            guard: false,
         };
         let mut map: FastMap<(u32, u32), u32> = fast_map(3 * nt);
         let mut out_count = vec![0u32; nv];
@@ -213,6 +303,114 @@ impl HalfEdgeMesh {
         }
         m.val = out_count;
         Ok(m)
+    }
+
+    /// Flags the vertices within `dist` of a part of the surface facing another way
+    /// (see [`super::collide::near_other_parts`]) and prepares the face hash.
+    fn mark_thin(&mut self, mesh: &TriMesh, dist: f64) {
+        self.thin = super::collide::near_other_parts(mesh, &mesh.vertex_normals(), dist);
+        self.guard = self.thin.iter().any(|&t| t);
+        // Cells about an edge long keep the candidates per check few.
+        let mut sum = 0.0;
+        for t in &mesh.triangles {
+            sum += mesh.positions[t[0] as usize].distance(mesh.positions[t[1] as usize]);
+        }
+        let mean = sum / mesh.triangles.len().max(1) as f64;
+        self.hash.cell = mean.clamp(0.25 * dist, dist).max(1e-9);
+        self.rebuild_hash();
+    }
+
+    fn rebuild_hash(&mut self) {
+        for v in self.hash.map.values_mut() {
+            v.clear();
+        }
+        if !self.guard {
+            return;
+        }
+        for f in 0..self.fhe.len() as u32 {
+            self.touch_face(f);
+        }
+    }
+
+    /// Records face `f` in the hash if it touches a thin vertex: only those can meet
+    /// the faces of a checked operation (the relation "near a part facing another
+    /// way" holds on both sides of a thin gap).
+    fn touch_face(&mut self, f: u32) {
+        let h = self.fhe[f as usize];
+        if h == NONE || !self.guard {
+            return;
+        }
+        let vs = self.face_vertices(h);
+        if !vs.iter().any(|&v| self.thin[v as usize]) {
+            return;
+        }
+        let [a, b, c] = vs.map(|v| self.pos[v as usize]);
+        self.hash.insert(f, a.min(b).min(c), a.max(b).max(c));
+    }
+
+    /// Whether an operation on these vertices needs the intersection check.
+    fn guarded(&self, vs: &[u32]) -> bool {
+        self.guard && vs.iter().any(|&v| self.thin[v as usize])
+    }
+
+    fn touch_vertex(&mut self, v: u32, buf: &mut Vec<u32>) {
+        if !self.guard {
+            return;
+        }
+        self.ring(v, buf);
+        let faces: Vec<u32> = buf.iter().map(|&o| self.face[o as usize]).collect();
+        for f in faces {
+            self.touch_face(f);
+        }
+    }
+
+    /// Whether the triangles `tris` (vertex ids and the positions they would have)
+    /// would intersect a current face other than those in `skip`.
+    fn would_intersect(&self, tris: &[([u32; 3], [DVec3; 3])], skip: &[u32], cand: &mut Vec<u32>) -> bool {
+        if tris.is_empty() {
+            return false;
+        }
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for (_, p) in tris {
+            lo = lo.min(p[0]).min(p[1]).min(p[2]);
+            hi = hi.max(p[0]).max(p[1]).max(p[2]);
+        }
+        self.hash.query(lo, hi, cand);
+        for &f in cand.iter() {
+            let h = self.fhe[f as usize];
+            if h == NONE || skip.contains(&f) {
+                continue;
+            }
+            let fid = self.face_vertices(h);
+            let fp = fid.map(|v| self.pos[v as usize]);
+            let (flo, fhi) = (fp[0].min(fp[1]).min(fp[2]), fp[0].max(fp[1]).max(fp[2]));
+            if flo.cmpgt(hi).any() || fhi.cmplt(lo).any() {
+                continue;
+            }
+            for (ids, p) in tris {
+                let (tlo, thi) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
+                if flo.cmpgt(thi).any() || fhi.cmplt(tlo).any() {
+                    continue;
+                }
+                if triangles_cross(*ids, *p, fid, fp) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// The faces around `v` as (ids, positions) with `v` moved to `x`, and their ids.
+    fn fan_moved(&self, v: u32, x: DVec3, buf: &mut Vec<u32>) -> (Vec<([u32; 3], [DVec3; 3])>, Vec<u32>) {
+        self.ring(v, buf);
+        let mut tris = Vec::with_capacity(buf.len());
+        let mut faces = Vec::with_capacity(buf.len());
+        for &o in buf.iter() {
+            let ids = self.face_vertices(o);
+            tris.push((ids, ids.map(|w| if w == v { x } else { self.pos[w as usize] })));
+            faces.push(self.face[o as usize]);
+        }
+        (tris, faces)
     }
 
     fn to_trimesh(&self) -> TriMesh {
@@ -374,6 +572,11 @@ impl HalfEdgeMesh {
         self.val.push(4);
         self.val[c as usize] += 1;
         self.val[d as usize] += 1;
+        let t = self.thin[a as usize] || self.thin[b as usize];
+        self.thin.push(t);
+        for f in [f0, f1, f2, f3] {
+            self.touch_face(f);
+        }
         m
     }
 
@@ -441,9 +644,37 @@ impl HalfEdgeMesh {
     fn try_collapse(&mut self, h: u32, max_edge: f64, l: f64, buf: &mut Vec<u32>) -> bool {
         match self.collapse_position(h, max_edge, l, buf) {
             Ok(x) => {
+                let v0 = self.from(h);
                 let v1 = self.to[h as usize];
+                let vl = self.to[self.next[h as usize] as usize];
+                let vr = self.to[self.next[self.twin[h as usize] as usize] as usize];
+                if self.guarded(&[v0, v1, vl, vr]) {
+                    // The faces after the collapse (v0 renamed v1, placed at x).
+                    let (f0, f1) = (self.face[h as usize], self.face[self.twin[h as usize] as usize]);
+                    let mut tris = Vec::new();
+                    let mut skip = vec![f0, f1];
+                    for v in [v0, v1] {
+                        self.ring(v, buf);
+                        for &o in buf.iter() {
+                            let f = self.face[o as usize];
+                            if skip.contains(&f) {
+                                continue;
+                            }
+                            skip.push(f);
+                            let ids = self.face_vertices(o).map(|w| if w == v0 { v1 } else { w });
+                            tris.push((ids, ids.map(|w| if w == v1 { x } else { self.pos[w as usize] })));
+                        }
+                    }
+                    let mut cand = Vec::new();
+                    if self.would_intersect(&tris, &skip, &mut cand) {
+                        return false;
+                    }
+                }
+                let t = self.thin[v0 as usize] || self.thin[v1 as usize];
                 self.collapse(h);
                 self.pos[v1 as usize] = x;
+                self.thin[v1 as usize] = t;
+                self.touch_vertex(v1, buf);
                 true
             }
             Err(_) => false,
@@ -759,6 +990,15 @@ impl HalfEdgeMesh {
                 if !(after < before || cap()) || !self.flip_ok(h0) {
                     continue;
                 }
+                let (f0, f1) = (self.face[h0 as usize], self.face[self.twin[h0 as usize] as usize]);
+                let guarded = self.guarded(&[a, b, c, d]);
+                if guarded {
+                    let tris = [([a, d, c], [pa, pd, pc]), ([b, c, d], [pb, pc, pd])];
+                    let mut cand = Vec::new();
+                    if self.would_intersect(&tris, &[f0, f1], &mut cand) {
+                        continue;
+                    }
+                }
                 // Volume change of the flip: tetrahedron (a, b, c, d) signed.
                 let o = pa;
                 let vol = |p: DVec3, q: DVec3, r: DVec3| (p - o).dot((q - o).cross(r - o));
@@ -772,12 +1012,22 @@ impl HalfEdgeMesh {
                     // 6V is affine in one vertex with gradient g = Σ doubled area vectors,
                     // so dx = −dv·g/|g|² cancels dv (= 6ΔV).
                     let dx = -g * (dv / g.length_squared());
-                    if dx.length() > 0.05 * l || !self.move_keeps_faces(v, self.pos[v as usize] + dx, &mut buf) {
+                    let x = self.pos[v as usize] + dx;
+                    let mut bad = dx.length() > 0.05 * l || !self.move_keeps_faces(v, x, &mut buf);
+                    if !bad && guarded {
+                        let (tris, faces) = self.fan_moved(v, x, &mut buf);
+                        let mut cand = Vec::new();
+                        bad = self.would_intersect(&tris, &faces, &mut cand);
+                    }
+                    if bad {
                         self.flip(h0); // undo: flipping back restores the original pair
                         continue;
                     }
-                    self.pos[v as usize] += dx;
+                    self.pos[v as usize] = x;
+                    self.touch_vertex(v, &mut buf);
                 }
+                self.touch_face(f0);
+                self.touch_face(f1);
                 done += 1;
             }
             total += done;
@@ -852,9 +1102,17 @@ impl HalfEdgeMesh {
             if d.length() > 0.5 * l {
                 d *= 0.5 * l / d.length();
             }
+            let guarded = self.guarded(&[v]);
             for _ in 0..3 {
-                if self.move_keeps_faces(v, p + d, &mut buf2) {
+                let mut ok = self.move_keeps_faces(v, p + d, &mut buf2);
+                if ok && guarded {
+                    let (tris, faces) = self.fan_moved(v, p + d, &mut buf2);
+                    let mut cand = Vec::new();
+                    ok = !self.would_intersect(&tris, &faces, &mut cand);
+                }
+                if ok {
                     self.pos[v as usize] = p + d;
+                    self.touch_vertex(v, &mut buf2);
                     break;
                 }
                 d *= 0.5;
@@ -917,6 +1175,44 @@ impl HalfEdgeMesh {
         }
         removed
     }
+}
+
+/// Moves each vertex `v` of the closed manifold `mesh` with `targets[v] = Some(x)`
+/// to `x`, in order, unless that would flip one of its faces or, near another part
+/// of the surface, make one of its faces intersect another face. Returns the moved
+/// mesh (same connectivity) and the vertices left in place. `l` is the target edge
+/// length (mm), which sets what counts as near.
+pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64) -> Result<(TriMesh, Vec<u32>)> {
+    let mut m = HalfEdgeMesh::from_trimesh(mesh)?;
+    m.mark_thin(mesh, THIN_DISTANCE * l);
+    let mut left = Vec::new();
+    let mut buf = Vec::new();
+    let mut cand = Vec::new();
+    for (v, t) in targets.iter().enumerate() {
+        let Some(x) = *t else { continue };
+        let v = v as u32;
+        if (v as usize) >= m.out.len() || m.out[v as usize] == NONE {
+            continue;
+        }
+        m.ring(v, &mut buf);
+        let flips = buf.iter().any(|&o| {
+            let vs = m.face_vertices(o);
+            let old = vs.map(|w| m.pos[w as usize]);
+            let new = vs.map(|w| if w == v { x } else { m.pos[w as usize] });
+            (new[1] - new[0]).cross(new[2] - new[0]).dot((old[1] - old[0]).cross(old[2] - old[0])) <= 0.0
+        });
+        let crosses = !flips && m.guarded(&[v]) && {
+            let (tris, faces) = m.fan_moved(v, x, &mut buf);
+            m.would_intersect(&tris, &faces, &mut cand)
+        };
+        if flips || crosses {
+            left.push(v);
+        } else {
+            m.pos[v as usize] = x;
+            m.touch_vertex(v, &mut buf);
+        }
+    }
+    Ok((TriMesh { positions: m.pos, triangles: mesh.triangles.clone() }, left))
 }
 
 /// An edge shorter than wanted that remeshing could not remove, and which way a
@@ -1067,6 +1363,37 @@ mod tests {
         assert!((r.signed_volume() - shapes::icosphere(10.0, 3).signed_volume()).abs() < 1e-6);
     }
 
+    /// A plate thinner than the target edge, so that its two faces are within reach
+    /// of each other's operations, is remeshed without them passing through each
+    /// other; and a vertex is not moved through the opposite face.
+    #[test]
+    fn thin_plate_stays_intersection_free() {
+        // A flat plate and a lens with a knife-edge rim (an ellipsoid 0.4 thick).
+        let cases = [
+            shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(12.0, 12.0, 0.15), 30),
+            shapes::ellipsoid(DVec3::new(8.0, 6.0, 0.2), 4),
+            shapes::ellipsoid(DVec3::new(8.0, 6.0, 0.1), 5),
+        ];
+        for (k, m) in cases.iter().enumerate() {
+            let (r, st) = remesh(m, &RemeshOptions { min_component_volume: 0.0, ..RemeshOptions::new(1.0) }).unwrap();
+            closed_components(&r).expect("valid closed mesh");
+            let x = crate::mesh::intersect::self_intersections(&r).len();
+            eprintln!("case {k}: {x} intersections, {st:?}");
+            assert_eq!(x, 0, "case {k}: {st:?}");
+        }
+        let m = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(4.0, 4.0, 0.2), 4);
+        let top = m.positions.iter().position(|p| p.z == 0.2 && p.x == 2.0 && p.y == 2.0).unwrap();
+        let mut targets = vec![None; m.positions.len()];
+        targets[top] = Some(DVec3::new(2.0, 2.0, -0.1));
+        let (moved, left) = guarded_moves(&m, &targets, 1.0).unwrap();
+        assert_eq!(left, vec![top as u32]);
+        assert_eq!(moved.positions[top], m.positions[top]);
+        targets[top] = Some(DVec3::new(2.0, 2.0, 0.15));
+        let (moved, left) = guarded_moves(&m, &targets, 1.0).unwrap();
+        assert!(left.is_empty());
+        assert_eq!(moved.positions[top].z, 0.15);
+    }
+
     /// Non-manifold or open input is refused with a typed error, never a panic.
     #[test]
     fn bad_input_is_an_error() {
@@ -1102,31 +1429,6 @@ mod tests {
             eprintln!("dV/V {dv:.2e}, edges [{emin:.3} {emean:.3} {emax:.3}] L={l}, q {:.3}, {st:?}", min_quality(&r));
             assert!(dv < 1e-9);
             assert!(emax <= 4.0 / 3.0 * l + 1e-9);
-        }
-    }
-}
-
-#[cfg(test)]
-pub(crate) fn debug_short_edges(mesh: &TriMesh, l: f64, thr: f64) {
-    let m = HalfEdgeMesh::from_trimesh(mesh).unwrap();
-    let mut buf = Vec::new();
-    for h in 0..m.to.len() as u32 {
-        if !m.live(h) || h > m.twin[h as usize] {
-            continue;
-        }
-        let len = m.edge_len(h);
-        if len < thr * l {
-            let v0 = m.from(h);
-            let v1 = m.to[h as usize];
-            let vl = m.to[m.next[h as usize] as usize];
-            let vr = m.to[m.next[m.twin[h as usize] as usize] as usize];
-            let why = m.collapse_position(h, 4.0 / 3.0 * l * 1.5, l, &mut buf);
-            eprintln!(
-                "short edge {len:.4}: valences v0 {} v1 {} vl {} vr {}, collapse {why:?}, flip ok {}",
-                m.valence(v0), m.valence(v1), m.valence(vl), m.valence(vr), m.flip_ok(h)
-            );
-            let ps = [v0, v1, vl, vr].map(|v| m.pos[v as usize]);
-            eprintln!("  positions {:?}", ps);
         }
     }
 }
