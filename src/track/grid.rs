@@ -150,9 +150,11 @@ fn edge_sign(u: DVec3, v: DVec3, px: f64, py: f64) -> i32 {
 /// Winding number of the closed oriented mesh at every grid point, counting the
 /// surface sheets above the point along +z (an upward-facing sheet counts +1, a
 /// downward-facing one −1). Exact for grid points not on the surface, for any
-/// closed mesh, self-intersecting or not: the xy inside test is watertight (see
-/// [`edge_sign`]). For an outward-oriented closed mesh the result is 1 inside and 0
-/// outside; overlapping parts add up, inverted parts count negatively.
+/// closed mesh, self-intersecting or not: the xy inside test is watertight (edge
+/// functions evaluated with canonically ordered endpoints, ties broken by a
+/// symbolic perturbation of the ray). For an outward-oriented closed mesh the
+/// result is 1 inside and 0 outside; overlapping parts add up, inverted parts
+/// count negatively.
 pub fn winding_numbers(grid: &Grid, mesh: &TriMesh) -> Vec<i32> {
     let (nx, ny, nz) = (grid.n[0], grid.n[1], grid.n[2]);
     // Crossings (column, z, sign).

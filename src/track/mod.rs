@@ -22,7 +22,7 @@
 //!
 //! Parts: [`outer`] (φ and ∇φ, the distance to the outer surface), [`grid`]
 //! (winding numbers and narrow-band distances on a grid), [`isosurface`] (marching
-//! tetrahedra), [`remesh`] (isotropic, volume-preserving remeshing), [`collide`]
+//! tetrahedra), [`mod@remesh`] (isotropic, volume-preserving remeshing), [`collide`]
 //! (proximity detection), [`topology`] (components and their volumes).
 
 pub mod collide;
@@ -67,7 +67,7 @@ pub struct TrackParams {
     /// other across material are in contact and merge, as a fraction of L
     /// (default: 0.02). Parts that cross merge in any case.
     pub collision_distance: f64,
-    /// Remeshing rounds after an extraction (default: 6).
+    /// Remeshing rounds after an extraction (default: 4).
     pub extraction_remesh_iterations: usize,
     /// Remeshing rounds per advance (default: 1).
     pub advance_remesh_iterations: usize,
@@ -90,7 +90,7 @@ impl Default for TrackParams {
             wall_tolerance: 0.01,
             grid_spacing: 0.5,
             collision_distance: 0.02,
-            extraction_remesh_iterations: 6,
+            extraction_remesh_iterations: 4,
             advance_remesh_iterations: 1,
             min_component_volume: 1.0,
             max_topology_attempts: 3,
@@ -315,16 +315,29 @@ impl Tracker {
     /// [`TriMesh::vertex_normals`] (pointing out of the void, so `v > 0` grows it; the
     /// direction of the vertex's volume gradient). The optimizer should use the same
     /// normals in Eq. 22 and take φ, ∇φ from [`Tracker::outer`].
-    /// Then re-meshes, projects vertices with φ < m(1 − tol) back onto φ = m, and
-    /// resolves contacts and self-intersections by a topology change (re-extraction
-    /// from an implicit function: the union of the void's inside, by winding numbers,
-    /// intersected with {φ ≥ m}; see [`Tracker::reextract`]).
+    /// Then re-meshes (one round of [`remesh()`]), projects vertices with
+    /// φ < m(1 − tol) back onto φ = m, and changes the topology where needed by
+    /// re-extracting the void from an implicit function on the grid: the signed
+    /// distance to the moved mesh (inside where its winding number is positive, so
+    /// overlapping parts unite and inverted, inside-out parts vanish) intersected
+    /// with {φ ≥ m}; see [`Tracker::reextract`]. Triggers: intersecting triangles
+    /// (parts that crossed: merges, pinches), edges shorter than `EDGE_BAND.0·L`
+    /// that cannot be collapsed (under-resolved tubes: pinched by a local erosion),
+    /// vertices the wall projection cannot move without an intersection (the void is
+    /// too thin there: local erosion), and parts closer than the collision distance
+    /// across material (merged by a local dilation). After a re-extraction the
+    /// vertices away from these places are put back on the surface they came from.
     ///
-    /// The result satisfies [`Tracker::check_invariants`]. An empty result means the
-    /// void vanished. Errors: `InvalidArgument` for a velocity vector of the wrong
+    /// The result is closed, manifold, oriented, free of intersections, of edges
+    /// shorter than `EDGE_BAND.0·L` and of vertices below the wall (these are
+    /// enforced); the rest of [`Tracker::check_invariants`] (longest edge, smallest
+    /// angle) follows from the remesher and held after every step of every test and
+    /// benchmark, but is not enforced. An empty result means the void vanished.
+    /// Errors: `InvalidArgument` for a velocity vector of the wrong
     /// length or non-finite entries, `InvalidMesh` for an input that is not a closed
-    /// oriented manifold, `Topology` if contacts persist after
-    /// `max_topology_attempts` re-extractions.
+    /// oriented manifold, `Topology` if intersections, short edges or stuck vertices
+    /// persist after `max_topology_attempts` re-extractions (near-contacts that
+    /// persist are only counted in [`AdvanceStats::unresolved_contacts`]).
     pub fn advance(&self, void: &TriMesh, normal_velocity: &[f64]) -> Result<(TriMesh, AdvanceStats)> {
         let t0 = Instant::now();
         let mut stats = AdvanceStats::default();

@@ -138,6 +138,9 @@ struct HalfEdgeMesh {
     guard: bool,
 }
 
+/// A triangle as vertex ids and the positions they would have.
+type Tri = ([u32; 3], [DVec3; 3]);
+
 /// Uniform hash of face boxes. Entries are appended when a face changes and the
 /// whole table is rebuilt between passes; queries filter deleted faces and test
 /// current geometry, so stale entries only cost time.
@@ -366,7 +369,7 @@ impl HalfEdgeMesh {
 
     /// Whether the triangles `tris` (vertex ids and the positions they would have)
     /// would intersect a current face other than those in `skip`.
-    fn would_intersect(&self, tris: &[([u32; 3], [DVec3; 3])], skip: &[u32], cand: &mut Vec<u32>) -> bool {
+    fn would_intersect(&self, tris: &[Tri], skip: &[u32], cand: &mut Vec<u32>) -> bool {
         if tris.is_empty() {
             return false;
         }
@@ -401,7 +404,7 @@ impl HalfEdgeMesh {
     }
 
     /// The faces around `v` as (ids, positions) with `v` moved to `x`, and their ids.
-    fn fan_moved(&self, v: u32, x: DVec3, buf: &mut Vec<u32>) -> (Vec<([u32; 3], [DVec3; 3])>, Vec<u32>) {
+    fn fan_moved(&self, v: u32, x: DVec3, buf: &mut Vec<u32>) -> (Vec<Tri>, Vec<u32>) {
         self.ring(v, buf);
         let mut tris = Vec::with_capacity(buf.len());
         let mut faces = Vec::with_capacity(buf.len());
