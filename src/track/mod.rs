@@ -11,10 +11,19 @@
 //! neck pinches, by re-extracting the void from an implicit function on a grid at the
 //! mesh's resolution.
 //!
+//! Conventions:
+//! - `advance(void, v)` moves vertex i by `v[i]·n_i`, `n_i` from
+//!   [`TriMesh::vertex_normals`] of `void` (area-weighted, out of the void); Δt = 1;
+//! - φ is the signed distance to the outer surface, positive inside the model; ∇φ
+//!   points away from the wall into the model ([`OuterSurface::wall`]);
+//! - the grid samples the void as `{f > 0}`; isosurfaces are oriented from `f > 0`
+//!   to `f < 0`, i.e. out of the void ([`isosurface`]);
+//! - after every call the void satisfies [`Tracker::check_invariants`].
+//!
 //! Parts: [`outer`] (φ and ∇φ, the distance to the outer surface), [`grid`]
 //! (winding numbers and narrow-band distances on a grid), [`isosurface`] (marching
-//! tetrahedra), [`remesh`] (isotropic, volume-preserving remeshing), [`collide`]
-//! (proximity and crossing detection), [`topology`] (manifold checks).
+//! tetrahedra), [`mod@remesh`] (isotropic, volume-preserving remeshing), [`collide`]
+//! (proximity detection), [`topology`] (components and their volumes).
 
 pub mod collide;
 mod geom;
@@ -54,10 +63,11 @@ pub struct TrackParams {
     /// Spacing of the sampling grid used for extraction, as a fraction of L
     /// (default: 0.5).
     pub grid_spacing: f64,
-    /// Vertex–triangle distance below which non-adjacent parts of the void are in
-    /// contact, as a fraction of L (default: 0.1).
+    /// Vertex–triangle distance below which two parts of the void facing each
+    /// other across material are in contact and merge, as a fraction of L
+    /// (default: 0.02). Parts that cross merge in any case.
     pub collision_distance: f64,
-    /// Remeshing rounds after an extraction (default: 6).
+    /// Remeshing rounds after an extraction (default: 4).
     pub extraction_remesh_iterations: usize,
     /// Remeshing rounds per advance (default: 1).
     pub advance_remesh_iterations: usize,
@@ -65,6 +75,11 @@ pub struct TrackParams {
     pub min_component_volume: f64,
     /// Re-extractions tried per advance before giving up (default: 3).
     pub max_topology_attempts: usize,
+    /// Parts of the void thinner than this fraction of L are dropped whenever the
+    /// void is extracted from the grid (default: 0.6, i.e. 1.2 grid steps): sheets
+    /// that thin, where the model is barely thicker than 2m, cannot be sampled and
+    /// would come out torn; they are also useless for the print.
+    pub min_void_thickness: f64,
 }
 
 impl Default for TrackParams {
@@ -74,11 +89,12 @@ impl Default for TrackParams {
             target_edge: 2.0,
             wall_tolerance: 0.01,
             grid_spacing: 0.5,
-            collision_distance: 0.1,
-            extraction_remesh_iterations: 6,
+            collision_distance: 0.02,
+            extraction_remesh_iterations: 4,
             advance_remesh_iterations: 1,
             min_component_volume: 1.0,
             max_topology_attempts: 3,
+            min_void_thickness: 0.6,
         }
     }
 }
@@ -103,6 +119,12 @@ impl TrackParams {
         pos(self.target_edge, "target edge length")?;
         pos(self.grid_spacing, "grid spacing")?;
         pos(self.collision_distance, "collision distance")?;
+        if !(0.0..=2.0).contains(&self.min_void_thickness) {
+            return Err(KeelError::InvalidArgument(format!(
+                "minimum void thickness must be in [0, 2] target edge lengths, got {}",
+                self.min_void_thickness
+            )));
+        }
         if !(0.0..0.5).contains(&self.wall_tolerance) {
             return Err(KeelError::InvalidArgument(format!(
                 "wall tolerance must be in [0, 0.5) of the wall thickness, got {}",
@@ -116,9 +138,12 @@ impl TrackParams {
 /// A place calling for a topology change, and which way to force it: `Some(true)`
 /// dilates (merge across material), `Some(false)` erodes (pinch a void neck), `None`
 /// leaves it to the winding numbers (crossings).
+/// `required` contacts (intersections, short edges) violate the invariants; the
+/// others (near-contacts across material) are resolved when possible.
 struct Contact {
     point: DVec3,
     dilate: Option<bool>,
+    required: bool,
 }
 
 /// Counts and times (ms) of one [`Tracker::advance`] (or [`Tracker::initial_void`]).
@@ -141,6 +166,9 @@ pub struct AdvanceStats {
     pub wall_projections: usize,
     /// Void components removed (tiny or inside-out).
     pub components_removed: usize,
+    /// Near-contacts across material still present after the last re-extraction
+    /// (valid, but closer than the collision distance).
+    pub unresolved_contacts: usize,
     /// Vertices of the result.
     pub vertices: usize,
 }
@@ -202,15 +230,13 @@ impl Tracker {
         &self.outer
     }
 
-    /// The unit vertex normals `advance` moves along: area-weighted, pointing out of
-    /// the void (the direction of each vertex's volume gradient). The same as
-    /// [`TriMesh::vertex_normals`]; the optimizer should use these for Eq. 22.
-    pub fn vertex_normals(mesh: &TriMesh) -> Vec<DVec3> {
-        mesh.vertex_normals()
-    }
-
     fn h(&self) -> f64 {
         self.grid.h
+    }
+
+    /// Half the thinnest void the extraction keeps (mm).
+    fn thin_tau(&self) -> f64 {
+        0.5 * self.params.min_void_thickness * self.params.target_edge
     }
 
     /// The initial void: the outer surface offset inward by m (DESIGN.md §4).
@@ -228,9 +254,10 @@ impl Tracker {
         let t0 = Instant::now();
         let mut stats = AdvanceStats::default();
         let m = self.params.min_wall;
-        let f: Vec<f64> = self.phi.iter().map(|&p| p - m).collect();
+        let mut f: Vec<f64> = self.phi.iter().map(|&p| p - m).collect();
         let t = Instant::now();
-        let iso = isosurface::marching_tetrahedra(&self.grid, &f);
+        grid::remove_thin(&self.grid, &mut f, self.thin_tau());
+        let iso = isosurface::marching_tetrahedra(&self.grid, &f)?;
         stats.reextract_ms += ms(t);
         let no_room = |what: &str| {
             let phi_max = self.max_inscribed_distance();
@@ -248,10 +275,9 @@ impl Tracker {
         if iso.is_empty() {
             return Err(no_room(""));
         }
-        let mesh = self.remesh_full(&iso, &mut stats)?;
-        let mut mesh = mesh;
-        self.enforce_wall(&mut mesh, &mut stats);
-        let mesh = self.resolve_contacts(mesh, &mut stats)?;
+        let mut mesh = self.remesh_full(&iso, &mut stats)?;
+        let stuck = self.enforce_wall(&mut mesh, &mut stats)?;
+        let mesh = self.resolve_contacts(mesh, stuck, &mut stats)?;
         if mesh.is_empty() {
             return Err(no_room(" larger than the smallest allowed pocket"));
         }
@@ -285,18 +311,33 @@ impl Tracker {
     }
 
     /// Advances the void by `normal_velocity` (mm per step, Δt = 1): every vertex moves
-    /// by `v_i n_i` with `n_i` the unit area-weighted vertex normal of `void`
-    /// ([`Tracker::vertex_normals`], pointing out of the void, so `v > 0` grows it).
-    /// Then re-meshes, projects vertices with φ < m(1 − tol) back onto φ = m, and
-    /// resolves contacts and self-intersections by a topology change (re-extraction
-    /// from an implicit function: the union of the void's inside, by winding numbers,
-    /// intersected with {φ ≥ m}; see [`Tracker::reextract`]).
+    /// by `v_i n_i` with `n_i` the unit area-weighted vertex normal of `void`,
+    /// [`TriMesh::vertex_normals`] (pointing out of the void, so `v > 0` grows it; the
+    /// direction of the vertex's volume gradient). The optimizer should use the same
+    /// normals in Eq. 22 and take φ, ∇φ from [`Tracker::outer`].
+    /// Then re-meshes (one round of [`remesh()`]), projects vertices with
+    /// φ < m(1 − tol) back onto φ = m, and changes the topology where needed by
+    /// re-extracting the void from an implicit function on the grid: the signed
+    /// distance to the moved mesh (inside where its winding number is positive, so
+    /// overlapping parts unite and inverted, inside-out parts vanish) intersected
+    /// with {φ ≥ m}; see [`Tracker::reextract`]. Triggers: intersecting triangles
+    /// (parts that crossed: merges, pinches), edges shorter than `EDGE_BAND.0·L`
+    /// that cannot be collapsed (under-resolved tubes: pinched by a local erosion),
+    /// vertices the wall projection cannot move without an intersection (the void is
+    /// too thin there: local erosion), and parts closer than the collision distance
+    /// across material (merged by a local dilation). After a re-extraction the
+    /// vertices away from these places are put back on the surface they came from.
     ///
-    /// The result satisfies [`Tracker::check_invariants`]. An empty result means the
-    /// void vanished. Errors: `InvalidArgument` for a velocity vector of the wrong
+    /// The result is closed, manifold, oriented, free of intersections, of edges
+    /// shorter than `EDGE_BAND.0·L` and of vertices below the wall (these are
+    /// enforced); the rest of [`Tracker::check_invariants`] (longest edge, smallest
+    /// angle) follows from the remesher and held after every step of every test and
+    /// benchmark, but is not enforced. An empty result means the void vanished.
+    /// Errors: `InvalidArgument` for a velocity vector of the wrong
     /// length or non-finite entries, `InvalidMesh` for an input that is not a closed
-    /// oriented manifold, `Topology` if contacts persist after
-    /// `max_topology_attempts` re-extractions.
+    /// oriented manifold, `Topology` if intersections, short edges or stuck vertices
+    /// persist after `max_topology_attempts` re-extractions (near-contacts that
+    /// persist are only counted in [`AdvanceStats::unresolved_contacts`]).
     pub fn advance(&self, void: &TriMesh, normal_velocity: &[f64]) -> Result<(TriMesh, AdvanceStats)> {
         let t0 = Instant::now();
         let mut stats = AdvanceStats::default();
@@ -328,8 +369,8 @@ impl Tracker {
         stats.remesh_ms += ms(t);
         stats.remeshes += 1;
         stats.components_removed += rs.components_removed;
-        self.enforce_wall(&mut mesh, &mut stats);
-        let mesh = self.resolve_contacts(mesh, &mut stats)?;
+        let stuck = self.enforce_wall(&mut mesh, &mut stats)?;
+        let mesh = self.resolve_contacts(mesh, stuck, &mut stats)?;
         stats.total_ms = ms(t0);
         stats.vertices = mesh.positions.len();
         Ok((mesh, stats))
@@ -350,12 +391,17 @@ impl Tracker {
     }
 
     /// Projects every vertex with φ < m(1 − tol) onto φ = m along ∇φ (a few Newton
-    /// steps, φ being 1-Lipschitz with |∇φ| = 1).
-    fn enforce_wall(&self, mesh: &mut TriMesh, stats: &mut AdvanceStats) {
+    /// steps, φ being 1-Lipschitz with |∇φ| = 1). Near other parts of the void a
+    /// projection that would make faces intersect or flip is not made: such vertices
+    /// (where the void is too thin to respect the wall on both sides) are returned,
+    /// for a topology change.
+    fn enforce_wall(&self, mesh: &mut TriMesh, stats: &mut AdvanceStats) -> Result<Vec<DVec3>> {
         let t = Instant::now();
         let m = self.params.min_wall;
         let lim = m * (1.0 - self.params.wall_tolerance);
-        for p in &mut mesh.positions {
+        let mut targets: Vec<Option<DVec3>> = vec![None; mesh.positions.len()];
+        let mut any = false;
+        for (p, target) in mesh.positions.iter().zip(targets.iter_mut()) {
             // φ is 1-Lipschitz: the nearest grid sample bounds it from below, which
             // spares the exact query for vertices well inside.
             if self.phi_lower_bound(*p) >= lim {
@@ -365,16 +411,26 @@ impl Tracker {
             if s.phi >= lim {
                 continue;
             }
-            stats.wall_projections += 1;
+            let mut x = *p;
             for _ in 0..6 {
-                *p += s.grad * (m - s.phi);
-                s = self.outer.wall(*p);
+                x += s.grad * (m - s.phi);
+                s = self.outer.wall(x);
                 if s.phi >= m * (1.0 - 0.25 * self.params.wall_tolerance) {
                     break;
                 }
             }
+            *target = Some(x);
+            any = true;
+        }
+        let mut stuck = Vec::new();
+        if any {
+            let (moved, left) = remesh::guarded_moves(mesh, &targets, self.params.target_edge)?;
+            stats.wall_projections += targets.iter().filter(|t| t.is_some()).count() - left.len();
+            stuck = left.iter().map(|&v| mesh.positions[v as usize]).collect();
+            *mesh = moved;
         }
         stats.wall_ms += ms(t);
+        Ok(stuck)
     }
 
     /// A lower bound of φ at `p` from the nearest grid sample (−∞ off the grid).
@@ -397,23 +453,25 @@ impl Tracker {
     fn contacts(&self, mesh: &TriMesh) -> Result<Vec<Contact>> {
         let l = self.params.target_edge;
         let delta = self.params.collision_distance * l;
+        // Two parts of the void about to touch across material merge. Thin void
+        // (two sides of a sheet close together) is left alone: it is valid, and it
+        // pinches by itself once its sides cross or its edges get too short.
         let mut out: Vec<Contact> = collide::detect(mesh, &mesh.vertex_normals(), delta, 100_000, false)
             .into_iter()
-            .map(|c| Contact {
-                point: c.point,
-                dilate: match c.kind {
-                    CollisionKind::Proximity { through_material, .. } => Some(through_material),
-                    CollisionKind::Crossing { .. } => None,
-                },
+            .filter_map(|c| match c.kind {
+                CollisionKind::Proximity { through_material: true, .. } => {
+                    Some(Contact { point: c.point, dilate: Some(true), required: false })
+                }
+                _ => None,
             })
             .collect();
         // Crossings, folds of neighbours included, with the exact test the invariants use.
         for (a, _) in intersect::self_intersections(mesh) {
             let [p, q, r] = mesh.corners(a as usize);
-            out.push(Contact { point: (p + q + r) / 3.0, dilate: None });
+            out.push(Contact { point: (p + q + r) / 3.0, dilate: None, required: true });
         }
         for e in remesh::short_edges(mesh, EDGE_BAND.0 * l)? {
-            out.push(Contact { point: e.point, dilate: Some(e.through_material) });
+            out.push(Contact { point: e.point, dilate: Some(e.through_material), required: true });
         }
         Ok(out)
     }
@@ -422,7 +480,7 @@ impl Tracker {
     /// topology change at contacts that do not resolve themselves), re-meshes, and
     /// puts the vertices away from every contact back onto the surface as it was
     /// (so the change stays local up to resampling).
-    fn resolve_contacts(&self, mut mesh: TriMesh, stats: &mut AdvanceStats) -> Result<TriMesh> {
+    fn resolve_contacts(&self, mut mesh: TriMesh, mut stuck: Vec<DVec3>, stats: &mut AdvanceStats) -> Result<TriMesh> {
         let reference = mesh.clone();
         let mut sites: Vec<DVec3> = Vec::new();
         let mut attempt = 0;
@@ -432,7 +490,7 @@ impl Tracker {
         loop {
             let t = Instant::now();
             let mut contacts = self.contacts(&mesh)?;
-            if !contacts.is_empty() {
+            if !contacts.is_empty() || !stuck.is_empty() {
                 if let Some(alt) = unsnapped.take() {
                     let r2 = (3.0 * self.h()).powi(2);
                     for (p, &q) in mesh.positions.iter_mut().zip(&alt) {
@@ -441,8 +499,11 @@ impl Tracker {
                         }
                     }
                     contacts = self.contacts(&mesh)?;
+                    stuck = self.enforce_wall(&mut mesh, stats)?;
                 }
             }
+            // Vertices the wall could not take back: the void is too thin there.
+            contacts.extend(stuck.drain(..).map(|p| Contact { point: p, dilate: Some(false), required: true }));
             stats.collision_ms += ms(t);
             stats.collisions += contacts.len();
             if contacts.is_empty() {
@@ -452,8 +513,16 @@ impl Tracker {
                 return Ok(mesh);
             }
             if attempt >= self.params.max_topology_attempts {
+                if contacts.iter().all(|c| !c.required) {
+                    // Near-contacts are not invalid: keep the mesh, report them.
+                    stats.unresolved_contacts += contacts.len();
+                    stats.reextraction_volume_change += mesh.signed_volume() - reference.signed_volume();
+                    return Ok(mesh);
+                }
+                let contacts: Vec<&Contact> = contacts.iter().filter(|c| c.required).collect();
                 return Err(KeelError::Topology(format!(
-                    "{} contact(s) remain after {attempt} re-extraction(s), e.g. at ({:.3}, {:.3}, {:.3}) mm",
+                    "{} intersection(s), unremovable short edge(s) or vertices stuck below the wall remain after \
+                     {attempt} re-extraction(s), e.g. at ({:.3}, {:.3}, {:.3}) mm",
                     contacts.len(),
                     contacts[0].point.x,
                     contacts[0].point.y,
@@ -476,11 +545,12 @@ impl Tracker {
             stats.reextractions += 1;
             mesh = if iso.is_empty() { iso } else { self.remesh_full(&iso, stats)? };
             let mut alt = mesh.clone();
-            self.enforce_wall(&mut alt, stats);
+            let alt_stuck = self.enforce_wall(&mut alt, stats)?;
             let t = Instant::now();
             self.snap_away_from(&mut mesh, &reference, &sites);
             stats.reextract_ms += ms(t);
-            self.enforce_wall(&mut mesh, stats);
+            stuck = self.enforce_wall(&mut mesh, stats)?;
+            let _ = alt_stuck;
             unsnapped = Some(alt.positions);
             attempt += 1;
         }
@@ -595,7 +665,8 @@ impl Tracker {
                 }
             }
         }
-        Ok(isosurface::marching_tetrahedra(&sub, &s))
+        grid::remove_thin(&sub, &mut s, self.thin_tau());
+        isosurface::marching_tetrahedra(&sub, &s)
     }
 
     /// Checks the tracker's invariants on `void`:
@@ -824,12 +895,15 @@ mod tests {
             let (next, st) = tr.advance(&void, &v).unwrap();
             void = next;
             let rep = assert_valid(&tr, &void, &format!("merge step {step}"));
+            // The topology change is local: re-extraction, snapped back to the old
+            // surface away from the contacts, changes the volume only by the bridge.
+            let total_now: f64 = rep.component_volumes.iter().sum();
+            assert!(st.reextraction_volume_change.abs() < 0.02 * total_now, "step {step}: {st:?}");
             if rep.component_volumes.len() == 1 && merged_at.is_none() {
                 merged_at = Some(step);
                 eprintln!("merged at step {step}: {rep:?} {st:?}");
             }
             let total: f64 = rep.component_volumes.iter().sum();
-            eprintln!("merge step {step}: {:?} ({} re-extractions, {} contacts, dV {:+.1})", rep.component_volumes, st.reextractions, st.collisions, st.reextraction_volume_change);
             // Before the merge each sphere gains a little (moving points along the normal
             // by u·(n·d) grows a sphere by O(R u²) per step); the bridge the merge forms
             // adds a few percent.
@@ -877,6 +951,56 @@ mod tests {
         assert_eq!(tr.check_invariants(&void).unwrap().component_volumes.len(), 2);
         // Neck radius 2 shrinking at 0.3 per step closes near step 7.
         assert!((4..=9).contains(&at), "split at step {at}");
+    }
+}
+
+#[cfg(test)]
+mod stress {
+    use super::*;
+    use crate::mesh::shapes;
+
+    /// Bang-bang normal velocities like an LP's (±u in sectors that drift, clipped by
+    /// the linearised wall constraint, Eq. 22) on the initial void of a non-convex
+    /// genus-1 model: the invariants hold after every step, whatever topology
+    /// changes the shrinking slabs force.
+    #[test]
+    fn bang_bang_on_a_torus() {
+        // Tube radius 5: the void is a tube of radius 3.5 that the shrinking slabs
+        // (0.35 mm per step) pinch through within the 15 steps.
+        let outer = shapes::torus(30.0, 5.0, 120, 30);
+        let params = TrackParams { min_wall: 1.5, target_edge: 1.5, ..Default::default() };
+        let tr = Tracker::new(&outer, params.clone()).unwrap();
+        let mut void = tr.initial_void().unwrap();
+        tr.check_invariants(&void).unwrap();
+        let u: f64 = 0.35;
+        let mut reext = 0;
+        for step in 0..15 {
+            let walls = tr.outer().wall_all(&void.positions);
+            let n = void.vertex_normals();
+            let v: Vec<f64> = void
+                .positions
+                .iter()
+                .zip(&walls)
+                .zip(&n)
+                .map(|((p, w), n)| {
+                    // Three sectors shrink, three grow (until the wall stops them), with a
+                    // slow drift and a ripple across the tube.
+                    let a = 3.0 * p.y.atan2(p.x) + 0.05 * step as f64 + 0.3 * (p.z / 2.0).sin();
+                    let want = if a.sin() > 0.2 { -u } else { u };
+                    let gn = w.grad.dot(*n);
+                    if gn < -1e-9 { want.min((w.phi - params.min_wall) / -gn) } else { want }
+                })
+                .collect();
+            let (next, st) = tr.advance(&void, &v).unwrap();
+            void = next;
+            reext += st.reextractions;
+            if let Err(e) = tr.check_invariants(&void) {
+                panic!("step {step}: {e}");
+            }
+        }
+        let comps = topology::components(&void).len();
+        eprintln!("bang-bang torus: {} vertices, {comps} components at the end, {reext} re-extractions", void.positions.len());
+        assert!(reext > 0 && comps > 1, "the test should exercise topology changes");
     }
 }
 
@@ -950,37 +1074,9 @@ mod bench {
                     if gn < -1e-9 { want.min((w.phi - params.min_wall) / -gn) } else { want }
                 })
                 .collect();
-            if std::env::var("KEEL_BENCH_CONTACTS").is_ok() {
-                // Which contacts the plain advance would meet (diagnostics).
-                let normals = void.vertex_normals();
-                let moved = TriMesh {
-                    positions: void.positions.iter().zip(&normals).zip(&v).map(|((&p, &n), &v)| p + n * v).collect(),
-                    triangles: void.triangles.clone(),
-                };
-                let opts = RemeshOptions { iterations: 1, ..RemeshOptions::new(params.target_edge) };
-                let (mut m2, _) = remesh(&moved, &opts).unwrap();
-                let mut st2 = AdvanceStats::default();
-                tr.enforce_wall(&mut m2, &mut st2);
-                let delta = params.collision_distance * params.target_edge;
-                let cs = collide::detect(&m2, &m2.vertex_normals(), delta, 100000, true);
-                let (mut pm, mut pv, mut cr) = (0, 0, 0);
-                for c in &cs {
-                    match c.kind {
-                        CollisionKind::Proximity { through_material: true, .. } => pm += 1,
-                        CollisionKind::Proximity { through_material: false, .. } => pv += 1,
-                        CollisionKind::Crossing { .. } => cr += 1,
-                    }
-                }
-                let se = remesh::short_edges(&m2, EDGE_BAND.0 * params.target_edge).unwrap();
-                if !cs.is_empty() || !se.is_empty() {
-                    eprintln!("  step {step}: proximity across material {pm}, across void {pv}, crossings {cr}, short edges {}, first at {:?}",
-                        se.len(), cs.first().map(|c| c.point).or(se.first().map(|e| e.point)));
-                }
-            }
             let (next, st) = tr.advance(&void, &v).unwrap();
             void = next;
             if let Err(e) = tr.check_invariants(&void) {
-                remesh::debug_short_edges(&void, params.target_edge, 0.2);
                 panic!("{name} step {step}: {e}");
             }
             sum.remesh_ms += st.remesh_ms;
@@ -1023,7 +1119,7 @@ mod bench {
         let v_raw = re.signed_volume();
         tr.snap_away_from(&mut re, &void, &[]);
         let v_snap = re.signed_volume();
-        tr.enforce_wall(&mut re, &mut st);
+        tr.enforce_wall(&mut re, &mut st).unwrap();
         eprintln!("  volume: raw {v_raw:.1}, snapped {v_snap:.1}, walled {:.1}, contacts after: {}", re.signed_volume(), tr.contacts(&re).unwrap().len());
         eprintln!(
             "{name}: global re-extraction {t_ex:.0} ms ({} raw vertices), remesh {:.0} ms -> {} vertices, volume {:.1} -> {:.1} mm³",
@@ -1042,7 +1138,7 @@ mod bench {
             run("sphere 100 mm", &shapes::icosphere(50.0, 5), 20);
         }
         let only = std::env::var("KEEL_BENCH_ONLY").ok();
-        for name in ["spot", "bunny", "teapot", "fertility"] {
+        for name in ["spot", "bunny", "teapot", "fertility", "blub", "elephant", "armadillo"] {
             if only.as_deref().is_some_and(|o| o != name) {
                 continue;
             }
