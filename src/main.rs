@@ -42,6 +42,12 @@ enum Command {
     Stand(cli::StandArgs),
     /// Run the physics scenarios on a result directory (rapier3d).
     Validate(cli::ValidateArgs),
+    /// Draw the figures of a result directory (section, GZ curve, simulation traces; MuJoCo
+    /// overlaid when validate/mujoco_check.py has run).
+    Plot {
+        /// A result directory written by keel float/spin/stand/carve.
+        dir: PathBuf,
+    },
     /// Time every optimization step (the paper's Tables 1-3) on ../shared/meshes or built-in shapes.
     Bench {
         /// Directory of OBJ meshes (default ../shared/meshes).
@@ -72,6 +78,7 @@ fn main() -> ExitCode {
         Command::Spin(a) => cli::spin(&a),
         Command::Stand(a) => cli::stand(&a),
         Command::Validate(a) => cli::validate(&a),
+        Command::Plot { dir } => cli::plot(&dir),
         Command::Bench { meshes, void_vertices } => cli::bench(meshes.as_deref(), void_vertices),
         Command::Demo { out, no_validate } => cli::demo(&out, !no_validate),
     };

@@ -300,6 +300,24 @@ def pose_about(axis_point, direction, angle):
 
 # ---------------------------------------------------------------- scenarios
 
+TRACE_HZ = 100.0
+
+
+class Trace:
+    """Time series sampled at TRACE_HZ, in the column names keel's traces use."""
+
+    def __init__(self, dt):
+        self.stride = max(1, int(round(1.0 / (TRACE_HZ * dt))))
+        self.count = 0
+        self.data = {"t_s": []}
+
+    def sample(self, t, **columns):
+        if self.count % self.stride == 0:
+            self.data["t_s"].append(round(t, 6))
+            for k, v in columns.items():
+                self.data.setdefault(k, []).append(round(float(v), 6))
+        self.count += 1
+
 
 def run_stand(sim, scenario, which, verts):
     par = scenario["parameters"]
@@ -309,9 +327,12 @@ def run_stand(sim, scenario, which, verts):
     sim.reset_state(scenario["initial"][which])
     steps = int(round(duration / sim.dt))
     max_tilt, final_tilt, t_max = 0.0, 0.0, 0.0
+    trace = Trace(sim.dt)
+    trace.sample(sim.time, tilt_deg=math.degrees(sim.tilt()))
     for _ in range(steps):
         sim.step()
         tilt = math.degrees(sim.tilt())
+        trace.sample(sim.time, tilt_deg=tilt)
         if tilt > max_tilt:
             max_tilt, t_max = tilt, sim.time
         if sim.time >= window - 1e-12:
@@ -331,6 +352,7 @@ def run_stand(sim, scenario, which, verts):
         "max_tilt_deg": max_tilt,
         "static_tip_angle_deg": axis["static_tip_angle_deg"],
         "recoverable_tilt_deg": rec,
+        "trace": trace.data,
     }
 
 
@@ -394,9 +416,12 @@ def run_spin(sim, scenario, which):
     steps = int(round(duration / sim.dt))
     max_tilt, over = 0.0, None
     precession, last_az = 0.0, None
+    trace = Trace(sim.dt)
+    trace.sample(sim.time, tilt_deg=math.degrees(sim.tilt()))
     for _ in range(steps):
         sim.step()
         tilt = math.degrees(sim.tilt())
+        trace.sample(sim.time, tilt_deg=tilt)
         max_tilt = max(max_tilt, tilt)
         if over is None and tilt > limit:
             over = sim.time
@@ -423,6 +448,7 @@ def run_spin(sim, scenario, which):
         "time_over_limit_s": over,
         "mean_precession_rad_s": precession / duration,
         "final_spin_rad_s": float(sim.angvel() @ axis),
+        "trace": trace.data,
     }
 
 
@@ -506,12 +532,20 @@ def run_float(sim, scenario, which, verts, tris):
         return zmin, zmax
 
     zmin, zmax = apply()
+    trace = Trace(sim.dt)
+
+    def record():
+        h, t = heel_trim(sim.rotation())
+        trace.sample(sim.time, heel_deg=math.degrees(h), trim_deg=math.degrees(t), draft_mm=(wl - zmin) * 1e3)
+
+    record()
     for _ in range(steps):
         sim.step()
         zmin, zmax = apply()
         if zmax < wl:
             sank = True
             break
+        record()
         draft = wl - zmin
         if sim.time >= window - 1e-12:
             settled_tilt = max(settled_tilt, sim.tilt())
@@ -524,6 +558,7 @@ def run_float(sim, scenario, which, verts, tris):
         "settled_tilt_deg": math.degrees(settled_tilt),
         "final_draft_mm": None if sank else draft * 1e3,
         "design_draft_mm": design * 1e3,
+        "trace": trace.data,
     }
     level_ok = not sank and settled_tilt <= level
     draft_ok = (

@@ -3,13 +3,12 @@
 //! asymmetric top (spin) and a leaning figure (stand). Carve, validate, plot.
 
 use super::{run_float, run_spin, run_stand, write_result};
-use crate::apps::{CarveOptions, CarveOutcome};
+use crate::apps::CarveOptions;
 use crate::error::Result;
 use crate::mesh::implicit::{self, Field};
 use crate::mesh::{Aabb, TriMesh};
-use crate::plot::{self, section, Series};
 use glam::{DMat3, DVec3};
-use serde_json::{json, Value};
+use serde_json::json;
 use std::path::Path;
 
 /// Meshes an implicit solid over `bbox` at grid spacing `h`, re-meshed to edge length `edge`.
@@ -61,52 +60,21 @@ pub fn leaning_figure() -> Result<TriMesh> {
     mesh_field(&f, bb, 0.7, 1.6)
 }
 
-fn section_plot(dir: &Path, title: &str, outer: &TriMesh, out: &CarveOutcome, waterline: Option<f64>, extra: Option<DVec3>) -> Result<()> {
-    let mut markers = vec![
-        section::Marker { label: "centre of mass, solid", at: out.before.com, color: plot::SOLID },
-        section::Marker { label: "centre of mass, carved", at: out.after.com, color: plot::CARVED },
-    ];
-    if let Some(b) = extra {
-        markers.push(section::Marker { label: "centre of buoyancy", at: b, color: plot::OTHER });
-    }
-    section::write_section(&dir.join("section.png"), title, outer, &out.void, out.after.com.y, &markers, waterline)
-}
-
-/// Runs the physics scenarios on a result directory and plots `column` against time, solid
-/// against carved. Returns the one-line verdicts.
-fn validate_and_plot(dir: &Path, column: &str, label: &str, limit: Option<(f64, &str)>) -> Result<String> {
-    let rep = crate::sim::validate_dir(dir, &crate::sim::ValidateOptions::default())?;
-    for sc in &rep.scenarios {
-        let pts = |t: &crate::sim::trace::Trace| -> Vec<(f64, f64)> {
-            t.t_s.iter().copied().zip(t.column(column).iter().copied()).collect()
-        };
-        let name = sc.name.name();
-        let hl: Vec<(f64, &str)> = limit.into_iter().collect();
-        plot::line_chart(
-            &dir.join(format!("sim-{name}.png")),
-            &format!("{name} in rapier3d: solid against carved"),
-            "time (s)",
-            label,
-            &[
-                Series { name: "solid", points: pts(&sc.traces.solid), color: plot::SOLID, dashed: false },
-                Series { name: "carved", points: pts(&sc.traces.carved), color: plot::CARVED, dashed: false },
-            ],
-            &hl,
-        )?;
-    }
-    Ok(rep.summary().trim_end().replace('\n', "; "))
-}
-
-fn curve(points: &Value, x: &str, y: &str) -> Vec<(f64, f64)> {
-    points
-        .as_array()
-        .map(|a| a.iter().filter_map(|p| Some((p[x].as_f64()?, p[y].as_f64()?))).collect())
-        .unwrap_or_default()
+/// Validates a result directory in rapier3d (unless `validate` is false) and draws its
+/// figures. Returns the physics verdicts, one line.
+fn check_and_plot(dir: &Path, validate: bool) -> Result<String> {
+    let verdicts = if validate {
+        let rep = crate::sim::validate_dir(dir, &crate::sim::ValidateOptions::default())?;
+        format!("\n         physics: {}", rep.summary().trim_end().replace('\n', "; "))
+    } else {
+        String::new()
+    };
+    crate::plot::figures::result_figures(dir)?;
+    Ok(verdicts)
 }
 
 pub fn demo(out: &Path, validate: bool) -> Result<u8> {
     let mut rows = Vec::new();
-    // Float.
     {
         let dir = out.join("float-boat");
         eprintln!("== float: boat hull with an off-centre cabin");
@@ -114,29 +82,9 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
         let (rep, res) = run_float(&outer, 12.0, 1000.0, &opts, json!({"model": "built-in boat with cabin"}))?;
         write_result(&dir, &outer, &res, &rep)?;
-        let gz = curve(&rep["after"]["gz_curve"], "heel_deg", "gz_mm");
-        let gm = rep["after"]["gm_mm"]["about_x"].as_f64().unwrap_or(0.0);
-        let tangent = vec![(0.0, 0.0), (57.2958, gm)];
-        plot::line_chart(
-            &dir.join("gz.png"),
-            "Righting lever of the carved boat (heel about x)",
-            "heel angle (°)",
-            "GZ (mm)",
-            &[
-                Series { name: "GZ, carved", points: gz, color: plot::CARVED, dashed: false },
-                Series { name: "GM·θ (slope at 0°)", points: tangent, color: plot::REFERENCE, dashed: true },
-            ],
-            &[(0.0, "")],
-        )?;
-        let cob = rep["target"]["cob_mm"].as_array().map(|a| DVec3::new(a[0].as_f64().unwrap_or(0.0), a[1].as_f64().unwrap_or(0.0), a[2].as_f64().unwrap_or(0.0)));
-        section_plot(&dir, "Boat: section through the centre of mass", &outer, &res, rep["target"]["waterline_z_mm"].as_f64(), cob)?;
-        let mut line = super::float_summary(&rep, &res);
-        if validate {
-            line += &format!("\n         physics: {}", validate_and_plot(&dir, "heel_deg", "heel (°)", None)?);
-        }
+        let line = super::float_summary(&rep, &res) + &check_and_plot(&dir, validate)?;
         rows.push(("float", dir, line));
     }
-    // Spin.
     {
         let dir = out.join("spin-top");
         eprintln!("== spin: asymmetric top");
@@ -144,14 +92,9 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
         let (rep, res) = run_spin(&outer, None, &opts, json!({"model": "built-in asymmetric top"}))?;
         write_result(&dir, &outer, &res, &rep)?;
-        section_plot(&dir, "Top: section through the centre of mass", &outer, &res, None, None)?;
-        let mut line = super::spin_summary(&rep, &res);
-        if validate {
-            line += &format!("\n         physics: {}", validate_and_plot(&dir, "tilt_deg", "tilt of the body axis (°)", Some((15.0, "limit 15°")))?);
-        }
+        let line = super::spin_summary(&rep, &res) + &check_and_plot(&dir, validate)?;
         rows.push(("spin", dir, line));
     }
-    // Stand.
     {
         let dir = out.join("stand-figure");
         eprintln!("== stand: leaning figure");
@@ -159,11 +102,7 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
         let (rep, res) = run_stand(&outer, 0.5, None, &opts, json!({"model": "built-in leaning figure"}))?;
         write_result(&dir, &outer, &res, &rep)?;
-        section_plot(&dir, "Leaning figure: section through the centre of mass", &outer, &res, None, None)?;
-        let mut line = super::stand_summary(&rep, &res);
-        if validate {
-            line += &format!("\n         physics: {}", validate_and_plot(&dir, "tilt_deg", "tilt (°)", Some((5.0, "limit 5°")))?);
-        }
+        let line = super::stand_summary(&rep, &res) + &check_and_plot(&dir, validate)?;
         rows.push(("stand", dir, line));
     }
     println!("keel demo: results in {}", out.display());

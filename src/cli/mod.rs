@@ -159,7 +159,8 @@ pub struct ValidateArgs {
     pub json: bool,
 }
 
-/// Writes a carving result: interior.obj, hollow.stl, outer.obj, report.json, trace.json.
+/// Writes a carving result: interior.obj, hollow.stl, outer.obj, report.json, trace.json and
+/// convergence.png together, then the figures that follow from them (section.png, gz.png).
 pub fn write_result(dir: &Path, outer: &TriMesh, out: &CarveOutcome, report: &Value) -> Result<()> {
     let mut staged = Staged::new(dir)?;
     staged.mesh("interior.obj", &out.void)?;
@@ -172,6 +173,7 @@ pub fn write_result(dir: &Path, outer: &TriMesh, out: &CarveOutcome, report: &Va
     crate::plot::write_convergence(&staged.staging_path("convergence.png"), &out.trace, &out.steps)?;
     staged.add_existing("convergence.png");
     staged.commit()?;
+    crate::plot::figures::result_figures(dir)?;
     for s in &out.steps {
         if s.stop == crate::carve::optimize::StopReason::IterationCap {
             eprintln!(
@@ -412,4 +414,11 @@ pub fn validate(a: &ValidateArgs) -> Result<u8> {
         print!("{}", rep.summary());
     }
     Ok(if rep.carved_passed() { 0 } else { 4 })
+}
+
+pub fn plot(dir: &Path) -> Result<u8> {
+    for p in crate::plot::figures::result_figures(dir)? {
+        println!("wrote {}", p.display());
+    }
+    Ok(0)
 }

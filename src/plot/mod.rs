@@ -2,6 +2,7 @@
 //! GZ curves against heel, cross-sections of wall and void, and simulation traces.
 //! Each figure is written as PNG (and SVG where asked), titled, with labelled axes and units.
 
+pub mod figures;
 pub mod section;
 
 use crate::carve::optimize::IterationRecord;

@@ -1,0 +1,104 @@
+//! Every figure a result directory supports, drawn from its files: the cross-section,
+//! the GZ curve (float), the simulated tilt or heel against time (solid against carved,
+//! and rapier against MuJoCo when `mujoco_check.json` is there).
+
+use super::{line_chart, section, Series, CARVED, OTHER, REFERENCE, SOLID};
+use crate::error::{KeelError, Result};
+use crate::mesh::{io, TriMesh};
+use glam::DVec3;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn read_json(path: &Path) -> Result<Value> {
+    let text = std::fs::read_to_string(path).map_err(|source| KeelError::Io { path: path.to_path_buf(), source })?;
+    serde_json::from_str(&text).map_err(|e| KeelError::Parse { path: path.to_path_buf(), reason: e.to_string() })
+}
+
+fn vec3(v: &Value) -> Option<DVec3> {
+    Some(DVec3::new(v[0].as_f64()?, v[1].as_f64()?, v[2].as_f64()?))
+}
+
+fn xy(points: &Value, x: &str, y: &str) -> Vec<(f64, f64)> {
+    let (Some(xs), Some(ys)) = (points[x].as_array(), points[y].as_array()) else {
+        return Vec::new();
+    };
+    xs.iter().zip(ys).filter_map(|(a, b)| Some((a.as_f64()?, b.as_f64()?))).collect()
+}
+
+/// Draws the figures of the result directory `dir` and returns their paths.
+pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
+    let report = read_json(&dir.join("report.json"))?;
+    let name = |k: &str, d: &str| report[k].as_str().unwrap_or(d).to_string();
+    let outer: TriMesh = io::read_mesh(&dir.join(name("outer_mesh", "outer.obj")))?;
+    let void: TriMesh = io::read_mesh(&dir.join(name("interior_mesh", "interior.obj")))?;
+    let app = report["app"].as_str().unwrap_or("carve").to_string();
+    let mut written = Vec::new();
+
+    // Cross-section through the carved centre of mass.
+    let (before, after) = (vec3(&report["before"]["com_mm"]), vec3(&report["after"]["com_mm"]));
+    let mut markers = Vec::new();
+    if let Some(b) = before {
+        markers.push(section::Marker { label: "centre of mass, solid", at: b, color: SOLID });
+    }
+    if let Some(a) = after {
+        markers.push(section::Marker { label: "centre of mass, carved", at: a, color: CARVED });
+    }
+    if let Some(b) = vec3(&report["target"]["cob_mm"]) {
+        markers.push(section::Marker { label: "centre of buoyancy", at: b, color: OTHER });
+    }
+    let p = dir.join("section.png");
+    let y0 = after.map(|a| a.y).unwrap_or_else(|| outer.bbox().center().y);
+    section::write_section(&p, &format!("{app}: section y = {y0:.1} mm"), &outer, &void, y0, &markers, report["target"]["waterline_z_mm"].as_f64())?;
+    written.push(p);
+
+    // GZ curve of the carved body, with the GM tangent at the origin (floating results).
+    if let Some(curve) = report["after"]["gz_curve"].as_array() {
+        let pts: Vec<(f64, f64)> = curve.iter().filter_map(|q| Some((q["heel_deg"].as_f64()?, q["gz_mm"].as_f64()?))).collect();
+        let gm = report["after"]["gm_mm"]["about_x"].as_f64().unwrap_or(0.0);
+        let p = dir.join("gz.png");
+        line_chart(
+            &p,
+            "Righting lever GZ of the carved body (heel about x)",
+            "heel angle (°)",
+            "GZ (mm)",
+            &[
+                Series { name: "GZ, carved", points: pts, color: CARVED, dashed: false },
+                Series { name: "GM·θ (slope at 0°)", points: vec![(0.0, 0.0), (57.2958, gm)], color: REFERENCE, dashed: true },
+            ],
+            &[(0.0, "")],
+        )?;
+        written.push(p);
+    }
+
+    // Simulated traces.
+    let validation = dir.join("validation.json");
+    if !validation.exists() {
+        return Ok(written);
+    }
+    let val = read_json(&validation)?;
+    let mj = read_json(&dir.join("mujoco_check.json")).ok();
+    for sc in val["scenarios"].as_array().into_iter().flatten() {
+        let scenario = sc["name"].as_str().unwrap_or("?");
+        let (column, label, limit) = match scenario {
+            "float" => ("heel_deg", "heel (°)", None),
+            "spin" => ("tilt_deg", "tilt of the body axis (°)", Some((15.0, "limit 15°"))),
+            _ => ("tilt_deg", "tilt (°)", Some((5.0, "limit 5°"))),
+        };
+        let mut series = vec![
+            Series { name: "solid, rapier3d", points: xy(&sc["traces"]["solid"], "t_s", column), color: SOLID, dashed: false },
+            Series { name: "carved, rapier3d", points: xy(&sc["traces"]["carved"], "t_s", column), color: CARVED, dashed: false },
+        ];
+        let other = mj.as_ref().and_then(|m| m["scenarios"].as_array()?.iter().find(|s| s["name"] == scenario).cloned());
+        if let Some(o) = &other {
+            series.push(Series { name: "solid, MuJoCo", points: xy(&o["solid"]["mujoco"]["trace"], "t_s", column), color: SOLID, dashed: true });
+            series.push(Series { name: "carved, MuJoCo", points: xy(&o["carved"]["mujoco"]["trace"], "t_s", column), color: CARVED, dashed: true });
+        }
+        series.retain(|s| !s.points.is_empty());
+        let engines = if other.is_some() { "rapier3d (solid lines) and MuJoCo (dashed)" } else { "rapier3d" };
+        let p = dir.join(format!("sim-{scenario}.png"));
+        let hl: Vec<(f64, &str)> = limit.into_iter().collect();
+        line_chart(&p, &format!("{scenario}: solid against carved, {engines}"), "time (s)", label, &series, &hl)?;
+        written.push(p);
+    }
+    Ok(written)
+}
