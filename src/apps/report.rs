@@ -82,11 +82,13 @@ pub fn spin_metrics(m: &Moments, mp: &MassProperties, contact: DVec3) -> Value {
 }
 
 /// The sleeping-top criterion `ω_min = sqrt(4 m g l I_⊥) / I_c` (rad/s), with `l` the height
-/// of the centre of mass over the contact, `I_⊥` the larger horizontal moment about the
-/// contact point and `I_c` the moment about the spin axis (SI units inside).
+/// of the centre of mass over the contact, `I_⊥` the largest horizontal moment about the
+/// contact point (the larger eigenvalue of the horizontal block of the inertia tensor there)
+/// and `I_c` the moment about the spin axis (SI units inside).
 pub fn min_spin_rate(mp: &MassProperties, contact: DVec3) -> f64 {
-    let i_contact = mp.inertia_about(contact);
-    let i_perp = i_contact.x_axis.x.max(i_contact.y_axis.y) * 1e-6; // kg m²
+    let ip = mp.inertia_about(contact);
+    let (a, b, c) = (ip.x_axis.x, ip.y_axis.y, ip.y_axis.x);
+    let i_perp = (0.5 * (a + b) + (0.25 * (a - b) * (a - b) + c * c).sqrt()) * 1e-6; // kg m²
     let i_c = mp.inertia_com.z_axis.z * 1e-6;
     let l = (mp.com.z - contact.z) * 1e-3;
     if l <= 0.0 {
