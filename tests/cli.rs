@@ -118,3 +118,22 @@ fn shapes_round_trip_through_inspect() {
         keel().arg("inspect").arg(&p).assert().success();
     }
 }
+
+/// `--up` turns the model before carving: a 60 × 40 × 20 box with its x axis turned up is
+/// carved, and written, standing 60 mm tall.
+#[test]
+fn up_turns_the_model() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "box.obj", &shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(60.0, 40.0, 20.0), 6));
+    let out = dir.path().join("out");
+    let res = keel()
+        .arg("carve").arg(&p)
+        .args(["--target-com", "0,0,0", "--up", "1,0,0", "--void-vertices", "800", "--quiet", "--out"]).arg(&out)
+        .output().unwrap();
+    assert!(res.status.success(), "{}", stderr_of(&res));
+    let outer = io::read_mesh(&out.join("outer.obj")).unwrap();
+    let e = outer.bbox().extent();
+    assert!((e.z - 60.0).abs() < 1e-9 && (e.x - 20.0).abs() < 1e-9 && (e.y - 40.0).abs() < 1e-9, "{e}");
+    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["input"]["up"], serde_json::json!([1.0, 0.0, 0.0]));
+}

@@ -78,6 +78,8 @@ pub struct IterationRecord {
     pub step_limit_mm: f64,
     pub accepted: bool,
     pub lp_relaxed: bool,
+    /// The tracker could not resolve this attempt's contacts; it was rejected.
+    pub tracking_failed: bool,
     pub void_vertices: usize,
     /// Connected components of the void after the advance.
     pub void_components: usize,
@@ -131,8 +133,19 @@ impl Carver {
     /// minimum wall, §4.1 of the paper).
     pub fn new(outer: &TriMesh, params: TrackParams, opts: OptimizerOptions) -> Result<Carver> {
         let started = Instant::now();
-        let tracker = Tracker::new(outer, params)?;
-        let void = tracker.initial_void()?;
+        // A sampling grid can fall so that the offset surface keeps a contact its
+        // re-extractions cannot resolve; a slightly finer grid samples it differently.
+        let mut attempt = 0;
+        let (tracker, void) = loop {
+            let mut p = params.clone();
+            p.grid_spacing *= [1.0, 0.9, 0.8][attempt];
+            let tracker = Tracker::new(outer, p)?;
+            match tracker.initial_void() {
+                Ok(void) => break (tracker, void),
+                Err(KeelError::Topology(_)) if attempt < 2 => attempt += 1,
+                Err(e) => return Err(e),
+            }
+        };
         let setup_seconds = started.elapsed().as_secs_f64();
         let u0 = opts.initial_step.unwrap_or(outer.bbox().diagonal() / 500.0);
         Ok(Carver {
@@ -200,11 +213,23 @@ impl Carver {
                 hint = Some(sol.multipliers.clone());
                 let lp_seconds = t_lp.elapsed().as_secs_f64();
                 let t_track = Instant::now();
-                let (next, stats) = self.tracker.advance(&self.void, &sol.v)?;
+                // A step the tracker cannot resolve (contacts left after its re-extractions)
+                // is rejected like one that raises J: a shorter step moves the surface less.
+                let advanced = match self.tracker.advance(&self.void, &sol.v) {
+                    Ok(r) => Some(r),
+                    Err(KeelError::Topology(_)) => None,
+                    Err(e) => return Err(e),
+                };
                 let tracking_seconds = t_track.elapsed().as_secs_f64();
-                let s_next = (self.outer - Moments::of_mesh(&next)).0;
-                let j_next = evaluate(&step.objective, &s_next).v;
+                let (next, stats, j_next) = match advanced {
+                    Some((next, stats)) => {
+                        let j_next = evaluate(&step.objective, &(self.outer - Moments::of_mesh(&next)).0).v;
+                        (Some(next), stats, j_next)
+                    }
+                    None => (None, Default::default(), f64::NAN),
+                };
                 let ok = j_next <= j;
+                let shown = next.as_ref().unwrap_or(&self.void);
                 let record = IterationRecord {
                     step: step.name.clone(),
                     iteration: iterations,
@@ -213,8 +238,9 @@ impl Carver {
                     step_limit_mm: u,
                     accepted: ok,
                     lp_relaxed: sol.relaxed,
-                    void_vertices: next.vertex_count(),
-                    void_components: crate::track::topology::components(&next).len(),
+                    tracking_failed: next.is_none(),
+                    void_vertices: shown.vertex_count(),
+                    void_components: crate::track::topology::components(shown).len(),
                     reextractions: stats.reextractions,
                     components_removed: stats.components_removed,
                     lp_seconds,
@@ -225,7 +251,7 @@ impl Carver {
                 self.trace.push(record);
                 t_attempt = Instant::now();
                 distance_seconds = 0.0;
-                if ok {
+                if let (true, Some(next)) = (ok, next) {
                     break Some((next, j_next));
                 }
                 u *= 0.5;

@@ -70,12 +70,34 @@ pub struct CommonArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Turn the model so that this direction of its file points up (X,Y,Z); the outputs are
+    /// in the turned pose. Default: the file's own z is up.
+    #[arg(long, value_parser = parse_vec3)]
+    pub up: Option<DVec3>,
     /// Output directory.
     #[arg(long)]
     pub out: PathBuf,
 }
 
 impl CommonArgs {
+    /// Reads and validates the model, turned so that `--up` points along +z.
+    fn load(&self, path: &Path) -> Result<TriMesh> {
+        let mesh = load_model(path)?;
+        match self.up {
+            None => Ok(mesh),
+            Some(up) if up.length() > 0.0 => {
+                let r = glam::DQuat::from_rotation_arc(up.normalize(), DVec3::Z);
+                Ok(mesh.transformed(glam::DMat3::from_quat(r), DVec3::ZERO))
+            }
+            Some(_) => Err(KeelError::InvalidArgument("--up must be a non-zero direction".into())),
+        }
+    }
+
+    /// The input section of report.json.
+    fn input(&self, model: &Path) -> Value {
+        json!({"model": model, "up": self.up.map(|u| [u.x, u.y, u.z])})
+    }
+
     fn options(&self, thickness: f64) -> CarveOptions {
         let mut o = CarveOptions { thickness, density: self.density, void_vertices: self.void_vertices, ..Default::default() };
         o.optimizer.smooth_weight = self.smooth;
@@ -203,11 +225,14 @@ pub fn shapes(name: &str, size: f64, resolution: u32, out: &Path) -> Result<u8> 
 }
 
 pub fn carve(a: &CarveArgs) -> Result<u8> {
-    let outer = load_model(&a.model)?;
+    let outer = a.common.load(&a.model)?;
     let opts = a.common.options(a.thickness);
     let out = apps::carve_to_point(&outer, a.target_com, &opts)?;
-    let input = json!({"model": a.model, "target_com_mm": [a.target_com.x, a.target_com.y, a.target_com.z],
-                       "thickness_mm": a.thickness, "density_kg_m3": opts.density, "smooth": a.common.smooth});
+    let mut input = a.common.input(&a.model);
+    input["target_com_mm"] = json!([a.target_com.x, a.target_com.y, a.target_com.z]);
+    input["thickness_mm"] = json!(a.thickness);
+    input["density_kg_m3"] = json!(opts.density);
+    input["smooth"] = json!(a.common.smooth);
     let mut rep = report::base("carve", input, &out);
     let before = (out.before.com - a.target_com).length();
     let after = (out.after.com - a.target_com).length();
@@ -222,9 +247,9 @@ pub fn carve(a: &CarveArgs) -> Result<u8> {
 }
 
 pub fn float(a: &FloatArgs) -> Result<u8> {
-    let outer = load_model(&a.model)?;
+    let outer = a.common.load(&a.model)?;
     let opts = a.common.options(a.thickness);
-    let (rep, out) = run_float(&outer, a.draft, a.fluid_density, &opts, json!({"model": a.model}))?;
+    let (rep, out) = run_float(&outer, a.draft, a.fluid_density, &opts, a.common.input(&a.model))?;
     write_result(&a.common.out, &outer, &out, &rep)?;
     println!("{}", float_summary(&rep, &out));
     Ok(0)
@@ -280,9 +305,9 @@ pub fn lowest_point(mesh: &TriMesh) -> DVec3 {
 }
 
 pub fn spin(a: &SpinArgs) -> Result<u8> {
-    let outer = load_model(&a.model)?;
+    let outer = a.common.load(&a.model)?;
     let opts = a.common.options(a.thickness);
-    let (rep, out) = run_spin(&outer, a.contact, &opts, json!({"model": a.model}))?;
+    let (rep, out) = run_spin(&outer, a.contact, &opts, a.common.input(&a.model))?;
     write_result(&a.common.out, &outer, &out, &rep)?;
     println!("{}", spin_summary(&rep, &out));
     Ok(0)
@@ -308,15 +333,18 @@ pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
     let head = if off < 0.01 && tilt < 0.1 {
         "spins about z".to_string()
     } else {
+        let b = &rep["before"];
         format!(
-            "will NOT spin true: the carving could not balance it about the vertical through the contact \
-             (in this pose the solid's largest principal axis is {:.1}° from z); stand the model on its tip \
-             with its broad side horizontal",
-            rep["before"]["axis_tilt_deg"].as_f64().unwrap_or(f64::NAN)
+            "will NOT spin true: carving could bring the centre of mass only to {off:.3} mm from the axis \
+             through the contact and the largest principal axis to {tilt:.2}° from z (solid: {:.3} mm, {:.2}°); \
+             choose another contact point (--contact) or turn the model (--up) so that it rests on a tip \
+             under its centre of mass with its broad side horizontal",
+            b["com_axis_offset_mm"].as_f64().unwrap_or(f64::NAN),
+            b["axis_tilt_deg"].as_f64().unwrap_or(f64::NAN)
         )
     };
     format!(
-        "{head}: centre of mass {off:.4} mm off the axis, principal axis {tilt:.4}° from z, I_a/I_c = {:.3}, \
+        "{head}; centre of mass {off:.4} mm off the axis, principal axis {tilt:.4}° from z, I_a/I_c = {:.3}, \
          I_b/I_c = {:.3}; spin it faster than {rate:.1} rad/s ({:.0} rpm); {}",
         num("ia_over_ic"),
         num("ib_over_ic"),
@@ -326,9 +354,9 @@ pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
 }
 
 pub fn stand(a: &StandArgs) -> Result<u8> {
-    let outer = load_model(&a.model)?;
+    let outer = a.common.load(&a.model)?;
     let opts = a.common.options(a.thickness);
-    let (rep, out) = run_stand(&outer, a.contact_tolerance, a.target, &opts, json!({"model": a.model}))?;
+    let (rep, out) = run_stand(&outer, a.contact_tolerance, a.target, &opts, a.common.input(&a.model))?;
     write_result(&a.common.out, &outer, &out, &rep)?;
     println!("{}", stand_summary(&rep, &out));
     Ok(0)
