@@ -7,36 +7,38 @@ use crate::error::Result;
 use crate::mesh::TriMesh;
 use std::path::{Path, PathBuf};
 
-/// One benchmark case.
+/// One benchmark case, with the paper's total time (s) for its closest model (Tables 1-3).
 struct Case {
     name: String,
     app: &'static str,
     mesh: TriMesh,
     thickness: f64,
     draft: f64,
+    paper: Option<(&'static str, f64)>,
 }
 
 fn cases(dir: Option<&Path>) -> Result<Vec<Case>> {
     let default = PathBuf::from("../shared/meshes");
     let dir = dir.map(Path::to_path_buf).unwrap_or(default);
     let mut out = Vec::new();
-    let wanted: [(&str, &'static str, f64, f64); 5] = [
-        ("blub", "float", 1.0, 30.0),
-        ("elephant", "spin", 1.0, 0.0),
-        ("teapot", "spin", 1.5, 0.0),
-        ("bunny", "stand", 1.5, 0.0),
-        ("spot", "stand", 1.5, 0.0),
+    type Wanted = (&'static str, &'static str, f64, f64, Option<(&'static str, f64)>);
+    let wanted: [Wanted; 5] = [
+        ("blub", "float", 1.0, 30.0, Some(("fish", 84.3))),
+        ("elephant", "spin", 1.0, 0.0, Some(("elephant", 49.9))),
+        ("teapot", "spin", 1.5, 0.0, Some(("teapot", 38.4))),
+        ("bunny", "stand", 1.5, 0.0, Some(("dinosaur", 135.2))),
+        ("spot", "stand", 1.5, 0.0, None),
     ];
-    for (name, app, thickness, draft) in wanted {
+    for (name, app, thickness, draft, paper) in wanted {
         let p = dir.join(format!("{name}.obj"));
         if p.exists() {
-            out.push(Case { name: name.into(), app, mesh: load_model(&p)?, thickness, draft });
+            out.push(Case { name: name.into(), app, mesh: load_model(&p)?, thickness, draft, paper });
         }
     }
     if out.is_empty() {
         for (name, app, draft) in [("hull", "float", 8.0), ("ellipsoid", "spin", 0.0), ("box", "stand", 0.0)] {
             if let Some(mesh) = crate::mesh::shapes::by_name(name, 100.0, 0) {
-                out.push(Case { name: name.into(), app, mesh, thickness: 1.0, draft });
+                out.push(Case { name: name.into(), app, mesh, thickness: 1.0, draft, paper: None });
             }
         }
     }
@@ -61,9 +63,9 @@ fn run(case: &Case, void_vertices: usize) -> Result<CarveOutcome> {
 
 pub fn bench(dir: Option<&Path>, void_vertices: usize) -> Result<u8> {
     println!(
-        "| model | app | input V/T | void V start/end | setup s | steps (iterations/s) | total s | s/iteration | tracking % | LP % | distance % |"
+        "| model | app | input V/T | void V start/end | setup s | steps (iterations/s) | total s | s/iteration | tracking % | LP % | distance % | paper (model, s) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for case in cases(dir)? {
         match run(&case, void_vertices) {
             Ok(out) => {
@@ -76,8 +78,9 @@ pub fn bench(dir: Option<&Path>, void_vertices: usize) -> Result<u8> {
                     wall += r.wall_seconds;
                 }
                 let pct = |x: f64| 100.0 * x / out.seconds.max(1e-9);
+                let paper = case.paper.map(|(m, t)| format!("{m} {t} ({:.1}×)", t / out.seconds)).unwrap_or_else(|| "-".into());
                 println!(
-                    "| {} | {} | {}/{} | {}/{} | {:.2} | {} | {:.1} | {:.3} | {:.0} | {:.0} | {:.0} |",
+                    "| {} | {} | {}/{} | {}/{} | {:.2} | {} | {:.1} | {:.3} | {:.0} | {:.0} | {:.0} | {} |",
                     case.name,
                     case.app,
                     case.mesh.vertex_count(),
@@ -90,7 +93,8 @@ pub fn bench(dir: Option<&Path>, void_vertices: usize) -> Result<u8> {
                     wall / out.trace.len().max(1) as f64,
                     pct(tr),
                     pct(lp),
-                    pct(di)
+                    pct(di),
+                    paper
                 );
             }
             Err(e) => println!("| {} | {} | {}/{} | failed: {e} |", case.name, case.app, case.mesh.vertex_count(), case.mesh.triangle_count()),

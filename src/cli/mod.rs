@@ -194,6 +194,7 @@ pub fn write_result(dir: &Path, outer: &TriMesh, out: &CarveOutcome, report: &Va
     staged.json("trace.json", &out.trace)?;
     crate::plot::write_convergence(&staged.staging_path("convergence.png"), &out.trace, &out.steps)?;
     staged.add_existing("convergence.png");
+    staged.add_existing("convergence.svg");
     staged.commit()?;
     crate::plot::figures::result_figures(dir)?;
     for s in &out.steps {

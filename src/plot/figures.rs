@@ -43,6 +43,9 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
     if let Some(a) = after {
         markers.push(section::Marker { label: "centre of mass, carved", at: a, color: CARVED });
     }
+    if let Some(t) = vec3(&report["input"]["target_com_mm"]) {
+        markers.push(section::Marker { label: "target", at: t, color: REFERENCE });
+    }
     if let Some(b) = vec3(&report["target"]["cob_mm"]) {
         markers.push(section::Marker { label: "centre of buoyancy", at: b, color: OTHER });
     }

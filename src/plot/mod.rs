@@ -59,6 +59,7 @@ fn bounds(series: &[Series], extra_y: &[f64]) -> (f64, f64, f64, f64) {
 }
 
 /// A line chart with a legend. `hlines` are horizontal reference lines (value, label).
+/// Written as PNG at `path` and as SVG beside it.
 pub fn line_chart(
     path: &Path,
     title: &str,
@@ -67,8 +68,21 @@ pub fn line_chart(
     series: &[Series],
     hlines: &[(f64, &str)],
 ) -> Result<()> {
+    line_chart_on(BitMapBackend::new(path, SIZE).into_drawing_area(), path, title, x_label, y_label, series, hlines)?;
+    let svg = path.with_extension("svg");
+    line_chart_on(SVGBackend::new(&svg, SIZE).into_drawing_area(), &svg, title, x_label, y_label, series, hlines)
+}
+
+fn line_chart_on<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    hlines: &[(f64, &str)],
+) -> Result<()> {
     let e = plot_err(path);
-    let root = BitMapBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err(path))?;
     let hy: Vec<f64> = hlines.iter().map(|h| h.0).collect();
     let (x0, x1, y0, y1) = bounds(series, &hy);
@@ -124,7 +138,18 @@ pub fn line_chart(
 /// against wall time, one panel per step, the end of each step marked in red
 /// (the paper's Figs. 9-10).
 pub fn write_convergence(path: &Path, trace: &[IterationRecord], steps: &[StepSummary]) -> Result<()> {
-    let root = BitMapBackend::new(path, (SIZE.0, 300 * steps.len().max(1) as u32 + 60)).into_drawing_area();
+    let size = (SIZE.0, 300 * steps.len().max(1) as u32 + 60);
+    convergence_on(BitMapBackend::new(path, size).into_drawing_area(), path, trace, steps)?;
+    let svg = path.with_extension("svg");
+    convergence_on(SVGBackend::new(&svg, size).into_drawing_area(), &svg, trace, steps)
+}
+
+fn convergence_on<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    path: &Path,
+    trace: &[IterationRecord],
+    steps: &[StepSummary],
+) -> Result<()> {
     root.fill(&WHITE).map_err(plot_err(path))?;
     let (title, body) = root.split_vertically(60);
     title

@@ -51,7 +51,25 @@ pub fn write_section(
     let (w, h) = (bb.extent().x, bb.extent().z);
     let pad = 0.06 * w.max(h);
     let (px, pz) = (900u32, (900.0 * (h + 2.0 * pad) / (w + 2.0 * pad)).clamp(300.0, 1400.0) as u32);
-    let root = BitMapBackend::new(path, (px + 140, pz + 140)).into_drawing_area();
+    let size = (px + 140, pz + 140);
+    section_on(BitMapBackend::new(path, size).into_drawing_area(), path, title, outer, void, y0, markers, waterline_z)?;
+    let svg = path.with_extension("svg");
+    section_on(SVGBackend::new(&svg, size).into_drawing_area(), &svg, title, outer, void, y0, markers, waterline_z)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn section_on<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    path: &Path,
+    title: &str,
+    outer: &TriMesh,
+    void: &TriMesh,
+    y0: f64,
+    markers: &[Marker],
+    waterline_z: Option<f64>,
+) -> Result<()> {
+    let bb = outer.bbox();
+    let pad = 0.06 * bb.extent().x.max(bb.extent().z);
     root.fill(&WHITE).map_err(plot_err(path))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, (FONT, 30))
