@@ -324,6 +324,9 @@ pub fn run_spin(outer: &TriMesh, contact: Option<DVec3>, opts: &CarveOptions, mu
     for (key, mp, m) in [("before", &out.before, &out.solid_moments), ("after", &out.after, &out.carved_moments)] {
         merge(&mut rep[key], report::spin_metrics(m, mp, contact));
     }
+    // A top spins on a point or a rounded tip; a flat base under it rolls on its rim.
+    let (base_area, _) = support::polygon_area_centroid(&support::support_polygon(outer, 0.05));
+    rep["contact_base_area_mm2"] = json!(base_area);
     Ok((rep, out))
 }
 
@@ -332,7 +335,7 @@ pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
     let num = |k: &str| a[k].as_f64().unwrap_or(f64::NAN);
     let (off, tilt, rate) = (num("com_axis_offset_mm"), num("axis_tilt_deg"), num("min_spin_rate_rad_s"));
     let head = if off < 0.01 && tilt < 0.1 {
-        "spins about z".to_string()
+        "balanced as a top about z".to_string()
     } else {
         let b = &rep["before"];
         format!(
@@ -343,6 +346,13 @@ pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
             b["com_axis_offset_mm"].as_f64().unwrap_or(f64::NAN),
             b["axis_tilt_deg"].as_f64().unwrap_or(f64::NAN)
         )
+    };
+    let base = rep["contact_base_area_mm2"].as_f64().unwrap_or(0.0);
+    let head = if base > 1.0 {
+        format!("{head} (but it rests on a flat base of {base:.0} mm², not a tip: tilted, it rolls on the rim, which friction \
+                 can throw; give it a tip or --contact a point under a rounded part)")
+    } else {
+        head
     };
     format!(
         "{head}; centre of mass {off:.4} mm off the axis, principal axis {tilt:.4}° from z, I_a/I_c = {:.3}, \
