@@ -19,7 +19,7 @@ for dir in "$out"/*/; do
   ok=1
   "$keel" validate "$dir" || { echo "rapier: the carved body fails in $name"; ok=0; }
   "$python" validate/mujoco_check.py "$dir" || { echo "MuJoCo disagrees with rapier in $name"; ok=0; }
-  "$keel" plot "$dir" > /dev/null
+  "$keel" plot "$dir" > /dev/null || { echo "cannot draw the figures of $name"; ok=0; }
   if [ "$ok" -eq 1 ]; then passed=$((passed + 1)); else failed=$((failed + 1)); fi
 done
 echo "crosscheck: $passed passed, $failed failed"

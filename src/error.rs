@@ -32,6 +32,8 @@ pub enum MeshDefect {
 pub enum KeelError {
     #[error("cannot read {path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
+    #[error("cannot write {path}: {reason}")]
+    Output { path: PathBuf, reason: String },
     #[error("{path}: cannot parse: {reason}")]
     Parse { path: PathBuf, reason: String },
     #[error("{path}: unsupported format (expected .obj or .stl)")]

@@ -57,8 +57,7 @@ fn float_hull_meets_the_design_waterline() {
     assert!(gm > 0.0, "GM_min = {gm}");
     let h = hydro::hydrostatics_at(&hull, waterline, mp.com, 1000.0).unwrap();
     assert!((h.gm_min - gm).abs() < 1e-6);
-    // Lowering the centre of mass (Step 3) raised GM over the step-2 result: the carved body is
-    // at least as stiff as one with the same mass whose centre of mass sits at the solid's height.
+    // The free-floating pose is the design pose: level, at the design draft.
     let eq = Body::new(hull.clone(), mp.mass, mp.com).unwrap().free_equilibrium(1000.0, &EquilibriumOptions::default()).unwrap();
     assert!(eq.converged && eq.stable);
     assert!(eq.heel_deg.abs() < 0.01 && eq.trim_deg.abs() < 0.01, "heel {} trim {}", eq.heel_deg, eq.trim_deg);

@@ -149,8 +149,6 @@ fn topology_changes_keep_the_invariants() {
         .map(|r| r["reextractions"].as_u64().unwrap() + r["components_removed"].as_u64().unwrap())
         .sum();
     assert!(changes > 0, "the run changed the void's topology");
-    let tracker = Tracker::new(&mesh, TrackParams { min_wall: 1.5, ..TrackParams::default() }).unwrap();
-    let _ = tracker;
     assert!(intersect::self_intersections(&void).is_empty());
 }
 

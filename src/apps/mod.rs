@@ -54,6 +54,9 @@ pub struct CarveOutcome {
     /// Time to build the distance structure and the initial void (s).
     pub setup_seconds: f64,
     pub seconds: f64,
+    /// Origin of the frame the steps' objectives are measured in (input coordinates, mm):
+    /// the centre of buoyancy (float), the contact (spin), the target on the ground (stand).
+    pub frame_origin: DVec3,
 }
 
 /// Edge length giving about `n` vertices on a surface of `area` (an equilateral
@@ -63,7 +66,7 @@ pub fn edge_length_for(area: f64, n: usize) -> f64 {
 }
 
 /// Sets up a carver for `outer` translated by `-origin`.
-fn start(outer: &TriMesh, origin: DVec3, opts: &CarveOptions) -> Result<(TriMesh, Carver)> {
+fn start(outer: &TriMesh, origin: DVec3, opts: &CarveOptions) -> Result<Carver> {
     if !(opts.thickness > 0.0 && opts.thickness.is_finite()) {
         return Err(KeelError::InvalidArgument(format!("the wall thickness must be positive, got {} mm", opts.thickness)));
     }
@@ -78,8 +81,7 @@ fn start(outer: &TriMesh, origin: DVec3, opts: &CarveOptions) -> Result<(TriMesh
         target_edge: edge_length_for(outer.area(), opts.void_vertices),
         ..TrackParams::default()
     };
-    let carver = Carver::new(&framed, params, opts.optimizer.clone())?;
-    Ok((framed, carver))
+    Carver::new(&framed, params, opts.optimizer.clone())
 }
 
 fn finish(
@@ -115,6 +117,7 @@ fn finish(
         initial_void_vertices,
         setup_seconds,
         seconds,
+        frame_origin: origin,
     }
 }
 
@@ -125,7 +128,7 @@ fn keep(name: &str, quantity: Expr, target: f64) -> Keep {
 /// Eq. 2: move the centre of mass toward `target` (input coordinates).
 pub fn carve_to_point(outer: &TriMesh, target: DVec3, opts: &CarveOptions) -> Result<CarveOutcome> {
     let origin = outer.bbox().center();
-    let (_, mut carver) = start(outer, origin, opts)?;
+    let mut carver = start(outer, origin, opts)?;
     let n0 = carver.void().vertex_count();
     let p = target - origin;
     let step = Step {
@@ -133,6 +136,7 @@ pub fn carve_to_point(outer: &TriMesh, target: DVec3, opts: &CarveOptions) -> Re
         objective: objectives::com_to_point([p.x, p.y, p.z]),
         keep: vec![],
         goal: Some(1e-12),
+        scale: 0.0,
     };
     let s = carver.run_step(&step)?;
     // Close the last gap when the target was reachable: the polish moves at most u0/8 per round.
@@ -162,6 +166,11 @@ pub struct FloatTarget {
 /// check that needs no carving: the solid body must be at least as heavy as the
 /// buoyancy, since carving only removes material.
 pub fn float_target(outer: &TriMesh, draft: f64, density: f64, fluid_density: f64) -> Result<FloatTarget> {
+    for (v, what) in [(density, "material density"), (fluid_density, "fluid density")] {
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(KeelError::InvalidArgument(format!("the {what} must be positive and finite, got {v} kg/m³")));
+        }
+    }
     let bb = outer.bbox();
     let height = bb.extent().z;
     if !(draft > 0.0 && draft < height) {
@@ -195,7 +204,7 @@ pub fn float_target(outer: &TriMesh, draft: f64, density: f64, fluid_density: f6
 /// the mass and Eq. 33).
 pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Result<CarveOutcome> {
     let origin = target.cob;
-    let (framed, mut carver) = start(outer, origin, opts)?;
+    let mut carver = start(outer, origin, opts)?;
     let n0 = carver.void().vertex_count();
     let vt = target.target_volume;
     let hollowed = carver.solid().volume();
@@ -211,13 +220,13 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
             m = opts.thickness
         )));
     }
-    let _ = framed;
     let mut steps = Vec::new();
     steps.push(carver.run_step(&Step {
         name: "weight = buoyancy".into(),
         objective: objectives::volume_to(vt),
         keep: vec![],
         goal: Some(0.5 * (1e-9 * vt).powi(2)),
+        scale: 0.0,
     })?);
     let kv = keep("volume", objectives::volume(), vt);
     steps.push(carver.run_step(&Step {
@@ -225,6 +234,7 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
         objective: objectives::com_to_vertical(0.0, 0.0),
         keep: vec![kv.clone()],
         goal: Some(0.5 * 1e-8),
+        scale: 0.0,
     })?);
     let keeps = vec![kv, keep("com x", objectives::com_component(0), 0.0), keep("com y", objectives::com_component(1), 0.0)];
     let last = Step {
@@ -232,6 +242,7 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
         objective: objectives::com_height(),
         keep: keeps,
         goal: None,
+        scale: 0.01 * outer.bbox().diagonal(),
     };
     steps.push(carver.run_step(&last)?);
     carver.polish(&last, 8)?;
@@ -243,7 +254,7 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
 /// (Eq. 36, keeping Eq. 37), Step 3 minimise the spin energy (Eq. 38, keeping Eqs. 37, 41-42).
 pub fn spin(outer: &TriMesh, contact: DVec3, opts: &CarveOptions) -> Result<CarveOutcome> {
     let origin = contact;
-    let (_, mut carver) = start(outer, origin, opts)?;
+    let mut carver = start(outer, origin, opts)?;
     let n0 = carver.void().vertex_count();
     let mut steps = Vec::new();
     steps.push(carver.run_step(&Step {
@@ -251,6 +262,7 @@ pub fn spin(outer: &TriMesh, contact: DVec3, opts: &CarveOptions) -> Result<Carv
         objective: objectives::com_to_vertical(0.0, 0.0),
         keep: vec![],
         goal: Some(0.5 * 1e-8),
+        scale: 0.0,
     })?);
     let com_keeps = vec![keep("com x", objectives::com_component(0), 0.0), keep("com y", objectives::com_component(1), 0.0)];
     steps.push(carver.run_step(&Step {
@@ -258,6 +270,7 @@ pub fn spin(outer: &TriMesh, contact: DVec3, opts: &CarveOptions) -> Result<Carv
         objective: objectives::axis_tilt(),
         keep: com_keeps.clone(),
         goal: Some(0.5 * 1e-10),
+        scale: 0.0,
     })?);
     let mut keeps = com_keeps;
     keeps.push(keep("tilt x", objectives::axis_tilt_component(0), 0.0));
@@ -267,6 +280,7 @@ pub fn spin(outer: &TriMesh, contact: DVec3, opts: &CarveOptions) -> Result<Carv
         objective: objectives::spin_energy(),
         keep: keeps,
         goal: None,
+        scale: 0.0,
     };
     steps.push(carver.run_step(&last)?);
     carver.polish(&last, 8)?;
@@ -278,7 +292,7 @@ pub fn spin(outer: &TriMesh, contact: DVec3, opts: &CarveOptions) -> Result<Carv
 /// (Eqs. 44-45). When the target cannot be reached, Step 2 keeps the closest position reached.
 pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Result<CarveOutcome> {
     let origin = DVec3::new(target.x, target.y, outer.bbox().min.z);
-    let (_, mut carver) = start(outer, origin, opts)?;
+    let mut carver = start(outer, origin, opts)?;
     let n0 = carver.void().vertex_count();
     let mut steps = Vec::new();
     steps.push(carver.run_step(&Step {
@@ -286,6 +300,7 @@ pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Resul
         objective: objectives::com_to_vertical(0.0, 0.0),
         keep: vec![],
         goal: Some(0.5 * 1e-8),
+        scale: 0.0,
     })?);
     let reached = carver.solid().centroid();
     // Keep the target itself when Step 1 came within one step limit of it (the compensated
@@ -298,6 +313,7 @@ pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Resul
         objective: objectives::com_height(),
         keep: keeps,
         goal: None,
+        scale: 0.01 * outer.bbox().diagonal(),
     };
     steps.push(carver.run_step(&last)?);
     carver.polish(&last, 8)?;

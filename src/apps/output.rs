@@ -14,7 +14,14 @@ pub struct Staged {
 }
 
 fn io_err(path: &Path, source: std::io::Error) -> KeelError {
-    KeelError::Io { path: path.to_path_buf(), source }
+    KeelError::Output { path: path.to_path_buf(), reason: source.to_string() }
+}
+
+/// Files derived from a result (validation, figures) that a new result makes stale.
+fn is_derived(name: &str) -> bool {
+    matches!(name, "validation.json" | "scene.json" | "mujoco_check.json")
+        || ["gz.", "section.", "convergence.", "sim-"].iter().any(|p| name.starts_with(p))
+            && (name.ends_with(".png") || name.ends_with(".svg"))
 }
 
 impl Staged {
@@ -57,8 +64,17 @@ impl Staged {
         self.names.push(name.to_string());
     }
 
-    /// Moves every staged file into the destination.
+    /// Moves every staged file into the destination, first removing what an earlier result
+    /// there derived (validation, figures), which would no longer match.
     pub fn commit(self) -> Result<Vec<PathBuf>> {
+        if let Ok(entries) = std::fs::read_dir(&self.dir) {
+            for e in entries.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if is_derived(&name) && !self.names.contains(&name) {
+                    std::fs::remove_file(e.path()).map_err(|err| io_err(&e.path(), err))?;
+                }
+            }
+        }
         let mut out = Vec::new();
         for n in &self.names {
             let (from, to) = (self.tmp.join(n), self.dir.join(n));

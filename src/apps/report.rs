@@ -54,6 +54,7 @@ pub fn base(app: &str, input: Value, out: &CarveOutcome) -> Value {
         "before": mass_json(&out.solid_moments, &out.before),
         "after": mass_json(&out.carved_moments, &out.after),
         "steps": steps,
+        "frame_origin_mm": v3(out.frame_origin),
         "min_wall_mm": out.min_wall,
         "void": {"initial_vertices": out.initial_void_vertices, "final_vertices": out.void.vertex_count(),
                  "final_triangles": out.void.triangle_count(), "volume_mm3": Moments::of_mesh(&out.void).volume()},

@@ -214,9 +214,10 @@ fn working_set(
                 continue;
             }
             let d = reduced(&lambda, i);
-            let at_lower = v[i] <= lower[i];
-            // A variable at its lower bound needs d ≥ 0, at its upper bound d ≤ 0.
-            if (at_lower && d < -tol) || (!at_lower && d > tol) {
+            let (at_lower, at_upper) = (v[i] <= lower[i], v[i] >= upper[i]);
+            // A variable at its lower bound needs d ≥ 0, at its upper bound d ≤ 0, and one
+            // strictly inside its range d = 0.
+            if (d < -tol && !at_upper) || (d > tol && !at_lower) {
                 in_set[i] = true;
                 added += 1;
             }

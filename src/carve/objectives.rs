@@ -196,11 +196,23 @@ mod tests {
         assert!((a - hi / i[2][2].v).abs() < 1e-12 && (b - lo / i[2][2].v).abs() < 1e-12);
     }
 
-    /// For a symmetric top (I_a = I_b) the spin-energy gradient stays finite.
+    /// For a symmetric top (I_a = I_b, where Eq. 53's square root has an infinite derivative)
+    /// the spin-energy gradient is finite and matches central differences.
     #[test]
-    fn spin_energy_gradient_is_finite_for_a_symmetric_top() {
+    fn spin_energy_gradient_at_a_symmetric_top() {
         let s0 = Moments::of_mesh(&shapes::cylinder(10.0, 5.0, 32)).0;
+        let (a, b) = spin_ratios(&s0);
+        // Rounding of order 1e-16 in T²/4 − D shows as its square root in I_a − I_b.
+        assert!((a - b).abs() < 1e-6, "the cylinder is a symmetric top: {a} vs {b}");
         let g = evaluate(&spin_energy(), &s0);
-        assert!(g.d.iter().all(|d| d.is_finite()));
+        for k in 0..10 {
+            let h = 1e-6 * s0[k].abs().max(1.0);
+            let (mut p, mut m) = (s0, s0);
+            p[k] += h;
+            m[k] -= h;
+            let fd = (evaluate(&spin_energy(), &p).v - evaluate(&spin_energy(), &m).v) / (2.0 * h);
+            assert!(g.d[k].is_finite());
+            assert!((fd - g.d[k]).abs() <= 1e-6 * fd.abs().max(1e-12 / s0[k].abs().max(1.0)), "k={k}: {fd} vs {}", g.d[k]);
+        }
     }
 }

@@ -23,7 +23,8 @@ pub struct OptimizerOptions {
     pub rel_tolerance: f64,
     /// Iteration cap per step (default 300).
     pub max_iterations: usize,
-    /// Weight of the smoothness energy of Eqs. 23-24 (default 0).
+    /// Weight of the smoothness energy of Eqs. 23-24, relative to the objective: the gradient
+    /// of |Lx|² is scaled to the largest entry of J's own before it is weighted (default 0).
     pub smooth_weight: f64,
     /// LP backend (default microlp).
     pub backend: LpBackend,
@@ -66,6 +67,9 @@ pub struct Step {
     pub keep: Vec<Keep>,
     /// Stop the step once J is at or below this value (e.g. a volume error of zero).
     pub goal: Option<f64>,
+    /// Magnitude below which J counts as zero in the relative-change test (|ΔJ| / max(|J|,
+    /// scale) < ε): a height measured from the frame's origin can be near zero (0 = none).
+    pub scale: f64,
 }
 
 /// One line of trace.json.
@@ -268,7 +272,7 @@ impl Carver {
                         })?;
                     }
                     self.void = next;
-                    let rel = (j - j_next).abs() / j.abs().max(1e-300);
+                    let rel = (j - j_next).abs() / j.abs().max(step.scale).max(1e-300);
                     j = j_next;
                     if let Some(b) = &bar {
                         b.set_position(iterations as u64);
@@ -345,9 +349,13 @@ impl Carver {
         let g = evaluate(&step.objective, &s);
         let mut cost = row_coefficients(&g.d, &w);
         if self.opts.smooth_weight != 0.0 {
+            // Eq. 24, scaled to the objective's own gradient so that the weight means the same
+            // in every step whatever J's units (mm⁶ for a volume error, mm for a height).
             let l = smoothness_gradient(&self.void, &normals);
+            let norm = |v: &[f64]| v.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+            let k = self.opts.smooth_weight * norm(&cost) / norm(&l).max(1e-300);
             for (c, li) in cost.iter_mut().zip(l) {
-                *c += self.opts.smooth_weight * li;
+                *c += k * li;
             }
         }
         let rows = step

@@ -61,20 +61,19 @@ pub fn leaning_figure() -> Result<TriMesh> {
 }
 
 /// Validates a result directory in rapier3d (unless `validate` is false) and draws its
-/// figures. Returns the physics verdicts, one line.
-fn check_and_plot(dir: &Path, validate: bool) -> Result<String> {
-    let verdicts = if validate {
-        let rep = crate::sim::validate_dir(dir, &crate::sim::ValidateOptions::default())?;
-        format!("\n         physics: {}", rep.summary().trim_end().replace('\n', "; "))
-    } else {
-        String::new()
-    };
+/// figures. Returns the physics verdicts, one line, and whether the carved body passed.
+fn check_and_plot(dir: &Path, validate: bool) -> Result<(String, bool)> {
+    if !validate {
+        return Ok((String::new(), true));
+    }
+    let rep = crate::sim::validate_dir(dir, &crate::sim::ValidateOptions::default())?;
     crate::plot::figures::result_figures(dir)?;
-    Ok(verdicts)
+    Ok((format!("\n         physics: {}", rep.summary().trim_end().replace('\n', "; ")), rep.carved_passed()))
 }
 
 pub fn demo(out: &Path, validate: bool) -> Result<u8> {
     let mut rows = Vec::new();
+    let mut all_passed = true;
     {
         let dir = out.join("float-boat");
         eprintln!("== float: boat hull with an off-centre cabin");
@@ -82,7 +81,9 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
         let (rep, res) = run_float(&outer, 12.0, 1000.0, &opts, json!({"model": "built-in boat with cabin"}))?;
         write_result(&dir, &outer, &res, &rep)?;
-        let line = super::float_summary(&rep, &res) + &check_and_plot(&dir, validate)?;
+        let (physics, passed) = check_and_plot(&dir, validate)?;
+        all_passed &= passed;
+        let line = super::float_summary(&rep, &res) + &physics;
         rows.push(("float", dir, line));
     }
     {
@@ -92,7 +93,9 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
         let (rep, res) = run_spin(&outer, None, &opts, json!({"model": "built-in asymmetric top"}))?;
         write_result(&dir, &outer, &res, &rep)?;
-        let line = super::spin_summary(&rep, &res) + &check_and_plot(&dir, validate)?;
+        let (physics, passed) = check_and_plot(&dir, validate)?;
+        all_passed &= passed;
+        let line = super::spin_summary(&rep, &res) + &physics;
         rows.push(("spin", dir, line));
     }
     {
@@ -102,12 +105,17 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
         let (rep, res) = run_stand(&outer, 0.5, None, &opts, json!({"model": "built-in leaning figure"}))?;
         write_result(&dir, &outer, &res, &rep)?;
-        let line = super::stand_summary(&rep, &res) + &check_and_plot(&dir, validate)?;
+        let (physics, passed) = check_and_plot(&dir, validate)?;
+        all_passed &= passed;
+        let line = super::stand_summary(&rep, &res) + &physics;
         rows.push(("stand", dir, line));
     }
     println!("keel demo: results in {}", out.display());
     for (app, dir, summary) in &rows {
         println!("  {app:<6} {}: {summary}", dir.display());
     }
-    Ok(0)
+    if !all_passed {
+        eprintln!("keel: a carved demo model failed its physics check");
+    }
+    Ok(if all_passed { 0 } else { 4 })
 }

@@ -82,6 +82,12 @@ pub struct CommonArgs {
 impl CommonArgs {
     /// Reads and validates the model, turned so that `--up` points along +z.
     fn load(&self, path: &Path) -> Result<TriMesh> {
+        if self.out.exists() && !self.out.is_dir() {
+            return Err(KeelError::InvalidArgument(format!(
+                "--out {} is a file, not a directory",
+                self.out.display()
+            )));
+        }
         let mesh = load_model(path)?;
         match self.up {
             None => Ok(mesh),
@@ -195,8 +201,12 @@ pub fn write_result(dir: &Path, outer: &TriMesh, out: &CarveOutcome, report: &Va
     crate::plot::write_convergence(&staged.staging_path("convergence.png"), &out.trace, &out.steps)?;
     staged.add_existing("convergence.png");
     staged.add_existing("convergence.svg");
+    for p in crate::plot::figures::result_figures(&staged.staging_path(""))? {
+        if let Some(name) = p.file_name() {
+            staged.add_existing(&name.to_string_lossy());
+        }
+    }
     staged.commit()?;
-    crate::plot::figures::result_figures(dir)?;
     for s in &out.steps {
         if s.stop == crate::carve::optimize::StopReason::IterationCap {
             eprintln!(
@@ -216,6 +226,14 @@ fn wall_text(out: &CarveOutcome) -> String {
 pub fn shapes(name: &str, size: f64, resolution: u32, out: &Path) -> Result<u8> {
     if !(size > 0.0 && size.is_finite()) {
         return Err(KeelError::InvalidArgument(format!("--size must be positive, got {size}")));
+    }
+    // Spheres and ellipsoids subdivide an icosahedron `resolution` times (20·4^n triangles).
+    let max = if matches!(name, "sphere" | "ellipsoid") { 7 } else { 4096 };
+    if resolution > max {
+        return Err(KeelError::InvalidArgument(format!(
+            "--resolution {resolution} is too fine for '{name}' (at most {max}{})",
+            if max == 7 { " subdivisions: 327 680 triangles" } else { " segments" }
+        )));
     }
     let mesh = shapes::by_name(name, size, resolution).ok_or_else(|| {
         KeelError::InvalidArgument(format!("unknown shape '{name}'; choose one of: {}", shapes::NAMES.join(", ")))
@@ -314,8 +332,8 @@ pub fn spin(a: &SpinArgs) -> Result<u8> {
     Ok(0)
 }
 
-pub fn run_spin(outer: &TriMesh, contact: Option<DVec3>, opts: &CarveOptions, mut input: Value) -> Result<(Value, CarveOutcome)> {
-    let contact = contact.unwrap_or_else(|| lowest_point(outer));
+pub fn run_spin(outer: &TriMesh, given: Option<DVec3>, opts: &CarveOptions, mut input: Value) -> Result<(Value, CarveOutcome)> {
+    let contact = given.unwrap_or_else(|| lowest_point(outer));
     let out = apps::spin(outer, contact, opts)?;
     input["contact_mm"] = json!([contact.x, contact.y, contact.z]);
     input["thickness_mm"] = json!(opts.thickness);
@@ -324,9 +342,13 @@ pub fn run_spin(outer: &TriMesh, contact: Option<DVec3>, opts: &CarveOptions, mu
     for (key, mp, m) in [("before", &out.before, &out.solid_moments), ("after", &out.after, &out.carved_moments)] {
         merge(&mut rep[key], report::spin_metrics(m, mp, contact));
     }
-    // A top spins on a point or a rounded tip; a flat base under it rolls on its rim.
-    let (base_area, _) = support::polygon_area_centroid(&support::support_polygon(outer, 0.05));
-    rep["contact_base_area_mm2"] = json!(base_area);
+    // A top spins on a point or a rounded tip; a flat base under it rolls on its rim. Vertices
+    // of a flat face lie at the same height, those of a rounded tip do not (within 0.1 µm a
+    // tip of radius R offers about 6e-4·R mm²).
+    if given.is_none() {
+        let (base_area, _) = support::polygon_area_centroid(&support::support_polygon(outer, 1e-4));
+        rep["contact_base_area_mm2"] = json!(base_area);
+    }
     Ok((rep, out))
 }
 

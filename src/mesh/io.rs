@@ -80,9 +80,9 @@ pub fn write_mesh(path: &Path, mesh: &TriMesh) -> Result<()> {
 /// Writes `v` and `f` lines. Coordinates use Rust's shortest round-trip decimal
 /// form of each f64, so [`read_mesh`] gets back exactly the same numbers.
 pub fn write_obj(path: &Path, mesh: &TriMesh) -> Result<()> {
-    let io_err = |source| KeelError::Io {
+    let io_err = |source: std::io::Error| KeelError::Output {
         path: path.to_path_buf(),
-        source,
+        reason: source.to_string(),
     };
     let file = std::fs::File::create(path).map_err(io_err)?;
     let mut w = std::io::BufWriter::new(file);
@@ -131,9 +131,9 @@ pub fn write_stl(path: &Path, mesh: &TriMesh) -> Result<()> {
         }
         out.extend_from_slice(&[0, 0]);
     }
-    std::fs::write(path, out).map_err(|source| KeelError::Io {
+    std::fs::write(path, out).map_err(|source| KeelError::Output {
         path: path.to_path_buf(),
-        source,
+        reason: source.to_string(),
     })
 }
 

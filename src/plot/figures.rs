@@ -25,7 +25,7 @@ fn xy(points: &Value, x: &str, y: &str) -> Vec<(f64, f64)> {
     xs.iter().zip(ys).filter_map(|(a, b)| Some((a.as_f64()?, b.as_f64()?))).collect()
 }
 
-/// Draws the figures of the result directory `dir` and returns their paths.
+/// Draws the figures of the result directory `dir` and returns their paths (PNG and SVG).
 pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
     let report = read_json(&dir.join("report.json"))?;
     let name = |k: &str, d: &str| report[k].as_str().unwrap_or(d).to_string();
@@ -76,6 +76,8 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
     // Simulated traces.
     let validation = dir.join("validation.json");
     if !validation.exists() {
+        let svgs: Vec<PathBuf> = written.iter().map(|p| p.with_extension("svg")).collect();
+        written.extend(svgs);
         return Ok(written);
     }
     let val = read_json(&validation)?;
@@ -103,5 +105,7 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
         line_chart(&p, &format!("{scenario}: solid against carved, {engines}"), "time (s)", label, &series, &hl)?;
         written.push(p);
     }
+    let svgs: Vec<PathBuf> = written.iter().map(|p| p.with_extension("svg")).collect();
+    written.extend(svgs);
     Ok(written)
 }

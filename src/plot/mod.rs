@@ -16,7 +16,7 @@ pub const SIZE: (u32, u32) = (1200, 800);
 const FONT: &str = "sans-serif";
 
 fn plot_err<E: std::fmt::Display>(path: &Path) -> impl FnOnce(E) -> KeelError + '_ {
-    move |e| KeelError::Io { path: path.to_path_buf(), source: std::io::Error::other(e.to_string()) }
+    move |e| KeelError::Output { path: path.to_path_buf(), reason: e.to_string() }
 }
 
 /// One named curve of (x, y) points.
