@@ -252,13 +252,22 @@ pub fn near_other_parts(mesh: &TriMesh, normals: &[DVec3], dist: f64) -> Vec<boo
         return out;
     }
     let grid = TriangleGrid::new(mesh, dist, dist);
-    let units: Vec<DVec3> = (0..mesh.triangles.len()).map(|t| mesh.triangle_cross(t).normalize_or_zero()).collect();
+    // Unit normal and box grown by `dist` per triangle: cheap rejections before the
+    // exact distance.
+    let tris: Vec<(DVec3, DVec3, DVec3)> = (0..mesh.triangles.len())
+        .map(|t| {
+            let [a, b, c] = mesh.corners(t);
+            let g = DVec3::splat(dist);
+            (mesh.triangle_cross(t).normalize_or_zero(), a.min(b).min(c) - g, a.max(b).max(c) + g)
+        })
+        .collect();
     for (v, &p) in mesh.positions.iter().enumerate() {
         let nv = normals.get(v).copied().unwrap_or(DVec3::ZERO);
         let r = grid.cell_range(p, p);
         let c = r[0] + grid.n[0] * (r[2] + grid.n[1] * r[4]);
         for &t in grid.cell_items(c) {
-            if units[t as usize].dot(nv) >= 0.5 {
+            let (unit, lo, hi) = tris[t as usize];
+            if unit.dot(nv) >= 0.5 || p.cmplt(lo).any() || p.cmpgt(hi).any() {
                 continue;
             }
             let tri = mesh.triangles[t as usize];

@@ -313,13 +313,11 @@ impl HalfEdgeMesh {
     fn mark_thin(&mut self, mesh: &TriMesh, dist: f64) {
         self.thin = super::collide::near_other_parts(mesh, &mesh.vertex_normals(), dist);
         self.guard = self.thin.iter().any(|&t| t);
-        // Cells about an edge long keep the candidates per check few.
-        let mut sum = 0.0;
-        for t in &mesh.triangles {
-            sum += mesh.positions[t[0] as usize].distance(mesh.positions[t[1] as usize]);
-        }
-        let mean = sum / mesh.triangles.len().max(1) as f64;
-        self.hash.cell = mean.clamp(0.25 * dist, dist).max(1e-9);
+        // Cells of the guard distance: the checked fans span a few such cells, and
+        // faces grown by collapses (a raw extraction shrinks ~15× in vertices) still
+        // fall into few of them, where cells an input edge long would make every
+        // query visit hundreds.
+        self.hash.cell = dist.max(1e-9);
         self.rebuild_hash();
     }
 
@@ -627,16 +625,20 @@ impl HalfEdgeMesh {
         }
         // Link condition: the common neighbours of v0 and v1 are exactly vl and vr.
         self.ring(v0, buf);
-        let nb0: Vec<u32> = buf.iter().map(|&o| self.to[o as usize]).collect();
-        self.ring(v1, buf);
         let mut common = 0;
-        for &o in buf.iter() {
-            let w = self.to[o as usize];
-            if nb0.contains(&w) {
+        let start = self.out[v1 as usize];
+        let mut h = start;
+        for _ in 0..10_000 {
+            let w = self.to[h as usize];
+            if buf.iter().any(|&o| self.to[o as usize] == w) {
                 if w != vl && w != vr {
                     return false;
                 }
                 common += 1;
+            }
+            h = self.twin[self.prev(h) as usize];
+            if h == start {
+                break;
             }
         }
         common == 2
@@ -743,34 +745,42 @@ impl HalfEdgeMesh {
         let q_floor: f64 = if very_short { 0.02 } else { 0.1 };
         let mut best: Option<(f64, DVec3)> = None;
         let mut why = "volume fix too large";
+        // What the candidates are tested against, the same for all three.
+        let old_faces: Vec<([u32; 3], [DVec3; 3], DVec3, f64)> = faces
+            .iter()
+            .map(|&fh| {
+                let vs = self.face_vertices(fh);
+                let old = vs.map(|v| self.pos[v as usize]);
+                let n_old = (old[1] - old[0]).cross(old[2] - old[0]).normalize_or_zero();
+                (vs, old, n_old, triangle_quality(old[0], old[1], old[2]))
+            })
+            .collect();
         'cand: for base in [mid, p0, p1] {
             let x = base + g * ((v_before - (base - mid).dot(g)) / gl2);
             if (x - base).length() > 0.25 * elen.max(0.05 * l) {
                 continue;
             }
             let mut worst = f64::INFINITY;
-            for &fh in &faces {
-                let vs = self.face_vertices(fh);
-                let old = vs.map(|v| self.pos[v as usize]);
-                let new = vs.map(|v| if v == v0 || v == v1 { x } else { self.pos[v as usize] });
+            for &(vs, old, n_old, q_old) in &old_faces {
+                let mut new = old;
                 for (k, &v) in vs.iter().enumerate() {
-                    if v != v0 && v != v1 && new[k].distance(x) > max_edge {
+                    if v == v0 || v == v1 {
+                        new[k] = x;
+                    } else if old[k].distance(x) > max_edge {
                         why = "long edge";
                         continue 'cand;
                     }
                 }
-                let n_old = (old[1] - old[0]).cross(old[2] - old[0]);
                 let n_new = (new[1] - new[0]).cross(new[2] - new[0]);
                 if n_new.dot(ref_n) <= 0.0 {
                     why = "flip";
                     continue 'cand;
                 }
-                let q_old = triangle_quality(old[0], old[1], old[2]);
-                let q_new = triangle_quality(new[0], new[1], new[2]);
-                if q_old > 0.05 && n_new.normalize_or_zero().dot(n_old.normalize_or_zero()) < 0.5 {
+                if q_old > 0.05 && n_new.normalize_or_zero().dot(n_old) < 0.5 {
                     why = "normal turn";
                     continue 'cand;
                 }
+                let q_new = triangle_quality(new[0], new[1], new[2]);
                 if q_new < q_floor.min(0.5 * q_old) {
                     why = "needle";
                     continue 'cand;
