@@ -252,13 +252,13 @@ pub fn near_other_parts(mesh: &TriMesh, normals: &[DVec3], dist: f64) -> Vec<boo
         return out;
     }
     let grid = TriangleGrid::new(mesh, dist, dist);
-    // Unit normal and box grown by `dist` per triangle: cheap rejections before the
-    // exact distance.
-    let tris: Vec<(DVec3, DVec3, DVec3)> = (0..mesh.triangles.len())
+    // Unit normals, then boxes grown by `dist`: cheap rejections before the exact
+    // distance (most candidates face the vertex's way; the normals alone stay in cache).
+    let units: Vec<DVec3> = (0..mesh.triangles.len()).map(|t| mesh.triangle_cross(t).normalize_or_zero()).collect();
+    let boxes: Vec<(DVec3, DVec3)> = (0..mesh.triangles.len())
         .map(|t| {
             let [a, b, c] = mesh.corners(t);
-            let g = DVec3::splat(dist);
-            (mesh.triangle_cross(t).normalize_or_zero(), a.min(b).min(c) - g, a.max(b).max(c) + g)
+            (a.min(b).min(c) - DVec3::splat(dist), a.max(b).max(c) + DVec3::splat(dist))
         })
         .collect();
     for (v, &p) in mesh.positions.iter().enumerate() {
@@ -266,8 +266,11 @@ pub fn near_other_parts(mesh: &TriMesh, normals: &[DVec3], dist: f64) -> Vec<boo
         let r = grid.cell_range(p, p);
         let c = r[0] + grid.n[0] * (r[2] + grid.n[1] * r[4]);
         for &t in grid.cell_items(c) {
-            let (unit, lo, hi) = tris[t as usize];
-            if unit.dot(nv) >= 0.5 || p.cmplt(lo).any() || p.cmpgt(hi).any() {
+            if units[t as usize].dot(nv) >= 0.5 {
+                continue;
+            }
+            let (lo, hi) = boxes[t as usize];
+            if p.cmplt(lo).any() || p.cmpgt(hi).any() {
                 continue;
             }
             let tri = mesh.triangles[t as usize];

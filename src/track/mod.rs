@@ -1131,6 +1131,62 @@ mod bench {
         );
     }
 
+    /// The remeshing of one raw extraction of the teapot's initial void and its
+    /// parts, best of five (run with `cargo test --release --lib track::bench::raw_remesh -- --ignored --nocapture`).
+    #[test]
+    #[ignore]
+    fn raw_remesh() {
+        let Some(outer) = read_obj("/work/shared/meshes/teapot.obj") else { return };
+        let tr = Tracker::new(&outer, TrackParams::for_model(outer.bbox().diagonal(), 1.5)).unwrap();
+        let void = tr.initial_void().unwrap();
+        let iso = tr.reextract(&void, &[]).unwrap();
+        let best = |f: &mut dyn FnMut()| {
+            (0..5)
+                .map(|_| {
+                    let t = Instant::now();
+                    f();
+                    ms(t)
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let l = tr.params.target_edge;
+        let n = iso.vertex_normals();
+        let t_thin = best(&mut || {
+            collide::near_other_parts(&iso, &n, 0.75 * l);
+        });
+        let t_build = best(&mut || {
+            remesh(&iso, &RemeshOptions { iterations: 0, ..RemeshOptions::new(l) }).unwrap();
+        });
+        let t_one = best(&mut || {
+            remesh(&iso, &RemeshOptions { iterations: 1, ..RemeshOptions::new(l) }).unwrap();
+        });
+        let mut out = TriMesh::default();
+        let t_full = best(&mut || {
+            out = tr.remesh_full(&iso, &mut AdvanceStats::default()).unwrap();
+        });
+        let t_adv = best(&mut || {
+            remesh(&void, &RemeshOptions { iterations: 1, ..RemeshOptions::new(l) }).unwrap();
+        });
+        let t_detect = best(&mut || {
+            tr.contacts(&void).unwrap();
+        });
+        let t_wall = best(&mut || {
+            let mut m = void.clone();
+            tr.enforce_wall(&mut m, &mut AdvanceStats::default()).unwrap();
+        });
+        let t_ex = best(&mut || {
+            tr.reextract(&void, &[]).unwrap();
+        });
+        eprintln!(
+            "raw {} vertices -> {}: extraction {t_ex:.1} ms, remesh {t_full:.1} ms (near_other_parts {t_thin:.1}, \
+             build + split + components {t_build:.1}, one round {t_one:.1}); at {} vertices: remesh round {t_adv:.1}, \
+             contacts {t_detect:.1}, wall {t_wall:.1} ms",
+            iso.positions.len(),
+            out.positions.len(),
+            void.positions.len()
+        );
+    }
+
     #[test]
     #[ignore]
     fn timings() {

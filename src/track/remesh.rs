@@ -147,6 +147,8 @@ type Tri = ([u32; 3], [DVec3; 3]);
 struct FaceHash {
     cell: f64,
     map: FastMap<(i32, i32, i32), Vec<u32>>,
+    /// Per face, the last query that listed it (deduplication without sorting).
+    seen: std::cell::RefCell<(u32, Vec<u32>)>,
 }
 
 impl FaceHash {
@@ -166,21 +168,34 @@ impl FaceHash {
         }
     }
 
-    /// Candidate faces whose entries overlap the box (sorted, deduplicated).
+    /// Candidate faces whose entries overlap the box (each once).
     fn query(&self, lo: DVec3, hi: DVec3, out: &mut Vec<u32>) {
         out.clear();
+        let mut seen = self.seen.borrow_mut();
+        let (query, stamp) = &mut *seen;
+        *query = query.wrapping_add(1);
+        if *query == 0 {
+            stamp.iter_mut().for_each(|s| *s = 0);
+            *query = 1;
+        }
         let (a, b) = (self.key(lo), self.key(hi));
         for i in a.0..=b.0 {
             for j in a.1..=b.1 {
                 for k in a.2..=b.2 {
                     if let Some(v) = self.map.get(&(i, j, k)) {
-                        out.extend_from_slice(v);
+                        for &f in v {
+                            if f as usize >= stamp.len() {
+                                stamp.resize(f as usize + 1, 0);
+                            }
+                            if stamp[f as usize] != *query {
+                                stamp[f as usize] = *query;
+                                out.push(f);
+                            }
+                        }
                     }
                 }
             }
         }
-        out.sort_unstable();
-        out.dedup();
     }
 }
 
@@ -229,10 +244,12 @@ impl HalfEdgeMesh {
             fhe: Vec::with_capacity(nt),
             val: Vec::new(),
             thin: vec![false; nv],
-            hash: FaceHash { cell: 1.0, map: fast_map(0) },
+            hash: FaceHash { cell: 1.0, map: fast_map(0), seen: Default::default() },
             guard: false,
         };
-        let mut map: FastMap<(u32, u32), u32> = fast_map(3 * nt);
+        // Half-edges by origin vertex (CSR), to find twins and repeated directed
+        // edges without hashing.
+        let mut origin: Vec<u32> = Vec::with_capacity(3 * nt);
         let mut out_count = vec![0u32; nv];
         let (mut degenerate, mut inconsistent, mut out_of_range) = (0, 0, 0);
         let mut max_index = 0u64;
@@ -255,9 +272,7 @@ impl HalfEdgeMesh {
                 m.to.push(v);
                 m.next.push(h0 + ((k as u32 + 1) % 3));
                 m.face.push(f);
-                if map.insert((u, v), h).is_some() {
-                    inconsistent += 1;
-                }
+                origin.push(u);
                 m.out[u as usize] = h;
                 out_count[u as usize] += 1;
             }
@@ -268,14 +283,38 @@ impl HalfEdgeMesh {
         if degenerate > 0 {
             return Err(bad(MeshDefect::DegenerateTriangles { count: degenerate }));
         }
+        let mut first = vec![0u32; nv + 1];
+        for &u in &origin {
+            first[u as usize + 1] += 1;
+        }
+        for v in 0..nv {
+            first[v + 1] += first[v];
+        }
+        let mut fill = first.clone();
+        let mut by_origin = vec![0u32; origin.len()];
+        for (h, &u) in origin.iter().enumerate() {
+            by_origin[fill[u as usize] as usize] = h as u32;
+            fill[u as usize] += 1;
+        }
+        let outgoing = |u: u32| &by_origin[first[u as usize] as usize..first[u as usize + 1] as usize];
+        // A directed edge used twice: two faces on the same side of it.
+        for u in 0..nv as u32 {
+            let hs = outgoing(u);
+            for (i, &h) in hs.iter().enumerate() {
+                if hs[..i].iter().any(|&g| m.to[g as usize] == m.to[h as usize]) {
+                    inconsistent += 1;
+                }
+            }
+        }
         if inconsistent > 0 {
             return Err(bad(MeshDefect::InconsistentOrientation { count: inconsistent }));
         }
         m.twin.truncate(m.to.len());
         let mut boundary = 0;
-        for (&(u, v), &h) in &map {
-            match map.get(&(v, u)) {
-                Some(&t) => m.twin[h as usize] = t,
+        for (h, &u) in origin.iter().enumerate() {
+            let v = m.to[h];
+            match outgoing(v).iter().find(|&&t| m.to[t as usize] == u) {
+                Some(&t) => m.twin[h] = t,
                 None => boundary += 1,
             }
         }
@@ -706,13 +745,28 @@ impl HalfEdgeMesh {
         let mid = 0.5 * (p0 + p1);
         let elen = p0.distance(p1);
         let very_short = elen < 0.2 * l;
-        // Faces of both fans except the two that disappear.
+        // Faces of both fans except the two that disappear (under the link condition
+        // the fans share only those two). Every candidate below lies within
+        // `max_shift` of the edge; a neighbour farther than `max_edge + max_shift`
+        // from it would make every candidate's edge too long.
+        let max_shift = 0.25 * elen.max(0.05 * l);
+        let reach = (max_edge + max_shift) * (1.0 + 1e-9);
+        let seg = p1 - p0;
+        let seg2 = seg.length_squared();
         let mut faces: Vec<u32> = Vec::with_capacity(16);
         for v in [v0, v1] {
             self.ring(v, buf);
             for &o in buf.iter() {
+                let w = self.to[o as usize];
+                if w != v0 && w != v1 {
+                    let q = self.pos[w as usize];
+                    let t = if seg2 > 0.0 { ((q - p0).dot(seg) / seg2).clamp(0.0, 1.0) } else { 0.0 };
+                    if q.distance_squared(p0 + seg * t) > reach * reach {
+                        return Err("long edge");
+                    }
+                }
                 let f = self.face[o as usize];
-                if f != f0 && f != f1 && !faces.contains(&self.fhe[f as usize]) {
+                if f != f0 && f != f1 {
                     faces.push(self.fhe[f as usize]);
                 }
             }
@@ -757,7 +811,7 @@ impl HalfEdgeMesh {
             .collect();
         'cand: for base in [mid, p0, p1] {
             let x = base + g * ((v_before - (base - mid).dot(g)) / gl2);
-            if (x - base).length() > 0.25 * elen.max(0.05 * l) {
+            if (x - base).length() > max_shift {
                 continue;
             }
             let mut worst = f64::INFINITY;
