@@ -404,10 +404,14 @@ impl Tracker {
         for (p, target) in mesh.positions.iter().zip(targets.iter_mut()) {
             // φ is 1-Lipschitz: the nearest grid sample bounds it from below, which
             // spares the exact query for vertices well inside.
-            if self.phi_lower_bound(*p) >= lim {
+            let lb = self.phi_lower_bound(*p);
+            if lb >= lim {
                 continue;
             }
-            let mut s = self.outer.wall(*p);
+            // With 0 ≤ lb ≤ φ, φ < lim needs the wall within lim: a bounded search
+            // (the same sample when it finds one).
+            let found = if lb >= 0.0 { self.outer.wall_within(*p, lim * (1.0 + 1e-9)) } else { Some(self.outer.wall(*p)) };
+            let Some(mut s) = found else { continue };
             if s.phi >= lim {
                 continue;
             }
@@ -484,16 +488,17 @@ impl Tracker {
         let reference = mesh.clone();
         let mut sites: Vec<DVec3> = Vec::new();
         let mut attempt = 0;
-        // Positions of the last re-extraction before snapping (walled), to fall back
-        // on where snapping caused a contact.
-        let mut unsnapped: Option<Vec<DVec3>> = None;
+        // The last re-extraction before snapping, to fall back on (walled) where
+        // snapping caused a contact; walled only when needed.
+        let mut unsnapped: Option<TriMesh> = None;
         loop {
             let t = Instant::now();
             let mut contacts = self.contacts(&mesh)?;
             if !contacts.is_empty() || !stuck.is_empty() {
-                if let Some(alt) = unsnapped.take() {
+                if let Some(mut alt) = unsnapped.take() {
+                    self.enforce_wall(&mut alt, stats)?;
                     let r2 = (3.0 * self.h()).powi(2);
-                    for (p, &q) in mesh.positions.iter_mut().zip(&alt) {
+                    for (p, &q) in mesh.positions.iter_mut().zip(&alt.positions) {
                         if contacts.iter().any(|c| c.point.distance_squared(q) < r2 || c.point.distance_squared(*p) < r2) {
                             *p = q;
                         }
@@ -544,14 +549,12 @@ impl Tracker {
             stats.reextract_ms += ms(t);
             stats.reextractions += 1;
             mesh = if iso.is_empty() { iso } else { self.remesh_full(&iso, stats)? };
-            let mut alt = mesh.clone();
-            let alt_stuck = self.enforce_wall(&mut alt, stats)?;
+            let alt = mesh.clone();
             let t = Instant::now();
             self.snap_away_from(&mut mesh, &reference, &sites);
             stats.reextract_ms += ms(t);
             stuck = self.enforce_wall(&mut mesh, stats)?;
-            let _ = alt_stuck;
-            unsnapped = Some(alt.positions);
+            unsnapped = Some(alt);
             attempt += 1;
         }
     }
@@ -1177,6 +1180,33 @@ mod bench {
         let t_ex = best(&mut || {
             tr.reextract(&void, &[]).unwrap();
         });
+        let vn = void.vertex_normals();
+        let t_vthin = best(&mut || {
+            collide::near_other_parts(&void, &vn, 0.75 * l);
+        });
+        let t_vbuild = best(&mut || {
+            remesh(&void, &RemeshOptions { iterations: 0, ..RemeshOptions::new(l) }).unwrap();
+        });
+        let t_det = best(&mut || {
+            collide::detect(&void, &vn, 0.02 * l, 100_000, false);
+        });
+        let t_si = best(&mut || {
+            intersect::self_intersections(&void);
+        });
+        let t_se = best(&mut || {
+            remesh::short_edges(&void, 0.2 * l).unwrap();
+        });
+        let t_q = best(&mut || {
+            tr.outer().wall_all(&void.positions);
+        });
+        let t_norm = best(&mut || {
+            void.vertex_normals();
+        });
+        eprintln!(
+            "at {} vertices: near_other_parts {t_vthin:.2}, build + split + components {t_vbuild:.2}, detect {t_det:.2}, \
+             self_intersections {t_si:.2}, short_edges {t_se:.2}, wall queries (all) {t_q:.2}, normals {t_norm:.2} ms",
+            void.positions.len()
+        );
         eprintln!(
             "raw {} vertices -> {}: extraction {t_ex:.1} ms, remesh {t_full:.1} ms (near_other_parts {t_thin:.1}, \
              build + split + components {t_build:.1}, one round {t_one:.1}); at {} vertices: remesh round {t_adv:.1}, \

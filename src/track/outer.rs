@@ -62,6 +62,18 @@ impl OuterSurface {
     /// mesh of a few thousand vertices.
     pub fn wall(&self, p: DVec3) -> WallSample {
         let (proj, (tri, loc)) = self.mesh.project_local_point_and_get_location(p, false);
+        self.sample(p, proj, tri, loc)
+    }
+
+    /// [`Self::wall`] if the outer surface is within `max_dist` (mm) of `p`, else
+    /// `None`; the same sample, found faster when the bound is tight (the search
+    /// skips every part of the surface farther away).
+    pub fn wall_within(&self, p: DVec3, max_dist: f64) -> Option<WallSample> {
+        let (proj, (tri, loc)) = self.mesh.project_local_point_and_get_location_with_max_dist(p, false, max_dist)?;
+        Some(self.sample(p, proj, tri, loc))
+    }
+
+    fn sample(&self, p: DVec3, proj: parry3d_f64::query::PointProjection, tri: u32, loc: TrianglePointLocation) -> WallSample {
         let closest = proj.point;
         let d = p.distance(closest);
         let phi = if proj.is_inside { d } else { -d };
