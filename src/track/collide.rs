@@ -251,7 +251,10 @@ pub fn near_other_parts(mesh: &TriMesh, normals: &[DVec3], dist: f64) -> Vec<boo
     if mesh.triangles.is_empty() || !(dist > 0.0) {
         return out;
     }
-    let grid = TriangleGrid::new(mesh, dist, dist);
+    // Cells of 2·dist: a triangle grown by dist spans about two per axis instead of
+    // four, which halves the time on a void at its target edge length; the larger
+    // candidate lists cost less than the saved entries.
+    let grid = TriangleGrid::new(mesh, 2.0 * dist, dist);
     // Unit normals, then boxes grown by `dist`: cheap rejections before the exact
     // distance (most candidates face the vertex's way; the normals alone stay in cache).
     let units: Vec<DVec3> = (0..mesh.triangles.len()).map(|t| mesh.triangle_cross(t).normalize_or_zero()).collect();
