@@ -251,14 +251,29 @@ pub fn near_other_parts(mesh: &TriMesh, normals: &[DVec3], dist: f64) -> Vec<boo
     if mesh.triangles.is_empty() || !(dist > 0.0) {
         return out;
     }
-    let grid = TriangleGrid::new(mesh, dist, dist);
+    // Cells of 2·dist: a triangle grown by dist spans about two per axis instead of
+    // four, which halves the time on a void at its target edge length; the larger
+    // candidate lists cost less than the saved entries.
+    let grid = TriangleGrid::new(mesh, 2.0 * dist, dist);
+    // Unit normals, then boxes grown by `dist`: cheap rejections before the exact
+    // distance (most candidates face the vertex's way; the normals alone stay in cache).
     let units: Vec<DVec3> = (0..mesh.triangles.len()).map(|t| mesh.triangle_cross(t).normalize_or_zero()).collect();
+    let boxes: Vec<(DVec3, DVec3)> = (0..mesh.triangles.len())
+        .map(|t| {
+            let [a, b, c] = mesh.corners(t);
+            (a.min(b).min(c) - DVec3::splat(dist), a.max(b).max(c) + DVec3::splat(dist))
+        })
+        .collect();
     for (v, &p) in mesh.positions.iter().enumerate() {
         let nv = normals.get(v).copied().unwrap_or(DVec3::ZERO);
         let r = grid.cell_range(p, p);
         let c = r[0] + grid.n[0] * (r[2] + grid.n[1] * r[4]);
         for &t in grid.cell_items(c) {
             if units[t as usize].dot(nv) >= 0.5 {
+                continue;
+            }
+            let (lo, hi) = boxes[t as usize];
+            if p.cmplt(lo).any() || p.cmpgt(hi).any() {
                 continue;
             }
             let tri = mesh.triangles[t as usize];

@@ -147,6 +147,8 @@ type Tri = ([u32; 3], [DVec3; 3]);
 struct FaceHash {
     cell: f64,
     map: FastMap<(i32, i32, i32), Vec<u32>>,
+    /// Per face, the last query that listed it (deduplication without sorting).
+    seen: std::cell::RefCell<(u32, Vec<u32>)>,
 }
 
 impl FaceHash {
@@ -166,21 +168,34 @@ impl FaceHash {
         }
     }
 
-    /// Candidate faces whose entries overlap the box (sorted, deduplicated).
+    /// Candidate faces whose entries overlap the box (each once).
     fn query(&self, lo: DVec3, hi: DVec3, out: &mut Vec<u32>) {
         out.clear();
+        let mut seen = self.seen.borrow_mut();
+        let (query, stamp) = &mut *seen;
+        *query = query.wrapping_add(1);
+        if *query == 0 {
+            stamp.iter_mut().for_each(|s| *s = 0);
+            *query = 1;
+        }
         let (a, b) = (self.key(lo), self.key(hi));
         for i in a.0..=b.0 {
             for j in a.1..=b.1 {
                 for k in a.2..=b.2 {
                     if let Some(v) = self.map.get(&(i, j, k)) {
-                        out.extend_from_slice(v);
+                        for &f in v {
+                            if f as usize >= stamp.len() {
+                                stamp.resize(f as usize + 1, 0);
+                            }
+                            if stamp[f as usize] != *query {
+                                stamp[f as usize] = *query;
+                                out.push(f);
+                            }
+                        }
                     }
                 }
             }
         }
-        out.sort_unstable();
-        out.dedup();
     }
 }
 
@@ -229,10 +244,12 @@ impl HalfEdgeMesh {
             fhe: Vec::with_capacity(nt),
             val: Vec::new(),
             thin: vec![false; nv],
-            hash: FaceHash { cell: 1.0, map: fast_map(0) },
+            hash: FaceHash { cell: 1.0, map: fast_map(0), seen: Default::default() },
             guard: false,
         };
-        let mut map: FastMap<(u32, u32), u32> = fast_map(3 * nt);
+        // Half-edges by origin vertex (CSR), to find twins and repeated directed
+        // edges without hashing.
+        let mut origin: Vec<u32> = Vec::with_capacity(3 * nt);
         let mut out_count = vec![0u32; nv];
         let (mut degenerate, mut inconsistent, mut out_of_range) = (0, 0, 0);
         let mut max_index = 0u64;
@@ -255,9 +272,7 @@ impl HalfEdgeMesh {
                 m.to.push(v);
                 m.next.push(h0 + ((k as u32 + 1) % 3));
                 m.face.push(f);
-                if map.insert((u, v), h).is_some() {
-                    inconsistent += 1;
-                }
+                origin.push(u);
                 m.out[u as usize] = h;
                 out_count[u as usize] += 1;
             }
@@ -268,14 +283,38 @@ impl HalfEdgeMesh {
         if degenerate > 0 {
             return Err(bad(MeshDefect::DegenerateTriangles { count: degenerate }));
         }
+        let mut first = vec![0u32; nv + 1];
+        for &u in &origin {
+            first[u as usize + 1] += 1;
+        }
+        for v in 0..nv {
+            first[v + 1] += first[v];
+        }
+        let mut fill = first.clone();
+        let mut by_origin = vec![0u32; origin.len()];
+        for (h, &u) in origin.iter().enumerate() {
+            by_origin[fill[u as usize] as usize] = h as u32;
+            fill[u as usize] += 1;
+        }
+        let outgoing = |u: u32| &by_origin[first[u as usize] as usize..first[u as usize + 1] as usize];
+        // A directed edge used twice: two faces on the same side of it.
+        for u in 0..nv as u32 {
+            let hs = outgoing(u);
+            for (i, &h) in hs.iter().enumerate() {
+                if hs[..i].iter().any(|&g| m.to[g as usize] == m.to[h as usize]) {
+                    inconsistent += 1;
+                }
+            }
+        }
         if inconsistent > 0 {
             return Err(bad(MeshDefect::InconsistentOrientation { count: inconsistent }));
         }
         m.twin.truncate(m.to.len());
         let mut boundary = 0;
-        for (&(u, v), &h) in &map {
-            match map.get(&(v, u)) {
-                Some(&t) => m.twin[h as usize] = t,
+        for (h, &u) in origin.iter().enumerate() {
+            let v = m.to[h];
+            match outgoing(v).iter().find(|&&t| m.to[t as usize] == u) {
+                Some(&t) => m.twin[h] = t,
                 None => boundary += 1,
             }
         }
@@ -313,13 +352,11 @@ impl HalfEdgeMesh {
     fn mark_thin(&mut self, mesh: &TriMesh, dist: f64) {
         self.thin = super::collide::near_other_parts(mesh, &mesh.vertex_normals(), dist);
         self.guard = self.thin.iter().any(|&t| t);
-        // Cells about an edge long keep the candidates per check few.
-        let mut sum = 0.0;
-        for t in &mesh.triangles {
-            sum += mesh.positions[t[0] as usize].distance(mesh.positions[t[1] as usize]);
-        }
-        let mean = sum / mesh.triangles.len().max(1) as f64;
-        self.hash.cell = mean.clamp(0.25 * dist, dist).max(1e-9);
+        // Cells of the guard distance: the checked fans span a few such cells, and
+        // faces grown by collapses (a raw extraction shrinks ~15× in vertices) still
+        // fall into few of them, where cells an input edge long would make every
+        // query visit hundreds.
+        self.hash.cell = dist.max(1e-9);
         self.rebuild_hash();
     }
 
@@ -627,16 +664,20 @@ impl HalfEdgeMesh {
         }
         // Link condition: the common neighbours of v0 and v1 are exactly vl and vr.
         self.ring(v0, buf);
-        let nb0: Vec<u32> = buf.iter().map(|&o| self.to[o as usize]).collect();
-        self.ring(v1, buf);
         let mut common = 0;
-        for &o in buf.iter() {
-            let w = self.to[o as usize];
-            if nb0.contains(&w) {
+        let start = self.out[v1 as usize];
+        let mut h = start;
+        for _ in 0..10_000 {
+            let w = self.to[h as usize];
+            if buf.iter().any(|&o| self.to[o as usize] == w) {
                 if w != vl && w != vr {
                     return false;
                 }
                 common += 1;
+            }
+            h = self.twin[self.prev(h) as usize];
+            if h == start {
+                break;
             }
         }
         common == 2
@@ -704,13 +745,28 @@ impl HalfEdgeMesh {
         let mid = 0.5 * (p0 + p1);
         let elen = p0.distance(p1);
         let very_short = elen < 0.2 * l;
-        // Faces of both fans except the two that disappear.
+        // Faces of both fans except the two that disappear (under the link condition
+        // the fans share only those two). Every candidate below lies within
+        // `max_shift` of the edge; a neighbour farther than `max_edge + max_shift`
+        // from it would make every candidate's edge too long.
+        let max_shift = 0.25 * elen.max(0.05 * l);
+        let reach = (max_edge + max_shift) * (1.0 + 1e-9);
+        let seg = p1 - p0;
+        let seg2 = seg.length_squared();
         let mut faces: Vec<u32> = Vec::with_capacity(16);
         for v in [v0, v1] {
             self.ring(v, buf);
             for &o in buf.iter() {
+                let w = self.to[o as usize];
+                if w != v0 && w != v1 {
+                    let q = self.pos[w as usize];
+                    let t = if seg2 > 0.0 { ((q - p0).dot(seg) / seg2).clamp(0.0, 1.0) } else { 0.0 };
+                    if q.distance_squared(p0 + seg * t) > reach * reach {
+                        return Err("long edge");
+                    }
+                }
                 let f = self.face[o as usize];
-                if f != f0 && f != f1 && !faces.contains(&self.fhe[f as usize]) {
+                if f != f0 && f != f1 {
                     faces.push(self.fhe[f as usize]);
                 }
             }
@@ -743,34 +799,42 @@ impl HalfEdgeMesh {
         let q_floor: f64 = if very_short { 0.02 } else { 0.1 };
         let mut best: Option<(f64, DVec3)> = None;
         let mut why = "volume fix too large";
+        // What the candidates are tested against, the same for all three.
+        let old_faces: Vec<([u32; 3], [DVec3; 3], DVec3, f64)> = faces
+            .iter()
+            .map(|&fh| {
+                let vs = self.face_vertices(fh);
+                let old = vs.map(|v| self.pos[v as usize]);
+                let n_old = (old[1] - old[0]).cross(old[2] - old[0]).normalize_or_zero();
+                (vs, old, n_old, triangle_quality(old[0], old[1], old[2]))
+            })
+            .collect();
         'cand: for base in [mid, p0, p1] {
             let x = base + g * ((v_before - (base - mid).dot(g)) / gl2);
-            if (x - base).length() > 0.25 * elen.max(0.05 * l) {
+            if (x - base).length() > max_shift {
                 continue;
             }
             let mut worst = f64::INFINITY;
-            for &fh in &faces {
-                let vs = self.face_vertices(fh);
-                let old = vs.map(|v| self.pos[v as usize]);
-                let new = vs.map(|v| if v == v0 || v == v1 { x } else { self.pos[v as usize] });
+            for &(vs, old, n_old, q_old) in &old_faces {
+                let mut new = old;
                 for (k, &v) in vs.iter().enumerate() {
-                    if v != v0 && v != v1 && new[k].distance(x) > max_edge {
+                    if v == v0 || v == v1 {
+                        new[k] = x;
+                    } else if old[k].distance(x) > max_edge {
                         why = "long edge";
                         continue 'cand;
                     }
                 }
-                let n_old = (old[1] - old[0]).cross(old[2] - old[0]);
                 let n_new = (new[1] - new[0]).cross(new[2] - new[0]);
                 if n_new.dot(ref_n) <= 0.0 {
                     why = "flip";
                     continue 'cand;
                 }
-                let q_old = triangle_quality(old[0], old[1], old[2]);
-                let q_new = triangle_quality(new[0], new[1], new[2]);
-                if q_old > 0.05 && n_new.normalize_or_zero().dot(n_old.normalize_or_zero()) < 0.5 {
+                if q_old > 0.05 && n_new.normalize_or_zero().dot(n_old) < 0.5 {
                     why = "normal turn";
                     continue 'cand;
                 }
+                let q_new = triangle_quality(new[0], new[1], new[2]);
                 if q_new < q_floor.min(0.5 * q_old) {
                     why = "needle";
                     continue 'cand;
