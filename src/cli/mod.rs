@@ -342,12 +342,13 @@ pub fn run_spin(outer: &TriMesh, given: Option<DVec3>, opts: &CarveOptions, mut 
     for (key, mp, m) in [("before", &out.before, &out.solid_moments), ("after", &out.after, &out.carved_moments)] {
         merge(&mut rep[key], report::spin_metrics(m, mp, contact));
     }
-    // A top spins on a point or a rounded tip; a flat base under it rolls on its rim. Vertices
-    // of a flat face lie at the same height, those of a rounded tip do not (within 0.1 µm a
-    // tip of radius R offers about 6e-4·R mm²).
+    // A top spins on a point or a rounded tip. Within a height h of the lowest point a tip
+    // of radius of curvature R offers an area of about 2πRh, so R ≈ A / (2πh); a tip flatter
+    // than the centre of mass is high (R > l) is a rocking bottom, not a top.
     if given.is_none() {
-        let (base_area, _) = support::polygon_area_centroid(&support::support_polygon(outer, 1e-4));
-        rep["contact_base_area_mm2"] = json!(base_area);
+        let h = 0.05;
+        let (area, _) = support::polygon_area_centroid(&support::support_polygon(outer, h));
+        rep["contact_radius_mm"] = json!(area / (2.0 * std::f64::consts::PI * h));
     }
     Ok((rep, out))
 }
@@ -369,10 +370,14 @@ pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
             b["axis_tilt_deg"].as_f64().unwrap_or(f64::NAN)
         )
     };
-    let base = rep["contact_base_area_mm2"].as_f64().unwrap_or(0.0);
-    let head = if base > 1.0 {
-        format!("{head} (but it rests on a flat base of {base:.0} mm², not a tip: tilted, it rolls on the rim, which friction \
-                 can throw; give it a tip or --contact a point under a rounded part)")
+    let radius = rep["contact_radius_mm"].as_f64().unwrap_or(0.0);
+    let height = a["com_height_mm"].as_f64().unwrap_or(f64::NAN);
+    let head = if radius > height {
+        format!(
+            "{head} (but it rests on a nearly flat bottom, radius of curvature about {radius:.0} mm, more than \
+             its centre of mass is high, {height:.0} mm: tilted, it rolls on its rim rather than spinning on a \
+             tip; give it a tip or --contact a point under a rounded part)"
+        )
     } else {
         head
     };
