@@ -24,7 +24,8 @@ pub struct StandOptions {
     pub seconds: f64,
     /// The tilt must stay below the limit over this final window (s) (default: `0.5`).
     pub settle_window_s: f64,
-    /// Points within this height of the lowest form the support (mm) (default: `0.05`).
+    /// Points within this height of the lowest form the support (mm) (default: `0.5`, as `keel
+    /// stand`; a result directory from `keel stand` supplies its own).
     pub support_tolerance_mm: f64,
     /// Number of weakest tip axes searched for the largest recoverable tilt (default: `2`).
     pub search_axes: usize,
@@ -44,7 +45,7 @@ impl Default for StandOptions {
             tilt_limit_deg: 5.0,
             seconds: 3.0,
             settle_window_s: 0.5,
-            support_tolerance_mm: 0.05,
+            support_tolerance_mm: 0.5,
             search_axes: 2,
             search_resolution_deg: 0.05,
             search_seconds: 2.0,
@@ -205,11 +206,12 @@ pub fn run_stand(
     let static_tip = weakest.tip_angle.to_degrees();
     let recovery = if recoverable > 0.0 {
         format!(
-            "; recovers from tilts up to {recoverable:.1}° (tip-over angle {:.1}°)",
-            static_tip.max(0.0)
+            "; recovers from tilts up to {recoverable:.1}° (static tip-over angle {static_tip:.1}°)"
         )
     } else {
-        String::from("; falls even when released upright")
+        format!(
+            "; tipped the least bit about its weakest support edge it falls (static tip-over angle {static_tip:.1}°)"
+        )
     };
     let verdict = if passed {
         format!("stands: tilt settles at {final_tilt:.1}° (limit {limit:.0}°){recovery}")
