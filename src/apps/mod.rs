@@ -121,6 +121,29 @@ fn finish(
     }
 }
 
+/// The last step of float and stand (Eqs. 32, 44): the centre of mass as low as possible,
+/// keeping `keeps`; then the polish, and the outcome.
+fn finish_lowering(
+    mut carver: Carver,
+    outer: &TriMesh,
+    origin: DVec3,
+    mut steps: Vec<StepSummary>,
+    keeps: Vec<Keep>,
+    initial_void_vertices: usize,
+    opts: &CarveOptions,
+) -> Result<CarveOutcome> {
+    let last = Step {
+        name: "lower com".into(),
+        objective: objectives::com_height(),
+        keep: keeps,
+        goal: None,
+        scale: 0.01 * outer.bbox().diagonal(),
+    };
+    steps.push(carver.run_step(&last)?);
+    carver.polish(&last, 8)?;
+    Ok(finish(carver, outer, origin, steps, initial_void_vertices, opts))
+}
+
 fn keep(name: &str, quantity: Expr, target: f64) -> Keep {
     Keep { name: name.into(), quantity, target }
 }
@@ -237,16 +260,7 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
         scale: 0.0,
     })?);
     let keeps = vec![kv, keep("com x", objectives::com_component(0), 0.0), keep("com y", objectives::com_component(1), 0.0)];
-    let last = Step {
-        name: "lower com".into(),
-        objective: objectives::com_height(),
-        keep: keeps,
-        goal: None,
-        scale: 0.01 * outer.bbox().diagonal(),
-    };
-    steps.push(carver.run_step(&last)?);
-    carver.polish(&last, 8)?;
-    Ok(finish(carver, outer, origin, steps, n0, opts))
+    finish_lowering(carver, outer, origin, steps, keeps, n0, opts)
 }
 
 /// §4.3: carve a spinning top about the vertical through `contact` (input coordinates):
@@ -308,14 +322,5 @@ pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Resul
     // closest position reached.
     let (kx, ky) = if reached.x.hypot(reached.y) < carver.initial_step() { (0.0, 0.0) } else { (reached.x, reached.y) };
     let keeps = vec![keep("com x", objectives::com_component(0), kx), keep("com y", objectives::com_component(1), ky)];
-    let last = Step {
-        name: "lower com".into(),
-        objective: objectives::com_height(),
-        keep: keeps,
-        goal: None,
-        scale: 0.01 * outer.bbox().diagonal(),
-    };
-    steps.push(carver.run_step(&last)?);
-    carver.polish(&last, 8)?;
-    Ok(finish(carver, outer, origin, steps, n0, opts))
+    finish_lowering(carver, outer, origin, steps, keeps, n0, opts)
 }
