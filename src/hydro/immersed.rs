@@ -279,25 +279,6 @@ mod tests {
         }
     }
 
-    /// Moments of the axis-aligned box [lo, hi] from products of 1-D integrals.
-    fn box_moments(lo: DVec3, hi: DVec3) -> Moments {
-        let i0 = |a: f64, b: f64| b - a;
-        let i1 = |a: f64, b: f64| (b * b - a * a) / 2.0;
-        let i2 = |a: f64, b: f64| (b * b * b - a * a * a) / 3.0;
-        let (x, y, z) = ((lo.x, hi.x), (lo.y, hi.y), (lo.z, hi.z));
-        Moments([
-            i0(x.0, x.1) * i0(y.0, y.1) * i0(z.0, z.1),
-            i1(x.0, x.1) * i0(y.0, y.1) * i0(z.0, z.1),
-            i0(x.0, x.1) * i1(y.0, y.1) * i0(z.0, z.1),
-            i0(x.0, x.1) * i0(y.0, y.1) * i1(z.0, z.1),
-            i2(x.0, x.1) * i0(y.0, y.1) * i0(z.0, z.1),
-            i0(x.0, x.1) * i2(y.0, y.1) * i0(z.0, z.1),
-            i0(x.0, x.1) * i0(y.0, y.1) * i2(z.0, z.1),
-            i1(x.0, x.1) * i1(y.0, y.1) * i0(z.0, z.1),
-            i0(x.0, x.1) * i1(y.0, y.1) * i1(z.0, z.1),
-            i1(x.0, x.1) * i0(y.0, y.1) * i1(z.0, z.1),
-        ])
-    }
 
     /// Area, centroid and central second moments of a simple polygon (counter-clockwise),
     /// by a fan of triangles with ∫ x xᵀ dA = (A/12)(Σ v vᵀ + s sᵀ), s = a + b + c.
@@ -394,7 +375,7 @@ mod tests {
                 // Mid-depths, and (for the subdivided box) planes through rows of vertices.
                 for h in [lo.z + (hi.z - lo.z) * (k as f64 / 4.0), lo.z + 0.3137 * k as f64 * 9.0] {
                     let imm = immersed(&mesh, h);
-                    let want = box_moments(lo, DVec3::new(hi.x, hi.y, h));
+                    let want = crate::mass::moments::box_closed_form(lo, DVec3::new(hi.x, hi.y, h));
                     assert_moments_close(&imm.moments, &want, 1e-14, "box");
                     let wp = imm.waterplane;
                     assert!((wp.area - l * b).abs() < 1e-12 * l * b, "area {}", wp.area);
@@ -415,7 +396,7 @@ mod tests {
             assert!((touching.waterplane.area - l * b).abs() < 1e-9);
             for h in [hi.z, hi.z + 3.0] {
                 let full = immersed(&mesh, h);
-                assert_moments_close(&full.moments, &box_moments(lo, hi), 1e-14, "submerged");
+                assert_moments_close(&full.moments, &crate::mass::moments::box_closed_form(lo, hi), 1e-14, "submerged");
                 assert_eq!(full.waterplane.area, 0.0);
             }
         }

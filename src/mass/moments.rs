@@ -197,6 +197,28 @@ impl Mul<f64> for Moments {
     }
 }
 
+/// Moments of the axis-aligned box [lo, hi] from products of 1-D integrals: the closed form
+/// the tests compare meshes against.
+#[cfg(test)]
+pub(crate) fn box_closed_form(lo: DVec3, hi: DVec3) -> Moments {
+    let i0 = |a: f64, b: f64| b - a;
+    let i1 = |a: f64, b: f64| (b * b - a * a) / 2.0;
+    let i2 = |a: f64, b: f64| (b * b * b - a * a * a) / 3.0;
+    let (x, y, z) = ((lo.x, hi.x), (lo.y, hi.y), (lo.z, hi.z));
+    Moments([
+        i0(x.0, x.1) * i0(y.0, y.1) * i0(z.0, z.1),
+        i1(x.0, x.1) * i0(y.0, y.1) * i0(z.0, z.1),
+        i0(x.0, x.1) * i1(y.0, y.1) * i0(z.0, z.1),
+        i0(x.0, x.1) * i0(y.0, y.1) * i1(z.0, z.1),
+        i2(x.0, x.1) * i0(y.0, y.1) * i0(z.0, z.1),
+        i0(x.0, x.1) * i2(y.0, y.1) * i0(z.0, z.1),
+        i0(x.0, x.1) * i0(y.0, y.1) * i2(z.0, z.1),
+        i1(x.0, x.1) * i1(y.0, y.1) * i0(z.0, z.1),
+        i0(x.0, x.1) * i1(y.0, y.1) * i1(z.0, z.1),
+        i1(x.0, x.1) * i0(y.0, y.1) * i1(z.0, z.1),
+    ])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -235,22 +257,7 @@ mod tests {
     fn cuboid_moments_match_closed_form() {
         let (lo, hi) = (DVec3::new(-1.0, 2.0, 0.5), DVec3::new(3.0, 5.0, 4.0));
         let m = Moments::of_mesh(&shapes::cuboid(lo, hi)).0;
-        let i0 = |a: f64, b: f64| b - a;
-        let i1 = |a: f64, b: f64| (b * b - a * a) / 2.0;
-        let i2 = |a: f64, b: f64| (b * b * b - a * a * a) / 3.0;
-        let (x, y, z) = ((lo.x, hi.x), (lo.y, hi.y), (lo.z, hi.z));
-        let want = [
-            i0(x.0, x.1) * i0(y.0, y.1) * i0(z.0, z.1),
-            i1(x.0, x.1) * i0(y.0, y.1) * i0(z.0, z.1),
-            i0(x.0, x.1) * i1(y.0, y.1) * i0(z.0, z.1),
-            i0(x.0, x.1) * i0(y.0, y.1) * i1(z.0, z.1),
-            i2(x.0, x.1) * i0(y.0, y.1) * i0(z.0, z.1),
-            i0(x.0, x.1) * i2(y.0, y.1) * i0(z.0, z.1),
-            i0(x.0, x.1) * i0(y.0, y.1) * i2(z.0, z.1),
-            i1(x.0, x.1) * i1(y.0, y.1) * i0(z.0, z.1),
-            i0(x.0, x.1) * i1(y.0, y.1) * i1(z.0, z.1),
-            i1(x.0, x.1) * i0(y.0, y.1) * i1(z.0, z.1),
-        ];
+        let want = box_closed_form(lo, hi).0;
         for k in 0..10 {
             assert!((m[k] - want[k]).abs() < 1e-12 * want[k].abs().max(1.0), "k={k}");
         }
