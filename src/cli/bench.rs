@@ -1,8 +1,8 @@
 //! `keel bench`: timings per optimization step in the layout of the paper's Tables 1-3,
 //! on ../shared/meshes when present (or a directory given), else on built-in shapes.
 
-use super::{load_model, lowest_point};
-use crate::apps::{self, support, CarveOptions, CarveOutcome};
+use super::load_model;
+use crate::apps::{CarveOptions, CarveOutcome};
 use crate::error::Result;
 use crate::mesh::TriMesh;
 use std::path::{Path, PathBuf};
@@ -45,20 +45,16 @@ fn cases(dir: Option<&Path>) -> Result<Vec<Case>> {
     Ok(out)
 }
 
+/// The same application runs as the commands (with their checks), reports dropped.
 fn run(case: &Case, void_vertices: usize) -> Result<CarveOutcome> {
     let opts = CarveOptions { thickness: case.thickness, void_vertices, ..Default::default() };
-    match case.app {
-        "float" => {
-            let t = apps::float_target(&case.mesh, case.draft, opts.density, 1000.0)?;
-            apps::float(&case.mesh, &t, &opts)
-        }
-        "spin" => apps::spin(&case.mesh, lowest_point(&case.mesh), &opts),
-        _ => {
-            let poly = support::support_polygon(&case.mesh, 0.5);
-            let (_, c) = support::polygon_area_centroid(&poly);
-            apps::stand(&case.mesh, c, &opts)
-        }
-    }
+    let input = serde_json::json!({"model": case.name});
+    let (_, out) = match case.app {
+        "float" => super::run_float(&case.mesh, case.draft, 1000.0, &opts, input)?,
+        "spin" => super::run_spin(&case.mesh, None, &opts, input)?,
+        _ => super::run_stand(&case.mesh, 0.5, None, &opts, input)?,
+    };
+    Ok(out)
 }
 
 pub fn bench(dir: Option<&Path>, void_vertices: usize) -> Result<u8> {

@@ -2,6 +2,17 @@
 //! GZ curves against heel, cross-sections of wall and void, and simulation traces.
 //! Each figure is written as PNG (and SVG where asked), titled, with labelled axes and units.
 
+/// Draws the same figure with `$draw(root, path, args…)` as a PNG at `$path` and an SVG
+/// beside it.
+macro_rules! png_and_svg {
+    ($path:expr, $size:expr, $draw:ident($($arg:expr),* $(,)?)) => {{
+        let path: &std::path::Path = $path;
+        $draw(plotters::prelude::BitMapBackend::new(path, $size).into_drawing_area(), path, $($arg),*)?;
+        let svg = path.with_extension("svg");
+        $draw(plotters::prelude::SVGBackend::new(&svg, $size).into_drawing_area(), &svg, $($arg),*)
+    }};
+}
+
 pub mod figures;
 pub mod section;
 
@@ -68,9 +79,7 @@ pub fn line_chart(
     series: &[Series],
     hlines: &[(f64, &str)],
 ) -> Result<()> {
-    line_chart_on(BitMapBackend::new(path, SIZE).into_drawing_area(), path, title, x_label, y_label, series, hlines)?;
-    let svg = path.with_extension("svg");
-    line_chart_on(SVGBackend::new(&svg, SIZE).into_drawing_area(), &svg, title, x_label, y_label, series, hlines)
+    png_and_svg!(path, SIZE, line_chart_on(title, x_label, y_label, series, hlines))
 }
 
 fn line_chart_on<DB: DrawingBackend>(
@@ -139,9 +148,7 @@ fn line_chart_on<DB: DrawingBackend>(
 /// (the paper's Figs. 9-10).
 pub fn write_convergence(path: &Path, trace: &[IterationRecord], steps: &[StepSummary]) -> Result<()> {
     let size = (SIZE.0, 300 * steps.len().max(1) as u32 + 60);
-    convergence_on(BitMapBackend::new(path, size).into_drawing_area(), path, trace, steps)?;
-    let svg = path.with_extension("svg");
-    convergence_on(SVGBackend::new(&svg, size).into_drawing_area(), &svg, trace, steps)
+    png_and_svg!(path, size, convergence_on(trace, steps))
 }
 
 fn convergence_on<DB: DrawingBackend>(

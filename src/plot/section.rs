@@ -52,9 +52,7 @@ pub fn write_section(
     let pad = 0.06 * w.max(h);
     let (px, pz) = (900u32, (900.0 * (h + 2.0 * pad) / (w + 2.0 * pad)).clamp(300.0, 1400.0) as u32);
     let size = (px + 140, pz + 140);
-    section_on(BitMapBackend::new(path, size).into_drawing_area(), path, title, outer, void, y0, markers, waterline_z)?;
-    let svg = path.with_extension("svg");
-    section_on(SVGBackend::new(&svg, size).into_drawing_area(), &svg, title, outer, void, y0, markers, waterline_z)
+    png_and_svg!(path, size, section_on(title, outer, void, y0, markers, waterline_z))
 }
 
 #[allow(clippy::too_many_arguments)]

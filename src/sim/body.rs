@@ -129,6 +129,11 @@ pub struct SimBody {
 }
 
 impl SimBody {
+    /// The outer surface back in millimetres (body frame), for keel's hydrostatics.
+    pub fn surface_mm(&self) -> TriMesh {
+        self.surface.transformed(DMat3::from_diagonal(DVec3::splat(1.0 / MM)), DVec3::ZERO)
+    }
+
     /// Builds the body from an outer surface in millimetres and mass properties.
     pub fn new(outer_mm: &TriMesh, mass: RigidMass) -> Result<SimBody> {
         if outer_mm.is_empty() {

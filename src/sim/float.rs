@@ -169,9 +169,7 @@ pub fn heel_trim(r: DQuat) -> (f64, f64) {
 /// and `I` the largest horizontal moment of inertia. A body with `GM_min ≤ 0` gets the
 /// roll damping of its heave frequency.
 pub fn damping_for(body: &SimBody, density: f64, waterline_z: f64, gravity: f64, zeta: f64) -> Result<(f64, f64)> {
-    let mesh_mm = body
-        .surface
-        .transformed(DMat3::from_diagonal(DVec3::splat(1.0 / MM)), DVec3::ZERO);
+    let mesh_mm = body.surface_mm();
     let h = hydro::hydrostatics_at(&mesh_mm, waterline_z / MM, body.mass.com / MM, density)?;
     let m = body.mass.mass;
     let k_heave = density * gravity * h.waterplane.area * MM * MM;
@@ -357,9 +355,7 @@ pub fn run_float(
             ),
         }
     };
-    let mesh_mm = body
-        .surface
-        .transformed(DMat3::from_diagonal(DVec3::splat(1.0 / MM)), DVec3::ZERO);
+    let mesh_mm = body.surface_mm();
     let com_mm = body.mass.com / MM;
     let eq = hydro::free_equilibrium(
         &mesh_mm,
@@ -414,9 +410,7 @@ pub fn gz_check(body: &SimBody, fluid: Fluid, opts: &FloatOptions, params: &SimP
         dt: opts.timestep_s,
         ..params.clone()
     };
-    let mesh_mm = body
-        .surface
-        .transformed(DMat3::from_diagonal(DVec3::splat(1.0 / MM)), DVec3::ZERO);
+    let mesh_mm = body.surface_mm();
     let com_mm = body.mass.com / MM;
     let hydro_points = hydro::gz_curve(
         &mesh_mm,
@@ -497,9 +491,7 @@ pub fn design_draft(body: &SimBody, waterline_z: f64) -> f64 {
 /// Waterline (m) at which `body` floats upright in its file pose (heave equilibrium), for
 /// results that carry no design waterline.
 pub fn equilibrium_waterline(body: &SimBody, density: f64) -> Result<f64> {
-    let mesh_mm = body
-        .surface
-        .transformed(DMat3::from_diagonal(DVec3::splat(1.0 / MM)), DVec3::ZERO);
+    let mesh_mm = body.surface_mm();
     Ok(hydro::equilibrium_draft(&mesh_mm, body.mass.mass, density)? * MM)
 }
 

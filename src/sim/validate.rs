@@ -254,25 +254,8 @@ pub fn validate(
                     "search": {"resolution_deg": o.search_resolution_deg, "trial_seconds": o.search_seconds,
                                "fall_margin_deg": 10.0, "rest_angular_speed_rad_s": 0.05, "rest_time_s": 0.1},
                 });
-                let scene = (
-                    o.seconds,
-                    params.dt,
-                    true,
-                    SceneInitial {
-                        solid: (&a.initial).into(),
-                        carved: (&b.initial).into(),
-                    },
-                    parameters,
-                );
-                (
-                    Outcome::Stand(a.metrics),
-                    Outcome::Stand(b.metrics),
-                    Traces {
-                        solid: a.trace,
-                        carved: b.trace,
-                    },
-                    scene,
-                )
+                let scene = (o.seconds, params.dt, true, initial_pair(&a.initial, &b.initial), parameters);
+                (Outcome::Stand(a.metrics), Outcome::Stand(b.metrics), Traces { solid: a.trace, carved: b.trace }, scene)
             }
             Scenario::Spin => {
                 let mut o = opts.spin.clone();
@@ -306,25 +289,8 @@ pub fn validate(
                     "contact_point_m": contact.to_array(),
                     "sample_hz": o.sample_hz,
                 });
-                let scene = (
-                    o.seconds,
-                    params.dt,
-                    true,
-                    SceneInitial {
-                        solid: (&a.initial).into(),
-                        carved: (&b.initial).into(),
-                    },
-                    parameters,
-                );
-                (
-                    Outcome::Spin(a.metrics),
-                    Outcome::Spin(b.metrics),
-                    Traces {
-                        solid: a.trace,
-                        carved: b.trace,
-                    },
-                    scene,
-                )
+                let scene = (o.seconds, params.dt, true, initial_pair(&a.initial, &b.initial), parameters);
+                (Outcome::Spin(a.metrics), Outcome::Spin(b.metrics), Traces { solid: a.trace, carved: b.trace }, scene)
             }
             Scenario::Float => {
                 let mut o = opts.float.clone();
@@ -372,25 +338,8 @@ pub fn validate(
                     "sample_hz": o.sample_hz,
                     "buoyancy_rule": "each step: force rho_f*g*V up at the centre of buoyancy of the outer surface below z = waterline_z (exact clipped-triangle moments), plus force -linear_damping*v_com and torque -angular_damping*omega (world frame, about the centre of mass)",
                 });
-                let scene = (
-                    o.seconds,
-                    o.timestep_s,
-                    false,
-                    SceneInitial {
-                        solid: (&a.initial).into(),
-                        carved: (&b.initial).into(),
-                    },
-                    parameters,
-                );
-                (
-                    Outcome::Float(a.metrics),
-                    Outcome::Float(b.metrics),
-                    Traces {
-                        solid: a.trace,
-                        carved: b.trace,
-                    },
-                    scene,
-                )
+                let scene = (o.seconds, o.timestep_s, false, initial_pair(&a.initial, &b.initial), parameters);
+                (Outcome::Float(a.metrics), Outcome::Float(b.metrics), Traces { solid: a.trace, carved: b.trace }, scene)
             }
         };
         let (duration_s, timestep_s, ground, initial, parameters) = scene;
@@ -467,6 +416,11 @@ fn round_traces(mut t: Traces) -> Traces {
 /// Reads `dir/report.json` and the outer mesh, runs the scenarios, and writes
 /// `dir/validation.json` and `dir/scene.json` (each to a temporary name, then renamed;
 /// nothing is written when anything fails before). Returns the report.
+/// The two bodies' initial states as scene.json records them.
+fn initial_pair(solid: &super::world::InitialState, carved: &super::world::InitialState) -> SceneInitial {
+    SceneInitial { solid: solid.into(), carved: carved.into() }
+}
+
 pub fn validate_dir(dir: &Path, opts: &ValidateOptions) -> Result<ValidationReport> {
     let report = ResultReport::read(&dir.join("report.json"))?;
     let mesh_path = dir.join(&report.outer_mesh);
