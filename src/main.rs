@@ -57,6 +57,8 @@ enum Command {
     Spin(cli::SpinArgs),
     /// Carve so the print stands on its base (paper §4.4).
     Stand(cli::StandArgs),
+    /// The lowest centre of mass any carving can reach (float or stand), before carving.
+    Bound(cli::BoundArgs),
     /// Run the physics scenarios on a result directory (rapier3d).
     Validate(cli::ValidateArgs),
     /// Draw the figures of a result directory (section, GZ curve, simulation traces; MuJoCo
@@ -101,6 +103,7 @@ fn main() -> ExitCode {
         Command::Float(a) => cli::float(&a),
         Command::Spin(a) => cli::spin(&a),
         Command::Stand(a) => cli::stand(&a),
+        Command::Bound(a) => cli::bound_cmd(&a),
         Command::Validate(a) => cli::validate(&a),
         Command::Plot { dir } => cli::plot(&dir),
         Command::Bench { meshes, void_vertices } => cli::bench(meshes.as_deref(), void_vertices),

@@ -6,6 +6,7 @@
 //! centre of buoyancy, the contact point or the support centroid is the origin); all
 //! meshes and numbers it returns are in the input model's own coordinates.
 
+pub mod bound;
 pub mod goal;
 pub mod output;
 pub mod printable;

@@ -10,6 +10,7 @@ pub use bench::bench;
 pub use demo::demo;
 pub use inspect::{inspect, InspectArgs};
 
+use crate::apps::bound::{self, BoundProblem};
 use crate::apps::{self, goal, output::Staged, report, support, CarveOptions, CarveOutcome};
 use crate::error::{KeelError, MeshDefect, Result};
 use crate::mesh::{check, io, shapes, shells, TriMesh};
@@ -289,6 +290,82 @@ pub struct StandArgs {
     pub common: CommonArgs,
 }
 
+/// `keel bound`: what float or stand can achieve at best, before carving.
+#[derive(Args, Debug)]
+pub struct BoundArgs {
+    pub model: PathBuf,
+    /// float or stand.
+    #[arg(long)]
+    pub app: String,
+    /// float: immersion depth from the lowest point (mm).
+    #[arg(long)]
+    pub draft: Option<f64>,
+    /// Minimum wall thickness (mm; default 1.0 for float, 1.5 for stand, as those commands).
+    #[arg(long)]
+    pub thickness: Option<f64>,
+    /// Fluid density (kg/m³).
+    #[arg(long, default_value_t = 1000.0)]
+    pub fluid_density: f64,
+    /// stand: vertices within this height of the lowest point touch the ground (mm).
+    #[arg(long, default_value_t = 0.5)]
+    pub contact_tolerance: f64,
+    /// stand: the point the centre of mass must stand over (mm); default the support centroid.
+    #[arg(long, value_parser = parse_vec2, allow_hyphen_values = true)]
+    pub target: Option<DVec2>,
+    /// Cell size of the bound's grid (mm); default: about 200 000 cells over the bounding box.
+    #[arg(long)]
+    pub resolution: Option<f64>,
+    /// Print the bound as JSON.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub material: MaterialArgs,
+    #[command(flatten)]
+    pub units: UnitArgs,
+}
+
+pub fn bound_cmd(a: &BoundArgs) -> Result<u8> {
+    let density = a.material.density()?;
+    let outer = load_model_as(&a.model, &a.units, Purpose::Carve)?;
+    let height = outer.bbox().extent().z;
+    let (problem, thickness, what) = match a.app.as_str() {
+        "float" => {
+            let draft = a.draft.ok_or_else(|| KeelError::InvalidArgument("--app float needs --draft MM".into()))?;
+            let t = apps::float_target(&outer, draft, density, a.fluid_density)?;
+            let what = format!("floating level at {draft} mm draft");
+            (BoundProblem::Float { target_volume: t.target_volume, cob: t.cob }, a.thickness.unwrap_or(1.0), what)
+        }
+        "stand" => {
+            let poly = support::support_polygon(&outer, a.contact_tolerance);
+            let (area, centroid) = support::polygon_area_centroid(&poly);
+            if poly.len() < 3 || area < 1e-6 {
+                return Err(KeelError::Infeasible("no support polygon: the model cannot stand in this pose".into()));
+            }
+            let target = a.target.unwrap_or(centroid);
+            let what = format!("standing over ({:.2}, {:.2}) mm", target.x, target.y);
+            (BoundProblem::Stand { target }, a.thickness.unwrap_or(1.5), what)
+        }
+        other => return Err(KeelError::InvalidArgument(format!("--app must be float or stand, got '{other}'"))),
+    };
+    let b = bound::lower_bound(&outer, problem, thickness, a.resolution)?;
+    if a.json {
+        let text = serde_json::to_string_pretty(&b.json(None, height))
+            .map_err(|e| KeelError::Internal(format!("cannot serialise the bound: {e}")))?;
+        println!("{text}");
+    } else {
+        println!(
+            "{what} with a {thickness} mm wall: no carving can bring the centre of mass below {:.2} mm \
+             ({:.2} mm above the base; bound on {:.2} mm cells{}; {:.2} s)",
+            b.c_z_min,
+            b.c_z_min - outer.bbox().min.z,
+            b.resolution,
+            error_text(&json!(b.discretisation_error)),
+            b.seconds
+        );
+    }
+    Ok(exit::OK)
+}
+
 #[derive(Args, Debug)]
 pub struct ValidateArgs {
     /// A result directory written by keel float/spin/stand/carve.
@@ -446,6 +523,10 @@ pub fn run_float(
     mut input: Value,
 ) -> Result<(Value, CarveOutcome)> {
     let target = apps::float_target(outer, draft, opts.density, fluid)?;
+    // The optimality bound doubles as the pre-check: no fractional void meeting the
+    // equalities means no carving can (exit 3 before carving).
+    let problem = BoundProblem::Float { target_volume: target.target_volume, cob: target.cob };
+    let bound = bound::lower_bound(outer, problem, opts.thickness, None)?;
     let out = apps::float(outer, &target, opts)?;
     input["draft_mm"] = json!(draft);
     input["thickness_mm"] = json!(opts.thickness);
@@ -465,6 +546,7 @@ pub fn run_float(
             dst.insert(k.clone(), v.clone());
         }
     }
+    rep["bound"] = bound.json(Some(out.after.com.z), outer.bbox().extent().z);
     goal::float(&rep).record(&mut rep);
     Ok((rep, out))
 }
@@ -484,7 +566,33 @@ pub(crate) fn float_summary(rep: &Value, out: &CarveOutcome) -> String {
         gm,
         if gm > 0.0 { "stable" } else { "UNSTABLE: it will capsize" },
         wall_text(out)
-    )
+    ) + &bound_text(rep)
+}
+
+fn error_text(e: &Value) -> String {
+    match e.as_f64() {
+        Some(e) => format!(", within about {e:.2} mm of the relaxation's optimum"),
+        None => ", discretisation error unknown at this resolution".into(),
+    }
+}
+
+/// "; c_z 12.70 mm; no carving can go below 12.62 mm" from report.json's `bound`.
+pub(crate) fn bound_text(rep: &Value) -> String {
+    let b = &rep["bound"];
+    match (b["c_z_min_mm"].as_f64(), rep["after"]["com_mm"][2].as_f64()) {
+        (Some(lo), Some(cz)) => format!(
+            "; c_z {cz:.2} mm; no carving can go below {lo:.2} mm (gap {:.2} mm, {:.1} % of the height; \
+             bound on {:.2} mm cells{})",
+            cz - lo,
+            b["gap_percent_of_height"].as_f64().unwrap_or(f64::NAN),
+            b["resolution_mm"].as_f64().unwrap_or(f64::NAN),
+            error_text(&b["discretisation_error_mm"])
+        ),
+        _ => match b["note"].as_str() {
+            Some(n) => format!("; no optimality bound: {n}"),
+            None => String::new(),
+        },
+    }
 }
 
 /// The lowest point of a mesh: the centroid of the vertices at its minimum height.
@@ -606,6 +714,16 @@ pub fn run_stand(
         )));
     }
     let z_min = outer.bbox().min.z;
+    // The bound (the target's reach is the carving's own business: Step 2 keeps the closest
+    // position reached, so a target no carving reaches is noted, not refused).
+    let bound = match bound::lower_bound(outer, BoundProblem::Stand { target }, opts.thickness, None) {
+        Ok(b) => Ok(b),
+        Err(e @ (KeelError::Infeasible(_) | KeelError::Solver(_))) => {
+            eprintln!("keel: note: {e}");
+            Err(e.to_string())
+        }
+        Err(e) => return Err(e),
+    };
     let out = apps::stand(outer, target, opts)?;
     input["contact_tolerance_mm"] = json!(tolerance);
     input["thickness_mm"] = json!(opts.thickness);
@@ -616,6 +734,16 @@ pub fn run_stand(
     }
     let reached = rep["after"]["com_offset_mm"].as_f64().unwrap_or(f64::NAN) < 1e-3;
     rep["after"]["target_reached"] = json!(reached);
+    rep["bound"] = match &bound {
+        // A bound for the target holds for results that reached it.
+        Ok(b) if reached => b.json(Some(out.after.com.z), outer.bbox().extent().z),
+        Ok(b) => {
+            let mut j = b.json(None, outer.bbox().extent().z);
+            j["note"] = json!("the carving did not reach the target, so the bound (for the target) does not apply");
+            j
+        }
+        Err(e) => json!({"note": e}),
+    };
     goal::stand(&rep).record(&mut rep);
     Ok((rep, out))
 }
@@ -635,7 +763,7 @@ pub(crate) fn stand_summary(rep: &Value, out: &CarveOutcome) -> String {
         "{head}; tips over beyond {tip:.1}°, centre of mass {:.1} mm high; {}",
         a["com_height_mm"].as_f64().unwrap_or(f64::NAN),
         wall_text(out)
-    )
+    ) + &bound_text(rep)
 }
 
 fn merge(dst: &mut Value, src: Value) {
