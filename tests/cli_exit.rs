@@ -50,6 +50,53 @@ fn exit_0_when_the_goal_is_met() {
     assert!(criteria[0]["reached"].as_f64().unwrap() <= 1e-3);
     assert!(text(&res.stdout).contains("stands: centre of mass over the target"));
     assert!(!text(&res.stdout).contains("GOAL NOT MET"));
+    // The optimality bound is below what the carving reached, and the summary says so.
+    let (lo, cz) = (r["bound"]["c_z_min_mm"].as_f64().unwrap(), r["after"]["com_mm"][2].as_f64().unwrap());
+    assert!(lo <= cz && lo > 0.0, "bound {lo} vs carved {cz}");
+    assert!((r["bound"]["gap_mm"].as_f64().unwrap() - (cz - lo)).abs() < 1e-9);
+    assert!(text(&res.stdout).contains("no carving can go below"), "{}", text(&res.stdout));
+}
+
+/// `keel bound`: the bound below the box barge's closed-form optimum, and its exit statuses.
+#[test]
+fn bound_command_statuses() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = write(dir.path(), "barge.obj", &shapes::cuboid(DVec3::ZERO, DVec3::new(60.0, 40.0, 30.0)));
+    let res = keel()
+        .arg("bound")
+        .arg(&model)
+        .args([
+            "--app",
+            "float",
+            "--draft",
+            "12",
+            "--thickness",
+            "2",
+            "--density",
+            "1250",
+            "--resolution",
+            "2",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(res.status.code(), Some(0), "{}", text(&res.stderr));
+    let b: Value = serde_json::from_str(&text(&res.stdout)).unwrap();
+    // Closed form: the top slab of the inner box holds the removed material.
+    let (v, vt, a) = (72000.0, 60.0 * 40.0 * 12.0 / 1.25, 56.0 * 36.0);
+    let z0 = 28.0 - (v - vt) / a;
+    let exact = (v * 15.0 - (v - vt) * (z0 + 28.0) / 2.0) / vt;
+    let lo = b["c_z_min_mm"].as_f64().unwrap();
+    assert!(lo <= exact && lo > exact - 3.0, "bound {lo} vs optimum {exact}");
+    for (args, code, says) in [
+        (vec!["--app", "swim"], 2, "float or stand"),
+        (vec!["--app", "float"], 2, "--draft"),
+        (vec!["--app", "float", "--draft", "1"], 3, "light enough"),
+    ] {
+        let res = keel().arg("bound").arg(&model).args(&args).output().unwrap();
+        assert_eq!(res.status.code(), Some(code), "{args:?}: {}", text(&res.stderr));
+        assert!(text(&res.stderr).contains(says), "{args:?}: {}", text(&res.stderr));
+    }
 }
 
 /// Exit 1: an internal failure, here writing to a full device (a path that is fine, a disk
