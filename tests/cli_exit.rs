@@ -75,7 +75,7 @@ fn bound_command_statuses() {
             "--density",
             "1250",
             "--resolution",
-            "2",
+            "1",
             "--json",
         ])
         .output()

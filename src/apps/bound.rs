@@ -42,7 +42,7 @@ use std::time::Instant;
 pub const DEFAULT_GRID_POINTS: f64 = 2e5;
 
 /// How many times a partial cell is split into eight before it is counted whole.
-pub const REFINE_LEVELS: usize = 2;
+pub const REFINE_LEVELS: usize = 1;
 
 /// What is held fixed while c_z is lowered.
 #[derive(Clone, Copy, Debug)]
