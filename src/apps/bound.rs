@@ -42,7 +42,7 @@ use std::time::Instant;
 pub const DEFAULT_GRID_POINTS: f64 = 2e5;
 
 /// How many times a partial cell is split into eight before it is counted whole.
-pub const REFINE_LEVELS: usize = 1;
+pub const REFINE_LEVELS: usize = 2;
 
 /// What is held fixed while c_z is lowered.
 #[derive(Clone, Copy, Debug)]
@@ -217,7 +217,9 @@ fn newton(cells: &Cells, mut lam: [f64; 3], free: &[usize], a: [f64; 3], scale: 
         for _ in 0..60 {
             let trial = [lam[0] + t * step[0], lam[1] + t * step[1], lam[2] + t * step[2]];
             let (tv, tg, th) = objective(trial);
-            if tv <= val + 1e-4 * t * slope.min(0.0) {
+            // Strict decrease: once rounding stalls the value, the multipliers are as good as
+            // they get (any multipliers give a valid bound; these only make it tight).
+            if tv < val && tv <= val + 1e-4 * t * slope.min(0.0) {
                 (lam, val, g, hess) = (trial, tv, tg, th);
                 improved = true;
                 break;

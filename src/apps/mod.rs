@@ -12,6 +12,7 @@ pub mod output;
 pub mod printable;
 pub mod report;
 pub mod support;
+pub mod tolerance;
 
 use crate::carve::objectives::{self, Expr};
 use crate::carve::optimize::IterationRecord;

@@ -11,7 +11,7 @@ pub use demo::demo;
 pub use inspect::{inspect, InspectArgs};
 
 use crate::apps::bound::{self, BoundProblem};
-use crate::apps::{self, goal, output::Staged, report, support, CarveOptions, CarveOutcome};
+use crate::apps::{self, goal, output::Staged, report, support, tolerance, CarveOptions, CarveOutcome};
 use crate::error::{KeelError, MeshDefect, Result};
 use crate::mesh::{check, io, shapes, shells, TriMesh};
 use clap::Args;
@@ -547,6 +547,7 @@ pub fn run_float(
         }
     }
     rep["bound"] = bound.json(Some(out.after.com.z), outer.bbox().extent().z);
+    rep["tolerance"] = tolerance::float_json(&tolerance::float_table(&out.outer, &out.void, opts.density, fluid)?);
     goal::float(&rep).record(&mut rep);
     Ok((rep, out))
 }
@@ -567,6 +568,15 @@ pub(crate) fn float_summary(rep: &Value, out: &CarveOutcome) -> String {
         if gm > 0.0 { "stable" } else { "UNSTABLE: it will capsize" },
         wall_text(out)
     ) + &bound_text(rep)
+        + &tolerance_text(rep)
+}
+
+/// "; printing tolerance: …" from report.json's `tolerance`.
+pub(crate) fn tolerance_text(rep: &Value) -> String {
+    match rep["tolerance"]["summary"].as_str() {
+        Some(s) if !s.is_empty() => format!("; printing tolerance: {s}"),
+        _ => String::new(),
+    }
 }
 
 fn error_text(e: &Value) -> String {
@@ -634,6 +644,7 @@ pub fn run_spin(
         let (area, _) = support::polygon_area_centroid(&support::support_polygon(outer, h));
         rep["contact_radius_mm"] = json!(area / (2.0 * std::f64::consts::PI * h));
     }
+    rep["tolerance"] = tolerance::spin_json(&tolerance::spin_table(&out.outer, &out.void, opts.density, contact));
     goal::spin(&rep).record(&mut rep);
     Ok((rep, out))
 }
@@ -673,7 +684,7 @@ pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
         num("ib_over_ic"),
         rate * 60.0 / (2.0 * std::f64::consts::PI),
         wall_text(out)
-    )
+    ) + &tolerance_text(rep)
 }
 
 pub fn stand(a: &StandArgs) -> Result<u8> {
@@ -744,6 +755,8 @@ pub fn run_stand(
         }
         Err(e) => json!({"note": e}),
     };
+    rep["tolerance"] =
+        tolerance::stand_json(&tolerance::stand_table(&out.outer, &out.void, opts.density, &poly, z_min));
     goal::stand(&rep).record(&mut rep);
     Ok((rep, out))
 }
@@ -764,6 +777,7 @@ pub(crate) fn stand_summary(rep: &Value, out: &CarveOutcome) -> String {
         a["com_height_mm"].as_f64().unwrap_or(f64::NAN),
         wall_text(out)
     ) + &bound_text(rep)
+        + &tolerance_text(rep)
 }
 
 fn merge(dst: &mut Value, src: Value) {

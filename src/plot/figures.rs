@@ -6,6 +6,7 @@ use super::{line_chart, section, Series, CARVED, OTHER, REFERENCE, SOLID};
 use crate::error::{KeelError, Result};
 use crate::mesh::{io, TriMesh};
 use glam::DVec3;
+use plotters::style::RGBColor;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
@@ -111,6 +112,12 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
         written.push(p);
     }
 
+    // The printing-tolerance figure: the GZ curve (float) or the righting lever about the nearest
+    // support edge (stand) at nominal and at each perturbation's extreme.
+    if let Some(p) = tolerance_figure(dir, &report)? {
+        written.push(p);
+    }
+
     // Simulated traces.
     let validation = dir.join("validation.json");
     if !validation.exists() {
@@ -212,4 +219,68 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
     let svgs: Vec<PathBuf> = written.iter().map(|p| p.with_extension("svg")).collect();
     written.extend(svgs);
     Ok(written)
+}
+
+/// Style of each tolerance case in `tolerance.png`.
+fn case_style(case: &str) -> (RGBColor, bool, &'static str) {
+    match case {
+        "nominal" => (CARVED, false, "as carved"),
+        "density_minus_3pct" => (OTHER, true, "density −3 %"),
+        "density_plus_3pct" => (OTHER, false, "density +3 %"),
+        "walls_0.2mm_thicker" => (REFERENCE, false, "walls 0.2 mm thicker"),
+        "walls_0.2mm_thinner" => (REFERENCE, true, "walls 0.2 mm thinner"),
+        _ => (SOLID, false, "centre of mass 0.5 mm off"),
+    }
+}
+
+/// `tolerance.png` from report.json's `tolerance`, when the application has a curve to show.
+fn tolerance_figure(dir: &Path, report: &Value) -> Result<Option<PathBuf>> {
+    let Some(cases) = report["tolerance"]["cases"].as_array() else {
+        return Ok(None);
+    };
+    let mut series = Vec::new();
+    let (title, ylabel) = if cases.iter().any(|c| c["gz_curve"].is_array()) {
+        for c in cases {
+            let pts: Vec<(f64, f64)> = c["gz_curve"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(|q| Some((q["heel_deg"].as_f64()?, q["gz_mm"].as_f64()?)))
+                .collect();
+            series.push((c["case"].as_str().unwrap_or("?").to_string(), pts));
+        }
+        ("Printing tolerance: GZ about the weakest-GM axis", "GZ (mm)")
+    } else if cases.iter().any(|c| c["tip_over_angle_deg"].is_number()) {
+        // Tilted by θ about the support edge nearest to it, the centre of mass (e inside the
+        // edge, h above the base) is e cos θ − h sin θ inside the edge: zero at the tip-over angle.
+        for c in cases {
+            let (Some(e), Some(h)) = (c["edge_distance_mm"].as_f64(), c["com_height_mm"].as_f64()) else {
+                continue;
+            };
+            let pts = (0..=90).map(|k| {
+                let t = (k as f64).to_radians();
+                (k as f64, e * t.cos() - h * t.sin())
+            });
+            series.push((c["case"].as_str().unwrap_or("?").to_string(), pts.collect()));
+        }
+        ("Printing tolerance: righting lever about the nearest support edge", "lever e·cos θ − h·sin θ (mm)")
+    } else {
+        return Ok(None);
+    };
+    let names: Vec<(String, RGBColor, bool)> = series
+        .iter()
+        .map(|(case, _)| {
+            let (color, dashed, name) = case_style(case);
+            (name.to_string(), color, dashed)
+        })
+        .collect();
+    let lines: Vec<Series> = series
+        .iter()
+        .zip(&names)
+        .map(|((_, pts), (name, color, dashed))| Series { name, points: pts.clone(), color: *color, dashed: *dashed })
+        .collect();
+    let p = dir.join("tolerance.png");
+    let xlabel = if title.contains("GZ") { "heel angle (°)" } else { "tilt angle (°)" };
+    line_chart(&p, title, xlabel, ylabel, &lines, &[(0.0, "")])?;
+    Ok(Some(p))
 }
