@@ -91,6 +91,53 @@ fn float_hull_meets_the_design_waterline() {
         let q = gz.iter().find(|q| f(&q["heel_deg"]) == f(&p["heel_deg"])).unwrap();
         assert!((f(&p["gz_mm"]) - f(&q["gz_mm"])).abs() < 1e-6, "{p} vs {q}");
     }
+    float_tolerance_against_first_order(&rep, &hull, &out, &mp, &h);
+}
+
+fn case<'a>(rep: &'a Value, name: &str) -> &'a Value {
+    rep["tolerance"]["cases"].as_array().unwrap().iter().find(|c| c["case"] == name).unwrap()
+}
+
+/// The float tolerance table against the first-order hydrostatics of the printed body: a mass
+/// change δM sinks it δM / (ρ_f A_wp); walls 0.2 mm thicker add ρ 0.2 A_void of material; a
+/// centre of mass δ off heels it atan(δ / GM) about the weakest axis. Recomputed here from
+/// interior.obj, the waterplane and GM, not from the table's routine (an exact re-evaluation).
+fn float_tolerance_against_first_order(
+    rep: &Value,
+    hull: &TriMesh,
+    out: &Path,
+    mp: &MassProperties,
+    h: &hydro::Hydrostatics,
+) {
+    let nominal = case(rep, "nominal");
+    assert!((f(&nominal["draft_mm"]) - f(&rep["after"]["equilibrium"]["draft_mm"])).abs() < 1e-9);
+    assert!((f(&nominal["gm_min_mm"]) - h.gm_min).abs() < 1e-6);
+    let awp = h.waterplane.area; // mm²
+    let sink = |dm_kg: f64| dm_kg / (1000.0 * 1e-9 * awp);
+    let void = io::read_mesh(&out.join("interior.obj")).unwrap();
+    let d0 = f(&nominal["draft_mm"]);
+    for (name, dm) in [
+        ("density_plus_3pct", 0.03 * mp.mass),
+        ("density_minus_3pct", -0.03 * mp.mass),
+        ("walls_0.2mm_thicker", 1200.0 * 1e-9 * 0.2 * void.area()),
+        ("walls_0.2mm_thinner", -1200.0 * 1e-9 * 0.2 * void.area()),
+    ] {
+        let c = case(rep, name);
+        let (got, first) = (f(&c["draft_mm"]) - d0, sink(dm));
+        println!("{name}: draft change {got:.4} mm, first order {first:.4} mm");
+        assert!((got - first).abs() < 0.05 * first.abs(), "{name}: {got} vs {first}");
+        assert!(f(&c["heel_deg"]).abs() < 0.5, "{name}: {c}");
+    }
+    let c = case(rep, "com_shifted_0.5mm");
+    let heel = f(&c["heel_deg"]).hypot(f(&c["trim_deg"]));
+    let first = (0.5 / h.gm_min).atan().to_degrees();
+    println!("com shift: tilt {heel:.3}°, first order atan(δ/GM_min) {first:.3}°");
+    assert!((heel - first).abs() < 0.05 * first, "{heel} vs {first}");
+    assert_eq!(c["goal_holds"], serde_json::json!(heel <= 0.5));
+    // The GZ curve of each case begins at −(shift across the axis), 0 for the others.
+    let gz0 = f(&c["gz_curve"][0]["gz_mm"]) - f(&nominal["gz_curve"][0]["gz_mm"]);
+    assert!((gz0 + 0.5).abs() < 1e-9, "GZ(0) of the shifted body less the nominal's: {gz0}");
+    let _ = hull;
 }
 
 /// A hull asked to float at a draft too shallow for even its thinnest shell: exit 3, the
@@ -133,6 +180,15 @@ fn spin_balances_a_tilted_ellipsoid() {
     assert!((f(&rep["after"]["axis_tilt_deg"]) - tilt).abs() < 1e-6);
     assert!(f(&rep["after"]["spin_energy"]) < f(&rep["before"]["spin_energy"]));
     assert!(f(&rep["after"]["min_spin_rate_rad_s"]) > 0.0);
+    // Tolerance: ω_min = sqrt(4 m g l I⊥)/I_c does not depend on the density, and a centre of
+    // mass 0.5 mm off leans the line from the contact atan(0.5 / l).
+    let w0 = f(&case(&rep, "nominal")["min_spin_rate_rad_s"]);
+    assert!((w0 - f(&rep["after"]["min_spin_rate_rad_s"])).abs() < 1e-9 * w0);
+    for name in ["density_plus_3pct", "density_minus_3pct"] {
+        assert!((f(&case(&rep, name)["min_spin_rate_rad_s"]) / w0 - 1.0).abs() < 1e-9, "{name}");
+    }
+    let lean = 0.5f64.atan2(mp.com.z - low).to_degrees();
+    assert!((f(&case(&rep, "com_shifted_0.5mm")["lean_deg"]) - lean).abs() < 1e-3 * lean);
 }
 
 /// §4.4 on a box whose centre of mass must move 6 mm over its base: within 0.001 mm of the
@@ -154,6 +210,21 @@ fn stand_reaches_a_reachable_target() {
     assert!(mp.com.z < 15.0, "lowered below the solid's 15 mm: {}", mp.com.z);
     assert!(f(&rep["after"]["tip_over_angle_deg"]) > 0.0);
     assert_eq!(rep["after"]["support_polygon_mm"].as_array().unwrap().len(), 4);
+    // Tolerance: the 60 × 40 base, the carved centre of mass; shifted 0.5 mm toward the
+    // nearest edge, the tip-over angle is atan((d − 0.5) / h).
+    let d = mp.com.x.min(60.0 - mp.com.x).min(mp.com.y).min(40.0 - mp.com.y);
+    for (name, shift) in [("nominal", 0.0), ("density_plus_3pct", 0.0), ("com_shifted_0.5mm", 0.5)] {
+        let tip = (d - shift).atan2(mp.com.z).to_degrees();
+        let got = f(&case(&rep, name)["tip_over_angle_deg"]);
+        assert!((got - tip).abs() < 1e-6, "{name}: {got} vs {tip}");
+    }
+    // Walls 0.2 mm thicker or thinner move the centre of mass by about 0.2 × the void's area
+    // moment over the mass: the height changes by less than a millimetre, and in opposite ways.
+    let (up, down) = (
+        f(&case(&rep, "walls_0.2mm_thinner")["com_height_mm"]),
+        f(&case(&rep, "walls_0.2mm_thicker")["com_height_mm"]),
+    );
+    assert!((up - mp.com.z) * (down - mp.com.z) < 0.0 && (up - down).abs() < 1.0, "{up} {down} {}", mp.com.z);
 }
 
 /// A sphere touches the ground at one point: no support polygon, exit 3.

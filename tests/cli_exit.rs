@@ -91,7 +91,7 @@ fn bound_command_statuses() {
     for (args, code, says) in [
         (vec!["--app", "swim"], 2, "float or stand"),
         (vec!["--app", "float"], 2, "--draft"),
-        (vec!["--app", "float", "--draft", "1"], 3, "light enough"),
+        (vec!["--app", "float", "--draft", "1"], 3, "too heavy to float"),
     ] {
         let res = keel().arg("bound").arg(&model).args(&args).output().unwrap();
         assert_eq!(res.status.code(), Some(code), "{args:?}: {}", text(&res.stderr));

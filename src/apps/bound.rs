@@ -47,8 +47,9 @@ pub const REFINE_LEVELS: usize = 2;
 /// What is held fixed while c_z is lowered.
 #[derive(Clone, Copy, Debug)]
 pub enum BoundProblem {
-    /// Mass = buoyancy (`target_volume` of material, mm³) and c_xy = the centre of buoyancy.
-    Float { target_volume: f64, cob: DVec3 },
+    /// Mass = buoyancy (`target_volume` of material, mm³, of `density` kg/m³) and c_xy = the
+    /// centre of buoyancy.
+    Float { target_volume: f64, cob: DVec3, density: f64 },
     /// c_xy = `target` (input coordinates), mass free.
     Stand { target: DVec2 },
 }
@@ -325,7 +326,7 @@ fn cells_of(outer: &TriMesh, m: f64, h: f64, origin: DVec3, levels: usize) -> Re
 }
 
 /// What a solve on one set of cells gives: the rigorous c_z bound (frame) and the multipliers.
-fn solve_float(cells: &Cells, s: &Moments, vt: f64) -> Result<(f64, [f64; 3])> {
+fn solve_float(cells: &Cells, s: &Moments, vt: f64, density: f64, m: f64) -> Result<(f64, [f64; 3])> {
     let a = [s.volume() - vt, s.0[1], s.0[2]];
     let free_vol = cells.total_volume();
     if a[0] < 0.0 {
@@ -336,10 +337,16 @@ fn solve_float(cells: &Cells, s: &Moments, vt: f64) -> Result<(f64, [f64; 3])> {
         )));
     }
     if a[0] > free_vol {
+        let grams = |v: f64| density * v * 1e-6;
         return Err(KeelError::Infeasible(format!(
-            "no carving can make it light enough: it must lose {:.0} mm³ of material, but at most {free_vol:.0} mm³ \
-             of the model lies farther than the wall from its surface",
-            a[0]
+            "the model is too heavy to float at this draft even when hollowed to a {m} mm wall: at most \
+             {free_vol:.0} mm³ of it lies farther than the wall from its surface, so no carving leaves less than \
+             {:.0} mm³ ({:.1} g) of material, and the buoyancy carries {vt:.0} mm³ ({:.1} g). Try a deeper draft, \
+             a thinner wall, or a lighter material (at most {:.0} kg/m³)",
+            s.volume() - free_vol,
+            grams(s.volume() - free_vol),
+            grams(vt),
+            density * vt / (s.volume() - free_vol)
         )));
     }
     if a[0] == 0.0 {
@@ -460,7 +467,7 @@ pub fn lower_bound(outer: &TriMesh, problem: BoundProblem, thickness: f64, resol
     let s = Moments::of_mesh(&framed);
     let (cells, n_free) = cells_of(outer, thickness, h, origin, REFINE_LEVELS)?;
     let solve = |c: &Cells| match problem {
-        BoundProblem::Float { target_volume, .. } => solve_float(c, &s, target_volume),
+        BoundProblem::Float { target_volume, density, .. } => solve_float(c, &s, target_volume, density, thickness),
         BoundProblem::Stand { .. } => solve_stand(c, &s),
     };
     let (cz, lam) = solve(&cells)?;
@@ -545,7 +552,8 @@ mod tests {
         let cob = DVec3::new(l / 2.0, b / 2.0, 6.0);
         let mut last = f64::INFINITY;
         for h in [4.0, 2.0, 1.0] {
-            let bd = lower_bound(&outer, BoundProblem::Float { target_volume: vt, cob }, m, Some(h)).unwrap();
+            let bd = lower_bound(&outer, BoundProblem::Float { target_volume: vt, cob, density: 1200.0 }, m, Some(h))
+                .unwrap();
             let err = exact - bd.c_z_min;
             println!(
                 "float barge h {h} mm: bound {:.4} inner {:?} exact {exact:.4} error {err:.4} stated {:?} ({} free, {} partial cells, {:.3} s)",
@@ -587,22 +595,29 @@ mod tests {
         let outer = shapes::cuboid(DVec3::ZERO, DVec3::new(40.0, 40.0, 40.0));
         let cob = DVec3::new(20.0, 20.0, 5.0);
         // Too heavy even when hollowed: almost all material must go.
-        let e = lower_bound(&outer, BoundProblem::Float { target_volume: 1000.0, cob }, 2.0, Some(1.0)).unwrap_err();
+        let e =
+            lower_bound(&outer, BoundProblem::Float { target_volume: 1000.0, cob, density: 1200.0 }, 2.0, Some(1.0))
+                .unwrap_err();
         assert!(matches!(e, KeelError::Infeasible(_)), "{e}");
         // Lighter than the buoyancy when solid.
-        let e = lower_bound(&outer, BoundProblem::Float { target_volume: 70000.0, cob }, 2.0, Some(1.0)).unwrap_err();
+        let e =
+            lower_bound(&outer, BoundProblem::Float { target_volume: 70000.0, cob, density: 1200.0 }, 2.0, Some(1.0))
+                .unwrap_err();
         assert!(matches!(e, KeelError::Infeasible(_)), "{e}");
         // Volume feasible, but the centre of buoyancy far off-centre cannot be met with nearly the
         // whole interior removed.
         let inner = 36f64.powi(3);
         let vt = 64000.0 - 0.98 * inner;
         let off = DVec3::new(30.0, 20.0, 5.0);
-        let e = lower_bound(&outer, BoundProblem::Float { target_volume: vt, cob: off }, 2.0, Some(1.0)).unwrap_err();
+        let e =
+            lower_bound(&outer, BoundProblem::Float { target_volume: vt, cob: off, density: 1200.0 }, 2.0, Some(1.0))
+                .unwrap_err();
         assert!(matches!(e, KeelError::Infeasible(_)), "{e}");
         // The same volume at the centre is feasible.
-        assert!(lower_bound(&outer, BoundProblem::Float { target_volume: vt, cob }, 2.0, Some(1.0)).is_ok());
+        assert!(lower_bound(&outer, BoundProblem::Float { target_volume: vt, cob, density: 1200.0 }, 2.0, Some(1.0))
+            .is_ok());
         assert!(matches!(
-            lower_bound(&outer, BoundProblem::Float { target_volume: vt, cob }, -1.0, None),
+            lower_bound(&outer, BoundProblem::Float { target_volume: vt, cob, density: 1200.0 }, -1.0, None),
             Err(KeelError::InvalidArgument(_))
         ));
     }

@@ -333,7 +333,11 @@ pub fn bound_cmd(a: &BoundArgs) -> Result<u8> {
             let draft = a.draft.ok_or_else(|| KeelError::InvalidArgument("--app float needs --draft MM".into()))?;
             let t = apps::float_target(&outer, draft, density, a.fluid_density)?;
             let what = format!("floating level at {draft} mm draft");
-            (BoundProblem::Float { target_volume: t.target_volume, cob: t.cob }, a.thickness.unwrap_or(1.0), what)
+            (
+                BoundProblem::Float { target_volume: t.target_volume, cob: t.cob, density },
+                a.thickness.unwrap_or(1.0),
+                what,
+            )
         }
         "stand" => {
             let poly = support::support_polygon(&outer, a.contact_tolerance);
@@ -525,7 +529,7 @@ pub fn run_float(
     let target = apps::float_target(outer, draft, opts.density, fluid)?;
     // The optimality bound doubles as the pre-check: no fractional void meeting the
     // equalities means no carving can (exit 3 before carving).
-    let problem = BoundProblem::Float { target_volume: target.target_volume, cob: target.cob };
+    let problem = BoundProblem::Float { target_volume: target.target_volume, cob: target.cob, density: opts.density };
     let bound = bound::lower_bound(outer, problem, opts.thickness, None)?;
     let out = apps::float(outer, &target, opts)?;
     input["draft_mm"] = json!(draft);
