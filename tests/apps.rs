@@ -239,3 +239,38 @@ fn stand_without_a_support_polygon_exits_3() {
     assert!(String::from_utf8_lossy(&res.stderr).contains("no support polygon"));
     assert!(rep.is_none());
 }
+
+/// Re-carving for a 3 % denser filament gives a nearby result: the same goal met, the centre of
+/// mass within 2.5 % of the height of the nominal one, and a void that moved by about the
+/// uniform offset the extra volume needs (ΔV / A_void), not reshaped, which is the first-order
+/// picture the tolerance table evaluates.
+#[test]
+fn recarving_a_denser_filament_gives_a_nearby_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let hull = shapes::boat_hull(100.0, 36.0, 20.0, 48);
+    let model = dir.path().join("hull.obj");
+    io::write_mesh(&model, &hull).unwrap();
+    let carve = |density: &str| {
+        let out = dir.path().join(format!("out{density}"));
+        let (res, rep) = run(&["float", "--draft", "9", "--density", density, "--void-vertices", "1500"], &model, &out);
+        assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+        (rep.unwrap(), io::read_mesh(&out.join("interior.obj")).unwrap())
+    };
+    let (nominal, void0) = carve("1200");
+    let (denser, void1) = carve("1236");
+    let cz = |r: &Value| f(&r["after"]["com_mm"][2]);
+    let moved = cz(&denser) - cz(&nominal);
+    println!("c_z {:.4} → {:.4} mm ({moved:+.4} mm)", cz(&nominal), cz(&denser));
+    assert!(moved.abs() < 0.025 * 20.0, "c_z moved {moved} mm");
+    // The nominal carving printed 3 % denser sinks (the table); the re-carving floats at 9 mm.
+    let sinks = f(&case(&nominal, "density_plus_3pct")["draft_mm"]) - f(&case(&nominal, "nominal")["draft_mm"]);
+    assert!(sinks > 0.1, "the table's density +3 % case sinks {sinks} mm");
+    assert!((f(&denser["after"]["equilibrium"]["draft_mm"]) - 9.0).abs() < 0.01);
+    // The void grows by ΔV = V_s (1 − 1/1.03); a uniform offset would move it by ΔV / A.
+    let (v0, v1) = (Moments::of_mesh(&void0).volume(), Moments::of_mesh(&void1).volume());
+    let offset = (v1 - v0) / void0.area();
+    let surface = keel::track::OuterSurface::new(&void0).unwrap();
+    let mean = void1.positions.iter().map(|&p| surface.wall(p).phi.abs()).sum::<f64>() / void1.vertex_count() as f64;
+    println!("void volume {v0:.1} → {v1:.1} mm³, uniform offset {offset:.4} mm, mean vertex distance {mean:.4} mm");
+    assert!(offset > 0.0 && mean < 2.0 * offset, "mean distance {mean} mm against the offset {offset} mm");
+}
