@@ -388,20 +388,22 @@ pub fn float_text(rows: &[FloatRow]) -> String {
             Ok(p) => {
                 let dd = p.draft_mm - nom.draft_mm;
                 let tilt = p.heel_deg.abs().max(p.trim_deg.abs());
-                format!(
-                    "{} {} {:.2} mm {}, {}",
-                    r.case.words(),
+                let sink = format!(
+                    "{} {:.2} mm {}",
                     if dd >= 0.0 { "sinks it" } else { "lifts it" },
                     dd.abs(),
-                    if dd >= 0.0 { "deeper" } else { "higher" },
-                    if p.gm_min_mm <= 0.0 {
-                        "UNSTABLE".to_string()
-                    } else if tilt <= FLOAT_LEVEL_DEG {
-                        "still level".to_string()
-                    } else {
-                        format!("NOT level ({tilt:.1}°)")
-                    }
-                )
+                    if dd >= 0.0 { "deeper" } else { "higher" }
+                );
+                if p.gm_min_mm <= 0.0 {
+                    format!("{} makes it UNSTABLE (GM_min {:.2} mm)", r.case.words(), p.gm_min_mm)
+                } else if tilt <= FLOAT_LEVEL_DEG {
+                    format!("{} {sink}, still level", r.case.words())
+                } else if r.case == Case::ComShift {
+                    // Heeled, the draft from the lowest point is not the level draft: say the heel.
+                    format!("{} heels it {tilt:.1}° (NOT level)", r.case.words())
+                } else {
+                    format!("{} {sink}, NOT level ({tilt:.1}°)", r.case.words())
+                }
             }
         })
         .collect();

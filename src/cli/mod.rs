@@ -733,8 +733,15 @@ pub fn run_stand(
     // position reached, so a target no carving reaches is noted, not refused).
     let bound = match bound::lower_bound(outer, BoundProblem::Stand { target }, opts.thickness, None) {
         Ok(b) => Ok(b),
-        Err(e @ (KeelError::Infeasible(_) | KeelError::Solver(_))) => {
-            eprintln!("keel: note: {e}");
+        Err(e @ KeelError::Infeasible(_)) => {
+            eprintln!(
+                "keel: note: the optimality bound shows the target out of reach ({e}); carving for the closest \
+                 position the centre of mass can take over the support instead (exit 5 unless it gets there)"
+            );
+            Err(e.to_string())
+        }
+        Err(e @ KeelError::Solver(_)) => {
+            eprintln!("keel: note: no optimality bound: {e}");
             Err(e.to_string())
         }
         Err(e) => return Err(e),
