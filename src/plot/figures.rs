@@ -253,17 +253,21 @@ fn tolerance_figure(dir: &Path, report: &Value) -> Result<Option<PathBuf>> {
     } else if cases.iter().any(|c| c["tip_over_angle_deg"].is_number()) {
         // Tilted by θ about the support edge nearest to it, the centre of mass (e inside the
         // edge, h above the base) is e cos θ − h sin θ inside the edge: zero at the tip-over angle.
+        // Up to 1.6 times the largest tip-over angle, so that the zero crossings stand apart.
+        let top = cases.iter().filter_map(|c| c["tip_over_angle_deg"].as_f64()).fold(1.0, f64::max);
+        let top = (1.6 * top).clamp(5.0, 90.0);
         for c in cases {
             let (Some(e), Some(h)) = (c["edge_distance_mm"].as_f64(), c["com_height_mm"].as_f64()) else {
                 continue;
             };
-            let pts = (0..=90).map(|k| {
-                let t = (k as f64).to_radians();
-                (k as f64, e * t.cos() - h * t.sin())
+            let pts = (0..=200).map(|k| {
+                let deg = top * k as f64 / 200.0;
+                let t = deg.to_radians();
+                (deg, e * t.cos() - h * t.sin())
             });
             series.push((c["case"].as_str().unwrap_or("?").to_string(), pts.collect()));
         }
-        ("Printing tolerance: righting lever about the nearest support edge", "lever e·cos θ − h·sin θ (mm)")
+        ("Printing tolerance: lever about the nearest support edge", "e·cos θ − h·sin θ (mm; 0 at the tip-over angle)")
     } else {
         return Ok(None);
     };
