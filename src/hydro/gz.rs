@@ -537,6 +537,7 @@ mod tests {
     /// Timing of a full GZ curve (181 angles, heave solved at each) and of the analysis with
     /// its refinements, on icospheres of 20 480 and 81 920 triangles; prints, for the record.
     #[test]
+    #[ignore = "a timing, not a check (`keel bench` times whole carvings); run with --ignored --nocapture"]
     fn gz_timing() {
         for level in [5u32, 6] {
             let mesh = shapes::icosphere(50.0, level);

@@ -270,6 +270,7 @@ mod tests {
 
     /// Timing: distance queries on a 6 000-vertex torus (printed; run with --nocapture).
     #[test]
+    #[ignore = "a timing, not a check (`keel bench` times whole carvings); run with --ignored --nocapture"]
     fn query_speed() {
         let torus = shapes::torus(40.0, 15.0, 100, 60);
         assert_eq!(torus.positions.len(), 6000);
