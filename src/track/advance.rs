@@ -1,0 +1,191 @@
+//! The initial void and one step of the void: move, re-mesh, wall, contacts.
+
+use super::*;
+
+/// Counts and times (ms) of one [`Tracker::advance`] (or [`Tracker::initial_void`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct AdvanceStats {
+    pub remesh_ms: f64,
+    pub wall_ms: f64,
+    pub collision_ms: f64,
+    pub reextract_ms: f64,
+    pub total_ms: f64,
+    /// Remeshing passes run (one per remesh call).
+    pub remeshes: usize,
+    /// Contacts found (proximity pairs, crossings and folds), summed over checks.
+    pub collisions: usize,
+    /// Re-extractions from the implicit function (topology changes).
+    pub reextractions: usize,
+    /// Change of the enclosed volume across the re-extractions (mm³; 0 without).
+    pub reextraction_volume_change: f64,
+    /// Vertices projected back onto the wall.
+    pub wall_projections: usize,
+    /// Vertex moves of the face-level wall projection (faces closer than m).
+    pub face_projections: usize,
+    /// Void components removed (tiny or inside-out).
+    pub components_removed: usize,
+    /// Near-contacts across material still present after the last re-extraction
+    /// (valid, but closer than the collision distance).
+    pub unresolved_contacts: usize,
+    /// Vertices of the result.
+    pub vertices: usize,
+}
+
+impl Tracker {
+    /// The initial void: the outer surface offset inward by m (DESIGN.md §4).
+    /// φ sampled on the grid, the isosurface φ = m extracted (the void is {φ > m}),
+    /// remeshed to L, vertices below the wall projected onto φ = m, contacts resolved.
+    /// Regions thinner than 2m get no void.
+    ///
+    /// Errors: `Infeasible` if the model has no room for a void, naming the numbers.
+    pub fn initial_void(&self) -> Result<TriMesh> {
+        self.initial_void_with_stats().map(|(m, _)| m)
+    }
+
+    /// [`Tracker::initial_void`] with its counts and times.
+    pub fn initial_void_with_stats(&self) -> Result<(TriMesh, AdvanceStats)> {
+        let t0 = Instant::now();
+        let mut stats = AdvanceStats::default();
+        let m = self.params.min_wall;
+        let mut f: Vec<f64> = self.phi.iter().map(|&p| p - m).collect();
+        let t = Instant::now();
+        grid::remove_thin(&self.grid, &mut f, self.thin_tau());
+        let iso = isosurface::marching_tetrahedra(&self.grid, &f)?;
+        stats.reextract_ms += ms(t);
+        let no_room = |what: &str| {
+            let phi_max = self.max_inscribed_distance();
+            KeelError::Infeasible(format!(
+                "no room for a void{what}: the model is at most about {:.2} mm thick (twice its largest \
+                 distance to the surface, {:.2} mm, sampled every {:.2} mm), but walls of {:.2} mm on both \
+                 sides need more than 2m = {:.2} mm; use thinner walls",
+                2.0 * phi_max,
+                phi_max,
+                self.h(),
+                m,
+                2.0 * m
+            ))
+        };
+        if iso.is_empty() {
+            return Err(no_room(""));
+        }
+        let mut mesh = self.remesh_full(&iso, &mut stats)?;
+        let stuck = self.enforce_wall(&mut mesh, &mut stats)?;
+        let mesh = self.resolve_contacts(mesh, stuck, &mut stats)?;
+        if mesh.is_empty() {
+            return Err(no_room(" larger than the smallest allowed pocket"));
+        }
+        stats.total_ms = ms(t0);
+        stats.vertices = mesh.positions.len();
+        Ok((mesh, stats))
+    }
+
+    /// The largest distance from an interior point to the outer surface (mm): the best
+    /// grid sample refined by hill climbing on φ. Twice it is the model's thickness at
+    /// its thickest.
+    pub fn max_inscribed_distance(&self) -> f64 {
+        let best = (0..self.phi.len()).max_by(|&a, &b| self.phi[a].total_cmp(&self.phi[b])).unwrap_or(0);
+        let mut p = self.grid.point_of(best);
+        let mut s = self.outer.wall(p);
+        let mut step = 0.5 * self.h();
+        for _ in 0..60 {
+            let q = p + s.grad * step;
+            let sq = self.outer.wall(q);
+            if sq.phi > s.phi {
+                p = q;
+                s = sq;
+            } else {
+                step *= 0.5;
+                if step < 1e-6 * self.h() {
+                    break;
+                }
+            }
+        }
+        s.phi.max(self.phi[best])
+    }
+
+    /// Advances the void by `normal_velocity` (mm per step, Δt = 1): every vertex moves
+    /// by `v_i n_i` with `n_i` the unit area-weighted vertex normal of `void`,
+    /// [`TriMesh::vertex_normals`] (pointing out of the void, so `v > 0` grows it; the
+    /// direction of the vertex's volume gradient). The optimizer should use the same
+    /// normals in Eq. 22 and take φ, ∇φ from [`Tracker::outer`].
+    /// Then re-meshes (one round of [`remesh()`]), projects vertices with
+    /// φ < m(1 − tol) back onto φ = m, lifts faces closer than m to the wall, and changes the topology where needed by
+    /// re-extracting the void from an implicit function on the grid: the signed
+    /// distance to the moved mesh (inside where its winding number is positive, so
+    /// overlapping parts unite and inverted, inside-out parts vanish) intersected
+    /// with {φ ≥ m}; see [`Tracker::reextract`]. Triggers: intersecting triangles
+    /// (parts that crossed: merges, pinches), edges shorter than `EDGE_BAND.0·L`
+    /// that cannot be collapsed (under-resolved tubes: pinched by a local erosion),
+    /// vertices the wall projection cannot move without an intersection and faces the
+    /// face pass cannot lift (the void is too thin there: local erosion), and parts closer than the collision distance
+    /// across material (merged by a local dilation). After a re-extraction the
+    /// vertices away from these places are put back on the surface they came from.
+    ///
+    /// The result is closed, manifold, oriented, free of intersections, of edges
+    /// shorter than `EDGE_BAND.0·L`, of vertices below the wall and of faces closer than
+    /// m(1 − [`WALL_TOLERANCE`]/2) to the outer surface (these are enforced); the rest of [`Tracker::check_invariants`] (longest edge, smallest
+    /// angle) follows from the remesher and held after every step of every test and
+    /// benchmark, but is not enforced. An empty result means the void vanished.
+    /// Errors: `InvalidArgument` for a velocity vector of the wrong
+    /// length or non-finite entries, `InvalidMesh` for an input that is not a closed
+    /// oriented manifold, `Topology` if intersections, short edges or stuck vertices
+    /// persist after `max_topology_attempts` re-extractions (near-contacts that
+    /// persist are only counted in [`AdvanceStats::unresolved_contacts`]).
+    pub fn advance(&self, void: &TriMesh, normal_velocity: &[f64]) -> Result<(TriMesh, AdvanceStats)> {
+        let t0 = Instant::now();
+        let mut stats = AdvanceStats::default();
+        if normal_velocity.len() != void.positions.len() {
+            return Err(KeelError::InvalidArgument(format!(
+                "{} normal velocities for {} void vertices",
+                normal_velocity.len(),
+                void.positions.len()
+            )));
+        }
+        if let Some(i) = normal_velocity.iter().position(|v| !v.is_finite()) {
+            return Err(KeelError::InvalidArgument(format!("normal velocity {i} is not finite")));
+        }
+        if void.is_empty() {
+            return Ok((TriMesh::default(), stats));
+        }
+        let normals = void.vertex_normals();
+        let moved = TriMesh {
+            positions: void
+                .positions
+                .iter()
+                .zip(&normals)
+                .zip(normal_velocity)
+                .map(|((&p, &n), &v)| p + n * v)
+                .collect(),
+            triangles: void.triangles.clone(),
+        };
+        let t = Instant::now();
+        let opts = RemeshOptions {
+            iterations: self.params.advance_remesh_iterations,
+            min_component_volume: self.params.min_component_volume * self.params.target_edge.powi(3),
+            ..RemeshOptions::new(self.params.target_edge)
+        };
+        let (mut mesh, rs) = remesh(&moved, &opts)?;
+        stats.remesh_ms += ms(t);
+        stats.remeshes += 1;
+        stats.components_removed += rs.components_removed;
+        let stuck = self.enforce_wall(&mut mesh, &mut stats)?;
+        let mesh = self.resolve_contacts(mesh, stuck, &mut stats)?;
+        stats.total_ms = ms(t0);
+        stats.vertices = mesh.positions.len();
+        Ok((mesh, stats))
+    }
+
+    pub(super) fn remesh_full(&self, mesh: &TriMesh, stats: &mut AdvanceStats) -> Result<TriMesh> {
+        let t = Instant::now();
+        let opts = RemeshOptions {
+            iterations: self.params.extraction_remesh_iterations,
+            min_component_volume: self.params.min_component_volume * self.params.target_edge.powi(3),
+            ..RemeshOptions::new(self.params.target_edge)
+        };
+        let (out, rs) = remesh(mesh, &opts)?;
+        stats.remesh_ms += ms(t);
+        stats.remeshes += 1;
+        stats.components_removed += rs.components_removed;
+        Ok(out)
+    }
+}

@@ -1,0 +1,247 @@
+//! Contacts that call for a topology change, and their resolution by re-extracting the
+//! void from an implicit function on the grid.
+
+use super::*;
+
+/// A place calling for a topology change, and which way to force it: `Some(true)`
+/// dilates (merge across material), `Some(false)` erodes (pinch a void neck), `None`
+/// leaves it to the winding numbers (crossings).
+/// `required` contacts (intersections, short edges) violate the invariants; the
+/// others (near-contacts across material) are resolved when possible.
+pub(super) struct Contact {
+    point: DVec3,
+    dilate: Option<bool>,
+    required: bool,
+}
+
+impl Tracker {
+    /// Everything that calls for a topology change: proximity closer than the
+    /// collision distance ([`collide::detect`]), intersecting triangles
+    /// ([`intersect::self_intersections`]) and edges shorter
+    /// than [`EDGE_BAND`]`.0·L` that remeshing could not remove (under-resolved
+    /// tubes, [`remesh::short_edges`]).
+    pub(super) fn contacts(&self, mesh: &TriMesh) -> Result<Vec<Contact>> {
+        let l = self.params.target_edge;
+        let delta = self.params.collision_distance * l;
+        // Two parts of the void about to touch across material merge. Thin void
+        // (two sides of a sheet close together) is left alone: it is valid, and it
+        // pinches by itself once its sides cross or its edges get too short.
+        let mut out: Vec<Contact> = collide::detect(mesh, &mesh.vertex_normals(), delta, 100_000, false)
+            .into_iter()
+            .filter_map(|c| match c.kind {
+                CollisionKind::Proximity { through_material: true, .. } => {
+                    Some(Contact { point: c.point, dilate: Some(true), required: false })
+                }
+                _ => None,
+            })
+            .collect();
+        // Crossings, folds of neighbours included, with the exact test the invariants use.
+        for (a, _) in intersect::self_intersections(mesh) {
+            let [p, q, r] = mesh.corners(a as usize);
+            out.push(Contact { point: (p + q + r) / 3.0, dilate: None, required: true });
+        }
+        for e in remesh::short_edges(mesh, EDGE_BAND.0 * l)? {
+            out.push(Contact { point: e.point, dilate: Some(e.through_material), required: true });
+        }
+        Ok(out)
+    }
+
+    /// Detects contacts; while there are any, re-extracts the void (forcing the
+    /// topology change at contacts that do not resolve themselves), re-meshes, and
+    /// puts the vertices away from every contact back onto the surface as it was
+    /// (so the change stays local up to resampling).
+    pub(super) fn resolve_contacts(
+        &self,
+        mut mesh: TriMesh,
+        mut stuck: Vec<DVec3>,
+        stats: &mut AdvanceStats,
+    ) -> Result<TriMesh> {
+        let reference = mesh.clone();
+        let mut sites: Vec<DVec3> = Vec::new();
+        let mut attempt = 0;
+        // The last re-extraction before snapping, to fall back on (walled) where
+        // snapping caused a contact; walled only when needed.
+        let mut unsnapped: Option<TriMesh> = None;
+        loop {
+            let t = Instant::now();
+            let mut contacts = self.contacts(&mesh)?;
+            if !contacts.is_empty() || !stuck.is_empty() {
+                if let Some(mut alt) = unsnapped.take() {
+                    self.enforce_wall(&mut alt, stats)?;
+                    let r2 = (3.0 * self.h()).powi(2);
+                    for (p, &q) in mesh.positions.iter_mut().zip(&alt.positions) {
+                        if contacts
+                            .iter()
+                            .any(|c| c.point.distance_squared(q) < r2 || c.point.distance_squared(*p) < r2)
+                        {
+                            *p = q;
+                        }
+                    }
+                    contacts = self.contacts(&mesh)?;
+                    stuck = self.enforce_wall(&mut mesh, stats)?;
+                }
+            }
+            // Vertices the wall could not take back: the void is too thin there.
+            contacts.extend(stuck.drain(..).map(|p| Contact { point: p, dilate: Some(false), required: true }));
+            stats.collision_ms += ms(t);
+            stats.collisions += contacts.len();
+            if contacts.is_empty() {
+                if attempt > 0 {
+                    stats.reextraction_volume_change += mesh.signed_volume() - reference.signed_volume();
+                }
+                return Ok(mesh);
+            }
+            if attempt >= self.params.max_topology_attempts {
+                if contacts.iter().all(|c| !c.required) {
+                    // Near-contacts are not invalid: keep the mesh, report them.
+                    stats.unresolved_contacts += contacts.len();
+                    stats.reextraction_volume_change += mesh.signed_volume() - reference.signed_volume();
+                    return Ok(mesh);
+                }
+                let contacts: Vec<&Contact> = contacts.iter().filter(|c| c.required).collect();
+                return Err(KeelError::Topology(format!(
+                    "{} intersection(s), unremovable short edge(s) or vertices stuck below the wall remain after \
+                     {attempt} re-extraction(s), e.g. at ({:.3}, {:.3}, {:.3}) mm",
+                    contacts.len(),
+                    contacts[0].point.x,
+                    contacts[0].point.y,
+                    contacts[0].point.z
+                )));
+            }
+            // Crossings resolve themselves through the winding-number union; proximity
+            // contacts need the implicit function nudged across the gap: dilated where
+            // two parts face each other across material (merge), eroded where a void
+            // neck is thinner than the contact distance (pinch). Stronger each attempt.
+            let amount = self.h() * (1.0 + attempt as f64);
+            let forcing: Vec<(DVec3, f64)> =
+                contacts.iter().filter_map(|c| c.dilate.map(|d| (c.point, if d { amount } else { -amount }))).collect();
+            sites.extend(contacts.iter().map(|c| c.point));
+            let t = Instant::now();
+            let iso = self.reextract(&mesh, &forcing)?;
+            stats.reextract_ms += ms(t);
+            stats.reextractions += 1;
+            mesh = if iso.is_empty() { iso } else { self.remesh_full(&iso, stats)? };
+            let alt = mesh.clone();
+            let t = Instant::now();
+            self.snap_away_from(&mut mesh, &reference, &sites);
+            stats.reextract_ms += ms(t);
+            stuck = self.enforce_wall(&mut mesh, stats)?;
+            unsnapped = Some(alt);
+            attempt += 1;
+        }
+    }
+
+    /// Moves every vertex of `mesh` farther than 3h from all `sites` onto `reference`:
+    /// to its closest point there (when within h and facing the same way), lifted
+    /// onto the smooth Phong surface through the reference's vertices and normals
+    /// (Boubekeur & Alexa 2008), which the reference's own vertices lie on. A global
+    /// re-extraction thereby changes the surface only near the topology change; the
+    /// rest is resampled from the surface it came from. (Landing on the flat faces
+    /// instead would cut every corner twice and lose volume systematically.)
+    pub(super) fn snap_away_from(&self, mesh: &mut TriMesh, reference: &TriMesh, sites: &[DVec3]) {
+        if mesh.is_empty() || reference.is_empty() {
+            return;
+        }
+        let h = self.h();
+        let r = 3.0 * h;
+        let cell = |p: DVec3| ((p.x / r).floor() as i64, (p.y / r).floor() as i64, (p.z / r).floor() as i64);
+        let mut hash: geom::FastMap<(i64, i64, i64), Vec<DVec3>> = geom::fast_map(sites.len());
+        for &p in sites {
+            hash.entry(cell(p)).or_default().push(p);
+        }
+        let near_site = |p: DVec3| {
+            let (i, j, k) = cell(p);
+            for di in -1..=1 {
+                for dj in -1..=1 {
+                    for dk in -1..=1 {
+                        if let Some(v) = hash.get(&(i + di, j + dj, k + dk)) {
+                            if v.iter().any(|q| q.distance_squared(p) < r * r) {
+                                return true;
+                            }
+                        }
+                    }
+                }
+            }
+            false
+        };
+        let Ok(tree) = parry3d_f64::shape::TriMesh::new(reference.positions.clone(), reference.triangles.clone())
+        else {
+            return;
+        };
+        let normals = mesh.vertex_normals();
+        let ref_normals = reference.vertex_normals();
+        for (p, n) in mesh.positions.iter_mut().zip(&normals) {
+            if near_site(*p) {
+                continue;
+            }
+            use parry3d_f64::query::PointQueryWithLocation;
+            if let Some((proj, (tri, _))) = tree.project_local_point_and_get_location_with_max_dist(*p, false, h) {
+                let face = reference.triangle_cross(tri as usize).normalize_or_zero();
+                if face.dot(*n) > 0.5 {
+                    let ids = reference.triangles[tri as usize];
+                    *p = geom::phong_point(
+                        proj.point,
+                        ids.map(|i| reference.positions[i as usize]),
+                        ids.map(|i| ref_normals[i as usize]),
+                    );
+                }
+            }
+        }
+    }
+
+    /// Re-extracts the void from an implicit function on the tracker's grid: the
+    /// signed distance to `void` (positive where its winding number is positive, so
+    /// overlapping parts merge and inverted, inside-out parts vanish), plus the
+    /// `forcing` offsets (mm, positive dilates) applied with a tent of radius 2h around
+    /// each point, intersected with {φ ≥ m}. Returns the raw isosurface (not remeshed).
+    pub fn reextract(&self, void: &TriMesh, forcing: &[(DVec3, f64)]) -> Result<TriMesh> {
+        if void.is_empty() {
+            return Ok(TriMesh::default());
+        }
+        let h = self.h();
+        let Some((sub, off)) = self.grid.sub_grid(void.bbox(), 4) else {
+            return Ok(TriMesh::default()); // entirely outside the model
+        };
+        // Exact values are needed where the forced field can cross zero in a cell.
+        let push = forcing.iter().map(|f| f.1.abs()).fold(0.0, f64::max);
+        let band = 2.0 * h + push;
+        let mut s = grid::clamped_signed_distance(&sub, void, band);
+        let radius = 2.0 * h;
+        for &(c, amount) in forcing {
+            let lo = c - DVec3::splat(radius);
+            let hi = c + DVec3::splat(radius);
+            let r = |a: usize| {
+                let i0 = ((lo[a] - sub.origin[a]) / h).ceil().max(0.0) as usize;
+                let i1 = (((hi[a] - sub.origin[a]) / h).floor().max(-1.0) + 1.0) as usize;
+                (i0, i1.min(sub.n[a]))
+            };
+            let ((i0, i1), (j0, j1), (k0, k1)) = (r(0), r(1), r(2));
+            for k in k0..k1 {
+                for j in j0..j1 {
+                    for i in i0..i1 {
+                        let w = 1.0 - sub.point(i, j, k).distance(c) / radius;
+                        if w > 0.0 {
+                            let idx = sub.index(i, j, k);
+                            // Keep the strongest push at each point (tents do not add up).
+                            let base = s[idx];
+                            let pushed = base + amount * w;
+                            s[idx] = if amount > 0.0 { pushed.max(base) } else { pushed.min(base) };
+                        }
+                    }
+                }
+            }
+        }
+        let m = self.params.min_wall;
+        for k in 0..sub.n[2] {
+            for j in 0..sub.n[1] {
+                for i in 0..sub.n[0] {
+                    let g = self.grid.index(i + off[0], j + off[1], k + off[2]);
+                    let idx = sub.index(i, j, k);
+                    s[idx] = s[idx].min(self.phi[g] - m);
+                }
+            }
+        }
+        grid::remove_thin(&sub, &mut s, self.thin_tau());
+        isosurface::marching_tetrahedra(&sub, &s)
+    }
+}

@@ -1,0 +1,212 @@
+use super::*;
+use crate::mesh::shapes;
+use std::f64::consts::PI;
+
+fn assert_valid(tr: &Tracker, void: &TriMesh, what: &str) -> InvariantReport {
+    match tr.check_invariants(void) {
+        Ok(r) => r,
+        Err(e) => panic!("{what}: invariants violated: {e}"),
+    }
+}
+
+/// Initial void of a 40×30×20 box with m = 2: the box shrunk by 2, volume
+/// 36·26·16 within 1 %, every vertex with φ in [m(1 − tol), m + h].
+#[test]
+fn initial_void_of_a_box() {
+    let outer = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(40.0, 30.0, 20.0), 4);
+    let params = TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() };
+    let tr = Tracker::new(&outer, params).unwrap();
+    let (void, st) = tr.initial_void_with_stats().unwrap();
+    let rep = assert_valid(&tr, &void, "box void");
+    let exact = 36.0 * 26.0 * 16.0;
+    let v = void.signed_volume();
+    eprintln!(
+        "box void: {} vertices, volume {v:.1} vs {exact} ({:+.3} %), {rep:?}, {st:?}",
+        void.positions.len(),
+        100.0 * (v - exact) / exact
+    );
+    assert!((v - exact).abs() / exact < 0.01);
+    assert_eq!(rep.component_volumes.len(), 1);
+    let h = tr.h();
+    for w in tr.outer().wall_all(&void.positions) {
+        assert!(w.phi >= 2.0 * (1.0 - 0.01) && w.phi <= 2.0 + h, "φ = {}", w.phi);
+    }
+}
+
+/// Initial void of a sphere of radius 20 with m = 2: a sphere of radius 18.
+#[test]
+fn initial_void_of_a_sphere() {
+    let outer = shapes::icosphere(20.0, 4);
+    let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
+    let void = tr.initial_void().unwrap();
+    let rep = assert_valid(&tr, &void, "sphere void");
+    // The outer icosphere is itself inscribed in the sphere: compare with its
+    // exact inward offset volume to first order (V_outer − m·A_outer + m²·...).
+    let exact = 4.0 / 3.0 * PI * 18f64.powi(3) * outer.signed_volume() / (4.0 / 3.0 * PI * 20f64.powi(3));
+    let v = void.signed_volume();
+    eprintln!(
+        "sphere void: {} vertices, volume {v:.1} vs {exact:.1} ({:+.3} %)",
+        void.positions.len(),
+        100.0 * (v - exact) / exact
+    );
+    assert!((v - exact).abs() / exact < 0.01);
+    assert_eq!(rep.component_volumes.len(), 1);
+    for p in &void.positions {
+        assert!((p.length() - 18.0).abs() < 0.15, "radius {}", p.length());
+    }
+}
+
+/// A dumbbell whose neck is thinner than 2m gets one void per bulb.
+#[test]
+fn dumbbell_gets_two_voids() {
+    // Bulbs of radius 10, neck radius 1.5 < m = 2.
+    let outer = shapes::dumbbell(10.0, 1.5, 6.0, 48);
+    let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
+    let void = tr.initial_void().unwrap();
+    let rep = assert_valid(&tr, &void, "dumbbell void");
+    assert_eq!(rep.component_volumes.len(), 2, "{rep:?}");
+    let bulb = 4.0 / 3.0 * PI * 8f64.powi(3);
+    for v in &rep.component_volumes {
+        assert!(*v > 0.9 * bulb && *v < 1.02 * bulb, "component volume {v} vs {bulb}");
+    }
+}
+
+/// A plate thinner than 2m has no room: Infeasible, with the numbers.
+#[test]
+fn thin_box_is_infeasible() {
+    let outer = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(40.0, 30.0, 3.5), 2);
+    let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
+    match tr.initial_void() {
+        Err(KeelError::Infeasible(msg)) => {
+            eprintln!("{msg}");
+            assert!(msg.contains("2m = 4.00 mm"), "{msg}");
+            assert!(msg.contains("3.5"), "{msg}");
+        }
+        other => panic!("expected Infeasible, got {other:?}"),
+    }
+}
+
+/// Uniform inflation v = +0.2 mm of a sphere void of radius 15 inside a sphere of
+/// radius 20 with m = 2: the radius grows by 0.2 per step until the wall at 18
+/// stops it; invariants hold after every step.
+#[test]
+fn inflation_stops_at_the_wall() {
+    let outer = shapes::icosphere(20.0, 4);
+    let l = 1.5;
+    let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: l, ..Default::default() }).unwrap();
+    let (mut void, _) = remesh(&shapes::icosphere(15.0, 3), &RemeshOptions::new(l)).unwrap();
+    for step in 1..=20 {
+        let v = vec![0.2; void.positions.len()];
+        let (next, st) = tr.advance(&void, &v).unwrap();
+        void = next;
+        let rep = assert_valid(&tr, &void, &format!("inflation step {step}"));
+        let r_mean = void.positions.iter().map(|p| p.length()).sum::<f64>() / void.positions.len() as f64;
+        let expect = (15.0 + 0.2 * step as f64).min(18.0);
+        assert!((r_mean - expect).abs() < 0.1, "step {step}: mean radius {r_mean} vs {expect}");
+        if step == 20 {
+            eprintln!("inflation: {rep:?} {st:?}");
+            assert!(rep.min_phi >= 2.0 * 0.99);
+        }
+    }
+}
+
+/// Uniform shrink v = −0.2 mm keeps the invariants and the expected radius.
+#[test]
+fn shrink_keeps_invariants() {
+    let outer = shapes::icosphere(20.0, 4);
+    let l = 1.5;
+    let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: l, ..Default::default() }).unwrap();
+    let mut void = tr.initial_void().unwrap();
+    for step in 1..=15 {
+        let v = vec![-0.2; void.positions.len()];
+        void = tr.advance(&void, &v).unwrap().0;
+        assert_valid(&tr, &void, &format!("shrink step {step}"));
+        let r_mean = void.positions.iter().map(|p| p.length()).sum::<f64>() / void.positions.len() as f64;
+        assert!((r_mean - (18.0 - 0.2 * step as f64)).abs() < 0.1, "step {step}: {r_mean}");
+    }
+}
+
+/// Two sphere voids in a box moved toward each other (a rigid translation as a
+/// normal velocity, v = u·n·d̂) merge into one component; invariants hold at every
+/// step and the merged volume lies between one and two spheres (plus the bridge).
+#[test]
+fn two_voids_merge() {
+    let outer = shapes::subdivided_cuboid(DVec3::new(-30.0, -15.0, -15.0), DVec3::new(30.0, 15.0, 15.0), 4);
+    let l = 1.5;
+    let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: l, ..Default::default() }).unwrap();
+    let (ball, _) = remesh(&shapes::icosphere(8.0, 3), &RemeshOptions::new(l)).unwrap();
+    let mut void = ball.clone();
+    void.translate(DVec3::new(-10.0, 0.0, 0.0));
+    let mut right = ball.clone();
+    right.translate(DVec3::new(10.0, 0.0, 0.0));
+    void.append(&right);
+    let sphere = ball.signed_volume();
+    let mut merged_at = None;
+    for step in 1..=14 {
+        let n = void.vertex_normals();
+        let v: Vec<f64> =
+            void.positions.iter().zip(&n).map(|(p, n)| 0.3 * n.dot(DVec3::new(-p.x.signum(), 0.0, 0.0))).collect();
+        let (next, st) = tr.advance(&void, &v).unwrap();
+        void = next;
+        let rep = assert_valid(&tr, &void, &format!("merge step {step}"));
+        // The topology change is local: re-extraction, snapped back to the old
+        // surface away from the contacts, changes the volume only by the bridge.
+        let total_now: f64 = rep.component_volumes.iter().sum();
+        assert!(st.reextraction_volume_change.abs() < 0.02 * total_now, "step {step}: {st:?}");
+        if rep.component_volumes.len() == 1 && merged_at.is_none() {
+            merged_at = Some(step);
+            eprintln!("merged at step {step}: {rep:?} {st:?}");
+        }
+        let total: f64 = rep.component_volumes.iter().sum();
+        // Before the merge each sphere gains a little (moving points along the normal
+        // by u·(n·d) grows a sphere by O(R u²) per step); the bridge the merge forms
+        // adds a few percent.
+        assert!(total > 0.95 * sphere && total < 2.1 * sphere, "step {step}: volume {total}");
+    }
+    let at = merged_at.expect("the voids never merged");
+    // Gap 4 mm closed at 0.6 mm per step: contact near step 7.
+    assert!((5..=8).contains(&at), "merged at step {at}");
+}
+
+/// A dumbbell-shaped void whose neck shrinks pinches into two components.
+#[test]
+fn neck_pinches_off() {
+    let outer = shapes::subdivided_cuboid(DVec3::new(-15.0, -15.0, -5.0), DVec3::new(15.0, 15.0, 40.0), 4);
+    let l = 1.0;
+    let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: l, ..Default::default() }).unwrap();
+    let db = shapes::dumbbell(6.0, 2.0, 6.0, 48);
+    let (mut void, _) = remesh(&db, &RemeshOptions::new(l)).unwrap();
+    let bb = db.bbox();
+    let zc = 0.5 * (bb.min.z + bb.max.z);
+    let mut split_at = None;
+    for step in 1..=14 {
+        // Shrink the neck region only, with a smooth profile.
+        let v: Vec<f64> = void
+            .positions
+            .iter()
+            .map(|p| {
+                let t = ((p.z - zc) / 5.0).abs();
+                if t < 1.0 {
+                    -0.3 * (1.0 - t * t)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let (next, st) = tr.advance(&void, &v).unwrap();
+        void = next;
+        let rep = assert_valid(&tr, &void, &format!("pinch step {step}"));
+        // Count the bulbs (a droplet left in the neck may linger a step or two
+        // until it shrinks below the smallest component volume).
+        let bulbs = rep.component_volumes.iter().filter(|&&v| v > 400.0).count();
+        assert!((1..=2).contains(&bulbs), "step {step}: {:?}", rep.component_volumes);
+        if bulbs == 2 && split_at.is_none() {
+            split_at = Some(step);
+            eprintln!("split at step {step}: {rep:?} {st:?}");
+        }
+    }
+    let at = split_at.expect("the neck never pinched off");
+    assert_eq!(tr.check_invariants(&void).unwrap().component_volumes.len(), 2);
+    // Neck radius 2 shrinking at 0.3 per step closes near step 7.
+    assert!((4..=9).contains(&at), "split at step {at}");
+}
