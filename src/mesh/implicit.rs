@@ -1,6 +1,6 @@
 //! Solids described by implicit functions (positive inside, roughly a signed distance in
-//! mm), combined by union, and meshed through the tracker's isosurface extractor and
-//! re-mesher. The demo models are built this way so they are single closed manifolds.
+//! mm), combined by union, and meshed through the isosurface extractor ([`super::isosurface`]) and
+//! re-mesher ([`super::remesh`]). The demo models are built this way so they are single closed manifolds.
 
 use glam::{DMat3, DVec3};
 

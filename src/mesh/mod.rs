@@ -6,10 +6,17 @@
 //! pointing out of the volume it bounds.
 
 pub mod check;
+pub mod collide;
 pub mod distance;
+pub(crate) mod geom;
+pub mod grid;
+pub(crate) mod halfedge;
+pub(crate) mod hash;
 pub mod implicit;
 pub mod intersect;
 pub mod io;
+pub mod isosurface;
+pub mod remesh;
 pub mod shapes;
 pub mod shells;
 pub mod threemf;

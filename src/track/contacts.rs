@@ -145,7 +145,8 @@ impl Tracker {
         let h = self.h();
         let r = 3.0 * h;
         let cell = |p: DVec3| ((p.x / r).floor() as i64, (p.y / r).floor() as i64, (p.z / r).floor() as i64);
-        let mut hash: geom::FastMap<(i64, i64, i64), Vec<DVec3>> = geom::fast_map(sites.len());
+        let mut hash: crate::mesh::hash::FastMap<(i64, i64, i64), Vec<DVec3>> =
+            crate::mesh::hash::fast_map(sites.len());
         for &p in sites {
             hash.entry(cell(p)).or_default().push(p);
         }

@@ -27,18 +27,14 @@
 //! (proximity detection), [`topology`] (components and their volumes).
 
 mod advance;
-pub mod collide;
 mod contacts;
 mod enforce;
-mod geom;
-pub mod grid;
 mod invariants;
-pub mod isosurface;
 pub mod outer;
 mod params;
-pub mod remesh;
-pub use crate::mesh::topology;
 pub mod wall;
+// The mesh toolkit the tracker is built on, under its former paths.
+pub use crate::mesh::{collide, grid, isosurface, remesh, topology};
 
 pub use advance::AdvanceStats;
 pub use invariants::InvariantReport;
@@ -48,7 +44,7 @@ pub use remesh::{remesh, RemeshOptions, RemeshStats};
 pub use wall::{measure_wall, WallMeasure, WALL_TOLERANCE};
 
 use crate::error::{KeelError, Result};
-use crate::mesh::{check, intersect, TriMesh};
+use crate::mesh::{check, geom, intersect, TriMesh};
 use collide::CollisionKind;
 use glam::DVec3;
 use grid::Grid;

@@ -15,8 +15,8 @@
 //! positive region. The tracker samples `f > 0` inside the void, which gives void
 //! normals pointing out of the void, into the material (DESIGN.md §1).
 
-use super::geom::{fast_map, FastMap};
 use super::grid::Grid;
+use super::hash::{fast_map, FastMap};
 use crate::mesh::{Aabb, TriMesh};
 use glam::DVec3;
 
@@ -190,7 +190,7 @@ pub fn isosurface(bbox: Aabb, h: f64, field: impl Fn(DVec3) -> f64) -> crate::Re
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::track::topology::closed_components;
+    use crate::mesh::topology::closed_components;
 
     fn ball(c: DVec3, r: f64) -> impl Fn(DVec3) -> f64 {
         move |p: DVec3| r - (p - c).length()

@@ -1,0 +1,321 @@
+//! Edge collapses: an edge shorter than 4/5·L is collapsed under the link condition, onto the point of its
+//! midpoint plane that keeps the enclosed volume.
+
+use super::*;
+
+impl HalfEdgeMesh {
+    /// Whether the collapse of `h` (from v0 into v1) keeps a closed 2-manifold with all
+    /// valences ≥ 3: the link condition plus valence checks.
+    pub(crate) fn collapse_topology_ok(&self, h: u32, buf: &mut Vec<u32>) -> bool {
+        let v0 = self.from(h);
+        let v1 = self.to[h as usize];
+        let vl = self.to[self.next[h as usize] as usize];
+        let t = self.twin[h as usize];
+        let vr = self.to[self.next[t as usize] as usize];
+        if vl == vr || v0 == v1 {
+            return false;
+        }
+        if self.valence(vl) <= 3 || self.valence(vr) <= 3 {
+            return false;
+        }
+        let (n0, n1) = (self.valence(v0), self.valence(v1));
+        if n0 + n1 < 7 {
+            return false;
+        }
+        // Link condition: the common neighbours of v0 and v1 are exactly vl and vr.
+        self.ring(v0, buf);
+        let mut common = 0;
+        let start = self.out[v1 as usize];
+        let mut h = start;
+        for _ in 0..10_000 {
+            let w = self.to[h as usize];
+            if buf.iter().any(|&o| self.to[o as usize] == w) {
+                if w != vl && w != vr {
+                    return false;
+                }
+                common += 1;
+            }
+            h = self.twin[self.prev(h) as usize];
+            if h == start {
+                break;
+            }
+        }
+        common == 2
+    }
+
+    /// Tries to collapse edge `h` into a new vertex placed so that the enclosed volume
+    /// is unchanged (see [`Self::collapse_position`]). Returns success.
+    pub(crate) fn try_collapse(&mut self, h: u32, max_edge: f64, l: f64, buf: &mut Vec<u32>) -> bool {
+        match self.collapse_position(h, max_edge, l, buf) {
+            Ok(x) => {
+                let v0 = self.from(h);
+                let v1 = self.to[h as usize];
+                let vl = self.to[self.next[h as usize] as usize];
+                let vr = self.to[self.next[self.twin[h as usize] as usize] as usize];
+                if self.guarded(&[v0, v1, vl, vr]) {
+                    // The faces after the collapse (v0 renamed v1, placed at x).
+                    let (f0, f1) = (self.face[h as usize], self.face[self.twin[h as usize] as usize]);
+                    let mut tris = Vec::new();
+                    let mut skip = vec![f0, f1];
+                    for v in [v0, v1] {
+                        self.ring(v, buf);
+                        for &o in buf.iter() {
+                            let f = self.face[o as usize];
+                            if skip.contains(&f) {
+                                continue;
+                            }
+                            skip.push(f);
+                            let ids = self.face_vertices(o).map(|w| if w == v0 { v1 } else { w });
+                            tris.push((ids, ids.map(|w| if w == v1 { x } else { self.pos[w as usize] })));
+                        }
+                    }
+                    let mut cand = Vec::new();
+                    if self.would_intersect(&tris, &skip, &mut cand) {
+                        return false;
+                    }
+                }
+                let t = self.thin[v0 as usize] || self.thin[v1 as usize];
+                self.collapse(h);
+                self.pos[v1 as usize] = x;
+                self.thin[v1 as usize] = t;
+                self.touch_vertex(v1, buf);
+                true
+            }
+            Err(_) => false,
+        }
+    }
+
+    /// Where the merged vertex of collapsing `h` goes, or why the collapse is refused.
+    /// Candidates are the edge's midpoint and its two ends, each moved along the
+    /// volume gradient onto the plane where the enclosed volume is unchanged (the
+    /// volume is affine in the merged vertex); the midpoint unless its worst face is
+    /// poor, else the candidate whose worst face is best. Refused if the topology would break, a face would flip or turn by more
+    /// than 60°, a face would become a needle (quality below min(0.1, q_old/2); for
+    /// edges under L/5, min(0.02, q_old/2)), an edge would grow beyond `max_edge`, or
+    /// the volume fix would move the vertex by more than a quarter of the edge.
+    pub(crate) fn collapse_position(
+        &self,
+        h: u32,
+        max_edge: f64,
+        l: f64,
+        buf: &mut Vec<u32>,
+    ) -> std::result::Result<DVec3, &'static str> {
+        if !self.collapse_topology_ok(h, buf) {
+            return Err("topology");
+        }
+        let v0 = self.from(h);
+        let v1 = self.to[h as usize];
+        let t = self.twin[h as usize];
+        let (f0, f1) = (self.face[h as usize], self.face[t as usize]);
+        let (p0, p1) = (self.pos[v0 as usize], self.pos[v1 as usize]);
+        let mid = 0.5 * (p0 + p1);
+        let elen = p0.distance(p1);
+        let very_short = elen < 0.2 * l;
+        // Faces of both fans except the two that disappear (under the link condition
+        // the fans share only those two). Every candidate below lies within
+        // `max_shift` of the edge; a neighbour farther than `max_edge + max_shift`
+        // from it would make every candidate's edge too long.
+        let max_shift = 0.25 * elen.max(0.05 * l);
+        let reach = (max_edge + max_shift) * (1.0 + 1e-9);
+        let seg = p1 - p0;
+        let seg2 = seg.length_squared();
+        let mut faces: Vec<u32> = Vec::with_capacity(16);
+        for v in [v0, v1] {
+            self.ring(v, buf);
+            for &o in buf.iter() {
+                let w = self.to[o as usize];
+                if w != v0 && w != v1 {
+                    let q = self.pos[w as usize];
+                    let t = if seg2 > 0.0 { ((q - p0).dot(seg) / seg2).clamp(0.0, 1.0) } else { 0.0 };
+                    if q.distance_squared(p0 + seg * t) > reach * reach {
+                        return Err("long edge");
+                    }
+                }
+                let f = self.face[o as usize];
+                if f != f0 && f != f1 {
+                    faces.push(self.fhe[f as usize]);
+                }
+            }
+        }
+        // 6 × local volume before, relative to the midpoint, and the gradient g of
+        // 6 × the volume after in the merged vertex x: 6V(x) = (x − mid)·g.
+        let rel = |p: DVec3| p - mid;
+        let mut v_before = 0.0;
+        for &fh in faces.iter().chain([self.fhe[f0 as usize], self.fhe[f1 as usize]].iter()) {
+            let [a, b, c] = self.face_vertices(fh).map(|v| rel(self.pos[v as usize]));
+            v_before += a.dot(b.cross(c));
+        }
+        let mut g = DVec3::ZERO;
+        let mut sum_area = 0.0;
+        let mut ref_n = DVec3::ZERO;
+        for &fh in &faces {
+            let vs = self.face_vertices(fh);
+            let k = vs.iter().position(|&v| v == v0 || v == v1).unwrap_or(0);
+            let b = rel(self.pos[vs[(k + 1) % 3] as usize]);
+            let c = rel(self.pos[vs[(k + 2) % 3] as usize]);
+            g += b.cross(c);
+            let cr = self.face_cross(fh);
+            sum_area += cr.length();
+            ref_n += cr;
+        }
+        let gl2 = g.length_squared();
+        if gl2 <= 1e-24 * sum_area * sum_area || gl2 == 0.0 {
+            return Err("no volume gradient");
+        }
+        let q_floor: f64 = if very_short { 0.02 } else { 0.1 };
+        let mut best: Option<(f64, DVec3)> = None;
+        let mut why = "volume fix too large";
+        // What the candidates are tested against, the same for all three.
+        let old_faces: Vec<([u32; 3], [DVec3; 3], DVec3, f64)> = faces
+            .iter()
+            .map(|&fh| {
+                let vs = self.face_vertices(fh);
+                let old = vs.map(|v| self.pos[v as usize]);
+                let n_old = (old[1] - old[0]).cross(old[2] - old[0]).normalize_or_zero();
+                (vs, old, n_old, triangle_quality(old[0], old[1], old[2]))
+            })
+            .collect();
+        'cand: for base in [mid, p0, p1] {
+            let x = base + g * ((v_before - (base - mid).dot(g)) / gl2);
+            if (x - base).length() > max_shift {
+                continue;
+            }
+            let mut worst = f64::INFINITY;
+            for &(vs, old, n_old, q_old) in &old_faces {
+                let mut new = old;
+                for (k, &v) in vs.iter().enumerate() {
+                    if v == v0 || v == v1 {
+                        new[k] = x;
+                    } else if old[k].distance(x) > max_edge {
+                        why = "long edge";
+                        continue 'cand;
+                    }
+                }
+                let n_new = (new[1] - new[0]).cross(new[2] - new[0]);
+                if n_new.dot(ref_n) <= 0.0 {
+                    why = "flip";
+                    continue 'cand;
+                }
+                if q_old > 0.05 && n_new.normalize_or_zero().dot(n_old) < 0.5 {
+                    why = "normal turn";
+                    continue 'cand;
+                }
+                let q_new = triangle_quality(new[0], new[1], new[2]);
+                if q_new < q_floor.min(0.5 * q_old) {
+                    why = "needle";
+                    continue 'cand;
+                }
+                worst = worst.min(q_new);
+            }
+            if best.is_none_or(|(q, _)| worst > q) {
+                best = Some((worst, x));
+            }
+            // The midpoint is the usual choice; the ends are tried only if it fails or
+            // leaves a poor triangle.
+            if worst > 0.3 {
+                break;
+            }
+        }
+        best.map(|(_, x)| x).ok_or(why)
+    }
+
+    /// Collapses `h` (v0 → v1): v0 and the two faces at the edge disappear. The caller
+    /// has checked [`Self::collapse_topology_ok`].
+    pub(crate) fn collapse(&mut self, h: u32) {
+        let v0 = self.from(h);
+        let v1 = self.to[h as usize];
+        let h1 = self.next[h as usize];
+        let h2 = self.next[h1 as usize];
+        let t = self.twin[h as usize];
+        let t1 = self.next[t as usize];
+        let t2 = self.next[t1 as usize];
+        let (vl, vr) = (self.to[h1 as usize], self.to[t1 as usize]);
+        let (f0, f1) = (self.face[h as usize], self.face[t as usize]);
+        let mut ring = Vec::new();
+        self.ring(v0, &mut ring);
+        for &o in &ring {
+            let tw = self.twin[o as usize];
+            self.to[tw as usize] = v1;
+        }
+        let (x, y) = (self.twin[h1 as usize], self.twin[h2 as usize]);
+        self.twin[x as usize] = y;
+        self.twin[y as usize] = x;
+        let (w, z) = (self.twin[t1 as usize], self.twin[t2 as usize]);
+        self.twin[w as usize] = z;
+        self.twin[z as usize] = w;
+        self.out[v1 as usize] = y;
+        self.out[vl as usize] = x;
+        self.out[vr as usize] = w;
+        for d in [h, h1, h2, t, t1, t2] {
+            self.face[d as usize] = NONE;
+        }
+        self.fhe[f0 as usize] = NONE;
+        self.fhe[f1 as usize] = NONE;
+        self.out[v0 as usize] = NONE;
+        self.val[v1 as usize] = self.val[v0 as usize] + self.val[v1 as usize] - 4;
+        self.val[vl as usize] -= 1;
+        self.val[vr as usize] -= 1;
+        self.val[v0 as usize] = 0;
+    }
+
+    /// Removes the valence-3 vertex `v` by collapsing one of its edges (the best
+    /// acceptable one). Returns success.
+    pub(crate) fn remove_valence3(&mut self, v: u32, max_edge: f64, l: f64, buf: &mut Vec<u32>) -> bool {
+        let mut ring = Vec::new();
+        self.ring(v, &mut ring);
+        for &o in &ring {
+            if self.try_collapse(o, max_edge, l, buf) {
+                return true;
+            }
+        }
+        false
+    }
+
+    pub(crate) fn collapse_short_edges(&mut self, lo: f64, hi: f64, l: f64) -> (usize, usize) {
+        let mut buf = Vec::new();
+        let mut total = 0;
+        let mut refused = 0;
+        for _sweep in 0..10 {
+            let mut cand: Vec<(f64, u32)> = (0..self.to.len() as u32)
+                .filter(|&h| self.live(h) && h < self.twin[h as usize])
+                .map(|h| (self.edge_len(h), h))
+                .filter(|&(len, _)| len < lo)
+                .collect();
+            cand.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let mut done = 0;
+            refused = 0;
+            for (_, h) in cand {
+                if !self.live(h) || self.edge_len(h) >= lo {
+                    continue;
+                }
+                // Very short edges may lengthen their neighbours more (cleanup of slivers).
+                let max_edge = if self.edge_len(h) < 0.2 * l { 1.5 * hi } else { hi };
+                if self.try_collapse(h, max_edge, l, &mut buf) {
+                    done += 1;
+                    continue;
+                }
+                // A valence-3 vertex opposite the edge blocks it (it would drop to
+                // valence 2): remove that vertex first, then retry.
+                let vl = self.to[self.next[h as usize] as usize];
+                let vr = self.to[self.next[self.twin[h as usize] as usize] as usize];
+                let mut removed = false;
+                for v in [vl, vr] {
+                    if self.valence(v) == 3 && self.remove_valence3(v, 1.5 * hi, l, &mut buf) {
+                        done += 1;
+                        removed = true;
+                    }
+                }
+                if removed && self.live(h) && self.edge_len(h) < lo && self.try_collapse(h, max_edge, l, &mut buf) {
+                    done += 1;
+                    continue;
+                }
+                refused += 1;
+            }
+            total += done;
+            if done == 0 {
+                break;
+            }
+        }
+        (total, refused)
+    }
+}

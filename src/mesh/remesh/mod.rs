@@ -1,0 +1,234 @@
+//! Isotropic remeshing of a closed triangle mesh towards a target edge length L
+//! (Botsch & Kobbelt, "A remeshing approach to multiresolution modeling", 2004):
+//! split edges longer than 4/3·L, collapse edges shorter than 4/5·L, flip edges
+//! towards valence 6, relax vertices tangentially; repeat a few rounds.
+//!
+//! Every operation keeps the mesh closed, 2-manifold and consistently oriented
+//! (collapses only under the link condition, never producing a vertex of valence
+//! below 3), and every operation preserves the enclosed volume exactly (up to
+//! rounding): splits are coplanar; the merged vertex of a collapse is placed on the
+//! plane, through the edge midpoint, where the volume is unchanged (the volume is
+//! affine in one vertex's position); the volume change of a flip is cancelled by a
+//! tiny move of one vertex along its volume gradient; and tangential relaxation
+//! moves one vertex at a time orthogonally to its volume gradient (the area-weighted
+//! normal, DESIGN.md §4), which leaves the volume unchanged. Only the removal of tiny
+//! or inside-out components changes the volume.
+//!
+//! Near another part of the surface (a sheet thinner than about L, a knife-edge
+//! rim, a narrow gap: vertices within 3/4·L of a face turned more than 60° away)
+//! every collapse, flip and relaxation move is also checked against the faces
+//! around it and refused if it would make two faces intersect, so thin parts are
+//! remeshed without passing through themselves.
+
+mod collapse;
+mod components;
+mod flip;
+pub(crate) mod guard;
+mod relax;
+mod split;
+
+use crate::error::{KeelError, Result};
+use crate::mesh::distance::segment_crosses_triangle;
+use crate::mesh::geom::{max_angle_cos, triangle_quality};
+use crate::mesh::halfedge::{HalfEdgeMesh, NONE};
+use crate::mesh::TriMesh;
+use glam::DVec3;
+/// Flips never create an angle above 155° (cosine below this).
+const COS_MAX_ANGLE: f64 = -0.906;
+/// Vertices closer than this many target lengths to a part of the surface facing
+/// another way are "thin": operations on them are checked against intersections.
+const THIN_DISTANCE: f64 = 0.75;
+/// A triangle with an angle above 150° is a cap, which flipping may repair.
+const COS_CAP_ANGLE: f64 = -0.866;
+
+/// Options of [`remesh`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct RemeshOptions {
+    /// Target edge length L (mm).
+    pub target_edge: f64,
+    /// Rounds of split / collapse / flip / relax (default: 5).
+    pub iterations: usize,
+    /// Tangential relaxation step, as a fraction of the way to the area-weighted
+    /// centroid of the one-ring (default: 0.5).
+    pub smoothing: f64,
+    /// Components enclosing less than this volume (mm³) are removed
+    /// (default: L³, about eight regular tetrahedra of edge L).
+    pub min_component_volume: f64,
+    /// Remove components of negative enclosed volume (inside-out shells; for a void,
+    /// islands of material floating inside it, which cannot be printed) (default: true).
+    pub remove_inverted: bool,
+}
+
+impl RemeshOptions {
+    /// Options for target edge length `target_edge` (mm) with the defaults above.
+    pub fn new(target_edge: f64) -> Self {
+        RemeshOptions {
+            target_edge,
+            iterations: 5,
+            smoothing: 0.5,
+            min_component_volume: target_edge.powi(3),
+            remove_inverted: true,
+        }
+    }
+}
+
+/// What [`remesh`] did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RemeshStats {
+    pub splits: usize,
+    pub collapses: usize,
+    pub flips: usize,
+    /// Collapses refused (topology or geometry) for edges still shorter than 4/5·L.
+    pub refused_collapses: usize,
+    /// Components removed (tiny or inside-out).
+    pub components_removed: usize,
+    /// Enclosed volume before and after (mm³).
+    pub volume_before: f64,
+    pub volume_after: f64,
+}
+
+/// Remeshes the closed, 2-manifold, consistently oriented `mesh` towards edge length
+/// `opts.target_edge`. Returns the new mesh (same orientation) and statistics.
+///
+/// Errors: `InvalidMesh` if the input is not closed, 2-manifold and consistently
+/// oriented, `InvalidArgument` for a non-positive target length.
+pub fn remesh(mesh: &TriMesh, opts: &RemeshOptions) -> Result<(TriMesh, RemeshStats)> {
+    if !(opts.target_edge > 0.0 && opts.target_edge.is_finite()) {
+        return Err(KeelError::InvalidArgument(format!(
+            "target edge length must be positive, got {}",
+            opts.target_edge
+        )));
+    }
+    let mut m = HalfEdgeMesh::from_trimesh(mesh)?;
+    let mut stats = RemeshStats { volume_before: mesh.signed_volume(), ..Default::default() };
+    let l = opts.target_edge;
+    let (lo, hi) = (0.8 * l, 4.0 / 3.0 * l);
+    // Operations near another part of the surface are checked against intersections.
+    m.mark_thin(mesh, THIN_DISTANCE * l);
+    for _ in 0..opts.iterations {
+        stats.splits += m.split_long_edges(hi);
+        m.rebuild_hash();
+        let (c, r) = m.collapse_short_edges(lo, hi, l);
+        stats.collapses += c;
+        stats.refused_collapses = r;
+        m.rebuild_hash();
+        stats.flips += m.flip_edges(l);
+        m.rebuild_hash();
+        m.relax(opts.smoothing, l);
+        m.rebuild_hash();
+    } // Relaxation can stretch an edge a little past 4/3·L: split once more so the
+      // result's longest edge is bounded.
+    stats.splits += m.split_long_edges(hi);
+    stats.components_removed = m.remove_components(opts.min_component_volume, opts.remove_inverted);
+    let out = m.to_trimesh();
+    stats.volume_after = out.signed_volume();
+    Ok((out, stats))
+}
+
+/// Moves each vertex `v` of the closed manifold `mesh` with `targets[v] = Some(x)`
+/// to `x`, in order, unless that would flip one of its faces or, near another part
+/// of the surface, make one of its faces intersect another face. Returns the moved
+/// mesh (same connectivity) and the vertices left in place. `l` is the target edge
+/// length (mm), which sets what counts as near. A move that would shorten one of the
+/// vertex's edges below `min_edge` (mm; 0 = no limit) is not made either.
+pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge: f64) -> Result<(TriMesh, Vec<u32>)> {
+    let mut m = HalfEdgeMesh::from_trimesh(mesh)?;
+    m.mark_thin(mesh, THIN_DISTANCE * l);
+    let mut left = Vec::new();
+    let mut buf = Vec::new();
+    let mut cand = Vec::new();
+    for (v, t) in targets.iter().enumerate() {
+        let Some(x) = *t else { continue };
+        let v = v as u32;
+        if (v as usize) >= m.out.len() || m.out[v as usize] == NONE {
+            continue;
+        }
+        m.ring(v, &mut buf);
+        let flips = buf.iter().any(|&o| {
+            let vs = m.face_vertices(o);
+            let old = vs.map(|w| m.pos[w as usize]);
+            let new = vs.map(|w| if w == v { x } else { m.pos[w as usize] });
+            let shortens = min_edge > 0.0
+                && vs.iter().filter(|&&w| w != v).any(|&w| {
+                    let p = m.pos[w as usize];
+                    let d = x.distance(p);
+                    d < min_edge && d < m.pos[v as usize].distance(p)
+                });
+            shortens || (new[1] - new[0]).cross(new[2] - new[0]).dot((old[1] - old[0]).cross(old[2] - old[0])) <= 0.0
+        });
+        let crosses = !flips && m.guarded(&[v]) && {
+            let (tris, faces) = m.fan_moved(v, x, &mut buf);
+            m.would_intersect(&tris, &faces, &mut cand)
+        };
+        if flips || crosses {
+            left.push(v);
+        } else {
+            m.pos[v as usize] = x;
+            m.touch_vertex(v, &mut buf);
+        }
+    }
+    Ok((TriMesh { positions: m.pos, triangles: mesh.triangles.clone() }, left))
+}
+
+/// An edge shorter than wanted that remeshing could not remove, and which way a
+/// topology change should resolve it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShortEdge {
+    /// Midpoint of the edge (mm).
+    pub point: DVec3,
+    /// Length (mm).
+    pub length: f64,
+    /// True when the edge lies on a thin strut of the *outside* wrapped by the
+    /// surface (normals pointing towards the strut), false when it lies on a thin
+    /// tube of the inside (normals pointing away), the usual reason a collapse is
+    /// blocked: a cycle of three edges around a tube narrower than the edge length.
+    pub through_material: bool,
+}
+
+/// Edges of the closed manifold `mesh` shorter than `min_len` (mm). A short edge
+/// whose collapse breaks the link condition sits on a separating cycle of three
+/// edges (v0, v1, w): a tube of triangular section, an under-resolved feature that
+/// only a topology change removes. Errors as [`remesh`] for invalid input.
+pub fn short_edges(mesh: &TriMesh, min_len: f64) -> Result<Vec<ShortEdge>> {
+    let any = mesh.triangles.iter().any(|t| {
+        (0..3).any(|k| mesh.positions[t[k] as usize].distance(mesh.positions[t[(k + 1) % 3] as usize]) < min_len)
+    });
+    if !any {
+        return Ok(Vec::new());
+    }
+    let m = HalfEdgeMesh::from_trimesh(mesh)?;
+    let normals = mesh.vertex_normals();
+    let mut out = Vec::new();
+    let mut buf = Vec::new();
+    for h in 0..m.to.len() as u32 {
+        if !m.live(h) || h > m.twin[h as usize] {
+            continue;
+        }
+        let length = m.edge_len(h);
+        if length >= min_len {
+            continue;
+        }
+        let (v0, v1) = (m.from(h), m.to[h as usize]);
+        let vl = m.to[m.next[h as usize] as usize];
+        let vr = m.to[m.next[m.twin[h as usize] as usize] as usize];
+        // A third common neighbour closes a cycle around a tube.
+        m.ring(v0, &mut buf);
+        let n0: Vec<u32> = buf.iter().map(|&o| m.to[o as usize]).collect();
+        m.ring(v1, &mut buf);
+        let w = buf.iter().map(|&o| m.to[o as usize]).find(|w| *w != vl && *w != vr && n0.contains(w));
+        let cycle: Vec<u32> = match w {
+            Some(w) => vec![v0, v1, w],
+            None => vec![v0, v1, vl, vr],
+        };
+        let c = cycle.iter().map(|&v| m.pos[v as usize]).sum::<DVec3>() / cycle.len() as f64;
+        let s: f64 = cycle.iter().map(|&v| normals[v as usize].dot(m.pos[v as usize] - c)).sum();
+        let p = 0.5 * (m.pos[v0 as usize] + m.pos[v1 as usize]);
+        out.push(ShortEdge { point: p, length, through_material: s < 0.0 });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod bench;
+#[cfg(test)]
+mod tests;

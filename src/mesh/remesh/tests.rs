@@ -1,0 +1,157 @@
+use super::*;
+use crate::error::MeshDefect;
+use crate::mesh::shapes;
+use crate::mesh::topology::closed_components;
+
+fn edge_stats(m: &TriMesh) -> (f64, f64, f64) {
+    let mut lens = Vec::new();
+    for t in &m.triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if a < b {
+                lens.push(m.positions[a as usize].distance(m.positions[b as usize]));
+            }
+        }
+    }
+    let mean = lens.iter().sum::<f64>() / lens.len() as f64;
+    let min = lens.iter().cloned().fold(f64::INFINITY, f64::min);
+    let max = lens.iter().cloned().fold(0.0, f64::max);
+    (min, mean, max)
+}
+
+fn min_quality(m: &TriMesh) -> f64 {
+    (0..m.triangles.len())
+        .map(|t| {
+            let [a, b, c] = m.corners(t);
+            triangle_quality(a, b, c)
+        })
+        .fold(1.0, f64::min)
+}
+
+/// Remeshing an icosphere of radius 20 to L = 1.5 keeps it closed, manifold and
+/// genus 0, brings edge lengths into [4/5 L, 4/3 L] on average, keeps the volume
+/// (relative change < 1e-3; the operations are designed to keep it exactly) and the
+/// shape (every vertex within the input polyhedron's sagitta of the sphere).
+#[test]
+fn icosphere_remesh_keeps_volume_and_shape() {
+    for level in [3, 4] {
+        let s = shapes::icosphere(20.0, level);
+        let l = 1.5;
+        let (r, st) = remesh(&s, &RemeshOptions::new(l)).unwrap();
+        let t = closed_components(&r).expect("valid closed mesh");
+        assert_eq!(t.len(), 1);
+        assert_eq!(t[0].euler, 2);
+        let dv = (st.volume_after - st.volume_before).abs() / st.volume_before;
+        let (emin, emean, emax) = edge_stats(&r);
+        let dev = r.positions.iter().map(|p| (p.length() - 20.0).abs()).fold(0.0, f64::max);
+        let q = min_quality(&r);
+        eprintln!(
+            "level {level}: {} -> {} vertices, dV/V = {dv:.2e}, edges [{emin:.3}, {emean:.3}, {emax:.3}], \
+             max |r-20| = {dev:.4}, min quality {q:.3}, {st:?}",
+            s.positions.len(),
+            r.positions.len()
+        );
+        assert!(dv < 1e-3, "relative volume change {dv}");
+        assert!(dv < 1e-9, "volume-preserving operations drifted: {dv}");
+        assert!(emax <= 4.0 / 3.0 * l + 1e-9);
+        assert!(emean > 0.8 * l && emean < 4.0 / 3.0 * l);
+        assert!(emin > 0.25 * l);
+        // Vertices stay near the input polyhedron: within its largest sagitta
+        // (distance of a face centroid below the sphere) plus a small margin.
+        let sag = (0..s.triangles.len())
+            .map(|t| {
+                let [a, b, c] = s.corners(t);
+                20.0 - ((a + b + c) / 3.0).length()
+            })
+            .fold(0.0, f64::max);
+        assert!(dev < 1.5 * sag + 0.01, "max radial deviation {dev}, sagitta {sag}");
+        assert!(q > 0.3, "min triangle quality {q}");
+    }
+}
+
+/// A pocket smaller than the volume threshold is removed and counted; an
+/// inside-out shell is removed; the rest is kept.
+#[test]
+fn tiny_and_inverted_components_are_removed() {
+    let mut m = shapes::icosphere(10.0, 3);
+    let mut tiny = shapes::icosphere(0.4, 1);
+    tiny.translate(DVec3::new(30.0, 0.0, 0.0));
+    m.append(&tiny);
+    let mut inv = shapes::icosphere(3.0, 2).reversed();
+    inv.translate(DVec3::new(-30.0, 0.0, 0.0));
+    m.append(&inv);
+    let (r, st) = remesh(&m, &RemeshOptions::new(1.0)).unwrap();
+    assert_eq!(st.components_removed, 2);
+    let t = closed_components(&r).expect("valid closed mesh");
+    assert_eq!(t.len(), 1);
+    assert!((r.signed_volume() - shapes::icosphere(10.0, 3).signed_volume()).abs() < 1e-6);
+}
+
+/// A plate thinner than the target edge, so that its two faces are within reach
+/// of each other's operations, is remeshed without them passing through each
+/// other; and a vertex is not moved through the opposite face.
+#[test]
+fn thin_plate_stays_intersection_free() {
+    // A flat plate and a lens with a knife-edge rim (an ellipsoid 0.4 thick).
+    let cases = [
+        shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(12.0, 12.0, 0.15), 30),
+        shapes::ellipsoid(DVec3::new(8.0, 6.0, 0.2), 4),
+        shapes::ellipsoid(DVec3::new(8.0, 6.0, 0.1), 5),
+    ];
+    for (k, m) in cases.iter().enumerate() {
+        let (r, st) = remesh(m, &RemeshOptions { min_component_volume: 0.0, ..RemeshOptions::new(1.0) }).unwrap();
+        closed_components(&r).expect("valid closed mesh");
+        let x = crate::mesh::intersect::self_intersections(&r).len();
+        eprintln!("case {k}: {x} intersections, {st:?}");
+        assert_eq!(x, 0, "case {k}: {st:?}");
+    }
+    let m = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(4.0, 4.0, 0.2), 4);
+    let top = m.positions.iter().position(|p| p.z == 0.2 && p.x == 2.0 && p.y == 2.0).unwrap();
+    let mut targets = vec![None; m.positions.len()];
+    targets[top] = Some(DVec3::new(2.0, 2.0, -0.1));
+    let (moved, left) = guarded_moves(&m, &targets, 1.0, 0.0).unwrap();
+    assert_eq!(left, vec![top as u32]);
+    assert_eq!(moved.positions[top], m.positions[top]);
+    targets[top] = Some(DVec3::new(2.0, 2.0, 0.15));
+    let (moved, left) = guarded_moves(&m, &targets, 1.0, 0.0).unwrap();
+    assert!(left.is_empty());
+    assert_eq!(moved.positions[top].z, 0.15);
+}
+
+/// Non-manifold or open input is refused with a typed error, never a panic.
+#[test]
+fn bad_input_is_an_error() {
+    let mut open = shapes::icosphere(1.0, 1);
+    open.triangles.pop();
+    assert!(matches!(
+        remesh(&open, &RemeshOptions::new(0.3)),
+        Err(KeelError::InvalidMesh { defect: MeshDefect::NotClosed { .. }, .. })
+    ));
+    let mut flipped = shapes::icosphere(1.0, 1);
+    flipped.triangles[3].swap(0, 1);
+    assert!(remesh(&flipped, &RemeshOptions::new(0.3)).is_err());
+    assert!(remesh(&TriMesh::default(), &RemeshOptions::new(0.3)).is_err());
+    assert!(remesh(&shapes::icosphere(1.0, 1), &RemeshOptions::new(0.0)).is_err());
+}
+
+/// Coarse and fine inputs of other shapes: a box (sharp edges), a torus (genus 1)
+/// and a thin ellipsoid all stay valid with their volume.
+#[test]
+fn other_shapes_stay_valid() {
+    let cases = [
+        (shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(10.0, 6.0, 4.0), 2), 1.0, 2),
+        (shapes::torus(10.0, 3.0, 48, 16), 1.2, 0),
+        (shapes::ellipsoid(DVec3::new(15.0, 5.0, 2.0), 3), 0.8, 2),
+    ];
+    for (m, l, euler) in cases {
+        let (r, st) = remesh(&m, &RemeshOptions::new(l)).unwrap();
+        let t = closed_components(&r).expect("valid closed mesh");
+        assert_eq!(t.len(), 1);
+        assert_eq!(t[0].euler, euler);
+        let dv = (st.volume_after - st.volume_before).abs() / st.volume_before;
+        let (emin, emean, emax) = edge_stats(&r);
+        eprintln!("dV/V {dv:.2e}, edges [{emin:.3} {emean:.3} {emax:.3}] L={l}, q {:.3}, {st:?}", min_quality(&r));
+        assert!(dv < 1e-9);
+        assert!(emax <= 4.0 / 3.0 * l + 1e-9);
+    }
+}
