@@ -2,10 +2,11 @@
 //! a closed, 2-manifold, consistently and outward oriented triangle mesh without
 //! degenerate triangles or self-intersections. Several components are allowed.
 //!
-//! Connectivity is built here from a sorted list of half-edges (no edge map is
+//! Connectivity is built here from a sorted list of edge uses, one per triangle side (no edge map is
 //! kept on [`TriMesh`]); fans around vertices come from a union–find over the
 //! triangle corners, glued across manifold edges.
 
+use super::unionfind::UnionFind;
 use super::{intersect, TriMesh};
 use crate::error::MeshDefect;
 
@@ -100,7 +101,7 @@ pub fn check_topology(mesh: &TriMesh) -> std::result::Result<MeshInfo, MeshDefec
         return Err(MeshDefect::DegenerateTriangles { count: degenerate });
     }
 
-    let edges = sorted_half_edges(mesh);
+    let edges = sorted_edge_uses(mesh);
     let (mut boundary, mut non_manifold, mut misoriented) = (0, 0, 0);
     let mut triangle_sets = UnionFind::new(mesh.triangles.len());
     let mut corner_sets = UnionFind::new(3 * mesh.triangles.len());
@@ -220,9 +221,10 @@ fn check_indices(mesh: &TriMesh) -> std::result::Result<(), MeshDefect> {
     Ok(())
 }
 
-/// One directed edge of a triangle, keyed by its undirected vertex pair.
+/// One side of a triangle (a directed edge), keyed by its undirected vertex pair: a sort
+/// record for the checks, not a mesh (the half-edge mesh is [`super::halfedge`]).
 #[derive(Clone, Copy)]
-struct HalfEdge {
+struct EdgeUse {
     lo: u32,
     hi: u32,
     /// Whether the triangle runs lo → hi.
@@ -232,16 +234,16 @@ struct HalfEdge {
     corner_hi: u32,
 }
 
-fn sorted_half_edges(mesh: &TriMesh) -> Vec<HalfEdge> {
+fn sorted_edge_uses(mesh: &TriMesh) -> Vec<EdgeUse> {
     let mut edges = Vec::with_capacity(3 * mesh.triangles.len());
     for (t, tri) in mesh.triangles.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (tri[k], tri[(k + 1) % 3]);
             let (ca, cb) = ((3 * t + k) as u32, (3 * t + (k + 1) % 3) as u32);
             edges.push(if a < b {
-                HalfEdge { lo: a, hi: b, forward: true, corner_lo: ca, corner_hi: cb }
+                EdgeUse { lo: a, hi: b, forward: true, corner_lo: ca, corner_hi: cb }
             } else {
-                HalfEdge { lo: b, hi: a, forward: false, corner_lo: cb, corner_hi: ca }
+                EdgeUse { lo: b, hi: a, forward: false, corner_lo: cb, corner_hi: ca }
             });
         }
     }
@@ -258,30 +260,6 @@ fn non_manifold_vertex_count(mesh: &TriMesh, corner_sets: &mut UnionFind) -> usi
     vertex_fan.sort_unstable();
     vertex_fan.dedup();
     vertex_fan.chunk_by(|a, b| a.0 == b.0).filter(|fans| fans.len() > 1).count()
-}
-
-struct UnionFind {
-    parent: Vec<u32>,
-}
-
-impl UnionFind {
-    fn new(n: usize) -> Self {
-        UnionFind { parent: (0..n as u32).collect() }
-    }
-    fn find(&mut self, mut x: u32) -> u32 {
-        while self.parent[x as usize] != x {
-            let grand = self.parent[self.parent[x as usize] as usize];
-            self.parent[x as usize] = grand; // path halving
-            x = grand;
-        }
-        x
-    }
-    fn union(&mut self, a: u32, b: u32) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra != rb {
-            self.parent[ra.max(rb) as usize] = ra.min(rb);
-        }
-    }
 }
 
 #[cfg(test)]

@@ -21,6 +21,7 @@ pub mod shapes;
 pub mod shells;
 pub mod threemf;
 pub mod topology;
+pub(crate) mod unionfind;
 
 use glam::{DMat3, DVec3};
 

@@ -3,6 +3,7 @@
 //! triangles) is [`crate::mesh::check::check_topology`]'s job.
 
 use crate::error::MeshDefect;
+use crate::mesh::unionfind::UnionFind;
 use crate::mesh::{check, TriMesh};
 
 /// A connected component (by shared vertices) of a mesh.
@@ -22,27 +23,16 @@ pub struct Component {
 /// triangle.
 pub fn components(mesh: &TriMesh) -> Vec<Component> {
     let nv = mesh.positions.len();
-    let mut parent: Vec<u32> = (0..nv as u32).collect();
-    fn find(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            p[x as usize] = p[p[x as usize] as usize];
-            x = p[x as usize];
-        }
-        x
-    }
+    let mut sets = UnionFind::new(nv);
     for tri in &mesh.triangles {
-        let r0 = find(&mut parent, tri[0]);
         for &v in &tri[1..] {
-            let r = find(&mut parent, v);
-            if r != r0 {
-                parent[r as usize] = r0;
-            }
+            sets.union(tri[0], v);
         }
     }
     let mut comp_of_root = vec![usize::MAX; nv];
     let mut comps: Vec<Component> = Vec::new();
     for (t, tri) in mesh.triangles.iter().enumerate() {
-        let r = find(&mut parent, tri[0]) as usize;
+        let r = sets.find(tri[0]) as usize;
         if comp_of_root[r] == usize::MAX {
             comp_of_root[r] = comps.len();
             comps.push(Component { triangles: Vec::new(), vertices: 0, euler: 0, volume: 0.0 });
