@@ -10,7 +10,7 @@
 use glam::DVec3;
 
 /// Closest point to `p` on triangle `(a, b, c)` (Ericson, Real-Time Collision
-/// Detection, §5.1.5). Works for degenerate triangles too.
+/// Detection, §5.1.5); positions in mm. Works for degenerate triangles too.
 pub fn closest_point_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
     let ab = b - a;
     let ac = c - a;
@@ -64,7 +64,7 @@ pub fn closest_point_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
     a + ab * v + ac * w
 }
 
-/// Closest point to `p` on segment `[a, b]`.
+/// Closest point to `p` on segment `[a, b]` (positions in mm).
 pub fn seg_closest(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
     let d = b - a;
     let l2 = d.length_squared();
@@ -74,7 +74,7 @@ pub fn seg_closest(p: DVec3, a: DVec3, b: DVec3) -> DVec3 {
     a + d * ((p - a).dot(d) / l2).clamp(0.0, 1.0)
 }
 
-/// Point where segment `[p, q]` crosses triangle `(a, b, c)` transversally, if it does.
+/// Point (mm) where segment `[p, q]` crosses triangle `(a, b, c)` transversally, if it does.
 /// Touching at the segment's ends or the triangle's border within a relative
 /// tolerance counts as crossing too (a conservative test for collision detection);
 /// segments (nearly) parallel to the triangle plane are not reported.
@@ -104,12 +104,12 @@ pub fn segment_crosses_triangle(p: DVec3, q: DVec3, a: DVec3, b: DVec3, c: DVec3
     }
 }
 
-/// The point of triangle `t` closest to `p` ([`closest_point_triangle`]).
+/// The point of triangle `t` closest to `p` ([`closest_point_triangle`]; positions in mm).
 pub fn closest_point_on_triangle(p: DVec3, t: [DVec3; 3]) -> DVec3 {
     closest_point_triangle(p, t[0], t[1], t[2])
 }
 
-/// The closest points of segments `[p1, q1]` and `[p2, q2]` (on the first, on the second).
+/// The closest points of segments `[p1, q1]` and `[p2, q2]` (on the first, on the second; mm).
 pub fn segment_segment(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> (DVec3, DVec3) {
     let d1 = q1 - p1;
     let d2 = q2 - p2;
@@ -160,7 +160,7 @@ fn straddles(d: &[f64; 3]) -> bool {
     !(d.iter().all(|&x| x > 0.0) || d.iter().all(|&x| x < 0.0))
 }
 
-/// The distance between triangles `a` and `b`, and a closest pair (on `a`, on `b`).
+/// The distance between triangles `a` and `b` (mm), and a closest pair (on `a`, on `b`).
 /// Exact up to rounding; 0 when they intersect (the pair is then a point of the crossing).
 pub fn triangle_triangle(a: [DVec3; 3], b: [DVec3; 3]) -> (f64, DVec3, DVec3) {
     triangle_triangle_within(a, b, f64::INFINITY).unwrap_or((f64::INFINITY, a[0], b[0]))

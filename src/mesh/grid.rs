@@ -254,7 +254,7 @@ pub fn narrow_band_distance(grid: &Grid, mesh: &TriMesh, band: f64) -> Vec<f64> 
     d2.into_iter().map(f64::sqrt).collect()
 }
 
-/// Signed distance to a closed mesh on the grid, clamped to `[-band, band]`:
+/// Signed distance (mm) to a closed mesh on the grid, clamped to `[-band, band]` (`band` in mm):
 /// positive where the winding number is positive (inside), negative elsewhere.
 pub fn clamped_signed_distance(grid: &Grid, mesh: &TriMesh, band: f64) -> Vec<f64> {
     let w = winding_numbers(grid, mesh);

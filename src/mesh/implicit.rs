@@ -12,7 +12,7 @@ pub fn ball(c: DVec3, r: f64) -> Field {
     Box::new(move |p| r - (p - c).length())
 }
 
-/// Axis-aligned box with corners `lo`, `hi` (exact signed distance), edges rounded by `round`.
+/// Axis-aligned box with corners `lo`, `hi` (mm; exact signed distance), edges rounded by `round` (mm).
 pub fn rounded_box(lo: DVec3, hi: DVec3, round: f64) -> Field {
     let c = 0.5 * (lo + hi);
     let h = 0.5 * (hi - lo) - DVec3::splat(round);
@@ -50,7 +50,7 @@ pub fn revolution(cx: f64, cy: f64, z0: f64, z1: f64, radius: impl Fn(f64) -> f6
     })
 }
 
-/// Lower half of an ellipsoid-like hull (semi-axes a, b along x, y; depth c), keel at z = 0,
+/// Lower half of an ellipsoid-like hull (semi-axes a, b along x, y; depth c; mm), keel at z = 0,
 /// deck at z = c: the shape of a simple boat.
 pub fn hull(a: f64, b: f64, c: f64) -> Field {
     Box::new(move |p| {
@@ -61,7 +61,7 @@ pub fn hull(a: f64, b: f64, c: f64) -> Field {
     })
 }
 
-/// `f` rotated by `r` about the point `pivot`.
+/// `f` rotated by `r` about the point `pivot` (mm).
 pub fn rotated(f: Field, r: DMat3, pivot: DVec3) -> Field {
     let inv = r.transpose();
     Box::new(move |p| f(pivot + inv * (p - pivot)))
@@ -81,7 +81,7 @@ pub fn smooth_union(a: Field, b: Field, k: f64) -> Field {
     })
 }
 
-/// `f` cut flat at height `z0`: the part above it (a flat base for a standing model).
+/// `f` cut flat at height `z0` (mm): the part above it (a flat base for a standing model).
 pub fn above(f: Field, z0: f64) -> Field {
     Box::new(move |p| f(p).min(p.z - z0))
 }

@@ -179,7 +179,7 @@ pub fn marching_tetrahedra(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh
     Ok(mesh)
 }
 
-/// Samples `field` on a grid of spacing `h` covering `bbox` (plus two spacings) and
+/// Samples `field` on a grid of spacing `h` (mm) covering `bbox` (plus two spacings) and
 /// extracts `{field > 0}` with [`marching_tetrahedra`].
 pub fn isosurface(bbox: Aabb, h: f64, field: impl Fn(DVec3) -> f64) -> crate::Result<TriMesh> {
     let grid = Grid::covering(bbox, h, 2)?;

@@ -6,7 +6,7 @@ use glam::{DVec2, DVec3};
 use std::collections::HashMap;
 use std::f64::consts::PI;
 
-/// Axis-aligned box with corners `lo` and `hi` (8 vertices, 12 triangles).
+/// Axis-aligned box with corners `lo` and `hi` (mm; 8 vertices, 12 triangles).
 pub fn cuboid(lo: DVec3, hi: DVec3) -> TriMesh {
     let p = |i: u32| {
         DVec3::new(
@@ -33,7 +33,8 @@ pub fn cuboid(lo: DVec3, hi: DVec3) -> TriMesh {
     TriMesh::new(positions, triangles)
 }
 
-/// Box with `n` subdivisions along each edge (more, smaller triangles; same solid).
+/// Box with corners `lo` and `hi` (mm) and `n` subdivisions along each edge (more, smaller
+/// triangles; same solid).
 pub fn subdivided_cuboid(lo: DVec3, hi: DVec3, n: usize) -> TriMesh {
     let n = n.max(1);
     let mut mesh = TriMesh::default();
@@ -142,7 +143,7 @@ pub fn icosphere(r: f64, level: u32) -> TriMesh {
     TriMesh::new(positions, triangles)
 }
 
-/// Ellipsoid with semi-axes `axes` centred at the origin (a scaled icosphere).
+/// Ellipsoid with semi-axes `axes` (mm) centred at the origin (a scaled icosphere).
 pub fn ellipsoid(axes: DVec3, level: u32) -> TriMesh {
     let mut m = icosphere(1.0, level);
     for p in &mut m.positions {
@@ -281,7 +282,7 @@ pub fn dumbbell(r: f64, neck: f64, gap: f64, segments: usize) -> TriMesh {
 }
 
 /// A simple boat hull: the lower half of a superellipsoid (length `length` along x,
-/// beam `beam` along y, depth `depth`) with a flat deck; keel at z = 0, deck at z = depth.
+/// beam `beam` along y, depth `depth`, in mm) with a flat deck; keel at z = 0, deck at z = depth.
 pub fn boat_hull(length: f64, beam: f64, depth: f64, segments: usize) -> TriMesh {
     let (a, b, c) = (length / 2.0, beam / 2.0, depth);
     let (p_len, p_side) = (2.5f64, 4.0f64); // fuller sections than an ellipse, a finer bow
@@ -364,14 +365,14 @@ pub fn prism(poly: &[DVec2], z0: f64, z1: f64) -> TriMesh {
     mesh
 }
 
-/// An L-shaped bracket of leg length `s`, leg width `0.3 s` and thickness `0.4 s`.
+/// An L-shaped bracket of leg length `s` (mm), leg width `0.3 s` and thickness `0.4 s`.
 pub fn l_bracket(s: f64) -> TriMesh {
     let w = 0.3 * s;
     let poly = [(0.0, 0.0), (s, 0.0), (s, w), (w, w), (w, s), (0.0, s)].map(|(x, y)| DVec2::new(x, y));
     prism(&poly, 0.0, 0.4 * s)
 }
 
-/// A block `s × 0.6 s × 0.5 s` with a rectangular groove along y on its top, `0.2 s` wide and
+/// A block `s × 0.6 s × 0.5 s` (`s` in mm) with a rectangular groove along y on its top, `0.2 s` wide and
 /// `0.25 s` deep.
 pub fn grooved_block(s: f64) -> TriMesh {
     let (h, d, g) = (0.5 * s, 0.25 * s, 0.2 * s);
