@@ -2,10 +2,8 @@
 //! built from a [`TriMesh`] (which it validates: closed, manifold, oriented, finite, no
 //! degenerate triangles), navigated by half-edge ids (`u32`), written back as a
 //! [`TriMesh`]. The local operations on it (split, collapse, flip, relax) live in
-//! [`super::remesh`]; the remesher's intersection guard keeps its state here too.
+//! [`super::remesh`].
 
-use super::hash::fast_map;
-use super::remesh::guard::FaceHash;
 use super::TriMesh;
 use crate::error::{KeelError, MeshDefect, Result};
 use glam::DVec3;
@@ -27,13 +25,6 @@ pub(crate) struct HalfEdgeMesh {
     pub(crate) fhe: Vec<u32>,
     /// Valence per vertex, kept up to date by the operations.
     pub(crate) val: Vec<u32>,
-    /// Vertices near another part of the surface (thin sheets, rims, narrow gaps):
-    /// operations touching them are checked against intersections.
-    pub(crate) thin: Vec<bool>,
-    /// Faces by grid cell, for those checks (entries may be stale or repeated).
-    pub(crate) hash: FaceHash,
-    /// Whether any vertex is thin (the checks and the hash are active).
-    pub(crate) guard: bool,
 }
 
 impl HalfEdgeMesh {
@@ -57,9 +48,6 @@ impl HalfEdgeMesh {
             face: Vec::with_capacity(3 * nt),
             fhe: Vec::with_capacity(nt),
             val: Vec::new(),
-            thin: vec![false; nv],
-            hash: FaceHash { cell: 1.0, map: fast_map(0), seen: Default::default() },
-            guard: false,
         };
         // Half-edges by origin vertex (CSR), to find twins and repeated directed
         // edges without hashing.

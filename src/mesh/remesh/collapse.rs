@@ -3,39 +3,39 @@
 
 use super::*;
 
-impl HalfEdgeMesh {
+impl Remesher {
     /// Whether the collapse of `h` (from v0 into v1) keeps a closed 2-manifold with all
     /// valences ≥ 3: the link condition plus valence checks.
     pub(crate) fn collapse_topology_ok(&self, h: u32, buf: &mut Vec<u32>) -> bool {
-        let v0 = self.from(h);
-        let v1 = self.to[h as usize];
-        let vl = self.to[self.next[h as usize] as usize];
-        let t = self.twin[h as usize];
-        let vr = self.to[self.next[t as usize] as usize];
+        let v0 = self.mesh.from(h);
+        let v1 = self.mesh.to[h as usize];
+        let vl = self.mesh.to[self.mesh.next[h as usize] as usize];
+        let t = self.mesh.twin[h as usize];
+        let vr = self.mesh.to[self.mesh.next[t as usize] as usize];
         if vl == vr || v0 == v1 {
             return false;
         }
-        if self.valence(vl) <= 3 || self.valence(vr) <= 3 {
+        if self.mesh.valence(vl) <= 3 || self.mesh.valence(vr) <= 3 {
             return false;
         }
-        let (n0, n1) = (self.valence(v0), self.valence(v1));
+        let (n0, n1) = (self.mesh.valence(v0), self.mesh.valence(v1));
         if n0 + n1 < 7 {
             return false;
         }
         // Link condition: the common neighbours of v0 and v1 are exactly vl and vr.
-        self.ring(v0, buf);
+        self.mesh.ring(v0, buf);
         let mut common = 0;
-        let start = self.out[v1 as usize];
+        let start = self.mesh.out[v1 as usize];
         let mut h = start;
         for _ in 0..10_000 {
-            let w = self.to[h as usize];
-            if buf.iter().any(|&o| self.to[o as usize] == w) {
+            let w = self.mesh.to[h as usize];
+            if buf.iter().any(|&o| self.mesh.to[o as usize] == w) {
                 if w != vl && w != vr {
                     return false;
                 }
                 common += 1;
             }
-            h = self.twin[self.prev(h) as usize];
+            h = self.mesh.twin[self.mesh.prev(h) as usize];
             if h == start {
                 break;
             }
@@ -48,25 +48,25 @@ impl HalfEdgeMesh {
     pub(crate) fn try_collapse(&mut self, h: u32, max_edge: f64, l: f64, buf: &mut Vec<u32>) -> bool {
         match self.collapse_position(h, max_edge, l, buf) {
             Ok(x) => {
-                let v0 = self.from(h);
-                let v1 = self.to[h as usize];
-                let vl = self.to[self.next[h as usize] as usize];
-                let vr = self.to[self.next[self.twin[h as usize] as usize] as usize];
+                let v0 = self.mesh.from(h);
+                let v1 = self.mesh.to[h as usize];
+                let vl = self.mesh.to[self.mesh.next[h as usize] as usize];
+                let vr = self.mesh.to[self.mesh.next[self.mesh.twin[h as usize] as usize] as usize];
                 if self.guarded(&[v0, v1, vl, vr]) {
                     // The faces after the collapse (v0 renamed v1, placed at x).
-                    let (f0, f1) = (self.face[h as usize], self.face[self.twin[h as usize] as usize]);
+                    let (f0, f1) = (self.mesh.face[h as usize], self.mesh.face[self.mesh.twin[h as usize] as usize]);
                     let mut tris = Vec::new();
                     let mut skip = vec![f0, f1];
                     for v in [v0, v1] {
-                        self.ring(v, buf);
+                        self.mesh.ring(v, buf);
                         for &o in buf.iter() {
-                            let f = self.face[o as usize];
+                            let f = self.mesh.face[o as usize];
                             if skip.contains(&f) {
                                 continue;
                             }
                             skip.push(f);
-                            let ids = self.face_vertices(o).map(|w| if w == v0 { v1 } else { w });
-                            tris.push((ids, ids.map(|w| if w == v1 { x } else { self.pos[w as usize] })));
+                            let ids = self.mesh.face_vertices(o).map(|w| if w == v0 { v1 } else { w });
+                            tris.push((ids, ids.map(|w| if w == v1 { x } else { self.mesh.pos[w as usize] })));
                         }
                     }
                     let mut cand = Vec::new();
@@ -76,7 +76,7 @@ impl HalfEdgeMesh {
                 }
                 let t = self.thin[v0 as usize] || self.thin[v1 as usize];
                 self.collapse(h);
-                self.pos[v1 as usize] = x;
+                self.mesh.pos[v1 as usize] = x;
                 self.thin[v1 as usize] = t;
                 self.touch_vertex(v1, buf);
                 true
@@ -103,11 +103,11 @@ impl HalfEdgeMesh {
         if !self.collapse_topology_ok(h, buf) {
             return Err("topology");
         }
-        let v0 = self.from(h);
-        let v1 = self.to[h as usize];
-        let t = self.twin[h as usize];
-        let (f0, f1) = (self.face[h as usize], self.face[t as usize]);
-        let (p0, p1) = (self.pos[v0 as usize], self.pos[v1 as usize]);
+        let v0 = self.mesh.from(h);
+        let v1 = self.mesh.to[h as usize];
+        let t = self.mesh.twin[h as usize];
+        let (f0, f1) = (self.mesh.face[h as usize], self.mesh.face[t as usize]);
+        let (p0, p1) = (self.mesh.pos[v0 as usize], self.mesh.pos[v1 as usize]);
         let mid = 0.5 * (p0 + p1);
         let elen = p0.distance(p1);
         let very_short = elen < 0.2 * l;
@@ -121,19 +121,19 @@ impl HalfEdgeMesh {
         let seg2 = seg.length_squared();
         let mut faces: Vec<u32> = Vec::with_capacity(16);
         for v in [v0, v1] {
-            self.ring(v, buf);
+            self.mesh.ring(v, buf);
             for &o in buf.iter() {
-                let w = self.to[o as usize];
+                let w = self.mesh.to[o as usize];
                 if w != v0 && w != v1 {
-                    let q = self.pos[w as usize];
+                    let q = self.mesh.pos[w as usize];
                     let t = if seg2 > 0.0 { ((q - p0).dot(seg) / seg2).clamp(0.0, 1.0) } else { 0.0 };
                     if q.distance_squared(p0 + seg * t) > reach * reach {
                         return Err("long edge");
                     }
                 }
-                let f = self.face[o as usize];
+                let f = self.mesh.face[o as usize];
                 if f != f0 && f != f1 {
-                    faces.push(self.fhe[f as usize]);
+                    faces.push(self.mesh.fhe[f as usize]);
                 }
             }
         }
@@ -141,20 +141,20 @@ impl HalfEdgeMesh {
         // 6 × the volume after in the merged vertex x: 6V(x) = (x − mid)·g.
         let rel = |p: DVec3| p - mid;
         let mut v_before = 0.0;
-        for &fh in faces.iter().chain([self.fhe[f0 as usize], self.fhe[f1 as usize]].iter()) {
-            let [a, b, c] = self.face_vertices(fh).map(|v| rel(self.pos[v as usize]));
+        for &fh in faces.iter().chain([self.mesh.fhe[f0 as usize], self.mesh.fhe[f1 as usize]].iter()) {
+            let [a, b, c] = self.mesh.face_vertices(fh).map(|v| rel(self.mesh.pos[v as usize]));
             v_before += a.dot(b.cross(c));
         }
         let mut g = DVec3::ZERO;
         let mut sum_area = 0.0;
         let mut ref_n = DVec3::ZERO;
         for &fh in &faces {
-            let vs = self.face_vertices(fh);
+            let vs = self.mesh.face_vertices(fh);
             let k = vs.iter().position(|&v| v == v0 || v == v1).unwrap_or(0);
-            let b = rel(self.pos[vs[(k + 1) % 3] as usize]);
-            let c = rel(self.pos[vs[(k + 2) % 3] as usize]);
+            let b = rel(self.mesh.pos[vs[(k + 1) % 3] as usize]);
+            let c = rel(self.mesh.pos[vs[(k + 2) % 3] as usize]);
             g += b.cross(c);
-            let cr = self.face_cross(fh);
+            let cr = self.mesh.face_cross(fh);
             sum_area += cr.length();
             ref_n += cr;
         }
@@ -169,8 +169,8 @@ impl HalfEdgeMesh {
         let old_faces: Vec<([u32; 3], [DVec3; 3], DVec3, f64)> = faces
             .iter()
             .map(|&fh| {
-                let vs = self.face_vertices(fh);
-                let old = vs.map(|v| self.pos[v as usize]);
+                let vs = self.mesh.face_vertices(fh);
+                let old = vs.map(|v| self.mesh.pos[v as usize]);
                 let n_old = (old[1] - old[0]).cross(old[2] - old[0]).normalize_or_zero();
                 (vs, old, n_old, triangle_quality(old[0], old[1], old[2]))
             })
@@ -222,47 +222,47 @@ impl HalfEdgeMesh {
     /// Collapses `h` (v0 → v1): v0 and the two faces at the edge disappear. The caller
     /// has checked [`Self::collapse_topology_ok`].
     pub(crate) fn collapse(&mut self, h: u32) {
-        let v0 = self.from(h);
-        let v1 = self.to[h as usize];
-        let h1 = self.next[h as usize];
-        let h2 = self.next[h1 as usize];
-        let t = self.twin[h as usize];
-        let t1 = self.next[t as usize];
-        let t2 = self.next[t1 as usize];
-        let (vl, vr) = (self.to[h1 as usize], self.to[t1 as usize]);
-        let (f0, f1) = (self.face[h as usize], self.face[t as usize]);
+        let v0 = self.mesh.from(h);
+        let v1 = self.mesh.to[h as usize];
+        let h1 = self.mesh.next[h as usize];
+        let h2 = self.mesh.next[h1 as usize];
+        let t = self.mesh.twin[h as usize];
+        let t1 = self.mesh.next[t as usize];
+        let t2 = self.mesh.next[t1 as usize];
+        let (vl, vr) = (self.mesh.to[h1 as usize], self.mesh.to[t1 as usize]);
+        let (f0, f1) = (self.mesh.face[h as usize], self.mesh.face[t as usize]);
         let mut ring = Vec::new();
-        self.ring(v0, &mut ring);
+        self.mesh.ring(v0, &mut ring);
         for &o in &ring {
-            let tw = self.twin[o as usize];
-            self.to[tw as usize] = v1;
+            let tw = self.mesh.twin[o as usize];
+            self.mesh.to[tw as usize] = v1;
         }
-        let (x, y) = (self.twin[h1 as usize], self.twin[h2 as usize]);
-        self.twin[x as usize] = y;
-        self.twin[y as usize] = x;
-        let (w, z) = (self.twin[t1 as usize], self.twin[t2 as usize]);
-        self.twin[w as usize] = z;
-        self.twin[z as usize] = w;
-        self.out[v1 as usize] = y;
-        self.out[vl as usize] = x;
-        self.out[vr as usize] = w;
+        let (x, y) = (self.mesh.twin[h1 as usize], self.mesh.twin[h2 as usize]);
+        self.mesh.twin[x as usize] = y;
+        self.mesh.twin[y as usize] = x;
+        let (w, z) = (self.mesh.twin[t1 as usize], self.mesh.twin[t2 as usize]);
+        self.mesh.twin[w as usize] = z;
+        self.mesh.twin[z as usize] = w;
+        self.mesh.out[v1 as usize] = y;
+        self.mesh.out[vl as usize] = x;
+        self.mesh.out[vr as usize] = w;
         for d in [h, h1, h2, t, t1, t2] {
-            self.face[d as usize] = NONE;
+            self.mesh.face[d as usize] = NONE;
         }
-        self.fhe[f0 as usize] = NONE;
-        self.fhe[f1 as usize] = NONE;
-        self.out[v0 as usize] = NONE;
-        self.val[v1 as usize] = self.val[v0 as usize] + self.val[v1 as usize] - 4;
-        self.val[vl as usize] -= 1;
-        self.val[vr as usize] -= 1;
-        self.val[v0 as usize] = 0;
+        self.mesh.fhe[f0 as usize] = NONE;
+        self.mesh.fhe[f1 as usize] = NONE;
+        self.mesh.out[v0 as usize] = NONE;
+        self.mesh.val[v1 as usize] = self.mesh.val[v0 as usize] + self.mesh.val[v1 as usize] - 4;
+        self.mesh.val[vl as usize] -= 1;
+        self.mesh.val[vr as usize] -= 1;
+        self.mesh.val[v0 as usize] = 0;
     }
 
     /// Removes the valence-3 vertex `v` by collapsing one of its edges (the best
     /// acceptable one). Returns success.
     pub(crate) fn remove_valence3(&mut self, v: u32, max_edge: f64, l: f64, buf: &mut Vec<u32>) -> bool {
         let mut ring = Vec::new();
-        self.ring(v, &mut ring);
+        self.mesh.ring(v, &mut ring);
         for &o in &ring {
             if self.try_collapse(o, max_edge, l, buf) {
                 return true;
@@ -276,36 +276,40 @@ impl HalfEdgeMesh {
         let mut total = 0;
         let mut refused = 0;
         for _sweep in 0..10 {
-            let mut cand: Vec<(f64, u32)> = (0..self.to.len() as u32)
-                .filter(|&h| self.live(h) && h < self.twin[h as usize])
-                .map(|h| (self.edge_len(h), h))
+            let mut cand: Vec<(f64, u32)> = (0..self.mesh.to.len() as u32)
+                .filter(|&h| self.mesh.live(h) && h < self.mesh.twin[h as usize])
+                .map(|h| (self.mesh.edge_len(h), h))
                 .filter(|&(len, _)| len < lo)
                 .collect();
             cand.sort_by(|a, b| a.0.total_cmp(&b.0));
             let mut done = 0;
             refused = 0;
             for (_, h) in cand {
-                if !self.live(h) || self.edge_len(h) >= lo {
+                if !self.mesh.live(h) || self.mesh.edge_len(h) >= lo {
                     continue;
                 }
                 // Very short edges may lengthen their neighbours more (cleanup of slivers).
-                let max_edge = if self.edge_len(h) < 0.2 * l { 1.5 * hi } else { hi };
+                let max_edge = if self.mesh.edge_len(h) < 0.2 * l { 1.5 * hi } else { hi };
                 if self.try_collapse(h, max_edge, l, &mut buf) {
                     done += 1;
                     continue;
                 }
                 // A valence-3 vertex opposite the edge blocks it (it would drop to
                 // valence 2): remove that vertex first, then retry.
-                let vl = self.to[self.next[h as usize] as usize];
-                let vr = self.to[self.next[self.twin[h as usize] as usize] as usize];
+                let vl = self.mesh.to[self.mesh.next[h as usize] as usize];
+                let vr = self.mesh.to[self.mesh.next[self.mesh.twin[h as usize] as usize] as usize];
                 let mut removed = false;
                 for v in [vl, vr] {
-                    if self.valence(v) == 3 && self.remove_valence3(v, 1.5 * hi, l, &mut buf) {
+                    if self.mesh.valence(v) == 3 && self.remove_valence3(v, 1.5 * hi, l, &mut buf) {
                         done += 1;
                         removed = true;
                     }
                 }
-                if removed && self.live(h) && self.edge_len(h) < lo && self.try_collapse(h, max_edge, l, &mut buf) {
+                if removed
+                    && self.mesh.live(h)
+                    && self.mesh.edge_len(h) < lo
+                    && self.try_collapse(h, max_edge, l, &mut buf)
+                {
                     done += 1;
                     continue;
                 }

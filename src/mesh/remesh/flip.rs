@@ -3,18 +3,18 @@
 
 use super::*;
 
-impl HalfEdgeMesh {
+impl Remesher {
     /// Whether flipping `h0` keeps the mesh valid and the surface unfolded.
     pub(crate) fn flip_ok(&self, h0: u32) -> bool {
-        let h1 = self.next[h0 as usize];
-        let t0 = self.twin[h0 as usize];
-        let t1 = self.next[t0 as usize];
-        let (a, b) = (self.from(h0), self.to[h0 as usize]);
-        let (c, d) = (self.to[h1 as usize], self.to[t1 as usize]);
-        if c == d || self.valence(a) <= 3 || self.valence(b) <= 3 || self.has_edge(c, d) {
+        let h1 = self.mesh.next[h0 as usize];
+        let t0 = self.mesh.twin[h0 as usize];
+        let t1 = self.mesh.next[t0 as usize];
+        let (a, b) = (self.mesh.from(h0), self.mesh.to[h0 as usize]);
+        let (c, d) = (self.mesh.to[h1 as usize], self.mesh.to[t1 as usize]);
+        if c == d || self.mesh.valence(a) <= 3 || self.mesh.valence(b) <= 3 || self.mesh.has_edge(c, d) {
             return false;
         }
-        let [pa, pb, pc, pd] = [a, b, c, d].map(|v| self.pos[v as usize]);
+        let [pa, pb, pc, pd] = [a, b, c, d].map(|v| self.mesh.pos[v as usize]);
         let n1 = (pb - pa).cross(pc - pa);
         let n2 = (pa - pb).cross(pd - pb);
         let m1 = (pd - pa).cross(pc - pa);
@@ -38,37 +38,37 @@ impl HalfEdgeMesh {
     }
 
     pub(crate) fn flip(&mut self, h0: u32) {
-        let h1 = self.next[h0 as usize];
-        let h2 = self.next[h1 as usize];
-        let t0 = self.twin[h0 as usize];
-        let t1 = self.next[t0 as usize];
-        let t2 = self.next[t1 as usize];
-        let (a, b) = (self.from(h0), self.to[h0 as usize]);
-        let (c, d) = (self.to[h1 as usize], self.to[t1 as usize]);
-        let (f0, f1) = (self.face[h0 as usize], self.face[t0 as usize]);
+        let h1 = self.mesh.next[h0 as usize];
+        let h2 = self.mesh.next[h1 as usize];
+        let t0 = self.mesh.twin[h0 as usize];
+        let t1 = self.mesh.next[t0 as usize];
+        let t2 = self.mesh.next[t1 as usize];
+        let (a, b) = (self.mesh.from(h0), self.mesh.to[h0 as usize]);
+        let (c, d) = (self.mesh.to[h1 as usize], self.mesh.to[t1 as usize]);
+        let (f0, f1) = (self.mesh.face[h0 as usize], self.mesh.face[t0 as usize]);
         // f0: a → d → c ; f1: b → c → d
-        self.to[h0 as usize] = c;
-        self.to[t0 as usize] = d;
-        self.next[t1 as usize] = h0;
-        self.next[h0 as usize] = h2;
-        self.next[h2 as usize] = t1;
-        self.face[t1 as usize] = f0;
-        self.next[h1 as usize] = t0;
-        self.next[t0 as usize] = t2;
-        self.next[t2 as usize] = h1;
-        self.face[h1 as usize] = f1;
-        self.fhe[f0 as usize] = h0;
-        self.fhe[f1 as usize] = t0;
-        if self.out[a as usize] == h0 {
-            self.out[a as usize] = t1;
+        self.mesh.to[h0 as usize] = c;
+        self.mesh.to[t0 as usize] = d;
+        self.mesh.next[t1 as usize] = h0;
+        self.mesh.next[h0 as usize] = h2;
+        self.mesh.next[h2 as usize] = t1;
+        self.mesh.face[t1 as usize] = f0;
+        self.mesh.next[h1 as usize] = t0;
+        self.mesh.next[t0 as usize] = t2;
+        self.mesh.next[t2 as usize] = h1;
+        self.mesh.face[h1 as usize] = f1;
+        self.mesh.fhe[f0 as usize] = h0;
+        self.mesh.fhe[f1 as usize] = t0;
+        if self.mesh.out[a as usize] == h0 {
+            self.mesh.out[a as usize] = t1;
         }
-        if self.out[b as usize] == t0 {
-            self.out[b as usize] = h1;
+        if self.mesh.out[b as usize] == t0 {
+            self.mesh.out[b as usize] = h1;
         }
-        self.val[a as usize] -= 1;
-        self.val[b as usize] -= 1;
-        self.val[c as usize] += 1;
-        self.val[d as usize] += 1;
+        self.mesh.val[a as usize] -= 1;
+        self.mesh.val[b as usize] -= 1;
+        self.mesh.val[c as usize] += 1;
+        self.mesh.val[d as usize] += 1;
     }
 
     /// Flips edges that bring the four vertices' valences closer to 6, and edges
@@ -80,20 +80,20 @@ impl HalfEdgeMesh {
         let mut total = 0;
         for _sweep in 0..3 {
             let mut done = 0;
-            for h0 in 0..self.to.len() as u32 {
-                if !self.live(h0) || h0 > self.twin[h0 as usize] {
+            for h0 in 0..self.mesh.to.len() as u32 {
+                if !self.mesh.live(h0) || h0 > self.mesh.twin[h0 as usize] {
                     continue;
                 }
-                let h1 = self.next[h0 as usize];
-                let t1 = self.next[self.twin[h0 as usize] as usize];
-                let (a, b) = (self.from(h0), self.to[h0 as usize]);
-                let (c, d) = (self.to[h1 as usize], self.to[t1 as usize]);
-                let val = |v: u32| self.valence(v) as i64;
+                let h1 = self.mesh.next[h0 as usize];
+                let t1 = self.mesh.next[self.mesh.twin[h0 as usize] as usize];
+                let (a, b) = (self.mesh.from(h0), self.mesh.to[h0 as usize]);
+                let (c, d) = (self.mesh.to[h1 as usize], self.mesh.to[t1 as usize]);
+                let val = |v: u32| self.mesh.valence(v) as i64;
                 let (va, vb, vc, vd) = (val(a), val(b), val(c), val(d));
                 let dev = |x: i64| (x - 6).abs();
                 let before = dev(va) + dev(vb) + dev(vc) + dev(vd);
                 let after = dev(va - 1) + dev(vb - 1) + dev(vc + 1) + dev(vd + 1);
-                let [pa, pb, pc, pd] = [a, b, c, d].map(|v| self.pos[v as usize]);
+                let [pa, pb, pc, pd] = [a, b, c, d].map(|v| self.mesh.pos[v as usize]);
                 // A cap (angle above 150°) is flipped when that improves the pair, even
                 // against valence; caps have low quality, which is cheaper to test first.
                 let cap = || {
@@ -106,7 +106,7 @@ impl HalfEdgeMesh {
                 if !(after < before || cap()) || !self.flip_ok(h0) {
                     continue;
                 }
-                let (f0, f1) = (self.face[h0 as usize], self.face[self.twin[h0 as usize] as usize]);
+                let (f0, f1) = (self.mesh.face[h0 as usize], self.mesh.face[self.mesh.twin[h0 as usize] as usize]);
                 let guarded = self.guarded(&[a, b, c, d]);
                 if guarded {
                     let tris = [([a, d, c], [pa, pd, pc]), ([b, c, d], [pb, pc, pd])];
@@ -122,13 +122,13 @@ impl HalfEdgeMesh {
                 self.flip(h0);
                 if dv != 0.0 {
                     // Move the new edge's end with the larger gradient to cancel dv.
-                    let gc = self.volume_gradient(c, &mut buf);
-                    let gd = self.volume_gradient(d, &mut buf);
+                    let gc = self.mesh.volume_gradient(c, &mut buf);
+                    let gd = self.mesh.volume_gradient(d, &mut buf);
                     let (v, g) = if gc.length_squared() >= gd.length_squared() { (c, gc) } else { (d, gd) };
                     // 6V is affine in one vertex with gradient g = Σ doubled area vectors,
                     // so dx = −dv·g/|g|² cancels dv (= 6ΔV).
                     let dx = -g * (dv / g.length_squared());
-                    let x = self.pos[v as usize] + dx;
+                    let x = self.mesh.pos[v as usize] + dx;
                     let mut bad = dx.length() > 0.05 * l || !self.move_keeps_faces(v, x, &mut buf);
                     if !bad && guarded {
                         let (tris, faces) = self.fan_moved(v, x, &mut buf);
@@ -139,7 +139,7 @@ impl HalfEdgeMesh {
                         self.flip(h0); // undo: flipping back restores the original pair
                         continue;
                     }
-                    self.pos[v as usize] = x;
+                    self.mesh.pos[v as usize] = x;
                     self.touch_vertex(v, &mut buf);
                 }
                 self.touch_face(f0);

@@ -89,7 +89,7 @@ pub(crate) fn triangles_cross(ia: [u32; 3], a: [DVec3; 3], ib: [u32; 3], b: [DVe
     }
 }
 
-impl HalfEdgeMesh {
+impl Remesher {
     /// Flags the vertices within `dist` of a part of the surface facing another way
     /// (see [`crate::mesh::collide::near_other_parts`]) and prepares the face hash.
     pub(crate) fn mark_thin(&mut self, mesh: &TriMesh, dist: f64) {
@@ -110,7 +110,7 @@ impl HalfEdgeMesh {
         if !self.guard {
             return;
         }
-        for f in 0..self.fhe.len() as u32 {
+        for f in 0..self.mesh.fhe.len() as u32 {
             self.touch_face(f);
         }
     }
@@ -119,15 +119,15 @@ impl HalfEdgeMesh {
     /// the faces of a checked operation (the relation "near a part facing another
     /// way" holds on both sides of a thin gap).
     pub(crate) fn touch_face(&mut self, f: u32) {
-        let h = self.fhe[f as usize];
+        let h = self.mesh.fhe[f as usize];
         if h == NONE || !self.guard {
             return;
         }
-        let vs = self.face_vertices(h);
+        let vs = self.mesh.face_vertices(h);
         if !vs.iter().any(|&v| self.thin[v as usize]) {
             return;
         }
-        let [a, b, c] = vs.map(|v| self.pos[v as usize]);
+        let [a, b, c] = vs.map(|v| self.mesh.pos[v as usize]);
         self.hash.insert(f, a.min(b).min(c), a.max(b).max(c));
     }
 
@@ -140,8 +140,8 @@ impl HalfEdgeMesh {
         if !self.guard {
             return;
         }
-        self.ring(v, buf);
-        let faces: Vec<u32> = buf.iter().map(|&o| self.face[o as usize]).collect();
+        self.mesh.ring(v, buf);
+        let faces: Vec<u32> = buf.iter().map(|&o| self.mesh.face[o as usize]).collect();
         for f in faces {
             self.touch_face(f);
         }
@@ -160,12 +160,12 @@ impl HalfEdgeMesh {
         }
         self.hash.query(lo, hi, cand);
         for &f in cand.iter() {
-            let h = self.fhe[f as usize];
+            let h = self.mesh.fhe[f as usize];
             if h == NONE || skip.contains(&f) {
                 continue;
             }
-            let fid = self.face_vertices(h);
-            let fp = fid.map(|v| self.pos[v as usize]);
+            let fid = self.mesh.face_vertices(h);
+            let fp = fid.map(|v| self.mesh.pos[v as usize]);
             let (flo, fhi) = (fp[0].min(fp[1]).min(fp[2]), fp[0].max(fp[1]).max(fp[2]));
             if flo.cmpgt(hi).any() || fhi.cmplt(lo).any() {
                 continue;
@@ -185,24 +185,24 @@ impl HalfEdgeMesh {
 
     /// The faces around `v` as (ids, positions) with `v` moved to `x`, and their ids.
     pub(crate) fn fan_moved(&self, v: u32, x: DVec3, buf: &mut Vec<u32>) -> (Vec<Tri>, Vec<u32>) {
-        self.ring(v, buf);
+        self.mesh.ring(v, buf);
         let mut tris = Vec::with_capacity(buf.len());
         let mut faces = Vec::with_capacity(buf.len());
         for &o in buf.iter() {
-            let ids = self.face_vertices(o);
-            tris.push((ids, ids.map(|w| if w == v { x } else { self.pos[w as usize] })));
-            faces.push(self.face[o as usize]);
+            let ids = self.mesh.face_vertices(o);
+            tris.push((ids, ids.map(|w| if w == v { x } else { self.mesh.pos[w as usize] })));
+            faces.push(self.mesh.face[o as usize]);
         }
         (tris, faces)
     }
 
     /// Whether moving `v` to `x` keeps each of its faces unflipped and not much worse.
     pub(crate) fn move_keeps_faces(&self, v: u32, x: DVec3, buf: &mut Vec<u32>) -> bool {
-        self.ring(v, buf);
+        self.mesh.ring(v, buf);
         for &o in buf.iter() {
-            let vs = self.face_vertices(o);
-            let old = vs.map(|w| self.pos[w as usize]);
-            let new = vs.map(|w| if w == v { x } else { self.pos[w as usize] });
+            let vs = self.mesh.face_vertices(o);
+            let old = vs.map(|w| self.mesh.pos[w as usize]);
+            let new = vs.map(|w| if w == v { x } else { self.mesh.pos[w as usize] });
             let n_old = (old[1] - old[0]).cross(old[2] - old[0]);
             let n_new = (new[1] - new[0]).cross(new[2] - new[0]);
             if n_new.normalize_or_zero().dot(n_old.normalize_or_zero()) < 0.5 {

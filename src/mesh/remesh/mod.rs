@@ -31,8 +31,10 @@ use crate::error::{KeelError, Result};
 use crate::mesh::distance::segment_crosses_triangle;
 use crate::mesh::geom::{max_angle_cos, triangle_quality};
 use crate::mesh::halfedge::{HalfEdgeMesh, NONE};
+use crate::mesh::hash::fast_map;
 use crate::mesh::TriMesh;
 use glam::DVec3;
+use guard::FaceHash;
 /// Flips never create an angle above 155° (cosine below this).
 const COS_MAX_ANGLE: f64 = -0.906;
 /// Vertices closer than this many target lengths to a part of the surface facing
@@ -87,6 +89,32 @@ pub struct RemeshStats {
     pub volume_after: f64,
 }
 
+/// A half-edge mesh being remeshed, with the state of the intersection guard
+/// ([`guard`]): the operations of this module are methods on it.
+pub(crate) struct Remesher {
+    pub(crate) mesh: HalfEdgeMesh,
+    /// Vertices near another part of the surface (thin sheets, rims, narrow gaps):
+    /// operations touching them are checked against intersections.
+    pub(crate) thin: Vec<bool>,
+    /// Faces by grid cell, for those checks (entries may be stale or repeated).
+    pub(crate) hash: FaceHash,
+    /// Whether any vertex is thin (the checks and the hash are active).
+    pub(crate) guard: bool,
+}
+
+impl Remesher {
+    /// `mesh` with no vertex thin (see [`Remesher::mark_thin`]).
+    pub(crate) fn new(mesh: HalfEdgeMesh) -> Self {
+        let nv = mesh.pos.len();
+        Remesher {
+            mesh,
+            thin: vec![false; nv],
+            hash: FaceHash { cell: 1.0, map: fast_map(0), seen: Default::default() },
+            guard: false,
+        }
+    }
+}
+
 /// Remeshes the closed, 2-manifold, consistently oriented `mesh` towards edge length
 /// `opts.target_edge`. Returns the new mesh (same orientation) and statistics.
 ///
@@ -99,7 +127,7 @@ pub fn remesh(mesh: &TriMesh, opts: &RemeshOptions) -> Result<(TriMesh, RemeshSt
             opts.target_edge
         )));
     }
-    let mut m = HalfEdgeMesh::from_trimesh(mesh)?;
+    let mut m = Remesher::new(HalfEdgeMesh::from_trimesh(mesh)?);
     let mut stats = RemeshStats { volume_before: mesh.signed_volume(), ..Default::default() };
     let l = opts.target_edge;
     let (lo, hi) = (0.8 * l, 4.0 / 3.0 * l);
@@ -120,7 +148,7 @@ pub fn remesh(mesh: &TriMesh, opts: &RemeshOptions) -> Result<(TriMesh, RemeshSt
       // result's longest edge is bounded.
     stats.splits += m.split_long_edges(hi);
     stats.components_removed = m.remove_components(opts.min_component_volume, opts.remove_inverted);
-    let out = m.to_trimesh();
+    let out = m.mesh.to_trimesh();
     stats.volume_after = out.signed_volume();
     Ok((out, stats))
 }
@@ -132,7 +160,7 @@ pub fn remesh(mesh: &TriMesh, opts: &RemeshOptions) -> Result<(TriMesh, RemeshSt
 /// length (mm), which sets what counts as near. A move that would shorten one of the
 /// vertex's edges below `min_edge` (mm; 0 = no limit) is not made either.
 pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge: f64) -> Result<(TriMesh, Vec<u32>)> {
-    let mut m = HalfEdgeMesh::from_trimesh(mesh)?;
+    let mut m = Remesher::new(HalfEdgeMesh::from_trimesh(mesh)?);
     m.mark_thin(mesh, THIN_DISTANCE * l);
     let mut left = Vec::new();
     let mut buf = Vec::new();
@@ -140,19 +168,19 @@ pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge
     for (v, t) in targets.iter().enumerate() {
         let Some(x) = *t else { continue };
         let v = v as u32;
-        if (v as usize) >= m.out.len() || m.out[v as usize] == NONE {
+        if (v as usize) >= m.mesh.out.len() || m.mesh.out[v as usize] == NONE {
             continue;
         }
-        m.ring(v, &mut buf);
+        m.mesh.ring(v, &mut buf);
         let flips = buf.iter().any(|&o| {
-            let vs = m.face_vertices(o);
-            let old = vs.map(|w| m.pos[w as usize]);
-            let new = vs.map(|w| if w == v { x } else { m.pos[w as usize] });
+            let vs = m.mesh.face_vertices(o);
+            let old = vs.map(|w| m.mesh.pos[w as usize]);
+            let new = vs.map(|w| if w == v { x } else { m.mesh.pos[w as usize] });
             let shortens = min_edge > 0.0
                 && vs.iter().filter(|&&w| w != v).any(|&w| {
-                    let p = m.pos[w as usize];
+                    let p = m.mesh.pos[w as usize];
                     let d = x.distance(p);
-                    d < min_edge && d < m.pos[v as usize].distance(p)
+                    d < min_edge && d < m.mesh.pos[v as usize].distance(p)
                 });
             shortens || (new[1] - new[0]).cross(new[2] - new[0]).dot((old[1] - old[0]).cross(old[2] - old[0])) <= 0.0
         });
@@ -163,11 +191,11 @@ pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge
         if flips || crosses {
             left.push(v);
         } else {
-            m.pos[v as usize] = x;
+            m.mesh.pos[v as usize] = x;
             m.touch_vertex(v, &mut buf);
         }
     }
-    Ok((TriMesh { positions: m.pos, triangles: mesh.triangles.clone() }, left))
+    Ok((TriMesh { positions: m.mesh.pos, triangles: mesh.triangles.clone() }, left))
 }
 
 /// An edge shorter than wanted that remeshing could not remove, and which way a

@@ -3,43 +3,43 @@
 
 use super::*;
 
-impl HalfEdgeMesh {
+impl Remesher {
     /// Tangential relaxation (Gauss–Seidel): each vertex moves `lambda` of the way to
     /// the area-weighted centroid of its neighbours, with the component along its
     /// volume gradient removed, which keeps the enclosed volume exactly.
     pub(crate) fn relax(&mut self, lambda: f64, l: f64) {
-        let nv = self.pos.len();
+        let nv = self.mesh.pos.len();
         let mut area = vec![0.0; nv];
-        for &h in &self.fhe {
+        for &h in &self.mesh.fhe {
             if h == NONE {
                 continue;
             }
-            let a = self.face_cross(h).length() / 6.0;
-            for v in self.face_vertices(h) {
+            let a = self.mesh.face_cross(h).length() / 6.0;
+            for v in self.mesh.face_vertices(h) {
                 area[v as usize] += a;
             }
         }
         let mut buf = Vec::new();
         let mut buf2 = Vec::new();
         for v in 0..nv as u32 {
-            if self.out[v as usize] == NONE {
+            if self.mesh.out[v as usize] == NONE {
                 continue;
             }
-            self.ring(v, &mut buf);
+            self.mesh.ring(v, &mut buf);
             let mut c = DVec3::ZERO;
             let mut w = 0.0;
             let mut g = DVec3::ZERO;
             for &o in buf.iter() {
-                let n = self.to[o as usize];
+                let n = self.mesh.to[o as usize];
                 let wn = area[n as usize].max(1e-30);
-                c += self.pos[n as usize] * wn;
+                c += self.mesh.pos[n as usize] * wn;
                 w += wn;
-                g += self.face_cross(o);
+                g += self.mesh.face_cross(o);
             }
             if w <= 0.0 || g.length_squared() == 0.0 {
                 continue;
             }
-            let p = self.pos[v as usize];
+            let p = self.mesh.pos[v as usize];
             let u = c / w - p;
             let mut d = lambda * (u - g * (u.dot(g) / g.length_squared()));
             if d.length() > 0.5 * l {
@@ -54,7 +54,7 @@ impl HalfEdgeMesh {
                     ok = !self.would_intersect(&tris, &faces, &mut cand);
                 }
                 if ok {
-                    self.pos[v as usize] = p + d;
+                    self.mesh.pos[v as usize] = p + d;
                     self.touch_vertex(v, &mut buf2);
                     break;
                 }
