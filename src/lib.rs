@@ -14,6 +14,7 @@ pub mod mesh;
 pub mod plot;
 pub mod sim;
 pub mod track;
+pub mod units;
 
 pub use error::{KeelError, MeshDefect, Result};
 pub use mass::{MassProperties, Moments};

@@ -337,7 +337,7 @@ fn solve_float(cells: &Cells, s: &Moments, vt: f64, density: f64, m: f64) -> Res
         )));
     }
     if a[0] > free_vol {
-        let grams = |v: f64| density * v * 1e-6;
+        let grams = |v: f64| density * v * crate::units::KG_M3_TO_G_MM3;
         return Err(KeelError::Infeasible(format!(
             "the model is too heavy to float at this draft even when hollowed to a {m} mm wall: at most \
              {free_vol:.0} mm³ of it lies farther than the wall from its surface, so no carving leaves less than \

@@ -21,6 +21,7 @@ use crate::error::{KeelError, Result};
 use crate::mass::{MassProperties, Moments};
 use crate::mesh::TriMesh;
 use crate::track::TrackParams;
+use crate::units::{KG_M3_TO_KG_MM3, KG_TO_G, MATERIAL_DENSITY};
 use glam::DVec3;
 
 /// Options shared by every application.
@@ -37,7 +38,12 @@ pub struct CarveOptions {
 
 impl Default for CarveOptions {
     fn default() -> Self {
-        CarveOptions { thickness: 1.5, density: 1200.0, void_vertices: 4000, optimizer: OptimizerOptions::default() }
+        CarveOptions {
+            thickness: 1.5,
+            density: MATERIAL_DENSITY,
+            void_vertices: 4000,
+            optimizer: OptimizerOptions::default(),
+        }
     }
 }
 
@@ -232,14 +238,14 @@ pub fn float_target(outer: &TriMesh, draft: f64, density: f64, fluid_density: f6
     let target_volume = fluid_density * displaced_volume / density;
     let solid_volume = Moments::of_mesh(outer).volume();
     if target_volume > solid_volume {
-        let solid_mass = density * solid_volume * 1e-9;
-        let needed = fluid_density * displaced_volume * 1e-9;
+        let solid_mass = density * solid_volume * KG_M3_TO_KG_MM3;
+        let needed = fluid_density * displaced_volume * KG_M3_TO_KG_MM3;
         return Err(KeelError::Infeasible(format!(
             "the model is lighter than the buoyancy at {draft} mm draft even when solid: it weighs {:.1} g \
              but must weigh {:.1} g to sink that far (carving only removes material). \
              Choose a smaller draft, or a denser material (at least {:.0} kg/m³).",
-            solid_mass * 1e3,
-            needed * 1e3,
+            solid_mass * KG_TO_G,
+            needed * KG_TO_G,
             fluid_density * displaced_volume / solid_volume
         )));
     }
@@ -257,15 +263,15 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
     let vt = target.target_volume;
     let hollowed = carver.solid().volume();
     if hollowed > vt * (1.0 + 1e-9) {
-        let shell_mass = opts.density * hollowed * 1e-9;
+        let shell_mass = opts.density * hollowed * KG_M3_TO_KG_MM3;
         return Err(KeelError::Infeasible(format!(
             "the model is too heavy to float at this draft even when hollowed to a {m} mm wall: \
              the shell alone ({:.0} mm³: the model less the largest void whose every face keeps the \
              wall) weighs {:.1} g, the buoyancy carries {:.1} g. \
              Try a deeper draft, a thinner wall, or a lighter material (at most {:.0} kg/m³).",
             hollowed,
-            shell_mass * 1e3,
-            opts.density * vt * 1e-9 * 1e3,
+            shell_mass * KG_TO_G,
+            opts.density * vt * KG_M3_TO_KG_MM3 * KG_TO_G,
             opts.density * vt / hollowed,
             m = opts.thickness
         )));

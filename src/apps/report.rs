@@ -10,8 +10,8 @@ use crate::mesh::TriMesh;
 use glam::{DMat3, DVec2, DVec3};
 use serde_json::{json, Value};
 
-/// Standard gravity (m/s²).
-pub const G: f64 = 9.81;
+pub use crate::units::G;
+use crate::units::{KG_MM2_TO_KG_M2, MM_TO_M};
 
 fn v3(v: DVec3) -> Value {
     json!([v.x, v.y, v.z])
@@ -92,9 +92,9 @@ pub fn spin_metrics(m: &Moments, mp: &MassProperties, contact: DVec3) -> Value {
 pub fn min_spin_rate(mp: &MassProperties, contact: DVec3) -> f64 {
     let ip = mp.inertia_about(contact);
     let (a, b, c) = (ip.x_axis.x, ip.y_axis.y, ip.y_axis.x);
-    let i_perp = (0.5 * (a + b) + (0.25 * (a - b) * (a - b) + c * c).sqrt()) * 1e-6; // kg m²
-    let i_c = mp.inertia_com.z_axis.z * 1e-6;
-    let l = (mp.com.z - contact.z) * 1e-3;
+    let i_perp = (0.5 * (a + b) + (0.25 * (a - b) * (a - b) + c * c).sqrt()) * KG_MM2_TO_KG_M2;
+    let i_c = mp.inertia_com.z_axis.z * KG_MM2_TO_KG_M2;
+    let l = (mp.com.z - contact.z) * MM_TO_M;
     if l <= 0.0 {
         return 0.0;
     }

@@ -50,7 +50,7 @@ fn run(case: &Case, void_vertices: usize) -> Result<CarveOutcome> {
     let opts = CarveOptions { thickness: case.thickness, void_vertices, ..Default::default() };
     let input = serde_json::json!({"model": case.name});
     let (_, out) = match case.app {
-        "float" => super::run_float(&case.mesh, case.draft, 1000.0, &opts, input)?,
+        "float" => super::run_float(&case.mesh, case.draft, crate::units::WATER_DENSITY, &opts, input)?,
         "spin" => super::run_spin(&case.mesh, None, &opts, input)?,
         _ => super::run_stand(&case.mesh, 0.5, None, &opts, input)?,
     };

@@ -158,7 +158,8 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         eprintln!("== float: boat hull with an off-centre cabin");
         let outer = boat_with_cabin()?;
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
-        let (rep, res) = run_float(&outer, 12.0, 1000.0, &opts, json!({"model": "built-in boat with cabin"}))?;
+        let (rep, res) =
+            run_float(&outer, 12.0, crate::units::WATER_DENSITY, &opts, json!({"model": "built-in boat with cabin"}))?;
         write_result(&dir, &res, &rep)?;
         let (physics, passed) = check_and_plot(&dir, validate)?;
         all_passed &= passed;

@@ -7,6 +7,7 @@ use crate::error::{KeelError, Result};
 use crate::hydro::{self, Body, EquilibriumOptions};
 use crate::mass::{MassProperties, Moments};
 use crate::mesh::TriMesh;
+use crate::units::KG_TO_G;
 use clap::Args;
 use glam::DVec3;
 use serde_json::{json, Value};
@@ -27,7 +28,7 @@ pub struct InspectArgs {
     #[command(flatten)]
     pub units: UnitArgs,
     /// Fluid density (kg/m³).
-    #[arg(long, default_value_t = 1000.0)]
+    #[arg(long, default_value_t = crate::units::WATER_DENSITY)]
     pub fluid_density: f64,
     /// Put the waterline at z_min + DRAFT (mm) in the given pose, whatever the weight.
     #[arg(long)]
@@ -109,7 +110,7 @@ pub fn inspect_json(outer: &TriMesh, void: Option<&TriMesh>, a: &InspectArgs) ->
 fn hydrostatics_json(outer: &TriMesh, mp: &MassProperties, a: &InspectArgs) -> Result<Value> {
     let fluid = a.fluid_density;
     let full = Moments::of_mesh(outer).volume();
-    let buoyant_mass = fluid * full * 1e-9;
+    let buoyant_mass = fluid * full * crate::units::KG_M3_TO_KG_MM3;
     let z_min = outer.bbox().min.z;
     let waterline = match a.draft {
         Some(d) => {
@@ -122,7 +123,7 @@ fn hydrostatics_json(outer: &TriMesh, mp: &MassProperties, a: &InspectArgs) -> R
             if mp.mass > buoyant_mass {
                 return Ok(json!({"floats": false, "reason": format!(
                     "heavier than its full displacement: {:.1} g against {:.1} g of {} kg/m³ fluid",
-                    mp.mass * 1e3, buoyant_mass * 1e3, fluid)}));
+                    mp.mass * KG_TO_G, buoyant_mass * KG_TO_G, fluid)}));
             }
             hydro::equilibrium_draft(outer, mp.mass, fluid)?
         }
@@ -176,7 +177,11 @@ pub fn inspect_text(name: &str, r: &Value) -> String {
     let mut s = String::new();
     let c = &r["com_mm"];
     s += &format!("{name}\n");
-    s += &format!("  volume        {:.1} mm³\n  mass          {:.2} g\n", f(&r["volume_mm3"]), f(&r["mass_kg"]) * 1e3);
+    s += &format!(
+        "  volume        {:.1} mm³\n  mass          {:.2} g\n",
+        f(&r["volume_mm3"]),
+        f(&r["mass_kg"]) * KG_TO_G
+    );
     s += &format!("  centre of mass ({:.3}, {:.3}, {:.3}) mm\n", f(&c[0]), f(&c[1]), f(&c[2]));
     if let Some(w) = r.get("wall") {
         let at = &w["min_wall_at_mm"];

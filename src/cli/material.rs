@@ -3,6 +3,7 @@
 
 use crate::error::{KeelError, Result};
 use crate::mesh::TriMesh;
+use crate::units::KG_TO_G;
 use clap::{Args, ValueEnum};
 use glam::{DMat3, DVec3};
 
@@ -47,7 +48,7 @@ impl Material {
 pub const LIQUID_RESIN_DENSITY: f64 = 1100.0;
 
 /// Default material density (kg/m³) when neither `--material` nor `--density` is given.
-pub const DEFAULT_DENSITY: f64 = 1200.0;
+pub const DEFAULT_DENSITY: f64 = crate::units::MATERIAL_DENSITY;
 
 /// `--material` or `--density`.
 #[derive(Args, Clone, Debug, Default)]
@@ -94,17 +95,17 @@ impl MaterialArgs {
     /// of the carved and the solid model.
     pub fn resin_warning(&self, void_volume_mm3: f64, carved_mass_kg: f64, solid_mass_kg: f64) -> Option<String> {
         (self.material == Some(Material::Resin)).then(|| {
-            let trapped = LIQUID_RESIN_DENSITY * void_volume_mm3 * 1e-9;
+            let trapped = LIQUID_RESIN_DENSITY * void_volume_mm3 * crate::units::KG_M3_TO_KG_MM3;
             format!(
                 "resin print: a sealed void traps uncured liquid resin. Full, it holds about {:.1} g \
                  (at {LIQUID_RESIN_DENSITY:.0} kg/m³), so the part weighs {:.1} g instead of {:.1} g, nearly \
                  the solid model's {:.1} g: the carving's effect is lost, and the trapped resin can crack the \
                  part later. Add drain holes and rinse the void; a drained void of a floating print then takes \
                  water unless the holes are sealed after draining.",
-                trapped * 1e3,
-                (carved_mass_kg + trapped) * 1e3,
-                carved_mass_kg * 1e3,
-                solid_mass_kg * 1e3
+                trapped * KG_TO_G,
+                (carved_mass_kg + trapped) * KG_TO_G,
+                carved_mass_kg * KG_TO_G,
+                solid_mass_kg * KG_TO_G
             )
         })
     }

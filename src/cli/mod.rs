@@ -257,7 +257,7 @@ pub struct FloatArgs {
     #[arg(long, default_value_t = 1.0)]
     pub thickness: f64,
     /// Fluid density (kg/m³).
-    #[arg(long, default_value_t = 1000.0)]
+    #[arg(long, default_value_t = crate::units::WATER_DENSITY)]
     pub fluid_density: f64,
     #[command(flatten)]
     pub common: CommonArgs,
@@ -304,7 +304,7 @@ pub struct BoundArgs {
     #[arg(long)]
     pub thickness: Option<f64>,
     /// Fluid density (kg/m³).
-    #[arg(long, default_value_t = 1000.0)]
+    #[arg(long, default_value_t = crate::units::WATER_DENSITY)]
     pub fluid_density: f64,
     /// stand: vertices within this height of the lowest point touch the ground (mm).
     #[arg(long, default_value_t = 0.5)]

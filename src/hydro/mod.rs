@@ -30,8 +30,7 @@ use crate::mass::{MassProperties, Moments};
 use crate::mesh::TriMesh;
 use glam::DVec3;
 
-/// Density of fresh water (kg/m³), the default fluid.
-pub const WATER_DENSITY: f64 = 1000.0;
+pub use crate::units::WATER_DENSITY;
 
 /// What floats: the outer surface in its design pose, and the mass and centre of mass of
 /// the (possibly carved) body. Only the outer surface displaces fluid; a sealed void

@@ -7,4 +7,4 @@ pub use moments::Moments;
 pub use properties::MassProperties;
 
 /// kg/m³ to kg/mm³.
-pub const KG_M3_TO_KG_MM3: f64 = 1e-9;
+pub use crate::units::KG_M3_TO_KG_MM3;

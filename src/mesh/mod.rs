@@ -10,6 +10,7 @@ pub mod distance;
 pub mod implicit;
 pub mod intersect;
 pub mod io;
+pub mod polygon;
 pub mod shapes;
 pub mod shells;
 pub mod threemf;

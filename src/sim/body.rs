@@ -9,10 +9,10 @@ use glam::{DMat3, DVec3};
 use parry3d_f64::transformation::try_convex_hull;
 use rapier3d_f64::dynamics::MassProperties as RapierMass;
 
-/// Millimetres to metres.
-pub const MM: f64 = 1e-3;
-/// kg·mm² to kg·m².
-pub const KG_MM2: f64 = 1e-6;
+/// Millimetres to metres ([`crate::units::MM_TO_M`]).
+pub const MM: f64 = crate::units::MM_TO_M;
+/// kg·mm² to kg·m² ([`crate::units::KG_MM2_TO_KG_M2`]).
+pub const KG_MM2: f64 = crate::units::KG_MM2_TO_KG_M2;
 
 /// Mass properties in SI units, in the body frame (the frame of the mesh file).
 #[derive(Clone, Copy, Debug, PartialEq)]

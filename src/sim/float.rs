@@ -15,6 +15,7 @@ use super::world::{BodyPose, InitialState, SimParams, World};
 use crate::error::{KeelError, Result};
 use crate::hydro;
 use crate::mesh::TriMesh;
+use crate::units::KG_TO_G;
 use glam::{DMat3, DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
@@ -341,7 +342,7 @@ pub fn run_float(
     let tol = 100.0 * opts.draft_tolerance;
     let verdict = if sank {
         let full = body.surface.signed_volume() * fluid.density;
-        format!("sinks: {:.1} g but displaces at most {:.1} g of fluid", body.mass.mass * 1e3, full * 1e3)
+        format!("sinks: {:.1} g but displaces at most {:.1} g of fluid", body.mass.mass * KG_TO_G, full * KG_TO_G)
     } else {
         let e = 100.0 * draft_error.unwrap_or(f64::NAN);
         let d = draft.unwrap_or(f64::NAN) / MM;
@@ -482,69 +483,10 @@ pub fn equilibrium_waterline(body: &SimBody, density: f64) -> Result<f64> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::mesh::shapes;
-    use crate::sim::body::RigidMass;
-    use crate::{MassProperties, Moments};
+mod tests;
 
-    /// heel_trim inverts keel::hydro's `R = R_y(trim)·R_x(heel)`.
-    #[test]
-    fn heel_and_trim_follow_the_hydro_convention() {
-        for (h, t) in [(10.0f64, 0.0f64), (0.0, -7.0), (25.0, 12.0), (-40.0, 3.0)] {
-            let r = DQuat::from_rotation_y(t.to_radians()) * DQuat::from_rotation_x(h.to_radians());
-            let (hh, tt) = heel_trim(r);
-            assert!((hh.to_degrees() - h).abs() < 1e-12 && (tt.to_degrees() - t).abs() < 1e-12, "{h} {t}: {hh} {tt}");
-        }
-    }
-
-    /// A box 60×40×20 mm at a 15 mm deep waterline, heeled 10° about x: the field's volume and
-    /// centre of buoyancy are those of the wall-sided prism (closed form).
-    #[test]
-    fn buoyancy_of_a_heeled_box_matches_the_prism() {
-        let m = shapes::cuboid(DVec3::new(-30.0, -20.0, -10.0), DVec3::new(30.0, 20.0, 10.0));
-        let p = MassProperties::from_moments(&Moments::of_mesh(&m), 500.0);
-        let b = SimBody::new(&m, RigidMass::from_properties(&p).unwrap()).unwrap();
-        let fluid = Fluid { density: 1000.0, waterline_z: 0.0, linear_damping: 0.0, angular_damping: 0.0 };
-        let mut f = BuoyancyField::new(&b, fluid, 9.81);
-        let theta = 10f64.to_radians();
-        let pose = BodyPose { rotation: DQuat::from_rotation_x(theta), translation: DVec3::ZERO };
-        let got = f.at(pose);
-        // Centre at the waterline: half the box is immersed whatever the (wall-sided) heel.
-        let want_v = 0.5 * 60.0 * 40.0 * 20.0 * 1e-9;
-        assert!((got.volume - want_v).abs() < 1e-12 * want_v);
-        assert!((got.force - 1000.0 * 9.81 * want_v).abs() < 1e-12);
-        // In the body frame the water line runs through the centre at slope tanθ: the immersed
-        // section (beam B, depth D) is the lower half, with a wedge (legs B/2, (B/2) tanθ)
-        // moved from one side to the other. Its first moments: B³ tanθ / 12 in y and
-        // B³ tan²θ / 24 in z, over the area B D / 2.
-        let (bb, dd) = (40.0f64, 20.0f64);
-        let t = theta.tan();
-        let area = bb * dd / 2.0;
-        let y_b = (bb.powi(3) * t / 12.0) / area;
-        let z_b = -(dd / 4.0) + (bb.powi(3) * t * t / 24.0) / area;
-        let cob_body = pose.rotation.inverse() * (got.cob / MM);
-        assert!((cob_body.y + y_b).abs() < 1e-9 && (cob_body.z - z_b).abs() < 1e-9, "{cob_body} vs y {} z {z_b}", -y_b);
-    }
-}
-
-/// One free, undamped oscillation of the float scenario's period check: released at rest
-/// from `initial` (the rest pose turned about `axis`), the period is twice the mean spacing
-/// of the zero crossings of the rotation about `axis` away from the rest rotation.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PeriodRun {
-    /// The theory row it measures (`period_weakest_axis_s`, `period_across_weakest_axis_s`).
-    #[serde(default)]
-    pub quantity: String,
-    /// Horizontal axis of the oscillation (world, unit).
-    pub axis: [f64; 3],
-    /// Rotation of the rest pose (w, x, y, z).
-    pub rest_quaternion_wxyz: [f64; 4],
-    /// Release state, as scene.json records states.
-    pub initial: super::scene::SceneState,
-    pub duration_s: f64,
-    pub timestep_s: f64,
-}
+mod period;
+pub use period::{natural_period, PeriodRun, PERIOD_HEEL_DEG, PERIOD_TOLERANCE};
 
 /// A release of the float scenario heeled about the weakest-GM axis (the one about x is the
 /// main run).
@@ -597,73 +539,8 @@ pub fn release_rest(
 pub const REST_ANGLE_TOLERANCE_DEG: f64 = 1e-3;
 /// Tolerance of the rest draft against the free equilibrium (mm).
 pub const REST_DRAFT_TOLERANCE_MM: f64 = 1e-3;
-/// Amplitude of the free oscillations that measure the natural periods (°).
-pub const PERIOD_HEEL_DEG: f64 = 1.0;
-/// Tolerance of a natural period against `2π sqrt(I / (W · GM))` (relative): the formula
-/// holds to linear order; at 1° the heave and the other rotation it couples to (inertia and
-/// waterplane axes need not coincide) leave about a per cent.
-pub const PERIOD_TOLERANCE: f64 = 0.03;
 /// Metacentric height the verdict requires of the carved body (mm) (`GM_min` at least this).
 pub const REQUIRED_GM_MM: f64 = 0.1;
-
-/// Natural period (s) of free, undamped oscillation of `body` released at rest from its
-/// equilibrium pose `eq` (about its centre of mass; water at `eq.waterline_z` mm in that
-/// frame) turned by [`PERIOD_HEEL_DEG`] about the horizontal axis `axis`; measured from the
-/// zero crossings of the rotation about the axis over about three periods, `guess` (s) the
-/// expected period. None when the motion does not cross zero (no restoring moment).
-pub fn natural_period(
-    body: &SimBody,
-    fluid: Fluid,
-    eq: &hydro::Equilibrium,
-    axis: DVec3,
-    guess: f64,
-    opts: &FloatOptions,
-    params: &SimParams,
-) -> Result<(Option<f64>, PeriodRun)> {
-    let params = &SimParams { dt: opts.timestep_s.min(guess / 200.0), ..params.clone() };
-    let q_eq = DQuat::from_mat3(&eq.rotation).normalize();
-    let rest = BodyPose::IDENTITY.rotated_about(q_eq, body.mass.com).translated(DVec3::new(
-        0.0,
-        0.0,
-        fluid.waterline_z - eq.waterline_z * MM,
-    ));
-    let pose =
-        rest.rotated_about(DQuat::from_axis_angle(axis, PERIOD_HEEL_DEG.to_radians()), rest.apply(body.mass.com));
-    let mut world = World::new(body, InitialState::at_rest(pose), false, params)?;
-    let still = Fluid { linear_damping: 0.0, angular_damping: 0.0, ..fluid };
-    let mut field = BuoyancyField::new(body, still, params.gravity);
-    field.apply(&mut world);
-    let angle = |w: &World| {
-        let (ax, ang) = (w.pose().rotation * q_eq.inverse()).to_axis_angle();
-        (ax * ang).dot(axis)
-    };
-    let steps = (3.6 * guess / params.dt).round() as usize;
-    let (mut prev, mut t_prev) = (angle(&world), 0.0);
-    let mut crossings = Vec::new();
-    for _ in 0..steps {
-        world.step();
-        field.apply(&mut world);
-        let a = angle(&world);
-        if (prev > 0.0) != (a > 0.0) {
-            crossings.push(t_prev + (world.time - t_prev) * prev / (prev - a));
-        }
-        (prev, t_prev) = (a, world.time);
-    }
-    let run = PeriodRun {
-        quantity: String::new(),
-        axis: axis.to_array(),
-        rest_quaternion_wxyz: [q_eq.w, q_eq.x, q_eq.y, q_eq.z],
-        initial: (&InitialState::at_rest(pose)).into(),
-        duration_s: steps as f64 * params.dt,
-        timestep_s: params.dt,
-    };
-    if crossings.len() < 3 {
-        return Ok((None, run));
-    }
-    // Successive crossings are half a period apart.
-    let n = crossings.len() - 1;
-    Ok((Some(2.0 * (crossings[n] - crossings[0]) / n as f64), run))
-}
 
 /// Adds to the float run of `body` the theory checks (rest pose after the release about x
 /// and about the weakest-GM axis, natural periods about the weakest-GM axis and across it)

@@ -53,7 +53,7 @@ pub struct ReportInput {
 }
 
 fn default_fluid() -> f64 {
-    1000.0
+    crate::units::WATER_DENSITY
 }
 
 /// Mass properties and derived figures of one body, in file units.

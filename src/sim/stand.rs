@@ -192,9 +192,9 @@ pub fn run_stand(
         // At rest beyond the limit: fallen for good (a resting body stays at rest). Stop,
         // since lying on its side is where the contact costs most and tells nothing.
         let b = world.body();
-        if tilt > limit && b.angvel().length() < 0.05 && b.linvel().length() < 1e-3 {
+        if tilt > limit && b.angvel().length() < REST_ANGULAR_SPEED_RAD_S && b.linvel().length() < 1e-3 {
             calm += params.dt;
-            if calm >= 0.1 {
+            if calm >= REST_TIME_S {
                 if i % every != 0 {
                     record(&world, &mut trace);
                 }
@@ -299,6 +299,14 @@ pub fn run_stand(
     Ok(StandRun { metrics, initial, weakest_axis: weakest, trace })
 }
 
+/// The search's fall criterion (°): a trial has fallen once its tilt exceeds the initial
+/// tilt by this much (scene.json `search.fall_margin_deg`).
+pub const FALL_MARGIN_DEG: f64 = 10.0;
+/// A body turning slower than this (rad/s) is still (scene.json `search.rest_angular_speed_rad_s`).
+pub const REST_ANGULAR_SPEED_RAD_S: f64 = 0.05;
+/// A body still for this long (s) is at rest (scene.json `search.rest_time_s`).
+pub const REST_TIME_S: f64 = 0.1;
+
 /// Largest tilt tried by the search (°): beyond it the body lies on its side.
 const MAX_SEARCH_TILT_DEG: f64 = 89.0;
 
@@ -385,7 +393,7 @@ pub fn recovers_about(
     let pose = tilted_pose(body, axis, deg.to_radians(), 0.0);
     let mut world = World::new(body, InitialState::at_rest(pose), true, params)?;
     let steps = (opts.search_seconds / params.dt).round() as usize;
-    let fall = (deg + 10.0).to_radians();
+    let fall = (deg + FALL_MARGIN_DEG).to_radians();
     let limit = opts.tilt_limit_deg.to_radians();
     let mut calm = 0.0;
     let mut came_back = deg <= opts.tilt_limit_deg;
@@ -408,9 +416,9 @@ pub fn recovers_about(
         came_back |= tilt < limit;
         // Back upright from a tilt above the limit and still for 0.1 s: it has recovered.
         // (Started below the limit, only the full run can tell a slow fall from rest.)
-        if deg > opts.tilt_limit_deg && tilt < limit && world.body().angvel().length() < 0.05 {
+        if deg > opts.tilt_limit_deg && tilt < limit && world.body().angvel().length() < REST_ANGULAR_SPEED_RAD_S {
             calm += params.dt;
-            if calm >= 0.1 {
+            if calm >= REST_TIME_S {
                 return Ok(true);
             }
         } else {

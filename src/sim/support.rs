@@ -1,6 +1,7 @@
 //! The support polygon of a body resting on a plane and the tip-over angle about each
 //! of its edges (DESIGN.md §5, stand: `atan(d_edge / (c_z − z_min))`).
 
+use crate::mesh::polygon::{convex_hull, tip_over_angle};
 use glam::{DVec2, DVec3};
 
 /// A line the body can tip about: a support edge, or a horizontal axis through a single
@@ -55,7 +56,7 @@ pub struct Support {
 pub fn support(positions: &[DVec3], com: DVec3, tolerance: f64, directions: usize) -> Support {
     let z_min = positions.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
     let low: Vec<DVec2> = positions.iter().filter(|p| p.z <= z_min + tolerance).map(|p| p.truncate()).collect();
-    let polygon = crate::apps::support::convex_hull(&low);
+    let polygon = convex_hull(&low);
     let h = com.z - z_min;
     let c = com.truncate();
     let mut axes = Vec::new();
@@ -71,7 +72,7 @@ pub fn support(positions: &[DVec3], com: DVec3, tolerance: f64, directions: usiz
                 point: a.extend(z_min),
                 direction: e.extend(0.0),
                 inner_distance: d,
-                tip_angle: d.atan2(h),
+                tip_angle: tip_over_angle(d, h),
                 foot: e.dot(c - a),
                 edge_length: (b - a).length(),
             });
@@ -88,7 +89,7 @@ pub fn support(positions: &[DVec3], com: DVec3, tolerance: f64, directions: usiz
                 point: lowest.truncate().extend(z_min),
                 direction: e.extend(0.0),
                 inner_distance: d,
-                tip_angle: d.atan2(h),
+                tip_angle: tip_over_angle(d, h),
                 foot: 0.0,
                 edge_length: 0.0,
             });
@@ -132,7 +133,7 @@ mod tests {
             DVec2::new(0.5, 0.5),
             DVec2::new(0.5, 0.0),
         ];
-        let h = crate::apps::support::convex_hull(&pts);
+        let h = convex_hull(&pts);
         assert_eq!(h.len(), 4);
         let area2: f64 = (0..4).map(|i| h[i].perp_dot(h[(i + 1) % 4])).sum();
         assert!((area2 - 2.0).abs() < 1e-12);

@@ -43,7 +43,7 @@ use super::printed::{check_report, printed_bodies, MassCheck, PrintedBodies};
 use super::report::{App, ResultReport};
 use super::scene::*;
 use super::spin::{check_theory, contact_point, run_spin, top_figures, SpinMetrics, SpinOptions};
-use super::stand::{run_stand, StandMetrics, StandOptions};
+use super::stand::{run_stand, StandMetrics, StandOptions, FALL_MARGIN_DEG, REST_ANGULAR_SPEED_RAD_S, REST_TIME_S};
 use super::theory::TheoryCheck;
 use super::trace::{round_to, Trace};
 use super::world::SimParams;
@@ -294,7 +294,8 @@ pub fn validate(
                     "sample_hz": o.sample_hz,
                     "tip_axis": {"solid": axis(&a), "carved": axis(&b)},
                     "search": {"resolution_deg": o.search_resolution_deg, "trial_seconds": o.search_seconds,
-                               "fall_margin_deg": 10.0, "rest_angular_speed_rad_s": 0.05, "rest_time_s": 0.1},
+                               "fall_margin_deg": FALL_MARGIN_DEG, "rest_angular_speed_rad_s": REST_ANGULAR_SPEED_RAD_S,
+                               "rest_time_s": REST_TIME_S},
                 });
                 let scene = (o.seconds, params.dt, true, initial_pair(&a.initial, &b.initial), parameters);
                 (

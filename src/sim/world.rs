@@ -34,7 +34,7 @@ impl Default for SimParams {
     fn default() -> Self {
         SimParams {
             dt: 1.0 / 1000.0,
-            gravity: 9.81,
+            gravity: crate::units::G,
             friction: 0.6,
             restitution: 0.0,
             contact: ContactShape::Hull,

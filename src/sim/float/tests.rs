@@ -1,0 +1,45 @@
+//! Closed-form checks of the float scenario's buoyancy field and angle convention.
+
+use super::*;
+use crate::mesh::shapes;
+use crate::sim::body::RigidMass;
+use crate::{MassProperties, Moments};
+
+/// heel_trim inverts keel::hydro's `R = R_y(trim)·R_x(heel)`.
+#[test]
+fn heel_and_trim_follow_the_hydro_convention() {
+    for (h, t) in [(10.0f64, 0.0f64), (0.0, -7.0), (25.0, 12.0), (-40.0, 3.0)] {
+        let r = DQuat::from_rotation_y(t.to_radians()) * DQuat::from_rotation_x(h.to_radians());
+        let (hh, tt) = heel_trim(r);
+        assert!((hh.to_degrees() - h).abs() < 1e-12 && (tt.to_degrees() - t).abs() < 1e-12, "{h} {t}: {hh} {tt}");
+    }
+}
+
+/// A box 60×40×20 mm at a 15 mm deep waterline, heeled 10° about x: the field's volume and
+/// centre of buoyancy are those of the wall-sided prism (closed form).
+#[test]
+fn buoyancy_of_a_heeled_box_matches_the_prism() {
+    let m = shapes::cuboid(DVec3::new(-30.0, -20.0, -10.0), DVec3::new(30.0, 20.0, 10.0));
+    let p = MassProperties::from_moments(&Moments::of_mesh(&m), 500.0);
+    let b = SimBody::new(&m, RigidMass::from_properties(&p).unwrap()).unwrap();
+    let fluid = Fluid { density: 1000.0, waterline_z: 0.0, linear_damping: 0.0, angular_damping: 0.0 };
+    let mut f = BuoyancyField::new(&b, fluid, 9.81);
+    let theta = 10f64.to_radians();
+    let pose = BodyPose { rotation: DQuat::from_rotation_x(theta), translation: DVec3::ZERO };
+    let got = f.at(pose);
+    // Centre at the waterline: half the box is immersed whatever the (wall-sided) heel.
+    let want_v = 0.5 * 60.0 * 40.0 * 20.0 * 1e-9;
+    assert!((got.volume - want_v).abs() < 1e-12 * want_v);
+    assert!((got.force - 1000.0 * 9.81 * want_v).abs() < 1e-12);
+    // In the body frame the water line runs through the centre at slope tanθ: the immersed
+    // section (beam B, depth D) is the lower half, with a wedge (legs B/2, (B/2) tanθ)
+    // moved from one side to the other. Its first moments: B³ tanθ / 12 in y and
+    // B³ tan²θ / 24 in z, over the area B D / 2.
+    let (bb, dd) = (40.0f64, 20.0f64);
+    let t = theta.tan();
+    let area = bb * dd / 2.0;
+    let y_b = (bb.powi(3) * t / 12.0) / area;
+    let z_b = -(dd / 4.0) + (bb.powi(3) * t * t / 24.0) / area;
+    let cob_body = pose.rotation.inverse() * (got.cob / MM);
+    assert!((cob_body.y + y_b).abs() < 1e-9 && (cob_body.z - z_b).abs() < 1e-9, "{cob_body} vs y {} z {z_b}", -y_b);
+}
