@@ -11,6 +11,7 @@ pub mod goal;
 pub mod output;
 pub mod printable;
 pub mod report;
+pub mod run;
 pub mod support;
 pub mod tolerance;
 

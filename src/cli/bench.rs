@@ -2,7 +2,7 @@
 //! on ../shared/meshes when present (or a directory given), else on built-in shapes.
 
 use super::load_model;
-use crate::apps::{CarveOptions, CarveOutcome};
+use crate::apps::{run, CarveOptions, CarveOutcome};
 use crate::error::Result;
 use crate::mesh::TriMesh;
 use std::path::{Path, PathBuf};
@@ -49,12 +49,16 @@ fn cases(dir: Option<&Path>) -> Result<Vec<Case>> {
 fn run(case: &Case, void_vertices: usize) -> Result<CarveOutcome> {
     let opts = CarveOptions { thickness: case.thickness, void_vertices, ..Default::default() };
     let input = serde_json::json!({"model": case.name});
-    let (_, out) = match case.app {
-        "float" => super::run_float(&case.mesh, case.draft, crate::units::WATER_DENSITY, &opts, input)?,
-        "spin" => super::run_spin(&case.mesh, None, &opts, input)?,
-        _ => super::run_stand(&case.mesh, 0.5, None, &opts, input)?,
+    let app = match case.app {
+        "float" => run::run_float(&case.mesh, case.draft, crate::units::WATER_DENSITY, &opts, input)?,
+        "spin" => run::run_spin(&case.mesh, None, &opts, input)?,
+        _ => {
+            let plan = run::plan_stand(&case.mesh, 0.5, None, &opts)?;
+            super::print_notes(&plan.notes);
+            run::run_stand(&case.mesh, &plan, &opts, input)?
+        }
     };
-    Ok(out)
+    Ok(app.carve)
 }
 
 pub fn bench(dir: Option<&Path>, void_vertices: usize) -> Result<u8> {

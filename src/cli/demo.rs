@@ -2,7 +2,8 @@
 //! model fails and the carved one succeeds: a boat hull with an off-centre cabin (float), an
 //! asymmetric top (spin) and a leaning figure (stand). Carve, validate, plot.
 
-use super::{run_float, run_spin, run_stand, write_result};
+use super::{print_notes, write_result};
+use crate::apps::run::{plan_stand, run_float, run_spin, run_stand};
 use crate::apps::CarveOptions;
 use crate::error::Result;
 use crate::mesh::implicit::{self, Field};
@@ -158,8 +159,9 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         eprintln!("== float: boat hull with an off-centre cabin");
         let outer = boat_with_cabin()?;
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
-        let (rep, res) =
+        let app =
             run_float(&outer, 12.0, crate::units::WATER_DENSITY, &opts, json!({"model": "built-in boat with cabin"}))?;
+        let (rep, res) = (app.report, app.carve);
         write_result(&dir, &res, &rep)?;
         let (physics, passed) = check_and_plot(&dir, validate)?;
         all_passed &= passed;
@@ -171,7 +173,8 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         eprintln!("== spin: asymmetric top");
         let outer = asymmetric_top()?;
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
-        let (rep, res) = run_spin(&outer, None, &opts, json!({"model": "built-in asymmetric top"}))?;
+        let app = run_spin(&outer, None, &opts, json!({"model": "built-in asymmetric top"}))?;
+        let (rep, res) = (app.report, app.carve);
         write_result(&dir, &res, &rep)?;
         let (physics, passed) = check_and_plot(&dir, validate)?;
         all_passed &= passed;
@@ -183,7 +186,10 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         eprintln!("== stand: leaning figure");
         let outer = leaning_figure()?;
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
-        let (rep, res) = run_stand(&outer, 0.5, None, &opts, json!({"model": "built-in leaning figure"}))?;
+        let plan = plan_stand(&outer, 0.5, None, &opts)?;
+        print_notes(&plan.notes);
+        let app = run_stand(&outer, &plan, &opts, json!({"model": "built-in leaning figure"}))?;
+        let (rep, res) = (app.report, app.carve);
         write_result(&dir, &res, &rep)?;
         let (physics, passed) = check_and_plot(&dir, validate)?;
         all_passed &= passed;

@@ -11,7 +11,7 @@ pub use demo::demo;
 pub use inspect::{inspect, InspectArgs};
 
 use crate::apps::bound::{self, BoundProblem};
-use crate::apps::{self, goal, output::Staged, report, support, tolerance, CarveOptions, CarveOutcome};
+use crate::apps::{self, output::Staged, run, support, CarveOptions, CarveOutcome};
 use crate::error::{KeelError, MeshDefect, Result};
 use crate::mesh::{check, io, shapes, shells, TriMesh};
 use clap::Args;
@@ -203,6 +203,15 @@ impl CommonArgs {
         Ok(())
     }
 
+    /// Records the printing assumption, writes the result directory, and concludes with the
+    /// summary.
+    fn finish(&self, app: run::AppOutcome, summary: String) -> Result<u8> {
+        let run::AppOutcome { report: mut rep, carve: out } = app;
+        self.printing(&mut rep, &out)?;
+        write_result(&self.out, &out, &rep)?;
+        Ok(self.conclude(&rep, summary))
+    }
+
     /// Prints the summary, the printing assumption, any warning and whether the goal was met;
     /// the exit status: 0 when the goal is met, 5 when not.
     fn conclude(&self, rep: &Value, summary: String) -> u8 {
@@ -214,6 +223,13 @@ impl CommonArgs {
             eprintln!("keel: warning: {w}");
         }
         goal_status(rep)
+    }
+}
+
+/// The notes an application has for the maker, on standard error.
+pub fn print_notes(notes: &[String]) {
+    for n in notes {
+        eprintln!("keel: note: {n}");
     }
 }
 
@@ -490,70 +506,22 @@ pub fn shapes(name: &str, size: f64, resolution: u32, out: &Path) -> Result<u8> 
 pub fn carve(a: &CarveArgs) -> Result<u8> {
     let outer = a.common.load(&a.model)?;
     let opts = a.common.options(a.thickness)?;
-    let out = apps::carve_to_point(&outer, a.target_com, &opts)?;
-    let mut input = a.common.input(&a.model);
-    input["target_com_mm"] = json!([a.target_com.x, a.target_com.y, a.target_com.z]);
-    input["thickness_mm"] = json!(a.thickness);
-    input["density_kg_m3"] = json!(opts.density);
-    input["smooth"] = json!(a.common.smooth);
-    let mut rep = report::base("carve", input, &out);
-    let before = (out.before.com - a.target_com).length();
-    let after = (out.after.com - a.target_com).length();
-    rep["after"]["distance_to_target_mm"] = json!(after);
-    rep["before"]["distance_to_target_mm"] = json!(before);
-    goal::carve(&rep).record(&mut rep);
-    a.common.printing(&mut rep, &out)?;
-    write_result(&a.common.out, &out, &rep)?;
-    let summary =
-        format!("centre of mass moved from {:.2} mm to {:.2} mm from the target, {}", before, after, wall_text(&out));
-    Ok(a.common.conclude(&rep, summary))
+    let app = run::run_carve(&outer, a.target_com, &opts, a.common.smooth, a.common.input(&a.model))?;
+    let summary = format!(
+        "centre of mass moved from {:.2} mm to {:.2} mm from the target, {}",
+        app.report["before"]["distance_to_target_mm"].as_f64().unwrap_or(f64::NAN),
+        app.report["after"]["distance_to_target_mm"].as_f64().unwrap_or(f64::NAN),
+        wall_text(&app.carve)
+    );
+    a.common.finish(app, summary)
 }
 
 pub fn float(a: &FloatArgs) -> Result<u8> {
     let outer = a.common.load(&a.model)?;
     let opts = a.common.options(a.thickness)?;
-    let (mut rep, out) = run_float(&outer, a.draft, a.fluid_density, &opts, a.common.input(&a.model))?;
-    a.common.printing(&mut rep, &out)?;
-    write_result(&a.common.out, &out, &rep)?;
-    Ok(a.common.conclude(&rep, float_summary(&rep, &out)))
-}
-
-/// The float application and its report (also used by the demo).
-pub fn run_float(
-    outer: &TriMesh,
-    draft: f64,
-    fluid: f64,
-    opts: &CarveOptions,
-    mut input: Value,
-) -> Result<(Value, CarveOutcome)> {
-    let target = apps::float_target(outer, draft, opts.density, fluid)?;
-    // The optimality bound doubles as the pre-check: no fractional void meeting the
-    // equalities means no carving can (exit 3 before carving).
-    let problem = BoundProblem::Float { target_volume: target.target_volume, cob: target.cob, density: opts.density };
-    let bound = bound::lower_bound(outer, problem, opts.thickness, None)?;
-    let out = apps::float(outer, &target, opts)?;
-    input["draft_mm"] = json!(draft);
-    input["thickness_mm"] = json!(opts.thickness);
-    input["density_kg_m3"] = json!(opts.density);
-    input["fluid_density_kg_m3"] = json!(fluid);
-    let mut rep = report::base("float", input, &out);
-    rep["target"] = json!({"displaced_volume_mm3": target.displaced_volume, "target_volume_mm3": target.target_volume,
-                           "cob_mm": [target.cob.x, target.cob.y, target.cob.z], "waterline_z_mm": target.waterline_z});
-    for (key, mp, m) in [("before", &out.before, &out.solid_moments), ("after", &out.after, &out.carved_moments)] {
-        rep[key]["volume_rel_error"] = json!((m.volume() - target.target_volume) / target.target_volume);
-        rep[key]["com_cob_offset_mm"] = json!((mp.com.x - target.cob.x).hypot(mp.com.y - target.cob.y));
-        rep[key]["com_above_cob_mm"] = json!(mp.com.z - target.cob.z);
-    }
-    let after = report::float_metrics(&out.outer, &out.after, target.waterline_z, fluid)?;
-    if let (Some(dst), Some(src)) = (rep["after"].as_object_mut(), after.as_object()) {
-        for (k, v) in src {
-            dst.insert(k.clone(), v.clone());
-        }
-    }
-    rep["bound"] = bound.json(Some(out.after.com.z), outer.bbox().extent().z);
-    rep["tolerance"] = tolerance::float_json(&tolerance::float_table(&out.outer, &out.void, opts.density, fluid)?);
-    goal::float(&rep).record(&mut rep);
-    Ok((rep, out))
+    let app = run::run_float(&outer, a.draft, a.fluid_density, &opts, a.common.input(&a.model))?;
+    let summary = float_summary(&app.report, &app.carve);
+    a.common.finish(app, summary)
 }
 
 pub(crate) fn float_summary(rep: &Value, out: &CarveOutcome) -> String {
@@ -609,48 +577,12 @@ pub(crate) fn bound_text(rep: &Value) -> String {
     }
 }
 
-/// The lowest point of a mesh: the centroid of the vertices at its minimum height.
-pub fn lowest_point(mesh: &TriMesh) -> DVec3 {
-    let z = mesh.bbox().min.z;
-    let low: Vec<DVec3> = mesh.positions.iter().copied().filter(|p| p.z <= z + 1e-9).collect();
-    low.iter().copied().sum::<DVec3>() / low.len() as f64
-}
-
 pub fn spin(a: &SpinArgs) -> Result<u8> {
     let outer = a.common.load(&a.model)?;
     let opts = a.common.options(a.thickness)?;
-    let (mut rep, out) = run_spin(&outer, a.contact, &opts, a.common.input(&a.model))?;
-    a.common.printing(&mut rep, &out)?;
-    write_result(&a.common.out, &out, &rep)?;
-    Ok(a.common.conclude(&rep, spin_summary(&rep, &out)))
-}
-
-pub fn run_spin(
-    outer: &TriMesh,
-    given: Option<DVec3>,
-    opts: &CarveOptions,
-    mut input: Value,
-) -> Result<(Value, CarveOutcome)> {
-    let contact = given.unwrap_or_else(|| lowest_point(outer));
-    let out = apps::spin(outer, contact, opts)?;
-    input["contact_mm"] = json!([contact.x, contact.y, contact.z]);
-    input["thickness_mm"] = json!(opts.thickness);
-    input["density_kg_m3"] = json!(opts.density);
-    let mut rep = report::base("spin", input, &out);
-    for (key, mp, m) in [("before", &out.before, &out.solid_moments), ("after", &out.after, &out.carved_moments)] {
-        merge(&mut rep[key], report::spin_metrics(m, mp, contact));
-    }
-    // A top spins on a point or a rounded tip. Within a height h of the lowest point a tip
-    // of radius of curvature R offers an area of about 2πRh, so R ≈ A / (2πh); a tip flatter
-    // than the centre of mass is high (R > l) is a rocking bottom, not a top.
-    if given.is_none() {
-        let h = 0.05;
-        let (area, _) = support::polygon_area_centroid(&support::support_polygon(outer, h));
-        rep["contact_radius_mm"] = json!(area / (2.0 * std::f64::consts::PI * h));
-    }
-    rep["tolerance"] = tolerance::spin_json(&tolerance::spin_table(&out.outer, &out.void, opts.density, contact));
-    goal::spin(&rep).record(&mut rep);
-    Ok((rep, out))
+    let app = run::run_spin(&outer, a.contact, &opts, a.common.input(&a.model))?;
+    let summary = spin_summary(&app.report, &app.carve);
+    a.common.finish(app, summary)
 }
 
 pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
@@ -694,82 +626,11 @@ pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
 pub fn stand(a: &StandArgs) -> Result<u8> {
     let outer = a.common.load(&a.model)?;
     let opts = a.common.options(a.thickness)?;
-    let (mut rep, out) = run_stand(&outer, a.contact_tolerance, a.target, &opts, a.common.input(&a.model))?;
-    a.common.printing(&mut rep, &out)?;
-    write_result(&a.common.out, &out, &rep)?;
-    Ok(a.common.conclude(&rep, stand_summary(&rep, &out)))
-}
-
-pub fn run_stand(
-    outer: &TriMesh,
-    tolerance: f64,
-    target: Option<DVec2>,
-    opts: &CarveOptions,
-    mut input: Value,
-) -> Result<(Value, CarveOutcome)> {
-    if !(tolerance >= 0.0 && tolerance.is_finite()) {
-        return Err(KeelError::InvalidArgument(format!("--contact-tolerance must be ≥ 0, got {tolerance}")));
-    }
-    let poly = support::support_polygon(outer, tolerance);
-    let (area, centroid) = support::polygon_area_centroid(&poly);
-    if poly.len() < 3 || area < 1e-6 {
-        return Err(KeelError::Infeasible(format!(
-            "no support polygon: only {} contact point(s) within {tolerance} mm of the lowest point \
-             (area {area:.3} mm²), so the model cannot stand on a plane in this pose. \
-             Rotate it onto a flat base, or raise --contact-tolerance.",
-            poly.len()
-        )));
-    }
-    let target = target.unwrap_or(centroid);
-    if support::inside_distance(&poly, target) <= 0.0 {
-        return Err(KeelError::Infeasible(format!(
-            "the target ({:.2}, {:.2}) mm lies outside the support polygon; choose a point inside it \
-             (its centroid is ({:.2}, {:.2}) mm)",
-            target.x, target.y, centroid.x, centroid.y
-        )));
-    }
-    let z_min = outer.bbox().min.z;
-    // The bound (the target's reach is the carving's own business: Step 2 keeps the closest
-    // position reached, so a target no carving reaches is noted, not refused).
-    let bound = match bound::lower_bound(outer, BoundProblem::Stand { target }, opts.thickness, None) {
-        Ok(b) => Ok(b),
-        Err(e @ KeelError::Infeasible(_)) => {
-            eprintln!(
-                "keel: note: the optimality bound shows the target out of reach ({e}); carving for the closest \
-                 position the centre of mass can take over the support instead (exit 5 unless it gets there)"
-            );
-            Err(e.to_string())
-        }
-        Err(e @ KeelError::Solver(_)) => {
-            eprintln!("keel: note: no optimality bound: {e}");
-            Err(e.to_string())
-        }
-        Err(e) => return Err(e),
-    };
-    let out = apps::stand(outer, target, opts)?;
-    input["contact_tolerance_mm"] = json!(tolerance);
-    input["thickness_mm"] = json!(opts.thickness);
-    input["density_kg_m3"] = json!(opts.density);
-    let mut rep = report::base("stand", input, &out);
-    for (key, mp) in [("before", &out.before), ("after", &out.after)] {
-        merge(&mut rep[key], report::stand_metrics(mp, &poly, target, z_min));
-    }
-    let reached = rep["after"]["com_offset_mm"].as_f64().unwrap_or(f64::NAN) < 1e-3;
-    rep["after"]["target_reached"] = json!(reached);
-    rep["bound"] = match &bound {
-        // A bound for the target holds for results that reached it.
-        Ok(b) if reached => b.json(Some(out.after.com.z), outer.bbox().extent().z),
-        Ok(b) => {
-            let mut j = b.json(None, outer.bbox().extent().z);
-            j["note"] = json!("the carving did not reach the target, so the bound (for the target) does not apply");
-            j
-        }
-        Err(e) => json!({"note": e}),
-    };
-    rep["tolerance"] =
-        tolerance::stand_json(&tolerance::stand_table(&out.outer, &out.void, opts.density, &poly, z_min));
-    goal::stand(&rep).record(&mut rep);
-    Ok((rep, out))
+    let plan = run::plan_stand(&outer, a.contact_tolerance, a.target, &opts)?;
+    print_notes(&plan.notes);
+    let app = run::run_stand(&outer, &plan, &opts, a.common.input(&a.model))?;
+    let summary = stand_summary(&app.report, &app.carve);
+    a.common.finish(app, summary)
 }
 
 pub(crate) fn stand_summary(rep: &Value, out: &CarveOutcome) -> String {
@@ -789,12 +650,6 @@ pub(crate) fn stand_summary(rep: &Value, out: &CarveOutcome) -> String {
         wall_text(out)
     ) + &bound_text(rep)
         + &tolerance_text(rep)
-}
-
-fn merge(dst: &mut Value, src: Value) {
-    if let (Some(d), Value::Object(s)) = (dst.as_object_mut(), src) {
-        d.extend(s);
-    }
 }
 
 pub fn validate(a: &ValidateArgs) -> Result<u8> {

@@ -1,0 +1,207 @@
+//! The applications as a maker runs them: the feasibility checks before carving, the choice
+//! of contact or target, the carving, the optimality bound, the printing-tolerance table and
+//! report.json. Each takes a model (mm, z up) and options and returns the report with the
+//! carving's outcome; nothing is written or printed here.
+
+use super::bound::{self, BoundProblem};
+use super::{goal, report, support, tolerance, CarveOptions, CarveOutcome};
+use crate::error::{KeelError, Result};
+use crate::mesh::TriMesh;
+use glam::{DVec2, DVec3};
+use serde_json::{json, Value};
+
+/// What an application produced: report.json and the carving.
+pub struct AppOutcome {
+    pub report: Value,
+    pub carve: CarveOutcome,
+}
+
+/// The lowest point of a mesh: the centroid of the vertices at its minimum height.
+pub fn lowest_point(mesh: &TriMesh) -> DVec3 {
+    let z = mesh.bbox().min.z;
+    let low: Vec<DVec3> = mesh.positions.iter().copied().filter(|p| p.z <= z + 1e-9).collect();
+    low.iter().copied().sum::<DVec3>() / low.len() as f64
+}
+
+fn merge(dst: &mut Value, src: Value) {
+    if let (Some(d), Value::Object(s)) = (dst.as_object_mut(), src) {
+        d.extend(s);
+    }
+}
+
+/// Eq. 2 as the `carve` command runs it: the centre of mass toward `target` (mm), the
+/// distances to it before and after, and the goal. `smooth` is recorded in the input.
+pub fn run_carve(
+    outer: &TriMesh,
+    target: DVec3,
+    opts: &CarveOptions,
+    smooth: f64,
+    mut input: Value,
+) -> Result<AppOutcome> {
+    let out = super::carve_to_point(outer, target, opts)?;
+    input["target_com_mm"] = json!([target.x, target.y, target.z]);
+    input["thickness_mm"] = json!(opts.thickness);
+    input["density_kg_m3"] = json!(opts.density);
+    input["smooth"] = json!(smooth);
+    let mut rep = report::base("carve", input, &out);
+    let before = (out.before.com - target).length();
+    let after = (out.after.com - target).length();
+    rep["after"]["distance_to_target_mm"] = json!(after);
+    rep["before"]["distance_to_target_mm"] = json!(before);
+    goal::carve(&rep).record(&mut rep);
+    Ok(AppOutcome { report: rep, carve: out })
+}
+
+/// §4.2 as the `float` command runs it: the float target and its feasibility, the optimality
+/// bound (which doubles as the pre-check: no fractional void meeting the equalities means no
+/// carving can), the carving, the hydrostatics of the result, the printing-tolerance table
+/// and the goal. `draft` (mm) from the lowest point, `fluid` (kg/m³); `input` is report.json's
+/// `input` section as the caller knows it (the model and how it was read).
+pub fn run_float(outer: &TriMesh, draft: f64, fluid: f64, opts: &CarveOptions, mut input: Value) -> Result<AppOutcome> {
+    let target = super::float_target(outer, draft, opts.density, fluid)?;
+    // The optimality bound doubles as the pre-check: no fractional void meeting the
+    // equalities means no carving can (exit 3 before carving).
+    let problem = BoundProblem::Float { target_volume: target.target_volume, cob: target.cob, density: opts.density };
+    let bound = bound::lower_bound(outer, problem, opts.thickness, None)?;
+    let out = super::float(outer, &target, opts)?;
+    input["draft_mm"] = json!(draft);
+    input["thickness_mm"] = json!(opts.thickness);
+    input["density_kg_m3"] = json!(opts.density);
+    input["fluid_density_kg_m3"] = json!(fluid);
+    let mut rep = report::base("float", input, &out);
+    rep["target"] = json!({"displaced_volume_mm3": target.displaced_volume, "target_volume_mm3": target.target_volume,
+                           "cob_mm": [target.cob.x, target.cob.y, target.cob.z], "waterline_z_mm": target.waterline_z});
+    for (key, mp, m) in [("before", &out.before, &out.solid_moments), ("after", &out.after, &out.carved_moments)] {
+        rep[key]["volume_rel_error"] = json!((m.volume() - target.target_volume) / target.target_volume);
+        rep[key]["com_cob_offset_mm"] = json!((mp.com.x - target.cob.x).hypot(mp.com.y - target.cob.y));
+        rep[key]["com_above_cob_mm"] = json!(mp.com.z - target.cob.z);
+    }
+    let after = report::float_metrics(&out.outer, &out.after, target.waterline_z, fluid)?;
+    if let (Some(dst), Some(src)) = (rep["after"].as_object_mut(), after.as_object()) {
+        for (k, v) in src {
+            dst.insert(k.clone(), v.clone());
+        }
+    }
+    rep["bound"] = bound.json(Some(out.after.com.z), outer.bbox().extent().z);
+    rep["tolerance"] = tolerance::float_json(&tolerance::float_table(&out.outer, &out.void, opts.density, fluid)?);
+    goal::float(&rep).record(&mut rep);
+    Ok(AppOutcome { report: rep, carve: out })
+}
+
+/// §4.3 as the `spin` command runs it: the contact (`given`, or the lowest point), the
+/// carving, the top's figures before and after, the tip's radius of curvature, the
+/// printing-tolerance table and the goal.
+pub fn run_spin(outer: &TriMesh, given: Option<DVec3>, opts: &CarveOptions, mut input: Value) -> Result<AppOutcome> {
+    let contact = given.unwrap_or_else(|| lowest_point(outer));
+    let out = super::spin(outer, contact, opts)?;
+    input["contact_mm"] = json!([contact.x, contact.y, contact.z]);
+    input["thickness_mm"] = json!(opts.thickness);
+    input["density_kg_m3"] = json!(opts.density);
+    let mut rep = report::base("spin", input, &out);
+    for (key, mp, m) in [("before", &out.before, &out.solid_moments), ("after", &out.after, &out.carved_moments)] {
+        merge(&mut rep[key], report::spin_metrics(m, mp, contact));
+    }
+    // A top spins on a point or a rounded tip. Within a height h of the lowest point a tip
+    // of radius of curvature R offers an area of about 2πRh, so R ≈ A / (2πh); a tip flatter
+    // than the centre of mass is high (R > l) is a rocking bottom, not a top.
+    if given.is_none() {
+        let h = 0.05;
+        let (area, _) = support::polygon_area_centroid(&support::support_polygon(outer, h));
+        rep["contact_radius_mm"] = json!(area / (2.0 * std::f64::consts::PI * h));
+    }
+    rep["tolerance"] = tolerance::spin_json(&tolerance::spin_table(&out.outer, &out.void, opts.density, contact));
+    goal::spin(&rep).record(&mut rep);
+    Ok(AppOutcome { report: rep, carve: out })
+}
+
+/// What the stand application settles before carving: the support, the target over it and
+/// the optimality bound, with notes for the maker when there is no bound to hold the result to.
+pub struct StandPlan {
+    /// Height above the lowest point within which vertices touch the ground (mm).
+    pub tolerance: f64,
+    /// Support polygon (mm, counter-clockwise).
+    pub poly: Vec<DVec2>,
+    /// Where the centre of mass should stand over (mm).
+    pub target: DVec2,
+    /// The bound for `target`, or why there is none.
+    pub bound: std::result::Result<bound::Bound, String>,
+    /// Said before carving (e.g. the bound shows the target out of reach).
+    pub notes: Vec<String>,
+}
+
+/// The first half of §4.4 as the `stand` command runs it: the support polygon within
+/// `tolerance` (mm) of the lowest point and its feasibility, the target (`target`, or the
+/// support's centroid) inside it, and the optimality bound (a target out of its reach is
+/// noted, not refused).
+pub fn plan_stand(outer: &TriMesh, tolerance: f64, target: Option<DVec2>, opts: &CarveOptions) -> Result<StandPlan> {
+    if !(tolerance >= 0.0 && tolerance.is_finite()) {
+        return Err(KeelError::InvalidArgument(format!("--contact-tolerance must be ≥ 0, got {tolerance}")));
+    }
+    let poly = support::support_polygon(outer, tolerance);
+    let (area, centroid) = support::polygon_area_centroid(&poly);
+    if poly.len() < 3 || area < 1e-6 {
+        return Err(KeelError::Infeasible(format!(
+            "no support polygon: only {} contact point(s) within {tolerance} mm of the lowest point \
+             (area {area:.3} mm²), so the model cannot stand on a plane in this pose. \
+             Rotate it onto a flat base, or raise --contact-tolerance.",
+            poly.len()
+        )));
+    }
+    let target = target.unwrap_or(centroid);
+    if support::inside_distance(&poly, target) <= 0.0 {
+        return Err(KeelError::Infeasible(format!(
+            "the target ({:.2}, {:.2}) mm lies outside the support polygon; choose a point inside it \
+             (its centroid is ({:.2}, {:.2}) mm)",
+            target.x, target.y, centroid.x, centroid.y
+        )));
+    }
+    // The bound (the target's reach is the carving's own business: Step 2 keeps the closest
+    // position reached, so a target no carving reaches is noted, not refused).
+    let mut notes = Vec::new();
+    let bound = match bound::lower_bound(outer, BoundProblem::Stand { target }, opts.thickness, None) {
+        Ok(b) => Ok(b),
+        Err(e @ KeelError::Infeasible(_)) => {
+            notes.push(format!(
+                "the optimality bound shows the target out of reach ({e}); carving for the closest \
+                 position the centre of mass can take over the support instead (exit 5 unless it gets there)"
+            ));
+            Err(e.to_string())
+        }
+        Err(e @ KeelError::Solver(_)) => {
+            notes.push(format!("no optimality bound: {e}"));
+            Err(e.to_string())
+        }
+        Err(e) => return Err(e),
+    };
+    Ok(StandPlan { tolerance, poly, target, bound, notes })
+}
+
+/// The second half of §4.4: the carving for `plan`, the standing figures, the
+/// printing-tolerance table and the goal.
+pub fn run_stand(outer: &TriMesh, plan: &StandPlan, opts: &CarveOptions, mut input: Value) -> Result<AppOutcome> {
+    let StandPlan { tolerance, ref poly, target, ref bound, .. } = *plan;
+    let z_min = outer.bbox().min.z;
+    let out = super::stand(outer, target, opts)?;
+    input["contact_tolerance_mm"] = json!(tolerance);
+    input["thickness_mm"] = json!(opts.thickness);
+    input["density_kg_m3"] = json!(opts.density);
+    let mut rep = report::base("stand", input, &out);
+    for (key, mp) in [("before", &out.before), ("after", &out.after)] {
+        merge(&mut rep[key], report::stand_metrics(mp, poly, target, z_min));
+    }
+    let reached = rep["after"]["com_offset_mm"].as_f64().unwrap_or(f64::NAN) < 1e-3;
+    rep["after"]["target_reached"] = json!(reached);
+    rep["bound"] = match bound {
+        // A bound for the target holds for results that reached it.
+        Ok(b) if reached => b.json(Some(out.after.com.z), outer.bbox().extent().z),
+        Ok(b) => {
+            let mut j = b.json(None, outer.bbox().extent().z);
+            j["note"] = json!("the carving did not reach the target, so the bound (for the target) does not apply");
+            j
+        }
+        Err(e) => json!({"note": e}),
+    };
+    rep["tolerance"] = tolerance::stand_json(&tolerance::stand_table(&out.outer, &out.void, opts.density, poly, z_min));
+    goal::stand(&rep).record(&mut rep);
+    Ok(AppOutcome { report: rep, carve: out })
+}
