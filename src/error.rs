@@ -67,9 +67,29 @@ impl KeelError {
             | KeelError::Parse { .. }
             | KeelError::UnsupportedFormat { .. }
             | KeelError::InvalidMesh { .. }
-            | KeelError::InvalidArgument(_) => 2,
-            KeelError::Infeasible(_) => 3,
-            _ => 1,
+            | KeelError::InvalidArgument(_) => exit::BAD_INPUT as i32,
+            KeelError::Infeasible(_) => exit::INFEASIBLE as i32,
+            _ => exit::INTERNAL as i32,
         }
     }
+}
+
+/// keel's exit statuses (README, "Exit status"; `keel --help`).
+pub mod exit {
+    /// The goal is met; for inspect, shapes, plot and bench: the command did its job.
+    pub const OK: u8 = 0;
+    /// Internal failure (solver, surface tracking, writing the results).
+    pub const INTERNAL: u8 = 1;
+    /// Bad input: unreadable or invalid model, bad option; nothing written.
+    pub const BAD_INPUT: u8 = 2;
+    /// Infeasible request, detected before carving; nothing written.
+    pub const INFEASIBLE: u8 = 3;
+    /// `keel validate` / `keel demo`: the carved body failed its physics scenario.
+    pub const VALIDATION_FAILED: u8 = 4;
+    /// Carved and written, but the goal is not met (report.json `goal_met: false`).
+    pub const GOAL_NOT_MET: u8 = 5;
+    /// Interrupted by SIGINT (128 + 2); no result directory left behind.
+    pub const INTERRUPTED: u8 = 130;
+    /// Terminated by SIGTERM (128 + 15); no result directory left behind.
+    pub const TERMINATED: u8 = 143;
 }

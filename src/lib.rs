@@ -6,7 +6,6 @@
 
 pub mod apps;
 pub mod carve;
-pub mod cli;
 pub mod error;
 pub mod hydro;
 pub mod mass;

@@ -1,9 +1,10 @@
 //! The `keel` command line: parses flags, builds a validated configuration, calls the
 //! library, prints one error with its cause, and exits with a code
-//! (the table in [`EXIT_STATUS`]).
+//! (the table in [`EXIT_STATUS`]). The commands themselves are in `src/cli`.
 
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
-use keel::cli;
+mod cli;
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 

@@ -10,6 +10,7 @@ use crate::mesh::TriMesh;
 use crate::track::{TrackParams, Tracker};
 use glam::DVec3;
 use serde::Serialize;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Relative margin over m that Eq. 22's bound aims at (7.5 µm at a 1.5 mm wall): more than the
@@ -36,8 +37,25 @@ pub struct OptimizerOptions {
     /// Check the tracker's invariants after every accepted iteration
     /// (default: on in debug builds).
     pub check_invariants: bool,
-    /// Show progress bars on the terminal.
-    pub progress: bool,
+    /// Told of every step's start, accepted iterations and end (default: none); the `keel`
+    /// binary draws progress bars from it.
+    pub progress: Option<Arc<dyn Progress>>,
+}
+
+/// An observer of the optimizer's progress, one step at a time.
+pub trait Progress: Send + Sync + std::fmt::Debug {
+    /// A step named `name` begins, with at most `max_iterations` iterations; the returned
+    /// observer follows it to its end.
+    fn start_step(&self, name: &str, max_iterations: usize) -> Box<dyn StepProgress>;
+}
+
+/// Follows one optimization step.
+pub trait StepProgress {
+    /// An iteration was accepted: `iterations` so far, the objective `objective` after it and
+    /// the step limit `step_limit` (mm).
+    fn iteration(&self, iterations: usize, objective: f64, step_limit: f64);
+    /// The step ended with objective `objective`, for the reason `stop`.
+    fn finish(self: Box<Self>, objective: f64, stop: StopReason);
 }
 
 impl Default for OptimizerOptions {
@@ -50,7 +68,7 @@ impl Default for OptimizerOptions {
             smooth_weight: 0.0,
             backend: LpBackend::default(),
             check_invariants: cfg!(debug_assertions),
-            progress: false,
+            progress: None,
         }
     }
 }
@@ -197,7 +215,7 @@ impl Carver {
         let u_min = self.u0 * self.opts.min_step_fraction;
         let mut j = evaluate(&step.objective, &self.solid().0).v;
         let j_start = j;
-        let bar = self.progress_bar(&step.name);
+        let bar = self.opts.progress.as_ref().map(|p| p.start_step(&step.name, self.opts.max_iterations));
         let mut iterations = 0;
         // The LP's row multipliers carry over between iterations of a step.
         let mut hint: Option<Vec<f64>> = None;
@@ -290,8 +308,7 @@ impl Carver {
                     let rel = (j - j_next).abs() / j.abs().max(step.scale).max(1e-300);
                     j = j_next;
                     if let Some(b) = &bar {
-                        b.set_position(iterations as u64);
-                        b.set_message(format!("J = {j:.6e}, u = {u:.3} mm"));
+                        b.iteration(iterations, j, u);
                     }
                     if rel < self.opts.rel_tolerance {
                         break StopReason::Converged;
@@ -300,7 +317,7 @@ impl Carver {
             }
         };
         if let Some(b) = bar {
-            b.finish_with_message(format!("J = {j:.6e} ({stop:?})"));
+            b.finish(j, stop);
         }
         Ok(StepSummary {
             name: step.name.clone(),
@@ -435,20 +452,6 @@ impl Carver {
             }
         }
         margin
-    }
-
-    fn progress_bar(&self, name: &str) -> Option<indicatif::ProgressBar> {
-        if !self.opts.progress {
-            return None;
-        }
-        let b = indicatif::ProgressBar::new(self.opts.max_iterations as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template("{prefix:>16} [{bar:30}] {pos:>3} it  {msg}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-                .progress_chars("=> "),
-        );
-        b.set_prefix(name.to_string());
-        Some(b)
     }
 
     /// Seconds since this carver was created.

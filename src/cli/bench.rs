@@ -2,9 +2,9 @@
 //! on ../shared/meshes when present (or a directory given), else on built-in shapes.
 
 use super::load_model;
-use crate::apps::{run, CarveOptions, CarveOutcome};
-use crate::error::Result;
-use crate::mesh::TriMesh;
+use keel::apps::{run, CarveOptions, CarveOutcome};
+use keel::error::Result;
+use keel::mesh::TriMesh;
 use std::path::{Path, PathBuf};
 
 /// One benchmark case, with the paper's total time (s) for its closest model (Tables 1-3).
@@ -37,7 +37,7 @@ fn cases(dir: Option<&Path>) -> Result<Vec<Case>> {
     }
     if out.is_empty() {
         for (name, app, draft) in [("hull", "float", 8.0), ("ellipsoid", "spin", 0.0), ("box", "stand", 0.0)] {
-            if let Some(mesh) = crate::mesh::shapes::by_name(name, 100.0, 0) {
+            if let Some(mesh) = keel::mesh::shapes::by_name(name, 100.0, 0) {
                 out.push(Case { name: name.into(), app, mesh, thickness: 1.0, draft, paper: None });
             }
         }
@@ -50,7 +50,7 @@ fn run(case: &Case, void_vertices: usize) -> Result<CarveOutcome> {
     let opts = CarveOptions { thickness: case.thickness, void_vertices, ..Default::default() };
     let input = serde_json::json!({"model": case.name});
     let app = match case.app {
-        "float" => run::run_float(&case.mesh, case.draft, crate::units::WATER_DENSITY, &opts, input)?,
+        "float" => run::run_float(&case.mesh, case.draft, keel::units::WATER_DENSITY, &opts, input)?,
         "spin" => run::run_spin(&case.mesh, None, &opts, input)?,
         _ => {
             let plan = run::plan_stand(&case.mesh, 0.5, None, &opts)?;

@@ -3,19 +3,19 @@
 //! asymmetric top (spin) and a leaning figure (stand). Carve, validate, plot.
 
 use super::{print_notes, write_result};
-use crate::apps::run::{plan_stand, run_float, run_spin, run_stand};
-use crate::apps::CarveOptions;
-use crate::error::Result;
-use crate::mesh::implicit::{self, Field};
-use crate::mesh::{Aabb, TriMesh};
 use glam::{DMat3, DVec3};
+use keel::apps::run::{plan_stand, run_float, run_spin, run_stand};
+use keel::apps::CarveOptions;
+use keel::error::Result;
+use keel::mesh::implicit::{self, Field};
+use keel::mesh::{Aabb, TriMesh};
 use serde_json::json;
 use std::path::Path;
 
 /// Meshes an implicit solid over `bbox` at grid spacing `h`, re-meshed to edge length `edge`.
 pub fn mesh_field(field: &Field, bbox: Aabb, h: f64, edge: f64) -> Result<TriMesh> {
-    let raw = crate::track::isosurface::isosurface(bbox, h, field)?;
-    let (m, _) = crate::track::remesh::remesh(&raw, &crate::track::RemeshOptions::new(edge))?;
+    let raw = keel::track::isosurface::isosurface(bbox, h, field)?;
+    let (m, _) = keel::track::remesh::remesh(&raw, &keel::track::RemeshOptions::new(edge))?;
     Ok(m)
 }
 
@@ -136,8 +136,8 @@ fn check_and_plot(dir: &Path, validate: bool) -> Result<(String, bool)> {
     if !validate {
         return Ok((String::new(), true));
     }
-    let rep = crate::sim::validate_dir(dir, &crate::sim::ValidateOptions::default())?;
-    crate::plot::figures::result_figures(dir)?;
+    let rep = keel::sim::validate_dir(dir, &keel::sim::ValidateOptions::default())?;
+    keel::plot::figures::result_figures(dir)?;
     Ok((format!("\n         physics: {}", rep.summary().trim_end().replace('\n', "; ")), rep.carved_passed()))
 }
 
@@ -160,7 +160,7 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         let outer = boat_with_cabin()?;
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
         let app =
-            run_float(&outer, 12.0, crate::units::WATER_DENSITY, &opts, json!({"model": "built-in boat with cabin"}))?;
+            run_float(&outer, 12.0, keel::units::WATER_DENSITY, &opts, json!({"model": "built-in boat with cabin"}))?;
         let (rep, res) = (app.report, app.carve);
         write_result(&dir, &res, &rep)?;
         let (physics, passed) = check_and_plot(&dir, validate)?;

@@ -2,14 +2,14 @@
 
 use super::material::{MaterialArgs, UnitArgs};
 use super::{load_model_as, parse_vec3, Purpose};
-use crate::apps::report;
-use crate::error::{KeelError, Result};
-use crate::hydro::{self, Body, EquilibriumOptions};
-use crate::mass::{MassProperties, Moments};
-use crate::mesh::TriMesh;
-use crate::units::KG_TO_G;
 use clap::Args;
 use glam::DVec3;
+use keel::apps::report;
+use keel::error::{KeelError, Result};
+use keel::hydro::{self, Body, EquilibriumOptions};
+use keel::mass::{MassProperties, Moments};
+use keel::mesh::TriMesh;
+use keel::units::KG_TO_G;
 use serde_json::{json, Value};
 use std::path::PathBuf;
 
@@ -28,7 +28,7 @@ pub struct InspectArgs {
     #[command(flatten)]
     pub units: UnitArgs,
     /// Fluid density (kg/m³).
-    #[arg(long, default_value_t = crate::units::WATER_DENSITY)]
+    #[arg(long, default_value_t = keel::units::WATER_DENSITY)]
     pub fluid_density: f64,
     /// Put the waterline at z_min + DRAFT (mm) in the given pose, whatever the weight.
     #[arg(long)]
@@ -93,14 +93,14 @@ pub fn inspect_json(outer: &TriMesh, void: Option<&TriMesh>, a: &InspectArgs) ->
         if !(a.thickness > 0.0 && a.thickness.is_finite()) {
             return Err(KeelError::InvalidArgument(format!("--thickness must be positive, got {} mm", a.thickness)));
         }
-        let surface = crate::track::OuterSurface::new(outer)?;
+        let surface = keel::track::OuterSurface::new(outer)?;
         if let Some(p) = v.positions.iter().find(|&&p| surface.wall(p).phi <= 0.0) {
             return Err(KeelError::InvalidArgument(format!(
                 "the void reaches outside the model, at ({:.3}, {:.3}, {:.3}) mm",
                 p.x, p.y, p.z
             )));
         }
-        let wall = crate::track::measure_wall(&surface, v, a.thickness);
+        let wall = keel::track::measure_wall(&surface, v, a.thickness);
         out["wall"] = serde_json::to_value(&wall).unwrap_or_default();
     }
     out["hydrostatics"] = hydrostatics_json(outer, &mp, a)?;
@@ -110,7 +110,7 @@ pub fn inspect_json(outer: &TriMesh, void: Option<&TriMesh>, a: &InspectArgs) ->
 fn hydrostatics_json(outer: &TriMesh, mp: &MassProperties, a: &InspectArgs) -> Result<Value> {
     let fluid = a.fluid_density;
     let full = Moments::of_mesh(outer).volume();
-    let buoyant_mass = fluid * full * crate::units::KG_M3_TO_KG_MM3;
+    let buoyant_mass = fluid * full * keel::units::KG_M3_TO_KG_MM3;
     let z_min = outer.bbox().min.z;
     let waterline = match a.draft {
         Some(d) => {

@@ -1,11 +1,11 @@
 //! Print materials and units: what `--material`, `--density`, `--units` and `--scale` mean,
 //! and the printing assumption the mass model rests on.
 
-use crate::error::{KeelError, Result};
-use crate::mesh::TriMesh;
-use crate::units::KG_TO_G;
 use clap::{Args, ValueEnum};
 use glam::{DMat3, DVec3};
+use keel::error::{KeelError, Result};
+use keel::mesh::TriMesh;
+use keel::units::KG_TO_G;
 
 /// A print material with its density (kg/m³) as printed solid. The values and their sources
 /// are in the README's material table.
@@ -48,7 +48,7 @@ impl Material {
 pub const LIQUID_RESIN_DENSITY: f64 = 1100.0;
 
 /// Default material density (kg/m³) when neither `--material` nor `--density` is given.
-pub const DEFAULT_DENSITY: f64 = crate::units::MATERIAL_DENSITY;
+pub const DEFAULT_DENSITY: f64 = keel::units::MATERIAL_DENSITY;
 
 /// `--material` or `--density`.
 #[derive(Args, Clone, Debug, Default)]
@@ -95,7 +95,7 @@ impl MaterialArgs {
     /// of the carved and the solid model.
     pub fn resin_warning(&self, void_volume_mm3: f64, carved_mass_kg: f64, solid_mass_kg: f64) -> Option<String> {
         (self.material == Some(Material::Resin)).then(|| {
-            let trapped = LIQUID_RESIN_DENSITY * void_volume_mm3 * crate::units::KG_M3_TO_KG_MM3;
+            let trapped = LIQUID_RESIN_DENSITY * void_volume_mm3 * keel::units::KG_M3_TO_KG_MM3;
             format!(
                 "resin print: a sealed void traps uncured liquid resin. Full, it holds about {:.1} g \
                  (at {LIQUID_RESIN_DENSITY:.0} kg/m³), so the part weighs {:.1} g instead of {:.1} g, nearly \
@@ -206,7 +206,7 @@ pub fn size_warning(what: &str, mesh: &TriMesh) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::shapes;
+    use keel::mesh::shapes;
 
     /// A 50 × 30 × 20 mm box written in metres is flagged as metres; the same box in
     /// millimetres is not; a 3 km model is flagged too.

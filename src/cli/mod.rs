@@ -5,40 +5,23 @@ pub mod bench;
 pub mod demo;
 pub mod inspect;
 pub mod material;
+pub mod progress;
 
 pub use bench::bench;
 pub use demo::demo;
 pub use inspect::{inspect, InspectArgs};
 
-use crate::apps::bound::{self, BoundProblem};
-use crate::apps::{self, output::Staged, run, support, CarveOptions, CarveOutcome};
-use crate::error::{KeelError, MeshDefect, Result};
-use crate::mesh::{check, io, shapes, shells, TriMesh};
 use clap::Args;
 use glam::{DVec2, DVec3};
+use keel::apps::bound::{self, BoundProblem};
+use keel::apps::{self, output::Staged, run, support, CarveOptions, CarveOutcome};
+use keel::error::{KeelError, MeshDefect, Result};
+use keel::mesh::{check, io, shapes, shells, TriMesh};
 use material::{MaterialArgs, UnitArgs};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
-/// keel's exit statuses (README, "Exit status"; `keel --help`).
-pub mod exit {
-    /// The goal is met; for inspect, shapes, plot and bench: the command did its job.
-    pub const OK: u8 = 0;
-    /// Internal failure (solver, surface tracking, writing the results).
-    pub const INTERNAL: u8 = 1;
-    /// Bad input: unreadable or invalid model, bad option; nothing written.
-    pub const BAD_INPUT: u8 = 2;
-    /// Infeasible request, detected before carving; nothing written.
-    pub const INFEASIBLE: u8 = 3;
-    /// `keel validate` / `keel demo`: the carved body failed its physics scenario.
-    pub const VALIDATION_FAILED: u8 = 4;
-    /// Carved and written, but the goal is not met (report.json `goal_met: false`).
-    pub const GOAL_NOT_MET: u8 = 5;
-    /// Interrupted by SIGINT (128 + 2); no result directory left behind.
-    pub const INTERRUPTED: u8 = 130;
-    /// Terminated by SIGTERM (128 + 15); no result directory left behind.
-    pub const TERMINATED: u8 = 143;
-}
+pub use keel::error::exit;
 
 /// What a model is read for: inspection takes several parts and cavities as one rigid body;
 /// carving needs a single solid part without a cavity of its own.
@@ -189,13 +172,13 @@ impl CommonArgs {
         let mut o = CarveOptions { thickness, density, void_vertices: self.void_vertices, ..Default::default() };
         o.optimizer.smooth_weight = self.smooth;
         o.optimizer.max_iterations = self.max_iterations;
-        o.optimizer.progress = !self.quiet;
+        o.optimizer.progress = (!self.quiet).then(|| std::sync::Arc::new(progress::Bars) as _);
         Ok(o)
     }
 
     /// Records the printing assumption (and for resin the trapped-resin warning) in the report.
     fn printing(&self, rep: &mut Value, out: &CarveOutcome) -> Result<()> {
-        let void = crate::mass::Moments::of_mesh(&out.void).volume();
+        let void = keel::mass::Moments::of_mesh(&out.void).volume();
         rep["printing"] = json!({
             "assumption": self.material.assumption()?,
             "warning": self.material.resin_warning(void, out.after.mass, out.before.mass),
@@ -273,7 +256,7 @@ pub struct FloatArgs {
     #[arg(long, default_value_t = 1.0)]
     pub thickness: f64,
     /// Fluid density (kg/m³).
-    #[arg(long, default_value_t = crate::units::WATER_DENSITY)]
+    #[arg(long, default_value_t = keel::units::WATER_DENSITY)]
     pub fluid_density: f64,
     #[command(flatten)]
     pub common: CommonArgs,
@@ -320,7 +303,7 @@ pub struct BoundArgs {
     #[arg(long)]
     pub thickness: Option<f64>,
     /// Fluid density (kg/m³).
-    #[arg(long, default_value_t = crate::units::WATER_DENSITY)]
+    #[arg(long, default_value_t = keel::units::WATER_DENSITY)]
     pub fluid_density: f64,
     /// stand: vertices within this height of the lowest point touch the ground (mm).
     #[arg(long, default_value_t = 0.5)]
@@ -428,17 +411,17 @@ pub fn write_result(dir: &Path, out: &CarveOutcome, report: &Value) -> Result<()
     apps::printable::check_printable(&staged.staging_path("hollow.stl"), &promise)?;
     staged.json("report.json", report)?;
     staged.json("trace.json", &out.trace)?;
-    crate::plot::write_convergence(&staged.staging_path("convergence.png"), &out.trace, &out.steps)?;
+    keel::plot::write_convergence(&staged.staging_path("convergence.png"), &out.trace, &out.steps)?;
     staged.add_existing("convergence.png");
     staged.add_existing("convergence.svg");
-    for p in crate::plot::figures::result_figures(&staged.staging_path(""))? {
+    for p in keel::plot::figures::result_figures(&staged.staging_path(""))? {
         if let Some(name) = p.file_name() {
             staged.add_existing(&name.to_string_lossy());
         }
     }
     staged.commit()?;
     for s in &out.steps {
-        if s.stop == crate::carve::optimize::StopReason::IterationCap {
+        if s.stop == keel::carve::optimize::StopReason::IterationCap {
             eprintln!(
                 "keel: note: step '{}' stopped at the iteration cap ({} iterations) before converging; \
                  raise --max-iterations to let it finish",
@@ -468,7 +451,7 @@ fn write_hollow_3mf(path: &Path, hollow: &TriMesh, report: &Value) -> Result<()>
         ),
         ("Designer", "keel".to_string()),
     ];
-    crate::mesh::threemf::write_3mf(path, hollow, &format!("keel {app} (hollow)"), &meta)
+    keel::mesh::threemf::write_3mf(path, hollow, &format!("keel {app} (hollow)"), &meta)
 }
 
 fn wall_text(out: &CarveOutcome) -> String {
@@ -653,11 +636,11 @@ pub(crate) fn stand_summary(rep: &Value, out: &CarveOutcome) -> String {
 }
 
 pub fn validate(a: &ValidateArgs) -> Result<u8> {
-    let mut opts = crate::sim::ValidateOptions { seconds: a.seconds, spin_rate_rad_s: a.rate, ..Default::default() };
+    let mut opts = keel::sim::ValidateOptions { seconds: a.seconds, spin_rate_rad_s: a.rate, ..Default::default() };
     if let Some(name) = &a.scenario {
-        opts.scenarios = vec![name.parse::<crate::sim::Scenario>()?];
+        opts.scenarios = vec![name.parse::<keel::sim::Scenario>()?];
     }
-    let rep = crate::sim::validate_dir(&a.dir, &opts)?;
+    let rep = keel::sim::validate_dir(&a.dir, &opts)?;
     if a.json {
         let text = serde_json::to_string_pretty(&rep)
             .map_err(|e| KeelError::InvalidArgument(format!("cannot serialise the validation: {e}")))?;
@@ -669,7 +652,7 @@ pub fn validate(a: &ValidateArgs) -> Result<u8> {
 }
 
 pub fn plot(dir: &Path) -> Result<u8> {
-    for p in crate::plot::figures::result_figures(dir)? {
+    for p in keel::plot::figures::result_figures(dir)? {
         println!("wrote {}", p.display());
     }
     Ok(0)
