@@ -31,6 +31,7 @@
 //! cells; `discretisation_error_mm` is the distance to the same problem solved on the certainly
 //! free cells only, an estimate from the other side, and shrinks with h.
 
+use super::report::{BoundFigures, BoundReport};
 use crate::error::{KeelError, Result};
 use crate::mass::Moments;
 use crate::mesh::TriMesh;
@@ -494,24 +495,29 @@ pub fn lower_bound(outer: &TriMesh, problem: BoundProblem, thickness: f64, resol
 }
 
 impl Bound {
-    /// report.json's `"bound"` for a result whose centre of mass is at `c_z` (mm) on a model
-    /// `height` mm high.
-    pub fn json(&self, c_z: Option<f64>, height: f64) -> serde_json::Value {
+    /// The bound's figures for a result whose centre of mass is at `c_z` (mm) on a model
+    /// `height` mm high (`keel bound --json` prints them).
+    pub fn figures(&self, c_z: Option<f64>, height: f64) -> BoundFigures {
         let gap = c_z.map(|z| z - self.c_z_min);
-        serde_json::json!({
-            "c_z_min_mm": self.c_z_min,
-            "c_z_inner_mm": self.c_z_inner,
-            "gap_mm": gap,
-            "gap_percent_of_height": gap.map(|g| 100.0 * g / height),
-            "method": self.method,
-            "resolution_mm": self.resolution,
-            "discretisation_error_mm": self.discretisation_error,
-            "cells_free": self.cells_free,
-            "cells_partial": self.cells_partial,
-            "threshold_multipliers": self.multipliers,
-            "frame_origin_mm": [self.frame_origin.x, self.frame_origin.y, self.frame_origin.z],
-            "seconds": self.seconds,
-        })
+        BoundFigures {
+            c_z_min_mm: self.c_z_min,
+            c_z_inner_mm: self.c_z_inner,
+            gap_mm: gap,
+            gap_percent_of_height: gap.map(|g| 100.0 * g / height),
+            method: self.method.into(),
+            resolution_mm: self.resolution,
+            discretisation_error_mm: self.discretisation_error,
+            cells_free: self.cells_free,
+            cells_partial: self.cells_partial,
+            threshold_multipliers: self.multipliers,
+            frame_origin_mm: [self.frame_origin.x, self.frame_origin.y, self.frame_origin.z],
+            seconds: self.seconds,
+        }
+    }
+
+    /// report.json's `bound`: [`Bound::figures`], with a note when it does not apply.
+    pub fn report(&self, c_z: Option<f64>, height: f64, note: Option<String>) -> BoundReport {
+        BoundReport { figures: Some(self.figures(c_z, height)), note }
     }
 }
 

@@ -12,7 +12,7 @@
 //!   principal axis within [`SPIN_TILT_DEG`] of z, and (for the default contact) a tip no flatter
 //!   than the centre of mass is high.
 
-use serde_json::{json, Value};
+use super::report::{CriterionReport, GoalReport, Report};
 
 /// carve: largest distance (mm) from the centre of mass to the target.
 pub const CARVE_DISTANCE_MM: f64 = 0.01;
@@ -77,17 +77,26 @@ impl Goal {
     }
 
     /// The `goal` object of report.json.
-    pub fn to_json(&self) -> Value {
-        let criteria: Vec<Value> = self
+    pub fn to_report(&self) -> GoalReport {
+        let criteria = self
             .criteria
             .iter()
-            .map(|c| {
-                json!({"quantity": c.quantity, "asked": format!("{} {}", c.relation, c.limit), "limit": c.limit,
-                       "reached": finite_or_null(c.reached), "miss": finite_or_null(c.miss()), "met": c.met()})
+            .map(|c| CriterionReport {
+                quantity: c.quantity.into(),
+                asked: format!("{} {}", c.relation, c.limit),
+                limit: c.limit,
+                reached: finite(c.reached),
+                miss: finite(c.miss()),
+                met: c.met(),
             })
             .collect();
-        json!({"asked": self.asked, "met": self.met(), "criteria": criteria,
-               "missed": self.missed_text(), "what_to_try": self.advice()})
+        GoalReport {
+            asked: self.asked.clone(),
+            met: self.met(),
+            criteria,
+            missed: self.missed_text(),
+            what_to_try: self.advice().into_iter().map(String::from).collect(),
+        }
     }
 
     /// "quantity = value (asked < limit)" for each missed criterion, or `None`.
@@ -119,18 +128,15 @@ impl Goal {
     }
 
     /// Writes `goal_met` and `goal` into a report.
-    pub fn record(&self, rep: &mut Value) {
-        rep["goal_met"] = json!(self.met());
-        rep["goal"] = self.to_json();
+    pub fn record(&self, rep: &mut Report) {
+        rep.goal_met = self.met();
+        rep.goal = self.to_report();
     }
 }
 
-fn finite_or_null(x: f64) -> Value {
-    if x.is_finite() {
-        json!(x)
-    } else {
-        Value::Null
-    }
+/// `x` as report.json holds a number: `None` (null) when it is not finite.
+pub fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
 }
 
 fn short(x: f64) -> String {
@@ -141,8 +147,14 @@ fn short(x: f64) -> String {
     }
 }
 
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or(f64::NAN)
+/// A number as report.json gives it back: NaN for a missing or non-finite value.
+pub fn num(v: Option<f64>) -> f64 {
+    v.filter(|x| x.is_finite()).unwrap_or(f64::NAN)
+}
+
+/// [`num`] of a value that is always present.
+fn fin(x: f64) -> f64 {
+    num(Some(x))
 }
 
 const UPRIGHT: &str = "a deeper draft (--draft) or a thinner wall (--thickness) to bring the centre of mass \
@@ -150,15 +162,15 @@ const UPRIGHT: &str = "a deeper draft (--draft) or a thinner wall (--thickness) 
 const THINNER: &str = "a thinner wall (--thickness) leaves more room to move mass";
 
 /// carve: the centre of mass onto the target.
-pub fn carve(rep: &Value) -> Goal {
-    let t = &rep["input"]["target_com_mm"];
+pub fn carve(rep: &Report) -> Goal {
+    let t = rep.input.target_com_mm.map_or([f64::NAN; 3], |t| t.map(fin));
     Goal {
-        asked: format!("centre of mass at ({:.3}, {:.3}, {:.3}) mm", num(&t[0]), num(&t[1]), num(&t[2])),
+        asked: format!("centre of mass at ({:.3}, {:.3}, {:.3}) mm", t[0], t[1], t[2]),
         criteria: vec![Criterion::new(
             "distance_to_target_mm",
             "<=",
             CARVE_DISTANCE_MM,
-            num(&rep["after"]["distance_to_target_mm"]),
+            num(rep.after.distance_to_target_mm),
             "a target nearer the solid's centre of mass (carving only removes material, so the centre of \
              mass can move only away from where the void goes), or a thinner wall (--thickness)",
         )],
@@ -166,48 +178,55 @@ pub fn carve(rep: &Value) -> Goal {
 }
 
 /// float: level at the requested waterline, stable.
-pub fn float(rep: &Value) -> Goal {
-    let a = &rep["after"];
-    let eq = &a["equilibrium"];
-    let level = num(&eq["heel_deg"]).abs().max(num(&eq["trim_deg"]).abs());
+pub fn float(rep: &Report) -> Goal {
+    let a = &rep.after;
+    let h = a.hydrostatics.as_ref();
+    let eq = h.map(|h| &h.equilibrium);
+    let level = num(eq.map(|e| e.heel_deg)).abs().max(num(eq.map(|e| e.trim_deg)).abs());
+    let balance = a.balance.as_ref();
     Goal {
         asked: format!(
             "float level at a draft of {:.3} mm, centre of mass over the centre of buoyancy, stable",
-            num(&rep["input"]["draft_mm"])
+            num(rep.input.draft_mm)
         ),
         criteria: vec![
             Criterion::new(
                 "volume_rel_error",
                 "<=",
                 FLOAT_VOLUME_REL,
-                num(&a["volume_rel_error"]).abs(),
+                num(balance.map(|b| b.volume_rel_error)).abs(),
                 "a deeper draft (--draft) if the print is too heavy, a shallower one if it is too light; \
                  a thinner wall (--thickness) lets more material go",
             ),
-            Criterion::new("com_cob_offset_mm", "<=", FLOAT_COM_COB_MM, num(&a["com_cob_offset_mm"]), THINNER),
-            Criterion::new("gm_min_mm", ">", 0.0, num(&a["gm_mm"]["min"]), UPRIGHT),
+            Criterion::new(
+                "com_cob_offset_mm",
+                "<=",
+                FLOAT_COM_COB_MM,
+                num(balance.map(|b| b.com_cob_offset_mm)),
+                THINNER,
+            ),
+            Criterion::new("gm_min_mm", ">", 0.0, num(h.map(|h| h.gm_mm.min)), UPRIGHT),
             Criterion::new("free_floating_heel_or_trim_deg", "<", FLOAT_LEVEL_DEG, level, UPRIGHT),
         ],
     }
 }
 
 /// stand: the centre of mass over the target, inside the support.
-pub fn stand(rep: &Value) -> Goal {
-    let a = &rep["after"];
-    let t = &a["target_mm"];
-    let inside = if a["com_inside_support"].as_bool() == Some(true) { 1.0 } else { 0.0 };
+pub fn stand(rep: &Report) -> Goal {
+    let a = rep.after.stand.as_ref();
+    let t = a.map_or([f64::NAN; 2], |a| a.target_mm.map(fin));
+    let inside = if a.map(|a| a.com_inside_support) == Some(true) { 1.0 } else { 0.0 };
     Goal {
         asked: format!(
             "centre of mass over ({:.3}, {:.3}) mm, inside the support polygon, as low as possible",
-            num(&t[0]),
-            num(&t[1])
+            t[0], t[1]
         ),
         criteria: vec![
             Criterion::new(
                 "com_offset_mm",
                 "<=",
                 STAND_OFFSET_MM,
-                num(&a["com_offset_mm"]),
+                num(a.map(|a| a.com_offset_mm)),
                 "a thinner wall (--thickness), a target nearer the solid's centre of mass (--target), \
                  a larger base (--contact-tolerance), or turn the model onto a broader base (--up)",
             ),
@@ -223,40 +242,38 @@ pub fn stand(rep: &Value) -> Goal {
 }
 
 /// spin: balanced on its axis, broad side horizontal.
-pub fn spin(rep: &Value) -> Goal {
-    let a = &rep["after"];
-    let c = &rep["input"]["contact_mm"];
+pub fn spin(rep: &Report) -> Goal {
+    let a = rep.after.spin.as_ref();
+    let c = rep.input.contact_mm.map_or([f64::NAN; 3], |c| c.map(fin));
     let mut criteria = vec![
         Criterion::new(
             "com_axis_offset_mm",
             "<",
             SPIN_AXIS_OFFSET_MM,
-            num(&a["com_axis_offset_mm"]),
+            num(a.map(|a| a.com_axis_offset_mm)),
             "another contact point (--contact) under the centre of mass, or a thinner wall (--thickness)",
         ),
         Criterion::new(
             "axis_tilt_deg",
             "<",
             SPIN_TILT_DEG,
-            num(&a["axis_tilt_deg"]),
+            num(a.map(|a| a.axis_tilt_deg)),
             "turn the model (--up) so that its broad side is horizontal, or a thinner wall (--thickness)",
         ),
     ];
-    if let Some(radius) = rep["contact_radius_mm"].as_f64() {
+    if let Some(radius) = rep.contact_radius_mm.and_then(finite) {
         criteria.push(Criterion::new(
             "contact_radius_over_com_height",
             "<=",
             1.0,
-            radius / num(&a["com_height_mm"]),
+            radius / num(a.map(|a| a.com_height_mm)),
             "give the model a tip, or --contact a point under a rounded part",
         ));
     }
     Goal {
         asked: format!(
             "a top spinning on ({:.3}, {:.3}, {:.3}) mm about z: centre of mass on the axis, largest principal axis vertical",
-            num(&c[0]),
-            num(&c[1]),
-            num(&c[2])
+            c[0], c[1], c[2]
         ),
         criteria,
     }
@@ -265,32 +282,42 @@ pub fn spin(rep: &Value) -> Goal {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::apps::report::{EquilibriumReport, FloatBalance, FloatHydrostatics, GmReport, StandMetrics};
 
     /// A report that reached everything meets its goal; one that misses a criterion names it
     /// with its value and limit, and says what to try.
     #[test]
     fn float_goal_names_what_was_missed() {
-        let mut rep = json!({"input": {"draft_mm": 12.0}, "after": {"volume_rel_error": 1e-9,
-            "com_cob_offset_mm": 1e-5, "gm_mm": {"min": 3.0}, "equilibrium": {"heel_deg": 0.01, "trim_deg": -0.02}}});
+        let mut rep = Report::default();
+        rep.input.draft_mm = Some(12.0);
+        rep.after.balance =
+            Some(FloatBalance { volume_rel_error: 1e-9, com_cob_offset_mm: 1e-5, com_above_cob_mm: 0.0 });
+        rep.after.hydrostatics = Some(FloatHydrostatics {
+            gm_mm: GmReport { min: 3.0, ..Default::default() },
+            equilibrium: EquilibriumReport { heel_deg: 0.01, trim_deg: -0.02, ..Default::default() },
+            ..Default::default()
+        });
         let g = float(&rep);
         assert!(g.met() && g.not_met_text().is_none() && g.advice().is_empty());
-        rep["after"]["gm_mm"]["min"] = json!(-1.5);
+        rep.after.hydrostatics.as_mut().unwrap().gm_mm.min = -1.5;
         let g = float(&rep);
         assert!(!g.met());
         let text = g.not_met_text().unwrap();
         assert!(text.contains("gm_min_mm = -1.5 (asked > 0)") && text.contains("--draft"), "{text}");
-        let j = g.to_json();
-        assert_eq!(j["met"], json!(false));
-        assert_eq!(j["criteria"][2]["miss"], json!(1.5));
+        let j = g.to_report();
+        assert!(!j.met);
+        assert_eq!(j.criteria[2].miss, Some(1.5));
     }
 
     /// Missing numbers (NaN) never count as met.
     #[test]
     fn missing_values_are_not_met() {
-        let g = spin(&json!({"input": {}, "after": {}}));
+        let g = spin(&Report::default());
         assert!(!g.met());
-        assert_eq!(g.to_json()["criteria"][0]["reached"], Value::Null);
-        let g = stand(&json!({"after": {"com_offset_mm": 0.0, "com_inside_support": true}}));
+        assert_eq!(g.to_report().criteria[0].reached, None);
+        let mut rep = Report::default();
+        rep.after.stand = Some(StandMetrics { com_offset_mm: 0.0, com_inside_support: true, ..Default::default() });
+        let g = stand(&rep);
         assert!(g.met());
     }
 }

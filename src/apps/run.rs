@@ -8,11 +8,11 @@ use super::{goal, report, support, tolerance, CarveOptions, CarveOutcome};
 use crate::error::{KeelError, Result};
 use crate::mesh::TriMesh;
 use glam::{DVec2, DVec3};
-use serde_json::{json, Value};
+use report::{FloatBalance, FloatTargetReport, Input, Report};
 
 /// What an application produced: report.json and the carving.
 pub struct AppOutcome {
-    pub report: Value,
+    pub report: Report,
     pub carve: CarveOutcome,
 }
 
@@ -23,12 +23,6 @@ pub fn lowest_point(mesh: &TriMesh) -> DVec3 {
     low.iter().copied().sum::<DVec3>() / low.len() as f64
 }
 
-fn merge(dst: &mut Value, src: Value) {
-    if let (Some(d), Value::Object(s)) = (dst.as_object_mut(), src) {
-        d.extend(s);
-    }
-}
-
 /// Eq. 2 as the `carve` command runs it: the centre of mass toward `target` (mm), the
 /// distances to it before and after, and the goal. `smooth` is recorded in the input.
 pub fn run_carve(
@@ -36,18 +30,18 @@ pub fn run_carve(
     target: DVec3,
     opts: &CarveOptions,
     smooth: f64,
-    mut input: Value,
+    mut input: Input,
 ) -> Result<AppOutcome> {
     let out = super::carve_to_point(outer, target, opts)?;
-    input["target_com_mm"] = json!([target.x, target.y, target.z]);
-    input["thickness_mm"] = json!(opts.thickness);
-    input["density_kg_m3"] = json!(opts.density);
-    input["smooth"] = json!(smooth);
+    input.target_com_mm = Some([target.x, target.y, target.z]);
+    input.thickness_mm = Some(opts.thickness);
+    input.density_kg_m3 = Some(opts.density);
+    input.smooth = Some(smooth);
     let mut rep = report::base("carve", input, &out);
     let before = (out.before.com - target).length();
     let after = (out.after.com - target).length();
-    rep["after"]["distance_to_target_mm"] = json!(after);
-    rep["before"]["distance_to_target_mm"] = json!(before);
+    rep.after.distance_to_target_mm = Some(after);
+    rep.before.distance_to_target_mm = Some(before);
     goal::carve(&rep).record(&mut rep);
     Ok(AppOutcome { report: rep, carve: out })
 }
@@ -57,33 +51,36 @@ pub fn run_carve(
 /// carving can), the carving, the hydrostatics of the result, the printing-tolerance table
 /// and the goal. `draft` (mm) from the lowest point, `fluid` (kg/m³); `input` is report.json's
 /// `input` section as the caller knows it (the model and how it was read).
-pub fn run_float(outer: &TriMesh, draft: f64, fluid: f64, opts: &CarveOptions, mut input: Value) -> Result<AppOutcome> {
+pub fn run_float(outer: &TriMesh, draft: f64, fluid: f64, opts: &CarveOptions, mut input: Input) -> Result<AppOutcome> {
     let target = super::float_target(outer, draft, opts.density, fluid)?;
     // The optimality bound doubles as the pre-check: no fractional void meeting the
     // equalities means no carving can (exit 3 before carving).
     let problem = BoundProblem::Float { target_volume: target.target_volume, cob: target.cob, density: opts.density };
     let bound = bound::lower_bound(outer, problem, opts.thickness, None)?;
     let out = super::float(outer, &target, opts)?;
-    input["draft_mm"] = json!(draft);
-    input["thickness_mm"] = json!(opts.thickness);
-    input["density_kg_m3"] = json!(opts.density);
-    input["fluid_density_kg_m3"] = json!(fluid);
+    input.draft_mm = Some(draft);
+    input.thickness_mm = Some(opts.thickness);
+    input.density_kg_m3 = Some(opts.density);
+    input.fluid_density_kg_m3 = Some(fluid);
     let mut rep = report::base("float", input, &out);
-    rep["target"] = json!({"displaced_volume_mm3": target.displaced_volume, "target_volume_mm3": target.target_volume,
-                           "cob_mm": [target.cob.x, target.cob.y, target.cob.z], "waterline_z_mm": target.waterline_z});
-    for (key, mp, m) in [("before", &out.before, &out.solid_moments), ("after", &out.after, &out.carved_moments)] {
-        rep[key]["volume_rel_error"] = json!((m.volume() - target.target_volume) / target.target_volume);
-        rep[key]["com_cob_offset_mm"] = json!((mp.com.x - target.cob.x).hypot(mp.com.y - target.cob.y));
-        rep[key]["com_above_cob_mm"] = json!(mp.com.z - target.cob.z);
+    rep.target = Some(FloatTargetReport {
+        displaced_volume_mm3: target.displaced_volume,
+        target_volume_mm3: target.target_volume,
+        cob_mm: [target.cob.x, target.cob.y, target.cob.z],
+        waterline_z_mm: target.waterline_z,
+    });
+    for (body, mp, m) in
+        [(&mut rep.before, &out.before, &out.solid_moments), (&mut rep.after, &out.after, &out.carved_moments)]
+    {
+        body.balance = Some(FloatBalance {
+            volume_rel_error: (m.volume() - target.target_volume) / target.target_volume,
+            com_cob_offset_mm: (mp.com.x - target.cob.x).hypot(mp.com.y - target.cob.y),
+            com_above_cob_mm: mp.com.z - target.cob.z,
+        });
     }
-    let after = report::float_metrics(&out.outer, &out.after, target.waterline_z, fluid)?;
-    if let (Some(dst), Some(src)) = (rep["after"].as_object_mut(), after.as_object()) {
-        for (k, v) in src {
-            dst.insert(k.clone(), v.clone());
-        }
-    }
-    rep["bound"] = bound.json(Some(out.after.com.z), outer.bbox().extent().z);
-    rep["tolerance"] = tolerance::float_json(&tolerance::float_table(&out.outer, &out.void, opts.density, fluid)?);
+    rep.after.hydrostatics = Some(report::float_metrics(&out.outer, &out.after, target.waterline_z, fluid)?);
+    rep.bound = Some(bound.report(Some(out.after.com.z), outer.bbox().extent().z, None));
+    rep.tolerance = Some(tolerance::float_report(&tolerance::float_table(&out.outer, &out.void, opts.density, fluid)?));
     goal::float(&rep).record(&mut rep);
     Ok(AppOutcome { report: rep, carve: out })
 }
@@ -91,15 +88,17 @@ pub fn run_float(outer: &TriMesh, draft: f64, fluid: f64, opts: &CarveOptions, m
 /// §4.3 as the `spin` command runs it: the contact (`given`, or the lowest point), the
 /// carving, the top's figures before and after, the tip's radius of curvature, the
 /// printing-tolerance table and the goal.
-pub fn run_spin(outer: &TriMesh, given: Option<DVec3>, opts: &CarveOptions, mut input: Value) -> Result<AppOutcome> {
+pub fn run_spin(outer: &TriMesh, given: Option<DVec3>, opts: &CarveOptions, mut input: Input) -> Result<AppOutcome> {
     let contact = given.unwrap_or_else(|| lowest_point(outer));
     let out = super::spin(outer, contact, opts)?;
-    input["contact_mm"] = json!([contact.x, contact.y, contact.z]);
-    input["thickness_mm"] = json!(opts.thickness);
-    input["density_kg_m3"] = json!(opts.density);
+    input.contact_mm = Some([contact.x, contact.y, contact.z]);
+    input.thickness_mm = Some(opts.thickness);
+    input.density_kg_m3 = Some(opts.density);
     let mut rep = report::base("spin", input, &out);
-    for (key, mp, m) in [("before", &out.before, &out.solid_moments), ("after", &out.after, &out.carved_moments)] {
-        merge(&mut rep[key], report::spin_metrics(m, mp, contact));
+    for (body, mp, m) in
+        [(&mut rep.before, &out.before, &out.solid_moments), (&mut rep.after, &out.after, &out.carved_moments)]
+    {
+        body.spin = Some(report::spin_metrics(m, mp, contact));
     }
     // A top spins on a point or a rounded tip. Within a height h of the lowest point a tip
     // of radius of curvature R offers an area of about 2πRh, so R ≈ A / (2πh); a tip flatter
@@ -107,9 +106,9 @@ pub fn run_spin(outer: &TriMesh, given: Option<DVec3>, opts: &CarveOptions, mut 
     if given.is_none() {
         let h = 0.05;
         let (area, _) = support::polygon_area_centroid(&support::support_polygon(outer, h));
-        rep["contact_radius_mm"] = json!(area / (2.0 * std::f64::consts::PI * h));
+        rep.contact_radius_mm = Some(area / (2.0 * std::f64::consts::PI * h));
     }
-    rep["tolerance"] = tolerance::spin_json(&tolerance::spin_table(&out.outer, &out.void, opts.density, contact));
+    rep.tolerance = Some(tolerance::spin_report(&tolerance::spin_table(&out.outer, &out.void, opts.density, contact)));
     goal::spin(&rep).record(&mut rep);
     Ok(AppOutcome { report: rep, carve: out })
 }
@@ -178,30 +177,31 @@ pub fn plan_stand(outer: &TriMesh, tolerance: f64, target: Option<DVec2>, opts: 
 
 /// The second half of §4.4: the carving for `plan`, the standing figures, the
 /// printing-tolerance table and the goal.
-pub fn run_stand(outer: &TriMesh, plan: &StandPlan, opts: &CarveOptions, mut input: Value) -> Result<AppOutcome> {
+pub fn run_stand(outer: &TriMesh, plan: &StandPlan, opts: &CarveOptions, mut input: Input) -> Result<AppOutcome> {
     let StandPlan { tolerance, ref poly, target, ref bound, .. } = *plan;
     let z_min = outer.bbox().min.z;
     let out = super::stand(outer, target, opts)?;
-    input["contact_tolerance_mm"] = json!(tolerance);
-    input["thickness_mm"] = json!(opts.thickness);
-    input["density_kg_m3"] = json!(opts.density);
+    input.contact_tolerance_mm = Some(tolerance);
+    input.thickness_mm = Some(opts.thickness);
+    input.density_kg_m3 = Some(opts.density);
     let mut rep = report::base("stand", input, &out);
-    for (key, mp) in [("before", &out.before), ("after", &out.after)] {
-        merge(&mut rep[key], report::stand_metrics(mp, poly, target, z_min));
+    for (body, mp) in [(&mut rep.before, &out.before), (&mut rep.after, &out.after)] {
+        body.stand = Some(report::stand_metrics(mp, poly, target, z_min));
     }
-    let reached = rep["after"]["com_offset_mm"].as_f64().unwrap_or(f64::NAN) < 1e-3;
-    rep["after"]["target_reached"] = json!(reached);
-    rep["bound"] = match bound {
+    let reached = rep.after.stand.as_ref().map_or(f64::NAN, |s| s.com_offset_mm) < 1e-3;
+    rep.after.target_reached = Some(reached);
+    rep.bound = Some(match bound {
         // A bound for the target holds for results that reached it.
-        Ok(b) if reached => b.json(Some(out.after.com.z), outer.bbox().extent().z),
-        Ok(b) => {
-            let mut j = b.json(None, outer.bbox().extent().z);
-            j["note"] = json!("the carving did not reach the target, so the bound (for the target) does not apply");
-            j
-        }
-        Err(e) => json!({"note": e}),
-    };
-    rep["tolerance"] = tolerance::stand_json(&tolerance::stand_table(&out.outer, &out.void, opts.density, poly, z_min));
+        Ok(b) if reached => b.report(Some(out.after.com.z), outer.bbox().extent().z, None),
+        Ok(b) => b.report(
+            None,
+            outer.bbox().extent().z,
+            Some("the carving did not reach the target, so the bound (for the target) does not apply".into()),
+        ),
+        Err(e) => report::BoundReport { figures: None, note: Some(e.clone()) },
+    });
+    rep.tolerance =
+        Some(tolerance::stand_report(&tolerance::stand_table(&out.outer, &out.void, opts.density, poly, z_min)));
     goal::stand(&rep).record(&mut rep);
     Ok(AppOutcome { report: rep, carve: out })
 }

@@ -14,14 +14,13 @@
 //! sleeping-top rate and the axis tilt.
 
 use super::goal::{FLOAT_LEVEL_DEG, SPIN_TILT_DEG};
-use super::report;
+use super::report::{self, CaseReport, FloatCase, FloatPoseReport, Ranges, SpinCase, StandCase, ToleranceReport};
 use super::support;
 use crate::error::Result;
 use crate::hydro::{Body, EquilibriumOptions};
 use crate::mass::{MassProperties, Moments};
 use crate::mesh::TriMesh;
 use glam::{DVec2, DVec3};
-use serde_json::{json, Value};
 
 /// Relative change of the filament density (±).
 pub const DENSITY_REL: f64 = 0.03;
@@ -318,40 +317,52 @@ pub fn spin_table(outer: &TriMesh, void: &TriMesh, density: f64, contact: DVec3)
         .collect()
 }
 
-fn ranges() -> Value {
-    json!({"density_rel": DENSITY_REL, "void_offset_mm": VOID_OFFSET_MM, "com_shift_mm": COM_SHIFT_MM})
+fn ranges() -> Ranges {
+    Ranges { density_rel: DENSITY_REL, void_offset_mm: VOID_OFFSET_MM, com_shift_mm: COM_SHIFT_MM }
 }
 
-fn v3(v: DVec3) -> Value {
-    json!([v.x, v.y, v.z])
+fn case(c: Case, com: DVec3, goal_holds: bool) -> CaseReport {
+    CaseReport {
+        case: c.key().into(),
+        density_factor: c.density_factor(),
+        void_offset_mm: c.void_offset(),
+        com_mm: [com.x, com.y, com.z],
+        goal_holds,
+        ..Default::default()
+    }
 }
 
 /// report.json's `tolerance` for a float table.
-pub fn float_json(rows: &[FloatRow]) -> Value {
-    let cases: Vec<Value> = rows
+pub fn float_report(rows: &[FloatRow]) -> ToleranceReport {
+    let cases = rows
         .iter()
         .map(|r| {
-            let mut j = json!({"case": r.case.key(), "density_factor": r.case.density_factor(),
-                "void_offset_mm": r.case.void_offset(), "mass_kg": r.mass_kg, "com_mm": v3(r.com),
-                "gz_curve": r.gz.iter().map(|&(h, g)| json!({"heel_deg": h, "gz_mm": g})).collect::<Vec<_>>()});
-            match &r.pose {
+            let mut f = FloatCase {
+                mass_kg: r.mass_kg,
+                gz_curve: r.gz.iter().map(|&(h, g)| report::GzPointReport { heel_deg: h, gz_mm: g }).collect(),
+                pose: None,
+                failure: None,
+            };
+            let holds = match &r.pose {
                 Ok(p) => {
-                    j["draft_mm"] = json!(p.draft_mm);
-                    j["heel_deg"] = json!(p.heel_deg);
-                    j["trim_deg"] = json!(p.trim_deg);
-                    j["gm_min_mm"] = json!(p.gm_min_mm);
-                    j["equilibrium_converged"] = json!(p.converged);
-                    j["goal_holds"] = json!(p.holds());
+                    f.pose = Some(FloatPoseReport {
+                        draft_mm: p.draft_mm,
+                        heel_deg: p.heel_deg,
+                        trim_deg: p.trim_deg,
+                        gm_min_mm: p.gm_min_mm,
+                        equilibrium_converged: p.converged,
+                    });
+                    p.holds()
                 }
                 Err(e) => {
-                    j["goal_holds"] = json!(false);
-                    j["failure"] = json!(e);
+                    f.failure = Some(e.clone());
+                    false
                 }
-            }
-            j
+            };
+            CaseReport { float: Some(f), ..case(r.case, r.com, holds) }
         })
         .collect();
-    json!({"ranges": ranges(), "cases": cases, "warnings": float_warnings(rows), "summary": float_text(rows)})
+    ToleranceReport { ranges: ranges(), cases, warnings: float_warnings(rows), summary: float_text(rows) }
 }
 
 fn float_warnings(rows: &[FloatRow]) -> Vec<String> {
@@ -411,13 +422,16 @@ pub fn float_text(rows: &[FloatRow]) -> String {
 }
 
 /// report.json's `tolerance` for a stand table.
-pub fn stand_json(rows: &[StandRow]) -> Value {
-    let cases: Vec<Value> = rows
+pub fn stand_report(rows: &[StandRow]) -> ToleranceReport {
+    let cases = rows
         .iter()
         .map(|r| {
-            json!({"case": r.case.key(), "density_factor": r.case.density_factor(),
-                "void_offset_mm": r.case.void_offset(), "com_mm": v3(r.com), "com_height_mm": r.com_height_mm,
-                "edge_distance_mm": r.edge_distance_mm, "tip_over_angle_deg": r.tip_over_deg, "goal_holds": r.holds()})
+            let stand = StandCase {
+                com_height_mm: r.com_height_mm,
+                edge_distance_mm: r.edge_distance_mm,
+                tip_over_angle_deg: r.tip_over_deg,
+            };
+            CaseReport { stand: Some(stand), ..case(r.case, r.com, r.holds()) }
         })
         .collect();
     let warnings: Vec<String> = rows
@@ -426,7 +440,7 @@ pub fn stand_json(rows: &[StandRow]) -> Value {
         .filter(|r| !r.holds())
         .map(|r| format!("{} puts the centre of mass outside the support: it falls over", r.case.words()))
         .collect();
-    json!({"ranges": ranges(), "cases": cases, "warnings": warnings, "summary": stand_text(rows)})
+    ToleranceReport { ranges: ranges(), cases, warnings, summary: stand_text(rows) }
 }
 
 /// "tips over beyond 21.3° to 22.0°; a centre of mass 0.5 mm off: 19.8°"
@@ -445,14 +459,17 @@ pub fn stand_text(rows: &[StandRow]) -> String {
 }
 
 /// report.json's `tolerance` for a spin table.
-pub fn spin_json(rows: &[SpinRow]) -> Value {
-    let cases: Vec<Value> = rows
+pub fn spin_report(rows: &[SpinRow]) -> ToleranceReport {
+    let cases = rows
         .iter()
         .map(|r| {
-            json!({"case": r.case.key(), "density_factor": r.case.density_factor(),
-                "void_offset_mm": r.case.void_offset(), "com_mm": v3(r.com),
-                "com_axis_offset_mm": r.com_axis_offset_mm, "lean_deg": r.lean_deg, "axis_tilt_deg": r.axis_tilt_deg,
-                "min_spin_rate_rad_s": r.min_spin_rate_rad_s, "goal_holds": r.holds()})
+            let spin = SpinCase {
+                com_axis_offset_mm: r.com_axis_offset_mm,
+                lean_deg: r.lean_deg,
+                axis_tilt_deg: r.axis_tilt_deg,
+                min_spin_rate_rad_s: r.min_spin_rate_rad_s,
+            };
+            CaseReport { spin: Some(spin), ..case(r.case, r.com, r.holds()) }
         })
         .collect();
     let warnings: Vec<String> = rows
@@ -467,7 +484,7 @@ pub fn spin_json(rows: &[SpinRow]) -> Value {
             )
         })
         .collect();
-    json!({"ranges": ranges(), "cases": cases, "warnings": warnings, "summary": spin_text(rows)})
+    ToleranceReport { ranges: ranges(), cases, warnings, summary: spin_text(rows) }
 }
 
 /// "ω_min 31.0 to 33.2 rad/s; a centre of mass 0.5 mm off leans it 0.9°"

@@ -9,7 +9,7 @@ use crate::mass::Moments;
 use crate::mesh::TriMesh;
 use crate::track::{TrackParams, Tracker};
 use glam::DVec3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -123,7 +123,7 @@ pub struct IterationRecord {
 }
 
 /// Why a step ended.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
     Converged,

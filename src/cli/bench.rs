@@ -48,7 +48,7 @@ fn cases(dir: Option<&Path>) -> Result<Vec<Case>> {
 /// The same application runs as the commands (with their checks), reports dropped.
 fn run(case: &Case, void_vertices: usize) -> Result<CarveOutcome> {
     let opts = CarveOptions { thickness: case.thickness, void_vertices, ..Default::default() };
-    let input = serde_json::json!({"model": case.name});
+    let input = keel::apps::report::Input { model: case.name.clone(), ..Default::default() };
     let app = match case.app {
         "float" => run::run_float(&case.mesh, case.draft, keel::units::WATER_DENSITY, &opts, input)?,
         "spin" => run::run_spin(&case.mesh, None, &opts, input)?,

@@ -4,12 +4,12 @@
 
 use super::{print_notes, write_result};
 use glam::{DMat3, DVec3};
+use keel::apps::report::{Input, Report};
 use keel::apps::run::{plan_stand, run_float, run_spin, run_stand};
 use keel::apps::CarveOptions;
 use keel::error::Result;
 use keel::mesh::implicit::{self, Field};
 use keel::mesh::{Aabb, TriMesh};
-use serde_json::json;
 use std::path::Path;
 
 /// Meshes an implicit solid over `bbox` at grid spacing `h`, re-meshed to edge length `edge`.
@@ -143,11 +143,11 @@ fn check_and_plot(dir: &Path, validate: bool) -> Result<(String, bool)> {
 
 /// "; GOAL NOT MET: ..." when a demo model misses its carving goal (the demo's status is
 /// still its physics check).
-fn goal_suffix(rep: &serde_json::Value) -> String {
-    if rep["goal_met"].as_bool() == Some(true) {
+fn goal_suffix(rep: &Report) -> String {
+    if rep.goal_met {
         String::new()
     } else {
-        format!("\n         {}", super::goal_not_met_text(rep))
+        format!("\n         {}", rep.goal.not_met_text())
     }
 }
 
@@ -159,8 +159,13 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         eprintln!("== float: boat hull with an off-centre cabin");
         let outer = boat_with_cabin()?;
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
-        let app =
-            run_float(&outer, 12.0, keel::units::WATER_DENSITY, &opts, json!({"model": "built-in boat with cabin"}))?;
+        let app = run_float(
+            &outer,
+            12.0,
+            keel::units::WATER_DENSITY,
+            &opts,
+            Input { model: "built-in boat with cabin".into(), ..Default::default() },
+        )?;
         let (rep, res) = (app.report, app.carve);
         write_result(&dir, &res, &rep)?;
         let (physics, passed) = check_and_plot(&dir, validate)?;
@@ -173,7 +178,8 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         eprintln!("== spin: asymmetric top");
         let outer = asymmetric_top()?;
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
-        let app = run_spin(&outer, None, &opts, json!({"model": "built-in asymmetric top"}))?;
+        let app =
+            run_spin(&outer, None, &opts, Input { model: "built-in asymmetric top".into(), ..Default::default() })?;
         let (rep, res) = (app.report, app.carve);
         write_result(&dir, &res, &rep)?;
         let (physics, passed) = check_and_plot(&dir, validate)?;
@@ -188,7 +194,8 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
         let plan = plan_stand(&outer, 0.5, None, &opts)?;
         print_notes(&plan.notes);
-        let app = run_stand(&outer, &plan, &opts, json!({"model": "built-in leaning figure"}))?;
+        let app =
+            run_stand(&outer, &plan, &opts, Input { model: "built-in leaning figure".into(), ..Default::default() })?;
         let (rep, res) = (app.report, app.carve);
         write_result(&dir, &res, &rep)?;
         let (physics, passed) = check_and_plot(&dir, validate)?;

@@ -84,7 +84,7 @@ pub fn inspect_json(outer: &TriMesh, void: Option<&TriMesh>, a: &InspectArgs) ->
         "volume_mm3": m.volume(),
         "mass_kg": mp.mass,
         "com_mm": [mp.com.x, mp.com.y, mp.com.z],
-        "inertia_com_kg_mm2": report::mass_json(&m, &mp)["inertia_com_kg_mm2"],
+        "inertia_com_kg_mm2": report::body_report(&m, &mp).inertia_com_kg_mm2,
         "bbox_mm": {"min": [outer.bbox().min.x, outer.bbox().min.y, outer.bbox().min.z],
                      "max": [outer.bbox().max.x, outer.bbox().max.y, outer.bbox().max.z]},
         "principal_moments_kg_mm2": principal,

@@ -14,11 +14,12 @@ pub use inspect::{inspect, InspectArgs};
 use clap::Args;
 use glam::{DVec2, DVec3};
 use keel::apps::bound::{self, BoundProblem};
+use keel::apps::goal::{finite, num};
+use keel::apps::report::{Input, Printing, Reading, Report};
 use keel::apps::{self, output::Staged, run, support, CarveOptions, CarveOutcome};
 use keel::error::{KeelError, MeshDefect, Result};
 use keel::mesh::{check, io, shapes, shells, TriMesh};
 use material::{MaterialArgs, UnitArgs};
-use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
 pub use keel::error::exit;
@@ -162,9 +163,16 @@ impl CommonArgs {
     }
 
     /// The input section of report.json.
-    fn input(&self, model: &Path) -> Value {
-        json!({"model": model.to_string_lossy(), "up": self.up.map(|u| [u.x, u.y, u.z]),
-               "material": self.material.material.map(|m| m.name()), "units_to_mm": self.units.factor().ok()})
+    fn input(&self, model: &Path) -> Input {
+        Input {
+            model: model.to_string_lossy().into(),
+            reading: Some(Reading {
+                up: self.up.map(|u| [u.x, u.y, u.z]),
+                material: self.material.material.map(|m| m.name().to_string()),
+                units_to_mm: self.units.factor().ok(),
+            }),
+            ..Default::default()
+        }
     }
 
     fn options(&self, thickness: f64) -> Result<CarveOptions> {
@@ -177,11 +185,11 @@ impl CommonArgs {
     }
 
     /// Records the printing assumption (and for resin the trapped-resin warning) in the report.
-    fn printing(&self, rep: &mut Value, out: &CarveOutcome) -> Result<()> {
+    fn printing(&self, rep: &mut Report, out: &CarveOutcome) -> Result<()> {
         let void = keel::mass::Moments::of_mesh(&out.void).volume();
-        rep["printing"] = json!({
-            "assumption": self.material.assumption()?,
-            "warning": self.material.resin_warning(void, out.after.mass, out.before.mass),
+        rep.printing = Some(Printing {
+            assumption: self.material.assumption()?,
+            warning: self.material.resin_warning(void, out.after.mass, out.before.mass),
         });
         Ok(())
     }
@@ -197,13 +205,13 @@ impl CommonArgs {
 
     /// Prints the summary, the printing assumption, any warning and whether the goal was met;
     /// the exit status: 0 when the goal is met, 5 when not.
-    fn conclude(&self, rep: &Value, summary: String) -> u8 {
+    fn conclude(&self, rep: &Report, summary: String) -> u8 {
         println!("{summary}");
-        if let Some(a) = rep["printing"]["assumption"].as_str() {
-            println!("{a}");
-        }
-        if let Some(w) = rep["printing"]["warning"].as_str() {
-            eprintln!("keel: warning: {w}");
+        if let Some(p) = &rep.printing {
+            println!("{}", p.assumption);
+            if let Some(w) = &p.warning {
+                eprintln!("keel: warning: {w}");
+            }
         }
         goal_status(rep)
     }
@@ -217,20 +225,12 @@ pub fn print_notes(notes: &[String]) {
 }
 
 /// The exit status a report's goal gives, printing why when it is missed.
-pub fn goal_status(rep: &Value) -> u8 {
-    if rep["goal_met"].as_bool() == Some(true) {
+pub fn goal_status(rep: &Report) -> u8 {
+    if rep.goal_met {
         return exit::OK;
     }
-    println!("{}", goal_not_met_text(rep));
+    println!("{}", rep.goal.not_met_text());
     exit::GOAL_NOT_MET
-}
-
-/// "GOAL NOT MET: what was missed. Try: ..." from a report's `goal`.
-pub fn goal_not_met_text(rep: &Value) -> String {
-    let g = &rep["goal"];
-    let tries: Vec<&str> =
-        g["what_to_try"].as_array().map(|a| a.iter().filter_map(Value::as_str).collect()).unwrap_or_default();
-    format!("GOAL NOT MET: {}. Try: {}", g["missed"].as_str().unwrap_or("unknown"), tries.join("; "))
 }
 
 #[derive(Args, Debug)]
@@ -352,7 +352,7 @@ pub fn bound_cmd(a: &BoundArgs) -> Result<u8> {
     };
     let b = bound::lower_bound(&outer, problem, thickness, a.resolution)?;
     if a.json {
-        let text = serde_json::to_string_pretty(&b.json(None, height))
+        let text = serde_json::to_string_pretty(&b.figures(None, height))
             .map_err(|e| KeelError::Internal(format!("cannot serialise the bound: {e}")))?;
         println!("{text}");
     } else {
@@ -362,7 +362,7 @@ pub fn bound_cmd(a: &BoundArgs) -> Result<u8> {
             b.c_z_min,
             b.c_z_min - outer.bbox().min.z,
             b.resolution,
-            error_text(&json!(b.discretisation_error)),
+            error_text(b.discretisation_error),
             b.seconds
         );
     }
@@ -391,7 +391,7 @@ pub struct ValidateArgs {
 /// convergence.png together, then the figures that follow from them (section.png, gz.png).
 /// hollow.stl is read back and checked against the report before anything is committed
 /// ([`apps::printable::check_printable`]).
-pub fn write_result(dir: &Path, out: &CarveOutcome, report: &Value) -> Result<()> {
+pub fn write_result(dir: &Path, out: &CarveOutcome, report: &Report) -> Result<()> {
     let mut staged = Staged::new(dir)?;
     staged.mesh("interior.obj", &out.void)?;
     let mut hollow = out.outer.clone();
@@ -402,10 +402,10 @@ pub fn write_result(dir: &Path, out: &CarveOutcome, report: &Value) -> Result<()
     staged.mesh("outer.obj", &out.outer)?;
     let promise = apps::printable::Promise {
         outer_triangles: out.outer.triangle_count(),
-        density: report["input"]["density_kg_m3"].as_f64().unwrap_or(f64::NAN),
-        volume_mm3: report["after"]["volume_mm3"].as_f64().unwrap_or(f64::NAN),
+        density: num(report.input.density_kg_m3),
+        volume_mm3: num(Some(report.after.volume_mm3)),
         after: &out.after,
-        min_wall_mm: report["min_wall_mm"].as_f64().unwrap_or(f64::NAN),
+        min_wall_mm: num(Some(report.min_wall_mm)),
         thickness_mm: out.wall.required_mm,
     };
     apps::printable::check_printable(&staged.staging_path("hollow.stl"), &promise)?;
@@ -434,10 +434,10 @@ pub fn write_result(dir: &Path, out: &CarveOutcome, report: &Value) -> Result<()
 
 /// hollow.3mf: the printable mesh as one 3MF object in millimetres, with keel's version, the
 /// application and the wall in the metadata.
-fn write_hollow_3mf(path: &Path, hollow: &TriMesh, report: &Value) -> Result<()> {
-    let app = report["app"].as_str().unwrap_or("carve");
-    let wall = report["min_wall_mm"].as_f64().unwrap_or(f64::NAN);
-    let asked = report["input"]["thickness_mm"].as_f64().unwrap_or(f64::NAN);
+fn write_hollow_3mf(path: &Path, hollow: &TriMesh, report: &Report) -> Result<()> {
+    let app = &report.app;
+    let wall = num(Some(report.min_wall_mm));
+    let asked = num(report.input.thickness_mm);
     let version = env!("CARGO_PKG_VERSION");
     let meta = [
         ("Title", format!("keel {app} result")),
@@ -492,8 +492,8 @@ pub fn carve(a: &CarveArgs) -> Result<u8> {
     let app = run::run_carve(&outer, a.target_com, &opts, a.common.smooth, a.common.input(&a.model))?;
     let summary = format!(
         "centre of mass moved from {:.2} mm to {:.2} mm from the target, {}",
-        app.report["before"]["distance_to_target_mm"].as_f64().unwrap_or(f64::NAN),
-        app.report["after"]["distance_to_target_mm"].as_f64().unwrap_or(f64::NAN),
+        num(app.report.before.distance_to_target_mm),
+        num(app.report.after.distance_to_target_mm),
         wall_text(&app.carve)
     );
     a.common.finish(app, summary)
@@ -507,18 +507,18 @@ pub fn float(a: &FloatArgs) -> Result<u8> {
     a.common.finish(app, summary)
 }
 
-pub(crate) fn float_summary(rep: &Value, out: &CarveOutcome) -> String {
-    let a = &rep["after"];
-    let eq = &a["equilibrium"];
-    let level =
-        eq["heel_deg"].as_f64().unwrap_or(f64::NAN).abs().max(eq["trim_deg"].as_f64().unwrap_or(f64::NAN).abs());
-    let gm = a["gm_mm"]["min"].as_f64().unwrap_or(f64::NAN);
+pub(crate) fn float_summary(rep: &Report, out: &CarveOutcome) -> String {
+    let h = rep.after.hydrostatics.as_ref();
+    let eq = h.map(|h| &h.equilibrium);
+    let (heel, trim) = (num(eq.map(|e| e.heel_deg)), num(eq.map(|e| e.trim_deg)));
+    let level = heel.abs().max(trim.abs());
+    let gm = num(h.map(|h| h.gm_mm.min));
     format!(
         "{} at {:.1} mm draft (free-floating pose: heel {:.2}°, trim {:.2}°), GM {:.2} mm ({}), {}",
         if level < 0.5 { "floats level" } else { "floats, but not level," },
-        eq["draft_mm"].as_f64().unwrap_or(f64::NAN),
-        eq["heel_deg"].as_f64().unwrap_or(f64::NAN),
-        eq["trim_deg"].as_f64().unwrap_or(f64::NAN),
+        num(eq.map(|e| e.draft_mm)),
+        heel,
+        trim,
         gm,
         if gm > 0.0 { "stable" } else { "UNSTABLE: it will capsize" },
         wall_text(out)
@@ -527,33 +527,34 @@ pub(crate) fn float_summary(rep: &Value, out: &CarveOutcome) -> String {
 }
 
 /// "; printing tolerance: …" from report.json's `tolerance`.
-pub(crate) fn tolerance_text(rep: &Value) -> String {
-    match rep["tolerance"]["summary"].as_str() {
+pub(crate) fn tolerance_text(rep: &Report) -> String {
+    match rep.tolerance.as_ref().map(|t| t.summary.as_str()) {
         Some(s) if !s.is_empty() => format!("; printing tolerance: {s}"),
         _ => String::new(),
     }
 }
 
-fn error_text(e: &Value) -> String {
-    match e.as_f64() {
+fn error_text(e: Option<f64>) -> String {
+    match e.and_then(finite) {
         Some(e) => format!(", within about {e:.2} mm of the relaxation's optimum"),
         None => ", discretisation error unknown at this resolution".into(),
     }
 }
 
 /// "; c_z 12.70 mm; no carving can go below 12.62 mm" from report.json's `bound`.
-pub(crate) fn bound_text(rep: &Value) -> String {
-    let b = &rep["bound"];
-    match (b["c_z_min_mm"].as_f64(), rep["after"]["com_mm"][2].as_f64()) {
+pub(crate) fn bound_text(rep: &Report) -> String {
+    let Some(b) = &rep.bound else { return String::new() };
+    let f = b.figures.as_ref();
+    match (f.and_then(|f| finite(f.c_z_min_mm)), finite(rep.after.com_mm[2])) {
         (Some(lo), Some(cz)) => format!(
             "; c_z {cz:.2} mm; no carving can go below {lo:.2} mm (gap {:.2} mm, {:.1} % of the height; \
              bound on {:.2} mm cells{})",
             cz - lo,
-            b["gap_percent_of_height"].as_f64().unwrap_or(f64::NAN),
-            b["resolution_mm"].as_f64().unwrap_or(f64::NAN),
-            error_text(&b["discretisation_error_mm"])
+            num(f.and_then(|f| f.gap_percent_of_height)),
+            num(f.map(|f| f.resolution_mm)),
+            error_text(f.and_then(|f| f.discretisation_error_mm))
         ),
-        _ => match b["note"].as_str() {
+        _ => match &b.note {
             Some(n) => format!("; no optimality bound: {n}"),
             None => String::new(),
         },
@@ -568,25 +569,25 @@ pub fn spin(a: &SpinArgs) -> Result<u8> {
     a.common.finish(app, summary)
 }
 
-pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
-    let a = &rep["after"];
-    let num = |k: &str| a[k].as_f64().unwrap_or(f64::NAN);
-    let (off, tilt, rate) = (num("com_axis_offset_mm"), num("axis_tilt_deg"), num("min_spin_rate_rad_s"));
+pub(crate) fn spin_summary(rep: &Report, out: &CarveOutcome) -> String {
+    let a = rep.after.spin.as_ref();
+    let get = |f: fn(&keel::apps::report::SpinMetrics) -> f64| num(a.map(f));
+    let (off, tilt, rate) = (get(|s| s.com_axis_offset_mm), get(|s| s.axis_tilt_deg), get(|s| s.min_spin_rate_rad_s));
     let head = if off < 0.01 && tilt < 0.1 {
         "balanced as a top about z".to_string()
     } else {
-        let b = &rep["before"];
+        let b = rep.before.spin.as_ref();
         format!(
             "will NOT spin true: carving could bring the centre of mass only to {off:.3} mm from the axis \
              through the contact and the largest principal axis to {tilt:.2}° from z (solid: {:.3} mm, {:.2}°); \
              choose another contact point (--contact) or turn the model (--up) so that it rests on a tip \
              under its centre of mass with its broad side horizontal",
-            b["com_axis_offset_mm"].as_f64().unwrap_or(f64::NAN),
-            b["axis_tilt_deg"].as_f64().unwrap_or(f64::NAN)
+            num(b.map(|s| s.com_axis_offset_mm)),
+            num(b.map(|s| s.axis_tilt_deg))
         )
     };
-    let radius = rep["contact_radius_mm"].as_f64().unwrap_or(0.0);
-    let height = a["com_height_mm"].as_f64().unwrap_or(f64::NAN);
+    let radius = rep.contact_radius_mm.and_then(finite).unwrap_or(0.0);
+    let height = get(|s| s.com_height_mm);
     let head = if radius > height {
         format!(
             "{head} (but it rests on a nearly flat bottom, radius of curvature about {radius:.0} mm, more than \
@@ -599,8 +600,8 @@ pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
     format!(
         "{head}; centre of mass {off:.4} mm off the axis, principal axis {tilt:.4}° from z, I_a/I_c = {:.3}, \
          I_b/I_c = {:.3}; spin it faster than {rate:.1} rad/s ({:.0} rpm); {}",
-        num("ia_over_ic"),
-        num("ib_over_ic"),
+        get(|s| s.ia_over_ic),
+        get(|s| s.ib_over_ic),
         rate * 60.0 / (2.0 * std::f64::consts::PI),
         wall_text(out)
     ) + &tolerance_text(rep)
@@ -616,11 +617,11 @@ pub fn stand(a: &StandArgs) -> Result<u8> {
     a.common.finish(app, summary)
 }
 
-pub(crate) fn stand_summary(rep: &Value, out: &CarveOutcome) -> String {
-    let a = &rep["after"];
-    let off = a["com_offset_mm"].as_f64().unwrap_or(f64::NAN);
-    let tip = a["tip_over_angle_deg"].as_f64().unwrap_or(f64::NAN);
-    let head = if a["target_reached"].as_bool() == Some(true) {
+pub(crate) fn stand_summary(rep: &Report, out: &CarveOutcome) -> String {
+    let a = rep.after.stand.as_ref();
+    let off = num(a.map(|s| s.com_offset_mm));
+    let tip = num(a.map(|s| s.tip_over_angle_deg));
+    let head = if rep.after.target_reached == Some(true) {
         "stands: centre of mass over the target".to_string()
     } else if tip > 0.0 {
         format!("stands, but the target was out of reach: centre of mass {off:.2} mm from it, inside the support")
@@ -629,7 +630,7 @@ pub(crate) fn stand_summary(rep: &Value, out: &CarveOutcome) -> String {
     };
     format!(
         "{head}; tips over beyond {tip:.1}°, centre of mass {:.1} mm high; {}",
-        a["com_height_mm"].as_f64().unwrap_or(f64::NAN),
+        num(a.map(|s| s.com_height_mm)),
         wall_text(out)
     ) + &bound_text(rep)
         + &tolerance_text(rep)
