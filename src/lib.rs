@@ -6,7 +6,6 @@
 
 pub mod apps;
 pub mod carve;
-pub mod cli;
 pub mod error;
 pub mod hydro;
 pub mod mass;
@@ -14,6 +13,7 @@ pub mod mesh;
 pub mod plot;
 pub mod sim;
 pub mod track;
+pub mod units;
 
 pub use error::{KeelError, MeshDefect, Result};
 pub use mass::{MassProperties, Moments};

@@ -2,9 +2,9 @@
 //! on ../shared/meshes when present (or a directory given), else on built-in shapes.
 
 use super::load_model;
-use crate::apps::{CarveOptions, CarveOutcome};
-use crate::error::Result;
-use crate::mesh::TriMesh;
+use keel::apps::{run, CarveOptions, CarveOutcome};
+use keel::error::Result;
+use keel::mesh::TriMesh;
 use std::path::{Path, PathBuf};
 
 /// One benchmark case, with the paper's total time (s) for its closest model (Tables 1-3).
@@ -37,7 +37,7 @@ fn cases(dir: Option<&Path>) -> Result<Vec<Case>> {
     }
     if out.is_empty() {
         for (name, app, draft) in [("hull", "float", 8.0), ("ellipsoid", "spin", 0.0), ("box", "stand", 0.0)] {
-            if let Some(mesh) = crate::mesh::shapes::by_name(name, 100.0, 0) {
+            if let Some(mesh) = keel::mesh::shapes::by_name(name, 100.0, 0) {
                 out.push(Case { name: name.into(), app, mesh, thickness: 1.0, draft, paper: None });
             }
         }
@@ -48,13 +48,17 @@ fn cases(dir: Option<&Path>) -> Result<Vec<Case>> {
 /// The same application runs as the commands (with their checks), reports dropped.
 fn run(case: &Case, void_vertices: usize) -> Result<CarveOutcome> {
     let opts = CarveOptions { thickness: case.thickness, void_vertices, ..Default::default() };
-    let input = serde_json::json!({"model": case.name});
-    let (_, out) = match case.app {
-        "float" => super::run_float(&case.mesh, case.draft, 1000.0, &opts, input)?,
-        "spin" => super::run_spin(&case.mesh, None, &opts, input)?,
-        _ => super::run_stand(&case.mesh, 0.5, None, &opts, input)?,
+    let input = keel::apps::report::Input { model: case.name.clone(), ..Default::default() };
+    let app = match case.app {
+        "float" => run::run_float(&case.mesh, case.draft, keel::units::WATER_DENSITY, &opts, input)?,
+        "spin" => run::run_spin(&case.mesh, None, &opts, input)?,
+        _ => {
+            let plan = run::plan_stand(&case.mesh, 0.5, None, &opts)?;
+            super::print_notes(&plan.notes);
+            run::run_stand(&case.mesh, &plan, &opts, input)?
+        }
     };
-    Ok(out)
+    Ok(app.carve)
 }
 
 pub fn bench(dir: Option<&Path>, void_vertices: usize) -> Result<u8> {

@@ -2,19 +2,20 @@
 //! model fails and the carved one succeeds: a boat hull with an off-centre cabin (float), an
 //! asymmetric top (spin) and a leaning figure (stand). Carve, validate, plot.
 
-use super::{run_float, run_spin, run_stand, write_result};
-use crate::apps::CarveOptions;
-use crate::error::Result;
-use crate::mesh::implicit::{self, Field};
-use crate::mesh::{Aabb, TriMesh};
+use super::{print_notes, write_result};
 use glam::{DMat3, DVec3};
-use serde_json::json;
+use keel::apps::report::{Input, Report};
+use keel::apps::run::{plan_stand, run_float, run_spin, run_stand};
+use keel::apps::CarveOptions;
+use keel::error::Result;
+use keel::mesh::implicit::{self, Field};
+use keel::mesh::{Aabb, TriMesh};
 use std::path::Path;
 
 /// Meshes an implicit solid over `bbox` at grid spacing `h`, re-meshed to edge length `edge`.
 pub fn mesh_field(field: &Field, bbox: Aabb, h: f64, edge: f64) -> Result<TriMesh> {
-    let raw = crate::track::isosurface::isosurface(bbox, h, field)?;
-    let (m, _) = crate::track::remesh::remesh(&raw, &crate::track::RemeshOptions::new(edge))?;
+    let raw = keel::track::isosurface::isosurface(bbox, h, field)?;
+    let (m, _) = keel::track::remesh::remesh(&raw, &keel::track::RemeshOptions::new(edge))?;
     Ok(m)
 }
 
@@ -135,18 +136,18 @@ fn check_and_plot(dir: &Path, validate: bool) -> Result<(String, bool)> {
     if !validate {
         return Ok((String::new(), true));
     }
-    let rep = crate::sim::validate_dir(dir, &crate::sim::ValidateOptions::default())?;
-    crate::plot::figures::result_figures(dir)?;
+    let rep = keel::sim::validate_dir(dir, &keel::sim::ValidateOptions::default())?;
+    keel::plot::figures::result_figures(dir)?;
     Ok((format!("\n         physics: {}", rep.summary().trim_end().replace('\n', "; ")), rep.carved_passed()))
 }
 
 /// "; GOAL NOT MET: ..." when a demo model misses its carving goal (the demo's status is
 /// still its physics check).
-fn goal_suffix(rep: &serde_json::Value) -> String {
-    if rep["goal_met"].as_bool() == Some(true) {
+fn goal_suffix(rep: &Report) -> String {
+    if rep.goal_met {
         String::new()
     } else {
-        format!("\n         {}", super::goal_not_met_text(rep))
+        format!("\n         {}", rep.goal.not_met_text())
     }
 }
 
@@ -158,7 +159,14 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         eprintln!("== float: boat hull with an off-centre cabin");
         let outer = boat_with_cabin()?;
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
-        let (rep, res) = run_float(&outer, 12.0, 1000.0, &opts, json!({"model": "built-in boat with cabin"}))?;
+        let app = run_float(
+            &outer,
+            12.0,
+            keel::units::WATER_DENSITY,
+            &opts,
+            Input { model: "built-in boat with cabin".into(), ..Default::default() },
+        )?;
+        let (rep, res) = (app.report, app.carve);
         write_result(&dir, &res, &rep)?;
         let (physics, passed) = check_and_plot(&dir, validate)?;
         all_passed &= passed;
@@ -170,7 +178,9 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         eprintln!("== spin: asymmetric top");
         let outer = asymmetric_top()?;
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
-        let (rep, res) = run_spin(&outer, None, &opts, json!({"model": "built-in asymmetric top"}))?;
+        let app =
+            run_spin(&outer, None, &opts, Input { model: "built-in asymmetric top".into(), ..Default::default() })?;
+        let (rep, res) = (app.report, app.carve);
         write_result(&dir, &res, &rep)?;
         let (physics, passed) = check_and_plot(&dir, validate)?;
         all_passed &= passed;
@@ -182,7 +192,11 @@ pub fn demo(out: &Path, validate: bool) -> Result<u8> {
         eprintln!("== stand: leaning figure");
         let outer = leaning_figure()?;
         let opts = CarveOptions { thickness: 1.0, ..Default::default() };
-        let (rep, res) = run_stand(&outer, 0.5, None, &opts, json!({"model": "built-in leaning figure"}))?;
+        let plan = plan_stand(&outer, 0.5, None, &opts)?;
+        print_notes(&plan.notes);
+        let app =
+            run_stand(&outer, &plan, &opts, Input { model: "built-in leaning figure".into(), ..Default::default() })?;
+        let (rep, res) = (app.report, app.carve);
         write_result(&dir, &res, &rep)?;
         let (physics, passed) = check_and_plot(&dir, validate)?;
         all_passed &= passed;

@@ -2,13 +2,14 @@
 
 use super::material::{MaterialArgs, UnitArgs};
 use super::{load_model_as, parse_vec3, Purpose};
-use crate::apps::report;
-use crate::error::{KeelError, Result};
-use crate::hydro::{self, Body, EquilibriumOptions};
-use crate::mass::{MassProperties, Moments};
-use crate::mesh::TriMesh;
 use clap::Args;
 use glam::DVec3;
+use keel::apps::report;
+use keel::error::{KeelError, Result};
+use keel::hydro::{self, Body, EquilibriumOptions};
+use keel::mass::{MassProperties, Moments};
+use keel::mesh::TriMesh;
+use keel::units::KG_TO_G;
 use serde_json::{json, Value};
 use std::path::PathBuf;
 
@@ -27,7 +28,7 @@ pub struct InspectArgs {
     #[command(flatten)]
     pub units: UnitArgs,
     /// Fluid density (kg/m³).
-    #[arg(long, default_value_t = 1000.0)]
+    #[arg(long, default_value_t = keel::units::WATER_DENSITY)]
     pub fluid_density: f64,
     /// Put the waterline at z_min + DRAFT (mm) in the given pose, whatever the weight.
     #[arg(long)]
@@ -83,7 +84,7 @@ pub fn inspect_json(outer: &TriMesh, void: Option<&TriMesh>, a: &InspectArgs) ->
         "volume_mm3": m.volume(),
         "mass_kg": mp.mass,
         "com_mm": [mp.com.x, mp.com.y, mp.com.z],
-        "inertia_com_kg_mm2": report::mass_json(&m, &mp)["inertia_com_kg_mm2"],
+        "inertia_com_kg_mm2": report::body_report(&m, &mp).inertia_com_kg_mm2,
         "bbox_mm": {"min": [outer.bbox().min.x, outer.bbox().min.y, outer.bbox().min.z],
                      "max": [outer.bbox().max.x, outer.bbox().max.y, outer.bbox().max.z]},
         "principal_moments_kg_mm2": principal,
@@ -92,14 +93,14 @@ pub fn inspect_json(outer: &TriMesh, void: Option<&TriMesh>, a: &InspectArgs) ->
         if !(a.thickness > 0.0 && a.thickness.is_finite()) {
             return Err(KeelError::InvalidArgument(format!("--thickness must be positive, got {} mm", a.thickness)));
         }
-        let surface = crate::track::OuterSurface::new(outer)?;
+        let surface = keel::track::OuterSurface::new(outer)?;
         if let Some(p) = v.positions.iter().find(|&&p| surface.wall(p).phi <= 0.0) {
             return Err(KeelError::InvalidArgument(format!(
                 "the void reaches outside the model, at ({:.3}, {:.3}, {:.3}) mm",
                 p.x, p.y, p.z
             )));
         }
-        let wall = crate::track::measure_wall(&surface, v, a.thickness);
+        let wall = keel::track::measure_wall(&surface, v, a.thickness);
         out["wall"] = serde_json::to_value(&wall).unwrap_or_default();
     }
     out["hydrostatics"] = hydrostatics_json(outer, &mp, a)?;
@@ -109,7 +110,7 @@ pub fn inspect_json(outer: &TriMesh, void: Option<&TriMesh>, a: &InspectArgs) ->
 fn hydrostatics_json(outer: &TriMesh, mp: &MassProperties, a: &InspectArgs) -> Result<Value> {
     let fluid = a.fluid_density;
     let full = Moments::of_mesh(outer).volume();
-    let buoyant_mass = fluid * full * 1e-9;
+    let buoyant_mass = fluid * full * keel::units::KG_M3_TO_KG_MM3;
     let z_min = outer.bbox().min.z;
     let waterline = match a.draft {
         Some(d) => {
@@ -122,7 +123,7 @@ fn hydrostatics_json(outer: &TriMesh, mp: &MassProperties, a: &InspectArgs) -> R
             if mp.mass > buoyant_mass {
                 return Ok(json!({"floats": false, "reason": format!(
                     "heavier than its full displacement: {:.1} g against {:.1} g of {} kg/m³ fluid",
-                    mp.mass * 1e3, buoyant_mass * 1e3, fluid)}));
+                    mp.mass * KG_TO_G, buoyant_mass * KG_TO_G, fluid)}));
             }
             hydro::equilibrium_draft(outer, mp.mass, fluid)?
         }
@@ -176,7 +177,11 @@ pub fn inspect_text(name: &str, r: &Value) -> String {
     let mut s = String::new();
     let c = &r["com_mm"];
     s += &format!("{name}\n");
-    s += &format!("  volume        {:.1} mm³\n  mass          {:.2} g\n", f(&r["volume_mm3"]), f(&r["mass_kg"]) * 1e3);
+    s += &format!(
+        "  volume        {:.1} mm³\n  mass          {:.2} g\n",
+        f(&r["volume_mm3"]),
+        f(&r["mass_kg"]) * KG_TO_G
+    );
     s += &format!("  centre of mass ({:.3}, {:.3}, {:.3}) mm\n", f(&c[0]), f(&c[1]), f(&c[2]));
     if let Some(w) = r.get("wall") {
         let at = &w["min_wall_at_mm"];

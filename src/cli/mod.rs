@@ -5,40 +5,24 @@ pub mod bench;
 pub mod demo;
 pub mod inspect;
 pub mod material;
+pub mod progress;
 
 pub use bench::bench;
 pub use demo::demo;
 pub use inspect::{inspect, InspectArgs};
 
-use crate::apps::bound::{self, BoundProblem};
-use crate::apps::{self, goal, output::Staged, report, support, tolerance, CarveOptions, CarveOutcome};
-use crate::error::{KeelError, MeshDefect, Result};
-use crate::mesh::{check, io, shapes, shells, TriMesh};
 use clap::Args;
 use glam::{DVec2, DVec3};
+use keel::apps::bound::{self, BoundProblem};
+use keel::apps::goal::{finite, num};
+use keel::apps::report::{Input, Printing, Reading, Report};
+use keel::apps::{self, output::Staged, run, support, CarveOptions, CarveOutcome};
+use keel::error::{KeelError, MeshDefect, Result};
+use keel::mesh::{check, io, shapes, shells, TriMesh};
 use material::{MaterialArgs, UnitArgs};
-use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
-/// keel's exit statuses (README, "Exit status"; `keel --help`).
-pub mod exit {
-    /// The goal is met; for inspect, shapes, plot and bench: the command did its job.
-    pub const OK: u8 = 0;
-    /// Internal failure (solver, surface tracking, writing the results).
-    pub const INTERNAL: u8 = 1;
-    /// Bad input: unreadable or invalid model, bad option; nothing written.
-    pub const BAD_INPUT: u8 = 2;
-    /// Infeasible request, detected before carving; nothing written.
-    pub const INFEASIBLE: u8 = 3;
-    /// `keel validate` / `keel demo`: the carved body failed its physics scenario.
-    pub const VALIDATION_FAILED: u8 = 4;
-    /// Carved and written, but the goal is not met (report.json `goal_met: false`).
-    pub const GOAL_NOT_MET: u8 = 5;
-    /// Interrupted by SIGINT (128 + 2); no result directory left behind.
-    pub const INTERRUPTED: u8 = 130;
-    /// Terminated by SIGTERM (128 + 15); no result directory left behind.
-    pub const TERMINATED: u8 = 143;
-}
+pub use keel::error::exit;
 
 /// What a model is read for: inspection takes several parts and cavities as one rigid body;
 /// carving needs a single solid part without a cavity of its own.
@@ -179,9 +163,16 @@ impl CommonArgs {
     }
 
     /// The input section of report.json.
-    fn input(&self, model: &Path) -> Value {
-        json!({"model": model.to_string_lossy(), "up": self.up.map(|u| [u.x, u.y, u.z]),
-               "material": self.material.material.map(|m| m.name()), "units_to_mm": self.units.factor().ok()})
+    fn input(&self, model: &Path) -> Input {
+        Input {
+            model: model.to_string_lossy().into(),
+            reading: Some(Reading {
+                up: self.up.map(|u| [u.x, u.y, u.z]),
+                material: self.material.material.map(|m| m.name().to_string()),
+                units_to_mm: self.units.factor().ok(),
+            }),
+            ..Default::default()
+        }
     }
 
     fn options(&self, thickness: f64) -> Result<CarveOptions> {
@@ -189,49 +180,57 @@ impl CommonArgs {
         let mut o = CarveOptions { thickness, density, void_vertices: self.void_vertices, ..Default::default() };
         o.optimizer.smooth_weight = self.smooth;
         o.optimizer.max_iterations = self.max_iterations;
-        o.optimizer.progress = !self.quiet;
+        o.optimizer.progress = (!self.quiet).then(|| std::sync::Arc::new(progress::Bars) as _);
         Ok(o)
     }
 
     /// Records the printing assumption (and for resin the trapped-resin warning) in the report.
-    fn printing(&self, rep: &mut Value, out: &CarveOutcome) -> Result<()> {
-        let void = crate::mass::Moments::of_mesh(&out.void).volume();
-        rep["printing"] = json!({
-            "assumption": self.material.assumption()?,
-            "warning": self.material.resin_warning(void, out.after.mass, out.before.mass),
+    fn printing(&self, rep: &mut Report, out: &CarveOutcome) -> Result<()> {
+        let void = keel::mass::Moments::of_mesh(&out.void).volume();
+        rep.printing = Some(Printing {
+            assumption: self.material.assumption()?,
+            warning: self.material.resin_warning(void, out.after.mass, out.before.mass),
         });
         Ok(())
     }
 
+    /// Records the printing assumption, writes the result directory, and concludes with the
+    /// summary.
+    fn finish(&self, app: run::AppOutcome, summary: String) -> Result<u8> {
+        let run::AppOutcome { report: mut rep, carve: out } = app;
+        self.printing(&mut rep, &out)?;
+        write_result(&self.out, &out, &rep)?;
+        Ok(self.conclude(&rep, summary))
+    }
+
     /// Prints the summary, the printing assumption, any warning and whether the goal was met;
     /// the exit status: 0 when the goal is met, 5 when not.
-    fn conclude(&self, rep: &Value, summary: String) -> u8 {
+    fn conclude(&self, rep: &Report, summary: String) -> u8 {
         println!("{summary}");
-        if let Some(a) = rep["printing"]["assumption"].as_str() {
-            println!("{a}");
-        }
-        if let Some(w) = rep["printing"]["warning"].as_str() {
-            eprintln!("keel: warning: {w}");
+        if let Some(p) = &rep.printing {
+            println!("{}", p.assumption);
+            if let Some(w) = &p.warning {
+                eprintln!("keel: warning: {w}");
+            }
         }
         goal_status(rep)
     }
 }
 
-/// The exit status a report's goal gives, printing why when it is missed.
-pub fn goal_status(rep: &Value) -> u8 {
-    if rep["goal_met"].as_bool() == Some(true) {
-        return exit::OK;
+/// The notes an application has for the maker, on standard error.
+pub fn print_notes(notes: &[String]) {
+    for n in notes {
+        eprintln!("keel: note: {n}");
     }
-    println!("{}", goal_not_met_text(rep));
-    exit::GOAL_NOT_MET
 }
 
-/// "GOAL NOT MET: what was missed. Try: ..." from a report's `goal`.
-pub fn goal_not_met_text(rep: &Value) -> String {
-    let g = &rep["goal"];
-    let tries: Vec<&str> =
-        g["what_to_try"].as_array().map(|a| a.iter().filter_map(Value::as_str).collect()).unwrap_or_default();
-    format!("GOAL NOT MET: {}. Try: {}", g["missed"].as_str().unwrap_or("unknown"), tries.join("; "))
+/// The exit status a report's goal gives, printing why when it is missed.
+pub fn goal_status(rep: &Report) -> u8 {
+    if rep.goal_met {
+        return exit::OK;
+    }
+    println!("{}", rep.goal.not_met_text());
+    exit::GOAL_NOT_MET
 }
 
 #[derive(Args, Debug)]
@@ -257,7 +256,7 @@ pub struct FloatArgs {
     #[arg(long, default_value_t = 1.0)]
     pub thickness: f64,
     /// Fluid density (kg/m³).
-    #[arg(long, default_value_t = 1000.0)]
+    #[arg(long, default_value_t = keel::units::WATER_DENSITY)]
     pub fluid_density: f64,
     #[command(flatten)]
     pub common: CommonArgs,
@@ -304,7 +303,7 @@ pub struct BoundArgs {
     #[arg(long)]
     pub thickness: Option<f64>,
     /// Fluid density (kg/m³).
-    #[arg(long, default_value_t = 1000.0)]
+    #[arg(long, default_value_t = keel::units::WATER_DENSITY)]
     pub fluid_density: f64,
     /// stand: vertices within this height of the lowest point touch the ground (mm).
     #[arg(long, default_value_t = 0.5)]
@@ -353,7 +352,7 @@ pub fn bound_cmd(a: &BoundArgs) -> Result<u8> {
     };
     let b = bound::lower_bound(&outer, problem, thickness, a.resolution)?;
     if a.json {
-        let text = serde_json::to_string_pretty(&b.json(None, height))
+        let text = serde_json::to_string_pretty(&b.figures(None, height))
             .map_err(|e| KeelError::Internal(format!("cannot serialise the bound: {e}")))?;
         println!("{text}");
     } else {
@@ -363,7 +362,7 @@ pub fn bound_cmd(a: &BoundArgs) -> Result<u8> {
             b.c_z_min,
             b.c_z_min - outer.bbox().min.z,
             b.resolution,
-            error_text(&json!(b.discretisation_error)),
+            error_text(b.discretisation_error),
             b.seconds
         );
     }
@@ -392,7 +391,7 @@ pub struct ValidateArgs {
 /// convergence.png together, then the figures that follow from them (section.png, gz.png).
 /// hollow.stl is read back and checked against the report before anything is committed
 /// ([`apps::printable::check_printable`]).
-pub fn write_result(dir: &Path, out: &CarveOutcome, report: &Value) -> Result<()> {
+pub fn write_result(dir: &Path, out: &CarveOutcome, report: &Report) -> Result<()> {
     let mut staged = Staged::new(dir)?;
     staged.mesh("interior.obj", &out.void)?;
     let mut hollow = out.outer.clone();
@@ -403,26 +402,26 @@ pub fn write_result(dir: &Path, out: &CarveOutcome, report: &Value) -> Result<()
     staged.mesh("outer.obj", &out.outer)?;
     let promise = apps::printable::Promise {
         outer_triangles: out.outer.triangle_count(),
-        density: report["input"]["density_kg_m3"].as_f64().unwrap_or(f64::NAN),
-        volume_mm3: report["after"]["volume_mm3"].as_f64().unwrap_or(f64::NAN),
+        density: num(report.input.density_kg_m3),
+        volume_mm3: num(Some(report.after.volume_mm3)),
         after: &out.after,
-        min_wall_mm: report["min_wall_mm"].as_f64().unwrap_or(f64::NAN),
+        min_wall_mm: num(Some(report.min_wall_mm)),
         thickness_mm: out.wall.required_mm,
     };
     apps::printable::check_printable(&staged.staging_path("hollow.stl"), &promise)?;
     staged.json("report.json", report)?;
     staged.json("trace.json", &out.trace)?;
-    crate::plot::write_convergence(&staged.staging_path("convergence.png"), &out.trace, &out.steps)?;
+    keel::plot::write_convergence(&staged.staging_path("convergence.png"), &out.trace, &out.steps)?;
     staged.add_existing("convergence.png");
     staged.add_existing("convergence.svg");
-    for p in crate::plot::figures::result_figures(&staged.staging_path(""))? {
+    for p in keel::plot::figures::result_figures(&staged.staging_path(""))? {
         if let Some(name) = p.file_name() {
             staged.add_existing(&name.to_string_lossy());
         }
     }
     staged.commit()?;
     for s in &out.steps {
-        if s.stop == crate::carve::optimize::StopReason::IterationCap {
+        if s.stop == keel::carve::optimize::StopReason::IterationCap {
             eprintln!(
                 "keel: note: step '{}' stopped at the iteration cap ({} iterations) before converging; \
                  raise --max-iterations to let it finish",
@@ -435,10 +434,10 @@ pub fn write_result(dir: &Path, out: &CarveOutcome, report: &Value) -> Result<()
 
 /// hollow.3mf: the printable mesh as one 3MF object in millimetres, with keel's version, the
 /// application and the wall in the metadata.
-fn write_hollow_3mf(path: &Path, hollow: &TriMesh, report: &Value) -> Result<()> {
-    let app = report["app"].as_str().unwrap_or("carve");
-    let wall = report["min_wall_mm"].as_f64().unwrap_or(f64::NAN);
-    let asked = report["input"]["thickness_mm"].as_f64().unwrap_or(f64::NAN);
+fn write_hollow_3mf(path: &Path, hollow: &TriMesh, report: &Report) -> Result<()> {
+    let app = &report.app;
+    let wall = num(Some(report.min_wall_mm));
+    let asked = num(report.input.thickness_mm);
     let version = env!("CARGO_PKG_VERSION");
     let meta = [
         ("Title", format!("keel {app} result")),
@@ -452,7 +451,7 @@ fn write_hollow_3mf(path: &Path, hollow: &TriMesh, report: &Value) -> Result<()>
         ),
         ("Designer", "keel".to_string()),
     ];
-    crate::mesh::threemf::write_3mf(path, hollow, &format!("keel {app} (hollow)"), &meta)
+    keel::mesh::threemf::write_3mf(path, hollow, &format!("keel {app} (hollow)"), &meta)
 }
 
 fn wall_text(out: &CarveOutcome) -> String {
@@ -490,84 +489,36 @@ pub fn shapes(name: &str, size: f64, resolution: u32, out: &Path) -> Result<u8> 
 pub fn carve(a: &CarveArgs) -> Result<u8> {
     let outer = a.common.load(&a.model)?;
     let opts = a.common.options(a.thickness)?;
-    let out = apps::carve_to_point(&outer, a.target_com, &opts)?;
-    let mut input = a.common.input(&a.model);
-    input["target_com_mm"] = json!([a.target_com.x, a.target_com.y, a.target_com.z]);
-    input["thickness_mm"] = json!(a.thickness);
-    input["density_kg_m3"] = json!(opts.density);
-    input["smooth"] = json!(a.common.smooth);
-    let mut rep = report::base("carve", input, &out);
-    let before = (out.before.com - a.target_com).length();
-    let after = (out.after.com - a.target_com).length();
-    rep["after"]["distance_to_target_mm"] = json!(after);
-    rep["before"]["distance_to_target_mm"] = json!(before);
-    goal::carve(&rep).record(&mut rep);
-    a.common.printing(&mut rep, &out)?;
-    write_result(&a.common.out, &out, &rep)?;
-    let summary =
-        format!("centre of mass moved from {:.2} mm to {:.2} mm from the target, {}", before, after, wall_text(&out));
-    Ok(a.common.conclude(&rep, summary))
+    let app = run::run_carve(&outer, a.target_com, &opts, a.common.smooth, a.common.input(&a.model))?;
+    let summary = format!(
+        "centre of mass moved from {:.2} mm to {:.2} mm from the target, {}",
+        num(app.report.before.distance_to_target_mm),
+        num(app.report.after.distance_to_target_mm),
+        wall_text(&app.carve)
+    );
+    a.common.finish(app, summary)
 }
 
 pub fn float(a: &FloatArgs) -> Result<u8> {
     let outer = a.common.load(&a.model)?;
     let opts = a.common.options(a.thickness)?;
-    let (mut rep, out) = run_float(&outer, a.draft, a.fluid_density, &opts, a.common.input(&a.model))?;
-    a.common.printing(&mut rep, &out)?;
-    write_result(&a.common.out, &out, &rep)?;
-    Ok(a.common.conclude(&rep, float_summary(&rep, &out)))
+    let app = run::run_float(&outer, a.draft, a.fluid_density, &opts, a.common.input(&a.model))?;
+    let summary = float_summary(&app.report, &app.carve);
+    a.common.finish(app, summary)
 }
 
-/// The float application and its report (also used by the demo).
-pub fn run_float(
-    outer: &TriMesh,
-    draft: f64,
-    fluid: f64,
-    opts: &CarveOptions,
-    mut input: Value,
-) -> Result<(Value, CarveOutcome)> {
-    let target = apps::float_target(outer, draft, opts.density, fluid)?;
-    // The optimality bound doubles as the pre-check: no fractional void meeting the
-    // equalities means no carving can (exit 3 before carving).
-    let problem = BoundProblem::Float { target_volume: target.target_volume, cob: target.cob, density: opts.density };
-    let bound = bound::lower_bound(outer, problem, opts.thickness, None)?;
-    let out = apps::float(outer, &target, opts)?;
-    input["draft_mm"] = json!(draft);
-    input["thickness_mm"] = json!(opts.thickness);
-    input["density_kg_m3"] = json!(opts.density);
-    input["fluid_density_kg_m3"] = json!(fluid);
-    let mut rep = report::base("float", input, &out);
-    rep["target"] = json!({"displaced_volume_mm3": target.displaced_volume, "target_volume_mm3": target.target_volume,
-                           "cob_mm": [target.cob.x, target.cob.y, target.cob.z], "waterline_z_mm": target.waterline_z});
-    for (key, mp, m) in [("before", &out.before, &out.solid_moments), ("after", &out.after, &out.carved_moments)] {
-        rep[key]["volume_rel_error"] = json!((m.volume() - target.target_volume) / target.target_volume);
-        rep[key]["com_cob_offset_mm"] = json!((mp.com.x - target.cob.x).hypot(mp.com.y - target.cob.y));
-        rep[key]["com_above_cob_mm"] = json!(mp.com.z - target.cob.z);
-    }
-    let after = report::float_metrics(&out.outer, &out.after, target.waterline_z, fluid)?;
-    if let (Some(dst), Some(src)) = (rep["after"].as_object_mut(), after.as_object()) {
-        for (k, v) in src {
-            dst.insert(k.clone(), v.clone());
-        }
-    }
-    rep["bound"] = bound.json(Some(out.after.com.z), outer.bbox().extent().z);
-    rep["tolerance"] = tolerance::float_json(&tolerance::float_table(&out.outer, &out.void, opts.density, fluid)?);
-    goal::float(&rep).record(&mut rep);
-    Ok((rep, out))
-}
-
-pub(crate) fn float_summary(rep: &Value, out: &CarveOutcome) -> String {
-    let a = &rep["after"];
-    let eq = &a["equilibrium"];
-    let level =
-        eq["heel_deg"].as_f64().unwrap_or(f64::NAN).abs().max(eq["trim_deg"].as_f64().unwrap_or(f64::NAN).abs());
-    let gm = a["gm_mm"]["min"].as_f64().unwrap_or(f64::NAN);
+pub(crate) fn float_summary(rep: &Report, out: &CarveOutcome) -> String {
+    let h = rep.after.hydrostatics.as_ref();
+    let eq = h.map(|h| &h.equilibrium);
+    let (heel, trim) = (num(eq.map(|e| e.heel_deg)), num(eq.map(|e| e.trim_deg)));
+    let level = heel.abs().max(trim.abs());
+    let gm = num(h.map(|h| h.gm_mm.min));
     format!(
         "{} at {:.1} mm draft (free-floating pose: heel {:.2}°, trim {:.2}°), GM {:.2} mm ({}), {}",
         if level < 0.5 { "floats level" } else { "floats, but not level," },
-        eq["draft_mm"].as_f64().unwrap_or(f64::NAN),
-        eq["heel_deg"].as_f64().unwrap_or(f64::NAN),
-        eq["trim_deg"].as_f64().unwrap_or(f64::NAN),
+        num(eq.map(|e| e.draft_mm)),
+        heel,
+        trim,
         gm,
         if gm > 0.0 { "stable" } else { "UNSTABLE: it will capsize" },
         wall_text(out)
@@ -576,102 +527,67 @@ pub(crate) fn float_summary(rep: &Value, out: &CarveOutcome) -> String {
 }
 
 /// "; printing tolerance: …" from report.json's `tolerance`.
-pub(crate) fn tolerance_text(rep: &Value) -> String {
-    match rep["tolerance"]["summary"].as_str() {
+pub(crate) fn tolerance_text(rep: &Report) -> String {
+    match rep.tolerance.as_ref().map(|t| t.summary.as_str()) {
         Some(s) if !s.is_empty() => format!("; printing tolerance: {s}"),
         _ => String::new(),
     }
 }
 
-fn error_text(e: &Value) -> String {
-    match e.as_f64() {
+fn error_text(e: Option<f64>) -> String {
+    match e.and_then(finite) {
         Some(e) => format!(", within about {e:.2} mm of the relaxation's optimum"),
         None => ", discretisation error unknown at this resolution".into(),
     }
 }
 
 /// "; c_z 12.70 mm; no carving can go below 12.62 mm" from report.json's `bound`.
-pub(crate) fn bound_text(rep: &Value) -> String {
-    let b = &rep["bound"];
-    match (b["c_z_min_mm"].as_f64(), rep["after"]["com_mm"][2].as_f64()) {
+pub(crate) fn bound_text(rep: &Report) -> String {
+    let Some(b) = &rep.bound else { return String::new() };
+    let f = b.figures.as_ref();
+    match (f.and_then(|f| finite(f.c_z_min_mm)), finite(rep.after.com_mm[2])) {
         (Some(lo), Some(cz)) => format!(
             "; c_z {cz:.2} mm; no carving can go below {lo:.2} mm (gap {:.2} mm, {:.1} % of the height; \
              bound on {:.2} mm cells{})",
             cz - lo,
-            b["gap_percent_of_height"].as_f64().unwrap_or(f64::NAN),
-            b["resolution_mm"].as_f64().unwrap_or(f64::NAN),
-            error_text(&b["discretisation_error_mm"])
+            num(f.and_then(|f| f.gap_percent_of_height)),
+            num(f.map(|f| f.resolution_mm)),
+            error_text(f.and_then(|f| f.discretisation_error_mm))
         ),
-        _ => match b["note"].as_str() {
+        _ => match &b.note {
             Some(n) => format!("; no optimality bound: {n}"),
             None => String::new(),
         },
     }
 }
 
-/// The lowest point of a mesh: the centroid of the vertices at its minimum height.
-pub fn lowest_point(mesh: &TriMesh) -> DVec3 {
-    let z = mesh.bbox().min.z;
-    let low: Vec<DVec3> = mesh.positions.iter().copied().filter(|p| p.z <= z + 1e-9).collect();
-    low.iter().copied().sum::<DVec3>() / low.len() as f64
-}
-
 pub fn spin(a: &SpinArgs) -> Result<u8> {
     let outer = a.common.load(&a.model)?;
     let opts = a.common.options(a.thickness)?;
-    let (mut rep, out) = run_spin(&outer, a.contact, &opts, a.common.input(&a.model))?;
-    a.common.printing(&mut rep, &out)?;
-    write_result(&a.common.out, &out, &rep)?;
-    Ok(a.common.conclude(&rep, spin_summary(&rep, &out)))
+    let app = run::run_spin(&outer, a.contact, &opts, a.common.input(&a.model))?;
+    let summary = spin_summary(&app.report, &app.carve);
+    a.common.finish(app, summary)
 }
 
-pub fn run_spin(
-    outer: &TriMesh,
-    given: Option<DVec3>,
-    opts: &CarveOptions,
-    mut input: Value,
-) -> Result<(Value, CarveOutcome)> {
-    let contact = given.unwrap_or_else(|| lowest_point(outer));
-    let out = apps::spin(outer, contact, opts)?;
-    input["contact_mm"] = json!([contact.x, contact.y, contact.z]);
-    input["thickness_mm"] = json!(opts.thickness);
-    input["density_kg_m3"] = json!(opts.density);
-    let mut rep = report::base("spin", input, &out);
-    for (key, mp, m) in [("before", &out.before, &out.solid_moments), ("after", &out.after, &out.carved_moments)] {
-        merge(&mut rep[key], report::spin_metrics(m, mp, contact));
-    }
-    // A top spins on a point or a rounded tip. Within a height h of the lowest point a tip
-    // of radius of curvature R offers an area of about 2πRh, so R ≈ A / (2πh); a tip flatter
-    // than the centre of mass is high (R > l) is a rocking bottom, not a top.
-    if given.is_none() {
-        let h = 0.05;
-        let (area, _) = support::polygon_area_centroid(&support::support_polygon(outer, h));
-        rep["contact_radius_mm"] = json!(area / (2.0 * std::f64::consts::PI * h));
-    }
-    rep["tolerance"] = tolerance::spin_json(&tolerance::spin_table(&out.outer, &out.void, opts.density, contact));
-    goal::spin(&rep).record(&mut rep);
-    Ok((rep, out))
-}
-
-pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
-    let a = &rep["after"];
-    let num = |k: &str| a[k].as_f64().unwrap_or(f64::NAN);
-    let (off, tilt, rate) = (num("com_axis_offset_mm"), num("axis_tilt_deg"), num("min_spin_rate_rad_s"));
+pub(crate) fn spin_summary(rep: &Report, out: &CarveOutcome) -> String {
+    let a = rep.after.spin.as_ref();
+    let get = |f: fn(&keel::apps::report::SpinMetrics) -> f64| num(a.map(f));
+    let (off, tilt, rate) = (get(|s| s.com_axis_offset_mm), get(|s| s.axis_tilt_deg), get(|s| s.min_spin_rate_rad_s));
     let head = if off < 0.01 && tilt < 0.1 {
         "balanced as a top about z".to_string()
     } else {
-        let b = &rep["before"];
+        let b = rep.before.spin.as_ref();
         format!(
             "will NOT spin true: carving could bring the centre of mass only to {off:.3} mm from the axis \
              through the contact and the largest principal axis to {tilt:.2}° from z (solid: {:.3} mm, {:.2}°); \
              choose another contact point (--contact) or turn the model (--up) so that it rests on a tip \
              under its centre of mass with its broad side horizontal",
-            b["com_axis_offset_mm"].as_f64().unwrap_or(f64::NAN),
-            b["axis_tilt_deg"].as_f64().unwrap_or(f64::NAN)
+            num(b.map(|s| s.com_axis_offset_mm)),
+            num(b.map(|s| s.axis_tilt_deg))
         )
     };
-    let radius = rep["contact_radius_mm"].as_f64().unwrap_or(0.0);
-    let height = a["com_height_mm"].as_f64().unwrap_or(f64::NAN);
+    let radius = rep.contact_radius_mm.and_then(finite).unwrap_or(0.0);
+    let height = get(|s| s.com_height_mm);
     let head = if radius > height {
         format!(
             "{head} (but it rests on a nearly flat bottom, radius of curvature about {radius:.0} mm, more than \
@@ -684,8 +600,8 @@ pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
     format!(
         "{head}; centre of mass {off:.4} mm off the axis, principal axis {tilt:.4}° from z, I_a/I_c = {:.3}, \
          I_b/I_c = {:.3}; spin it faster than {rate:.1} rad/s ({:.0} rpm); {}",
-        num("ia_over_ic"),
-        num("ib_over_ic"),
+        get(|s| s.ia_over_ic),
+        get(|s| s.ib_over_ic),
         rate * 60.0 / (2.0 * std::f64::consts::PI),
         wall_text(out)
     ) + &tolerance_text(rep)
@@ -694,89 +610,18 @@ pub(crate) fn spin_summary(rep: &Value, out: &CarveOutcome) -> String {
 pub fn stand(a: &StandArgs) -> Result<u8> {
     let outer = a.common.load(&a.model)?;
     let opts = a.common.options(a.thickness)?;
-    let (mut rep, out) = run_stand(&outer, a.contact_tolerance, a.target, &opts, a.common.input(&a.model))?;
-    a.common.printing(&mut rep, &out)?;
-    write_result(&a.common.out, &out, &rep)?;
-    Ok(a.common.conclude(&rep, stand_summary(&rep, &out)))
+    let plan = run::plan_stand(&outer, a.contact_tolerance, a.target, &opts)?;
+    print_notes(&plan.notes);
+    let app = run::run_stand(&outer, &plan, &opts, a.common.input(&a.model))?;
+    let summary = stand_summary(&app.report, &app.carve);
+    a.common.finish(app, summary)
 }
 
-pub fn run_stand(
-    outer: &TriMesh,
-    tolerance: f64,
-    target: Option<DVec2>,
-    opts: &CarveOptions,
-    mut input: Value,
-) -> Result<(Value, CarveOutcome)> {
-    if !(tolerance >= 0.0 && tolerance.is_finite()) {
-        return Err(KeelError::InvalidArgument(format!("--contact-tolerance must be ≥ 0, got {tolerance}")));
-    }
-    let poly = support::support_polygon(outer, tolerance);
-    let (area, centroid) = support::polygon_area_centroid(&poly);
-    if poly.len() < 3 || area < 1e-6 {
-        return Err(KeelError::Infeasible(format!(
-            "no support polygon: only {} contact point(s) within {tolerance} mm of the lowest point \
-             (area {area:.3} mm²), so the model cannot stand on a plane in this pose. \
-             Rotate it onto a flat base, or raise --contact-tolerance.",
-            poly.len()
-        )));
-    }
-    let target = target.unwrap_or(centroid);
-    if support::inside_distance(&poly, target) <= 0.0 {
-        return Err(KeelError::Infeasible(format!(
-            "the target ({:.2}, {:.2}) mm lies outside the support polygon; choose a point inside it \
-             (its centroid is ({:.2}, {:.2}) mm)",
-            target.x, target.y, centroid.x, centroid.y
-        )));
-    }
-    let z_min = outer.bbox().min.z;
-    // The bound (the target's reach is the carving's own business: Step 2 keeps the closest
-    // position reached, so a target no carving reaches is noted, not refused).
-    let bound = match bound::lower_bound(outer, BoundProblem::Stand { target }, opts.thickness, None) {
-        Ok(b) => Ok(b),
-        Err(e @ KeelError::Infeasible(_)) => {
-            eprintln!(
-                "keel: note: the optimality bound shows the target out of reach ({e}); carving for the closest \
-                 position the centre of mass can take over the support instead (exit 5 unless it gets there)"
-            );
-            Err(e.to_string())
-        }
-        Err(e @ KeelError::Solver(_)) => {
-            eprintln!("keel: note: no optimality bound: {e}");
-            Err(e.to_string())
-        }
-        Err(e) => return Err(e),
-    };
-    let out = apps::stand(outer, target, opts)?;
-    input["contact_tolerance_mm"] = json!(tolerance);
-    input["thickness_mm"] = json!(opts.thickness);
-    input["density_kg_m3"] = json!(opts.density);
-    let mut rep = report::base("stand", input, &out);
-    for (key, mp) in [("before", &out.before), ("after", &out.after)] {
-        merge(&mut rep[key], report::stand_metrics(mp, &poly, target, z_min));
-    }
-    let reached = rep["after"]["com_offset_mm"].as_f64().unwrap_or(f64::NAN) < 1e-3;
-    rep["after"]["target_reached"] = json!(reached);
-    rep["bound"] = match &bound {
-        // A bound for the target holds for results that reached it.
-        Ok(b) if reached => b.json(Some(out.after.com.z), outer.bbox().extent().z),
-        Ok(b) => {
-            let mut j = b.json(None, outer.bbox().extent().z);
-            j["note"] = json!("the carving did not reach the target, so the bound (for the target) does not apply");
-            j
-        }
-        Err(e) => json!({"note": e}),
-    };
-    rep["tolerance"] =
-        tolerance::stand_json(&tolerance::stand_table(&out.outer, &out.void, opts.density, &poly, z_min));
-    goal::stand(&rep).record(&mut rep);
-    Ok((rep, out))
-}
-
-pub(crate) fn stand_summary(rep: &Value, out: &CarveOutcome) -> String {
-    let a = &rep["after"];
-    let off = a["com_offset_mm"].as_f64().unwrap_or(f64::NAN);
-    let tip = a["tip_over_angle_deg"].as_f64().unwrap_or(f64::NAN);
-    let head = if a["target_reached"].as_bool() == Some(true) {
+pub(crate) fn stand_summary(rep: &Report, out: &CarveOutcome) -> String {
+    let a = rep.after.stand.as_ref();
+    let off = num(a.map(|s| s.com_offset_mm));
+    let tip = num(a.map(|s| s.tip_over_angle_deg));
+    let head = if rep.after.target_reached == Some(true) {
         "stands: centre of mass over the target".to_string()
     } else if tip > 0.0 {
         format!("stands, but the target was out of reach: centre of mass {off:.2} mm from it, inside the support")
@@ -785,24 +630,18 @@ pub(crate) fn stand_summary(rep: &Value, out: &CarveOutcome) -> String {
     };
     format!(
         "{head}; tips over beyond {tip:.1}°, centre of mass {:.1} mm high; {}",
-        a["com_height_mm"].as_f64().unwrap_or(f64::NAN),
+        num(a.map(|s| s.com_height_mm)),
         wall_text(out)
     ) + &bound_text(rep)
         + &tolerance_text(rep)
 }
 
-fn merge(dst: &mut Value, src: Value) {
-    if let (Some(d), Value::Object(s)) = (dst.as_object_mut(), src) {
-        d.extend(s);
-    }
-}
-
 pub fn validate(a: &ValidateArgs) -> Result<u8> {
-    let mut opts = crate::sim::ValidateOptions { seconds: a.seconds, spin_rate_rad_s: a.rate, ..Default::default() };
+    let mut opts = keel::sim::ValidateOptions { seconds: a.seconds, spin_rate_rad_s: a.rate, ..Default::default() };
     if let Some(name) = &a.scenario {
-        opts.scenarios = vec![name.parse::<crate::sim::Scenario>()?];
+        opts.scenarios = vec![name.parse::<keel::sim::Scenario>()?];
     }
-    let rep = crate::sim::validate_dir(&a.dir, &opts)?;
+    let rep = keel::sim::validate_dir(&a.dir, &opts)?;
     if a.json {
         let text = serde_json::to_string_pretty(&rep)
             .map_err(|e| KeelError::InvalidArgument(format!("cannot serialise the validation: {e}")))?;
@@ -814,7 +653,7 @@ pub fn validate(a: &ValidateArgs) -> Result<u8> {
 }
 
 pub fn plot(dir: &Path) -> Result<u8> {
-    for p in crate::plot::figures::result_figures(dir)? {
+    for p in keel::plot::figures::result_figures(dir)? {
         println!("wrote {}", p.display());
     }
     Ok(0)

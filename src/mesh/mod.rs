@@ -16,6 +16,7 @@ pub mod implicit;
 pub mod intersect;
 pub mod io;
 pub mod isosurface;
+pub mod polygon;
 pub mod remesh;
 pub mod shapes;
 pub mod shells;
