@@ -4,7 +4,7 @@
 use super::support;
 use super::CarveOutcome;
 use crate::carve::objectives;
-use crate::carve::optimize::StopReason;
+use crate::carve::StepSummary;
 use crate::error::Result;
 use crate::hydro::{self, Body, EquilibriumOptions};
 use crate::mass::{MassProperties, Moments};
@@ -28,7 +28,8 @@ pub struct Report {
     /// The solid model and the carved one.
     pub before: BodyReport,
     pub after: BodyReport,
-    pub steps: Vec<StepReport>,
+    /// One entry per optimization step, as the optimizer summarised it.
+    pub steps: Vec<StepSummary>,
     /// Origin of the frame the steps' objectives are measured in (mm).
     pub frame_origin_mm: [f64; 3],
     /// The wall as printed (mm; null for an empty void), where, and the area thinner than asked (mm²).
@@ -135,17 +136,6 @@ pub struct FloatBalance {
     pub com_cob_offset_mm: f64,
     /// Height of the centre of mass over the centre of buoyancy (mm).
     pub com_above_cob_mm: f64,
-}
-
-/// One optimization step as report.json lists it.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct StepReport {
-    pub name: String,
-    pub iterations: usize,
-    pub seconds: f64,
-    pub objective_start: f64,
-    pub objective_end: f64,
-    pub stop: StopReason,
 }
 
 /// The carved void's mesh and volume.
@@ -330,18 +320,7 @@ pub fn body_report(m: &Moments, mp: &MassProperties) -> BodyReport {
 
 /// The keys every application writes; the application adds its own, then its goal.
 pub fn base(app: &str, input: Input, out: &CarveOutcome) -> Report {
-    let steps = out
-        .steps
-        .iter()
-        .map(|s| StepReport {
-            name: s.name.clone(),
-            iterations: s.iterations,
-            seconds: s.seconds,
-            objective_start: s.objective_start,
-            objective_end: s.objective_end,
-            stop: s.stop,
-        })
-        .collect();
+    let steps = out.steps.clone();
     Report {
         app: app.into(),
         outer_mesh: "outer.obj".into(),

@@ -132,8 +132,8 @@ pub enum StopReason {
     IterationCap,
 }
 
-/// What a step did.
-#[derive(Clone, Debug, Serialize)]
+/// What a step did (report.json's `steps` entries).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StepSummary {
     pub name: String,
     pub iterations: usize,
