@@ -92,6 +92,7 @@ fn bound_command_statuses() {
         (vec!["--app", "swim"], 2, "float or stand"),
         (vec!["--app", "float"], 2, "--draft"),
         (vec!["--app", "float", "--draft", "1"], 3, "too heavy to float"),
+        (vec!["--app", "stand", "--target", "500,0"], 3, "outside the support polygon"),
     ] {
         let res = keel().arg("bound").arg(&model).args(&args).output().unwrap();
         assert_eq!(res.status.code(), Some(code), "{args:?}: {}", text(&res.stderr));

@@ -216,7 +216,9 @@ fn newton(cells: &Cells, mut lam: [f64; 3], free: &[usize], a: [f64; 3], scale: 
         let slope: f64 = free.iter().map(|&k| g[k] * step[k]).sum();
         let mut t = 1.0;
         let mut improved = false;
-        for _ in 0..60 {
+        // Twenty halvings (a step of 1e-6 of Newton's): a line search that fails that far is at
+        // rounding level, and each trial costs a pass over every cell.
+        for _ in 0..20 {
             let trial = [lam[0] + t * step[0], lam[1] + t * step[1], lam[2] + t * step[2]];
             let (tv, tg, th) = objective(trial);
             // Strict decrease: once rounding stalls the value, the multipliers are as good as
@@ -298,6 +300,7 @@ fn cells_of(outer: &TriMesh, m: f64, h: f64, origin: DVec3, levels: usize) -> Re
             for &(c, s) in &partial {
                 let (q, hs) = (0.25 * s, 0.5 * s);
                 let rc = half_diag * hs;
+                let mut kids_free = Vec::with_capacity(8);
                 for k in 0..8 {
                     let o = DVec3::new(
                         if k & 1 == 0 { -q } else { q },
@@ -311,10 +314,16 @@ fn cells_of(outer: &TriMesh, m: f64, h: f64, origin: DVec3, levels: usize) -> Re
                         None => surface.wall(p).phi,
                     };
                     if phi - rc >= m {
-                        free.push((p, hs));
+                        kids_free.push((p, hs));
                     } else if phi + rc >= m {
                         next.push((p, hs));
                     }
+                }
+                // All eight certainly free: the parent is, as one cell (fewer cells to sum over).
+                if kids_free.len() == 8 {
+                    free.push((c, s));
+                } else {
+                    free.extend(kids_free);
                 }
             }
             partial = next;

@@ -345,6 +345,13 @@ pub fn bound_cmd(a: &BoundArgs) -> Result<u8> {
                 return Err(KeelError::Infeasible("no support polygon: the model cannot stand in this pose".into()));
             }
             let target = a.target.unwrap_or(centroid);
+            if support::inside_distance(&poly, target) <= 0.0 {
+                return Err(KeelError::Infeasible(format!(
+                    "the target ({:.2}, {:.2}) mm lies outside the support polygon, so the model cannot stand \
+                     over it; choose a point inside it (its centroid is ({:.2}, {:.2}) mm)",
+                    target.x, target.y, centroid.x, centroid.y
+                )));
+            }
             let what = format!("standing over ({:.2}, {:.2}) mm", target.x, target.y);
             (BoundProblem::Stand { target }, a.thickness.unwrap_or(1.5), what)
         }
