@@ -3,28 +3,9 @@
 use super::*;
 use crate::mesh::shapes;
 
-/// Minimal OBJ reader for the benchmark meshes (`v` and `f` lines only).
+/// A benchmark mesh, if present.
 fn read_obj(path: &str) -> Option<TriMesh> {
-    let text = std::fs::read_to_string(path).ok()?;
-    let mut m = TriMesh::default();
-    for line in text.lines() {
-        let mut it = line.split_whitespace();
-        match it.next() {
-            Some("v") => {
-                let c: Vec<f64> = it.take(3).filter_map(|s| s.parse().ok()).collect();
-                m.positions.push(DVec3::new(c[0], c[1], c[2]));
-            }
-            Some("f") => {
-                let idx: Vec<u32> =
-                    it.filter_map(|s| s.split('/').next()?.parse::<u32>().ok()).map(|i| i - 1).collect();
-                for k in 1..idx.len() - 1 {
-                    m.triangles.push([idx[0], idx[k], idx[k + 1]]);
-                }
-            }
-            _ => {}
-        }
-    }
-    Some(m)
+    crate::mesh::io::read_mesh(std::path::Path::new(path)).ok()
 }
 
 fn run(name: &str, outer: &TriMesh, steps: usize) {
@@ -63,13 +44,7 @@ fn run(name: &str, outer: &TriMesh, steps: usize) {
             .zip(&n)
             .map(|((p, w), n)| {
                 let want = if ((p.x + p.z) / 12.0 + step as f64 * 0.1).sin() > 0.0 { u } else { -u };
-                let gn = w.grad.dot(*n);
-                // φ + ∇φ·n v ≥ m  (Eq. 22)
-                if gn < -1e-9 {
-                    want.min((w.phi - params.min_wall) / -gn)
-                } else {
-                    want
-                }
+                super::stress::clip_to_wall(want, w.phi, w.grad.dot(*n), params.min_wall)
             })
             .collect();
         let (next, st) = tr.advance(&void, &v).unwrap();

@@ -1,6 +1,15 @@
 use super::*;
 use crate::mesh::shapes;
 
+/// A wanted normal velocity clipped by the linearised wall constraint φ + (∇φ·n) v ≥ m (Eq. 22).
+pub(super) fn clip_to_wall(want: f64, phi: f64, gn: f64, m: f64) -> f64 {
+    if gn < -1e-9 {
+        want.min((phi - m) / -gn)
+    } else {
+        want
+    }
+}
+
 /// Bang-bang normal velocities like an LP's (±u in sectors that drift, clipped by
 /// the linearised wall constraint, Eq. 22) on the initial void of a non-convex
 /// genus-1 model: the invariants hold after every step, whatever topology
@@ -29,12 +38,7 @@ fn bang_bang_on_a_torus() {
                 // slow drift and a ripple across the tube.
                 let a = 3.0 * p.y.atan2(p.x) + 0.05 * step as f64 + 0.3 * (p.z / 2.0).sin();
                 let want = if a.sin() > 0.2 { -u } else { u };
-                let gn = w.grad.dot(*n);
-                if gn < -1e-9 {
-                    want.min((w.phi - params.min_wall) / -gn)
-                } else {
-                    want
-                }
+                clip_to_wall(want, w.phi, w.grad.dot(*n), params.min_wall)
             })
             .collect();
         let (next, st) = tr.advance(&void, &v).unwrap();
