@@ -440,13 +440,11 @@ pub struct GzNavalCurves {
 pub fn spin_metrics(m: &Moments, mp: &MassProperties, contact: DVec3) -> SpinMetrics {
     let (ia, ib) = objectives::spin_ratios(&m.0);
     let energy = 0.5 * (ia * ia + ib * ib);
-    let (vals, axes) = mp.principal();
-    let largest = axes.col(2);
-    let tilt = largest.z.abs().clamp(-1.0, 1.0).acos().to_degrees();
+    let (vals, _) = mp.principal();
     let l_mm = mp.com.z - contact.z;
     SpinMetrics {
         com_axis_offset_mm: (mp.com.x - contact.x).hypot(mp.com.y - contact.y),
-        axis_tilt_deg: tilt,
+        axis_tilt_deg: axis_tilt_deg(mp),
         ia_over_ic: ia,
         ib_over_ic: ib,
         spin_energy: energy,
@@ -454,6 +452,12 @@ pub fn spin_metrics(m: &Moments, mp: &MassProperties, contact: DVec3) -> SpinMet
         com_height_mm: l_mm,
         min_spin_rate_rad_s: min_spin_rate(mp, contact),
     }
+}
+
+/// Angle (degrees) between the largest principal axis of inertia and z.
+pub fn axis_tilt_deg(mp: &MassProperties) -> f64 {
+    let (_, axes) = mp.principal();
+    axes.col(2).z.abs().clamp(-1.0, 1.0).acos().to_degrees()
 }
 
 /// The sleeping-top criterion `ω_min = sqrt(4 m g l I_⊥) / I_c` (rad/s), with `l` the height

@@ -303,14 +303,13 @@ pub fn spin_table(outer: &TriMesh, void: &TriMesh, density: f64, contact: DVec3)
         .iter()
         .map(|&case| {
             let mp = perturbed(outer, void, density, case, shift);
-            let (_, axes) = mp.principal();
             let off = (mp.com.x - contact.x).hypot(mp.com.y - contact.y);
             SpinRow {
                 case,
                 com: mp.com,
                 com_axis_offset_mm: off,
                 lean_deg: off.atan2(mp.com.z - contact.z).to_degrees(),
-                axis_tilt_deg: axes.col(2).z.abs().clamp(-1.0, 1.0).acos().to_degrees(),
+                axis_tilt_deg: report::axis_tilt_deg(&mp),
                 min_spin_rate_rad_s: report::min_spin_rate(&mp, contact),
             }
         })
@@ -395,7 +394,7 @@ pub fn float_text(rows: &[FloatRow]) -> String {
         .iter()
         .skip(1)
         .map(|r| match &r.pose {
-            Err(_) => format!("{} sinks it", r.case.words()),
+            Err(_) => format!("{} leaves it with NO floating pose (see the warnings)", r.case.words()),
             Ok(p) => {
                 let dd = p.draft_mm - nom.draft_mm;
                 let tilt = p.heel_deg.abs().max(p.trim_deg.abs());
@@ -443,7 +442,7 @@ pub fn stand_report(rows: &[StandRow]) -> ToleranceReport {
     ToleranceReport { ranges: ranges(), cases, warnings, summary: stand_text(rows) }
 }
 
-/// "tips over beyond 21.3° to 22.0°; a centre of mass 0.5 mm off: 19.8°"
+/// "tip-over angle 22.2° to 23.7° (least with walls 0.2 mm thicker)", or which case makes it fall.
 pub fn stand_text(rows: &[StandRow]) -> String {
     let (lo, hi) = rows
         .iter()
@@ -487,7 +486,8 @@ pub fn spin_report(rows: &[SpinRow]) -> ToleranceReport {
     ToleranceReport { ranges: ranges(), cases, warnings, summary: spin_text(rows) }
 }
 
-/// "ω_min 31.0 to 33.2 rad/s; a centre of mass 0.5 mm off leans it 0.9°"
+/// "ω_min 41.3 to 42.4 rad/s; a centre of mass 0.5 mm off leans the spin axis 1.47°; principal
+/// axis within 0.071° of z (worst with walls 0.2 mm thinner)".
 pub fn spin_text(rows: &[SpinRow]) -> String {
     let (lo, hi) = rows.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| {
         (a.min(r.min_spin_rate_rad_s), b.max(r.min_spin_rate_rad_s))

@@ -169,6 +169,26 @@ impl HalfEdgeMesh {
         out
     }
 
+    /// The two triangles around the interior edge `h0` (from `a` to `b`): face `f0` is
+    /// a → b → c along `h0, h1, h2`, its twin's face `f1` is b → a → d along `t0, t1, t2`.
+    pub(crate) fn diamond(&self, h0: u32) -> Diamond {
+        let h1 = self.next[h0 as usize];
+        let h2 = self.next[h1 as usize];
+        let t0 = self.twin[h0 as usize];
+        let t1 = self.next[t0 as usize];
+        let t2 = self.next[t1 as usize];
+        Diamond {
+            h: [h0, h1, h2],
+            t: [t0, t1, t2],
+            a: self.from(h0),
+            b: self.to[h0 as usize],
+            c: self.to[h1 as usize],
+            d: self.to[t1 as usize],
+            f0: self.face[h0 as usize],
+            f1: self.face[t0 as usize],
+        }
+    }
+
     #[inline]
     pub(crate) fn prev(&self, h: u32) -> u32 {
         self.next[self.next[h as usize] as usize]
@@ -248,4 +268,16 @@ impl HalfEdgeMesh {
         }
         g
     }
+}
+
+/// The half-edges, vertices and faces around one interior edge ([`HalfEdgeMesh::diamond`]).
+pub(crate) struct Diamond {
+    pub(crate) h: [u32; 3],
+    pub(crate) t: [u32; 3],
+    pub(crate) a: u32,
+    pub(crate) b: u32,
+    pub(crate) c: u32,
+    pub(crate) d: u32,
+    pub(crate) f0: u32,
+    pub(crate) f1: u32,
 }

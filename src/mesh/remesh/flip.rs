@@ -38,14 +38,7 @@ impl Remesher {
     }
 
     pub(crate) fn flip(&mut self, h0: u32) {
-        let h1 = self.mesh.next[h0 as usize];
-        let h2 = self.mesh.next[h1 as usize];
-        let t0 = self.mesh.twin[h0 as usize];
-        let t1 = self.mesh.next[t0 as usize];
-        let t2 = self.mesh.next[t1 as usize];
-        let (a, b) = (self.mesh.from(h0), self.mesh.to[h0 as usize]);
-        let (c, d) = (self.mesh.to[h1 as usize], self.mesh.to[t1 as usize]);
-        let (f0, f1) = (self.mesh.face[h0 as usize], self.mesh.face[t0 as usize]);
+        let Diamond { h: [_, h1, h2], t: [t0, t1, t2], a, b, c, d, f0, f1 } = self.mesh.diamond(h0);
         // f0: a → d → c ; f1: b → c → d
         self.mesh.to[h0 as usize] = c;
         self.mesh.to[t0 as usize] = d;

@@ -30,7 +30,7 @@ mod split;
 use crate::error::{KeelError, Result};
 use crate::mesh::distance::segment_crosses_triangle;
 use crate::mesh::geom::{max_angle_cos, triangle_quality};
-use crate::mesh::halfedge::{HalfEdgeMesh, NONE};
+use crate::mesh::halfedge::{Diamond, HalfEdgeMesh, NONE};
 use crate::mesh::hash::fast_map;
 use crate::mesh::TriMesh;
 use glam::DVec3;

@@ -4,14 +4,7 @@ use super::*;
 
 impl Remesher {
     pub(crate) fn split(&mut self, h0: u32) -> u32 {
-        let h1 = self.mesh.next[h0 as usize];
-        let h2 = self.mesh.next[h1 as usize];
-        let t0 = self.mesh.twin[h0 as usize];
-        let t1 = self.mesh.next[t0 as usize];
-        let t2 = self.mesh.next[t1 as usize];
-        let (a, b) = (self.mesh.from(h0), self.mesh.to[h0 as usize]);
-        let (c, d) = (self.mesh.to[h1 as usize], self.mesh.to[t1 as usize]);
-        let (f0, f1) = (self.mesh.face[h0 as usize], self.mesh.face[t0 as usize]);
+        let Diamond { h: [_, h1, h2], t: [t0, t1, t2], a, b, c, d, f0, f1 } = self.mesh.diamond(h0);
         let m = self.mesh.pos.len() as u32;
         self.mesh.pos.push(0.5 * (self.mesh.pos[a as usize] + self.mesh.pos[b as usize]));
         self.mesh.out.push(NONE);
