@@ -112,6 +112,9 @@ pub struct IterationRecord {
     pub void_components: usize,
     /// Topology changes (re-extractions from the implicit function) during the advance.
     pub reextractions: usize,
+    /// Of these, the ones made locally, and the local ones redone globally.
+    pub local_reextractions: usize,
+    pub local_fallbacks: usize,
     /// Void components the advance removed (vanished pockets).
     pub components_removed: usize,
     /// Vertex moves of the tracker's face-level wall projection during the advance.
@@ -278,6 +281,8 @@ impl Carver {
                     void_vertices: shown.vertex_count(),
                     void_components: crate::track::topology::components(shown).len(),
                     reextractions: stats.reextractions,
+                    local_reextractions: stats.local_reextractions,
+                    local_fallbacks: stats.local_fallbacks,
                     components_removed: stats.components_removed,
                     face_projections: stats.face_projections,
                     lp_seconds,
@@ -289,7 +294,7 @@ impl Carver {
                 t_attempt = Instant::now();
                 distance_seconds = 0.0;
                 if let (true, Some(next)) = (ok, next) {
-                    break Some((next, j_next));
+                    break Some((next, j_next, sol.relaxed));
                 }
                 u *= 0.5;
                 if u < u_min {
@@ -298,7 +303,7 @@ impl Carver {
             };
             match accepted {
                 None => break StopReason::StepTooSmall,
-                Some((next, j_next)) => {
+                Some((next, j_next, relaxed)) => {
                     if self.opts.check_invariants {
                         self.tracker.check_invariants(&next).map_err(|e| {
                             KeelError::Topology(format!("after iteration {iterations} of {}: {e}", step.name))
@@ -310,7 +315,9 @@ impl Carver {
                     if let Some(b) = &bar {
                         b.iteration(iterations, j, u);
                     }
-                    if rel < self.opts.rel_tolerance {
+                    // While the LP has to relax the kept equalities, a step is judged by how much
+                    // closer it brings them, not by J: a still J then is no convergence.
+                    if rel < self.opts.rel_tolerance && !relaxed {
                         break StopReason::Converged;
                     }
                 }

@@ -16,6 +16,11 @@ pub struct AdvanceStats {
     pub collisions: usize,
     /// Re-extractions from the implicit function (topology changes).
     pub reextractions: usize,
+    /// Of these, the ones made locally (`TrackParams::local_topology`).
+    pub local_reextractions: usize,
+    /// Local changes redone globally because they left intersections, short edges or
+    /// vertices below the wall.
+    pub local_fallbacks: usize,
     /// Change of the enclosed volume across the re-extractions (mm³; 0 without).
     pub reextraction_volume_change: f64,
     /// Vertices projected back onto the wall.

@@ -62,9 +62,26 @@ impl Tracker {
         // The last re-extraction before snapping, to fall back on (walled) where
         // snapping caused a contact; walled only when needed.
         let mut unsnapped: Option<TriMesh> = None;
+        // The mesh and forcing before a local topology change, to redo the change globally
+        // when the local one leaves anything the invariants forbid.
+        let mut before_local: Option<(TriMesh, Vec<(DVec3, f64)>)> = None;
         loop {
             let t = Instant::now();
             let mut contacts = self.contacts(&mesh)?;
+            if let Some((previous, forcing)) = before_local.take() {
+                if !stuck.is_empty() || contacts.iter().any(|c| c.required) {
+                    if std::env::var_os("KEEL_DEBUG_LOCAL").is_some() {
+                        eprintln!("local fallback: {} stuck, {} required of {} contacts: {:?}", stuck.len(), contacts.iter().filter(|c| c.required).count(), contacts.len(), contacts.iter().filter(|c| c.required).map(|c| (c.dilate, c.point)).take(4).collect::<Vec<_>>());
+                    }
+                    stats.collision_ms += ms(t);
+                    stats.local_fallbacks += 1;
+                    let (out, alt) = self.global_change(&previous, &forcing, &reference, &sites, stats)?;
+                    mesh = out;
+                    stuck = self.enforce_wall(&mut mesh, stats)?;
+                    unsnapped = Some(alt);
+                    continue;
+                }
+            }
             if !contacts.is_empty() || !stuck.is_empty() {
                 if let Some(mut alt) = unsnapped.take() {
                     self.enforce_wall(&mut alt, stats)?;
@@ -117,18 +134,76 @@ impl Tracker {
                 contacts.iter().filter_map(|c| c.dilate.map(|d| (c.point, if d { amount } else { -amount }))).collect();
             sites.extend(contacts.iter().map(|c| c.point));
             let t = Instant::now();
-            let iso = self.reextract(&mesh, &forcing)?;
+            let local = if self.params.local_topology {
+                self.local_change(&mesh, &forcing, &reference, &sites, stats)?
+            } else {
+                None
+            };
             stats.reextract_ms += ms(t);
-            stats.reextractions += 1;
-            mesh = if iso.is_empty() { iso } else { self.remesh_full(&iso, stats)? };
-            let alt = mesh.clone();
-            let t = Instant::now();
-            self.snap_away_from(&mut mesh, &reference, &sites);
-            stats.reextract_ms += ms(t);
+            match local {
+                Some(out) => {
+                    before_local = Some((std::mem::replace(&mut mesh, out), forcing));
+                    unsnapped = None;
+                }
+                None => {
+                    let (out, alt) = self.global_change(&mesh, &forcing, &reference, &sites, stats)?;
+                    mesh = out;
+                    unsnapped = Some(alt);
+                }
+            }
             stuck = self.enforce_wall(&mut mesh, stats)?;
-            unsnapped = Some(alt);
             attempt += 1;
         }
+    }
+
+    /// One local topology change of `mesh` ([`Tracker::reextract_local`]), re-meshed and
+    /// snapped back onto `reference` away from `sites`; `None` where it cannot be made.
+    pub(super) fn local_change(
+        &self,
+        mesh: &TriMesh,
+        forcing: &[(DVec3, f64)],
+        reference: &TriMesh,
+        sites: &[DVec3],
+        stats: &mut AdvanceStats,
+    ) -> Result<Option<TriMesh>> {
+        let Some(stitched) = self.reextract_local(mesh, sites, forcing)? else { return Ok(None) };
+        stats.reextractions += 1;
+        stats.local_reextractions += 1;
+        let _ = reference;
+        let t = Instant::now();
+        let opts = RemeshOptions {
+            iterations: self.params.advance_remesh_iterations + 1,
+            min_component_volume: self.params.min_component_volume * self.params.target_edge.powi(3),
+            ..RemeshOptions::new(self.params.target_edge)
+        };
+        let (out, rs) = remesh(&stitched, &opts)?;
+        stats.remesh_ms += ms(t);
+        stats.remeshes += 1;
+        stats.components_removed += rs.components_removed;
+        Ok(Some(out))
+    }
+
+    /// One global re-extraction of `mesh` forced by `forcing` ([`Tracker::reextract`]),
+    /// re-meshed; returned snapped back onto `reference` away from `sites`
+    /// ([`Tracker::snap_away_from`]) and as extracted.
+    pub(super) fn global_change(
+        &self,
+        mesh: &TriMesh,
+        forcing: &[(DVec3, f64)],
+        reference: &TriMesh,
+        sites: &[DVec3],
+        stats: &mut AdvanceStats,
+    ) -> Result<(TriMesh, TriMesh)> {
+        let t = Instant::now();
+        let iso = self.reextract(mesh, forcing)?;
+        stats.reextract_ms += ms(t);
+        stats.reextractions += 1;
+        let mut out = if iso.is_empty() { iso } else { self.remesh_full(&iso, stats)? };
+        let alt = out.clone();
+        let t = Instant::now();
+        self.snap_away_from(&mut out, reference, sites);
+        stats.reextract_ms += ms(t);
+        Ok((out, alt))
     }
 
     /// Moves every vertex of `mesh` farther than 3h from all `sites` onto `reference`:
@@ -143,28 +218,8 @@ impl Tracker {
             return;
         }
         let h = self.h();
-        let r = 3.0 * h;
-        let cell = |p: DVec3| ((p.x / r).floor() as i64, (p.y / r).floor() as i64, (p.z / r).floor() as i64);
-        let mut hash: crate::mesh::hash::FastMap<(i64, i64, i64), Vec<DVec3>> =
-            crate::mesh::hash::fast_map(sites.len());
-        for &p in sites {
-            hash.entry(cell(p)).or_default().push(p);
-        }
-        let near_site = |p: DVec3| {
-            let (i, j, k) = cell(p);
-            for di in -1..=1 {
-                for dj in -1..=1 {
-                    for dk in -1..=1 {
-                        if let Some(v) = hash.get(&(i + di, j + dj, k + dk)) {
-                            if v.iter().any(|q| q.distance_squared(p) < r * r) {
-                                return true;
-                            }
-                        }
-                    }
-                }
-            }
-            false
-        };
+        let near = super::local::NearSites::new(sites, 3.0 * h);
+        let near_site = |p: DVec3| near.contains(p);
         let Ok(tree) = parry3d_f64::shape::TriMesh::new(reference.positions.clone(), reference.triangles.clone())
         else {
             return;
@@ -199,14 +254,21 @@ impl Tracker {
         if void.is_empty() {
             return Ok(TriMesh::default());
         }
-        let h = self.h();
         let Some((sub, off)) = self.grid.sub_grid(void.bbox(), 4) else {
             return Ok(TriMesh::default()); // entirely outside the model
         };
+        isosurface::marching_tetrahedra(&sub, &self.implicit(&sub, off, void, forcing))
+    }
+
+    /// The implicit function of a re-extraction on `sub` (a sub-grid of the tracker's grid at
+    /// offset `off`): the clamped signed distance to `void`, forced, intersected with
+    /// {φ ≥ m}, thin parts removed (see [`Tracker::reextract`]).
+    pub(super) fn implicit(&self, sub: &Grid, off: [usize; 3], void: &TriMesh, forcing: &[(DVec3, f64)]) -> Vec<f64> {
+        let h = self.h();
         // Exact values are needed where the forced field can cross zero in a cell.
         let push = forcing.iter().map(|f| f.1.abs()).fold(0.0, f64::max);
         let band = 2.0 * h + push;
-        let mut s = grid::clamped_signed_distance(&sub, void, band);
+        let mut s = grid::clamped_signed_distance(sub, void, band);
         let radius = 2.0 * h;
         for &(c, amount) in forcing {
             let lo = c - DVec3::splat(radius);
@@ -242,7 +304,7 @@ impl Tracker {
                 }
             }
         }
-        grid::remove_thin(&sub, &mut s, self.thin_tau());
-        isosurface::marching_tetrahedra(&sub, &s)
+        grid::remove_thin(sub, &mut s, self.thin_tau());
+        s
     }
 }

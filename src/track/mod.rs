@@ -30,6 +30,7 @@ mod advance;
 mod contacts;
 mod enforce;
 mod invariants;
+mod local;
 pub mod outer;
 mod params;
 pub mod wall;

@@ -34,6 +34,10 @@ pub struct TrackParams {
     /// that thin, where the model is barely thicker than 2m, cannot be sampled and
     /// would come out torn; they are also useless for the print.
     pub min_void_thickness: f64,
+    /// Topology changes made near their sites only (re-extracting and re-meshing a
+    /// neighbourhood, the rest of the void kept as it is), falling back to a global
+    /// re-extraction where that fails (default: true).
+    pub local_topology: bool,
 }
 
 impl Default for TrackParams {
@@ -49,6 +53,7 @@ impl Default for TrackParams {
             min_component_volume: 1.0,
             max_topology_attempts: 3,
             min_void_thickness: 0.6,
+            local_topology: true,
         }
     }
 }

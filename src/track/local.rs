@@ -1,0 +1,376 @@
+//! Topology changes confined to the neighbourhood of their sites.
+//!
+//! A global re-extraction (see `contacts.rs`) rebuilds the whole void from the grid and
+//! re-meshes all of it, which costs as much as the void is large however small the
+//! change. Here the implicit function is sampled on a sub-grid around the sites only,
+//! and the void is rebuilt from three pieces:
+//! - the kept part K: the faces of the current void farther than `R + δ` from every site;
+//! - the patch P: the faces of the new isosurface within `R` of a site (new topology);
+//! - a band of triangles zipping each boundary loop of K to the matching loop of P
+//!   (two closed polylines about δ apart on the same surface).
+//!
+//! The result is accepted only if it is a closed, consistently oriented 2-manifold
+//! (the same check as for a model); the caller then re-meshes, enforces the wall and
+//! looks for contacts, and falls back to the global re-extraction when anything is left
+//! that the invariants forbid. A change that cannot be stitched (loops that do not
+//! pair up, e.g. a part that vanishes beyond `R`) is left to the global one at once.
+
+use super::*;
+use crate::mesh::hash::{fast_map, FastMap};
+
+/// Radius of the patch around each site, in target edge lengths, beyond the forcing's push.
+const PATCH_RADIUS: f64 = 2.0;
+/// Width δ of the zipped band between the patch and the kept part, in target edge lengths.
+const BAND_WIDTH: f64 = 1.25;
+/// Rounds of growing (patch) or shrinking (kept part) a face selection to make its
+/// boundary a set of simple loops.
+const CLEAN_ROUNDS: usize = 8;
+
+/// Points within `r` of a set of sites, by a bucket hash of cell `r`.
+pub(super) struct NearSites {
+    r: f64,
+    map: FastMap<(i64, i64, i64), Vec<DVec3>>,
+}
+
+impl NearSites {
+    pub(super) fn new(sites: &[DVec3], r: f64) -> Self {
+        let mut map: FastMap<(i64, i64, i64), Vec<DVec3>> = fast_map(sites.len());
+        let mut s = NearSites { r, map: fast_map(0) };
+        for &p in sites {
+            map.entry(s.cell(p)).or_default().push(p);
+        }
+        s.map = map;
+        s
+    }
+
+    fn cell(&self, p: DVec3) -> (i64, i64, i64) {
+        ((p.x / self.r).floor() as i64, (p.y / self.r).floor() as i64, (p.z / self.r).floor() as i64)
+    }
+
+    /// Whether `p` lies within `r` of a site.
+    pub(super) fn contains(&self, p: DVec3) -> bool {
+        let (i, j, k) = self.cell(p);
+        let r2 = self.r * self.r;
+        for di in -1..=1 {
+            for dj in -1..=1 {
+                for dk in -1..=1 {
+                    if let Some(v) = self.map.get(&(i + di, j + dj, k + dk)) {
+                        if v.iter().any(|q| q.distance_squared(p) < r2) {
+                            return true;
+                        }
+                    }
+                }
+            }
+        }
+        false
+    }
+}
+
+/// The face across each half-edge `(t, k)` (edge from corner k to k+1 of triangle t) of
+/// a closed manifold mesh, or `u32::MAX` where there is none.
+fn face_neighbours(mesh: &TriMesh) -> Vec<[u32; 3]> {
+    let mut by_edge: FastMap<u64, u32> = fast_map(3 * mesh.triangles.len());
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        for k in 0..3 {
+            by_edge.insert(((tri[k] as u64) << 32) | tri[(k + 1) % 3] as u64, t as u32);
+        }
+    }
+    mesh.triangles
+        .iter()
+        .map(|tri| {
+            std::array::from_fn(|k| {
+                let twin = ((tri[(k + 1) % 3] as u64) << 32) | tri[k] as u64;
+                by_edge.get(&twin).copied().unwrap_or(u32::MAX)
+            })
+        })
+        .collect()
+}
+
+/// Boundary half-edges `(from, to)` of the selected faces (their neighbour across the
+/// edge is not selected), as oriented by the selected face.
+fn boundary_edges(mesh: &TriMesh, nb: &[[u32; 3]], sel: &[bool]) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    for (t, tri) in mesh.triangles.iter().enumerate() {
+        if !sel[t] {
+            continue;
+        }
+        for k in 0..3 {
+            let o = nb[t][k];
+            if o == u32::MAX || !sel[o as usize] {
+                out.push((tri[k], tri[(k + 1) % 3]));
+            }
+        }
+    }
+    out
+}
+
+/// Makes the boundary of the selection a set of simple loops: at a vertex with more than
+/// one outgoing boundary edge (two fans meeting at a point) every face around it is
+/// selected (`grow`) or deselected. Returns false if that does not settle.
+fn clean_selection(mesh: &TriMesh, nb: &[[u32; 3]], sel: &mut [bool], grow: bool) -> bool {
+    let mut faces_of: Option<Vec<Vec<u32>>> = None;
+    for _ in 0..CLEAN_ROUNDS {
+        let mut outgoing: FastMap<u32, u32> = fast_map(64);
+        for (a, _) in boundary_edges(mesh, nb, sel) {
+            *outgoing.entry(a).or_default() += 1;
+        }
+        let mut bad: Vec<u32> = outgoing.into_iter().filter(|&(_, c)| c > 1).map(|(v, _)| v).collect();
+        if bad.is_empty() {
+            return true;
+        }
+        bad.sort_unstable();
+        let faces_of = faces_of.get_or_insert_with(|| {
+            let mut f = vec![Vec::new(); mesh.positions.len()];
+            for (t, tri) in mesh.triangles.iter().enumerate() {
+                for &v in tri {
+                    f[v as usize].push(t as u32);
+                }
+            }
+            f
+        });
+        for v in bad {
+            for &t in &faces_of[v as usize] {
+                sel[t as usize] = grow;
+            }
+        }
+    }
+    false
+}
+
+/// The boundary loops of a cleaned selection, each as the vertex sequence along its
+/// half-edges.
+fn loops(edges: &[(u32, u32)]) -> Option<Vec<Vec<u32>>> {
+    let mut next: FastMap<u32, u32> = fast_map(edges.len());
+    for &(a, b) in edges {
+        if next.insert(a, b).is_some() {
+            return None;
+        }
+    }
+    let mut starts: Vec<u32> = next.keys().copied().collect();
+    starts.sort_unstable();
+    let mut seen: FastMap<u32, ()> = fast_map(edges.len());
+    let mut out = Vec::new();
+    for s in starts {
+        if seen.contains_key(&s) {
+            continue;
+        }
+        let mut lp = vec![s];
+        seen.insert(s, ());
+        let mut v = *next.get(&s)?;
+        while v != s {
+            if seen.insert(v, ()).is_some() || lp.len() > edges.len() {
+                return None;
+            }
+            lp.push(v);
+            v = *next.get(&v)?;
+        }
+        out.push(lp);
+    }
+    Some(out)
+}
+
+/// Triangles joining loop `a` (traversed along the kept part's boundary half-edges) to
+/// loop `b` (along the patch's), so that every triangle uses the twins of those
+/// half-edges: the union is closed and consistently oriented. Advances, at each step,
+/// along the loop whose next diagonal is shorter.
+fn zip(a: &[u32], b: &[u32], pos: &[DVec3]) -> Vec<[u32; 3]> {
+    let rb: Vec<u32> = b.iter().rev().copied().collect();
+    let (na, nb) = (a.len(), rb.len());
+    let p = |v: u32| pos[v as usize];
+    let j0 = (0..nb).min_by(|&x, &y| p(rb[x]).distance_squared(p(a[0])).total_cmp(&p(rb[y]).distance_squared(p(a[0])))).unwrap_or(0);
+    let av = |i: usize| a[i % na];
+    let bv = |j: usize| rb[(j0 + j) % nb];
+    let (mut i, mut j) = (0, 0);
+    let mut out = Vec::with_capacity(na + nb);
+    while i < na || j < nb {
+        let advance_a = if i == na {
+            false
+        } else if j == nb {
+            true
+        } else {
+            p(av(i + 1)).distance_squared(p(bv(j))) <= p(av(i)).distance_squared(p(bv(j + 1)))
+        };
+        if advance_a {
+            out.push([av(i + 1), av(i), bv(j)]);
+            i += 1;
+        } else {
+            out.push([bv(j), bv(j + 1), av(i)]);
+            j += 1;
+        }
+    }
+    out
+}
+
+/// Mean distance from the vertices of loop `a` to the nearest vertex of loop `b` (mm).
+fn loop_distance(a: &[u32], b: &[u32], pos: &[DVec3]) -> f64 {
+    let s: f64 = a
+        .iter()
+        .map(|&u| b.iter().map(|&w| pos[u as usize].distance_squared(pos[w as usize])).fold(f64::INFINITY, f64::min))
+        .map(f64::sqrt)
+        .sum();
+    s / a.len().max(1) as f64
+}
+
+impl Tracker {
+    /// The void with its topology changed near `sites` only (see the module comment), the
+    /// implicit function forced by `forcing` as in [`Tracker::reextract`]; not re-meshed.
+    /// `None` when the change cannot be made locally (it then needs the global one).
+    pub(super) fn reextract_local(
+        &self,
+        void: &TriMesh,
+        sites: &[DVec3],
+        forcing: &[(DVec3, f64)],
+    ) -> Result<Option<TriMesh>> {
+        if void.is_empty() || sites.is_empty() {
+            return Ok(dbg_none(line!()));
+        }
+        let l = self.params.target_edge;
+        let push = forcing.iter().map(|f| f.1.abs()).fold(0.0, f64::max);
+        let r_patch = PATCH_RADIUS * l + push;
+        let r_kept = r_patch + BAND_WIDTH * l;
+        let mut bbox = crate::mesh::Aabb::empty();
+        for &s in sites {
+            bbox.grow(s);
+        }
+        let margin = DVec3::splat(r_kept + 2.0 * self.h());
+        bbox.min -= margin;
+        bbox.max += margin;
+        let Some((sub, off)) = self.grid.sub_grid(bbox, 4) else { return Ok(dbg_none(line!())) };
+        // Only worth it when the region is well below the whole void's.
+        let whole = void.bbox();
+        let vol = |b: crate::mesh::Aabb| b.extent().x * b.extent().y * b.extent().z;
+        let region = crate::mesh::Aabb {
+            min: sub.origin,
+            max: sub.origin + DVec3::new(sub.n[0] as f64, sub.n[1] as f64, sub.n[2] as f64) * sub.h,
+        };
+        if vol(region) > 0.5 * vol(whole) {
+            return Ok(dbg_none(line!()));
+        }
+        // The new surface over the region, closed by the grid's boundary, re-meshed to L on its
+        // own (cheap: the region is small), so the patch meets the kept part at its resolution.
+        let raw = isosurface::marching_tetrahedra(&sub, &self.implicit(&sub, off, void, forcing))?;
+        if raw.is_empty() {
+            return Ok(dbg_none(line!()));
+        }
+        let opts = RemeshOptions {
+            iterations: self.params.extraction_remesh_iterations,
+            min_component_volume: 0.0,
+            remove_inverted: false,
+            ..RemeshOptions::new(l)
+        };
+        let (iso, _) = remesh(&raw, &opts)?;
+
+        // The patch: new faces within r_patch of a site, grown to simple loops.
+        let inner = NearSites::new(sites, r_patch);
+        let mut in_patch: Vec<bool> =
+            iso.triangles.iter().map(|t| t.iter().all(|&v| inner.contains(iso.positions[v as usize]))).collect();
+        let nb_iso = face_neighbours(&iso);
+        if !clean_selection(&iso, &nb_iso, &mut in_patch, true) {
+            return Ok(dbg_none(line!()));
+        }
+        // The kept part: old faces beyond r_kept, shrunk to simple loops.
+        let outer = NearSites::new(sites, r_kept);
+        let mut kept: Vec<bool> =
+            void.triangles.iter().map(|t| t.iter().all(|&v| !outer.contains(void.positions[v as usize]))).collect();
+        let nb_void = face_neighbours(void);
+        if !clean_selection(void, &nb_void, &mut kept, false) {
+            return Ok(dbg_none(line!()));
+        }
+        // A patch face that reaches past the kept part's boundary would overlap it.
+        let reach = NearSites::new(sites, r_patch + 0.75 * l);
+        if iso.triangles.iter().zip(&in_patch).any(|(t, &s)| s && t.iter().any(|&v| !reach.contains(iso.positions[v as usize]))) {
+            return Ok(dbg_none(line!()));
+        }
+
+        // One vertex array: the void's, then the isosurface's.
+        let base = void.positions.len() as u32;
+        let mut pos = void.positions.clone();
+        pos.extend_from_slice(&iso.positions);
+        let Some(kept_loops) = loops(&boundary_edges(void, &nb_void, &kept)) else { return Ok(dbg_none(line!())) };
+        let Some(patch_loops) = loops(&boundary_edges(&iso, &nb_iso, &in_patch)) else { return Ok(dbg_none(line!())) };
+        let patch_loops: Vec<Vec<u32>> =
+            patch_loops.into_iter().map(|lp| lp.into_iter().map(|v| v + base).collect()).collect();
+        if kept_loops.len() != patch_loops.len() {
+            return Ok(dbg_none(line!()));
+        }
+        // Pair the loops, closest first; each must have its partner about δ away.
+        let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+        for (i, a) in kept_loops.iter().enumerate() {
+            for (j, b) in patch_loops.iter().enumerate() {
+                pairs.push((loop_distance(a, b, &pos).max(loop_distance(b, a, &pos)), i, j));
+            }
+        }
+        pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+        let (mut used_a, mut used_b) = (vec![false; kept_loops.len()], vec![false; patch_loops.len()]);
+        let mut band = Vec::new();
+        let mut paired = 0;
+        for (d, i, j) in pairs {
+            if used_a[i] || used_b[j] {
+                continue;
+            }
+            if d > 2.5 * BAND_WIDTH * l {
+                return Ok(dbg_none(line!()));
+            }
+            used_a[i] = true;
+            used_b[j] = true;
+            paired += 1;
+            band.extend(zip(&kept_loops[i], &patch_loops[j], &pos));
+        }
+        if paired != kept_loops.len() {
+            return Ok(dbg_none(line!()));
+        }
+        let mut out = TriMesh { positions: pos, triangles: Vec::new() };
+        out.triangles.extend(void.triangles.iter().zip(&kept).filter(|(_, &k)| k).map(|(t, _)| *t));
+        out.triangles
+            .extend(iso.triangles.iter().zip(&in_patch).filter(|(_, &k)| k).map(|(t, _)| t.map(|v| v + base)));
+        out.triangles.extend(band);
+        out.remove_unused_vertices();
+        if out.is_empty() || check::check_topology(&out).is_err() {
+            return Ok(dbg_none(line!()));
+        }
+        Ok(Some(out))
+    }
+}
+
+fn dbg_none(line: u32) -> Option<TriMesh> {
+    if std::env::var_os("KEEL_DEBUG_LOCAL").is_some() {
+        eprintln!("local: not made (line {line})");
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes;
+
+    /// With no forcing, a local change at a point of a smooth void rebuilds the same void:
+    /// the stitched mesh is closed, oriented and free of intersections, and after the
+    /// re-meshing and the wall it meets every invariant, with the volume kept to well
+    /// below one grid step times the patch's area.
+    #[test]
+    fn unforced_local_change_keeps_the_void() {
+        let outer = shapes::icosphere(20.0, 4);
+        let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
+        let void = tr.initial_void().unwrap();
+        let site = void.positions[0];
+        let stitched = tr.reextract_local(&void, &[site], &[]).unwrap().expect("a local change");
+        check::check_topology(&stitched).unwrap();
+        assert!(intersect::self_intersections(&stitched).is_empty());
+        let mut stats = AdvanceStats::default();
+        let mut out = tr.local_change(&void, &[], &void, &[site], &mut stats).unwrap().expect("a local change");
+        assert!(tr.enforce_wall(&mut out, &mut stats).unwrap().is_empty());
+        tr.check_invariants(&out).unwrap();
+        // The patch and band: radius r_kept = (2 + 1.25)·1.5 mm on the sphere of radius 18.
+        let r = (PATCH_RADIUS + BAND_WIDTH) * 1.5;
+        let area = std::f64::consts::PI * r * r;
+        let (v0, v1) = (void.signed_volume(), out.signed_volume());
+        eprintln!(
+            "local change: {} → {} vertices, volume {v0:.2} → {v1:.2} ({:.3} mm over {area:.0} mm²)",
+            void.vertex_count(),
+            out.vertex_count(),
+            (v1 - v0) / area
+        );
+        assert!((v1 - v0).abs() < 0.1 * tr.h() * area, "volume {v0} → {v1}");
+    }
+}
