@@ -335,3 +335,26 @@ fn smoothness_weight_smooths_the_void() {
     }
     assert!(energy[1] < 0.9 * energy[0], "smoothing lowered |Lx|² per vertex: {energy:?}");
 }
+
+/// The parallel parts (distance queries, wall passes, sag margins, narrow-band distances)
+/// gather their results in a fixed order: a carving with topology changes comes out
+/// bit for bit the same on one thread and on two.
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let mesh = shapes::dumbbell(18.0, 1.2, 6.0, 48);
+    let target = DVec3::new(0.0, 0.0, 0.8 * mesh.bbox().max.z);
+    let opts = keel::apps::CarveOptions { void_vertices: 1500, ..Default::default() };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| keel::apps::carve_to_point(&mesh, target, &opts).unwrap())
+    };
+    let (one, two) = (run(1), run(2));
+    let iterations = |o: &keel::apps::CarveOutcome| o.steps.iter().map(|s| s.iterations).collect::<Vec<_>>();
+    assert_eq!(iterations(&one), iterations(&two));
+    let changes: usize = one.trace.iter().map(|r| r.reextractions).sum();
+    eprintln!("1 and 2 threads: iterations {:?}, {changes} re-extractions", iterations(&one));
+    assert!(changes > 0, "the run should change the void's topology");
+    assert_eq!(one.void.triangles, two.void.triangles);
+    assert!(one.void.positions.iter().zip(&two.void.positions).all(|(a, b)| a.to_array() == b.to_array()));
+    assert_eq!(one.void.positions.len(), two.void.positions.len());
+}

@@ -443,17 +443,26 @@ impl Carver {
         let m = self.tracker.params().min_wall;
         let reach = m + 2.0 * self.u0;
         let outer = self.tracker.outer();
+        use rayon::prelude::*;
+        // The faces' sags in parallel (one exact query each), gathered in face order.
+        let sags: Vec<Option<f64>> = (0..self.void.triangles.len())
+            .into_par_iter()
+            .map(|t| {
+                let ids = self.void.triangles[t];
+                let c = self.void.corners(t);
+                let lowest = ids.iter().map(|&v| samples[v as usize].phi).fold(f64::INFINITY, f64::min);
+                if lowest - crate::track::wall::reach_of_vertices(&c) >= reach {
+                    return None;
+                }
+                // A face is never farther than its lowest vertex: only a closer one has a sag, and
+                // bounding the search there lets most flat faces go at the first plane test.
+                let fw = outer.face_wall(c, lowest)?;
+                Some((lowest - fw.dist).max(0.0))
+            })
+            .collect();
         let mut margin = vec![0.0f64; samples.len()];
-        for (t, ids) in self.void.triangles.iter().enumerate() {
-            let c = self.void.corners(t);
-            let lowest = ids.iter().map(|&v| samples[v as usize].phi).fold(f64::INFINITY, f64::min);
-            if lowest - crate::track::wall::reach_of_vertices(&c) >= reach {
-                continue;
-            }
-            // A face is never farther than its lowest vertex: only a closer one has a sag, and
-            // bounding the search there lets most flat faces go at the first plane test.
-            let Some(fw) = outer.face_wall(c, lowest) else { continue };
-            let sag = (lowest - fw.dist).max(0.0);
+        for (ids, sag) in self.void.triangles.iter().zip(sags) {
+            let Some(sag) = sag else { continue };
             for &v in ids {
                 margin[v as usize] = margin[v as usize].max(sag);
             }

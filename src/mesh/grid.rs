@@ -220,38 +220,50 @@ pub fn winding_numbers(grid: &Grid, mesh: &TriMesh) -> Vec<i32> {
 /// `band` and `band` elsewhere. Cost: one point–triangle distance per grid point in
 /// each triangle's box grown by `band`.
 pub fn narrow_band_distance(grid: &Grid, mesh: &TriMesh, band: f64) -> Vec<f64> {
+    use rayon::prelude::*;
+    let layer = grid.n[0] * grid.n[1];
+    // Slabs of layers along z, filled in parallel; each point's value is a minimum over the
+    // triangles near it, the same whatever the slabs or their order.
+    let slab = grid.n[2].div_ceil(16).max(1);
     let mut d2 = vec![band * band; grid.len()];
-    for tri in &mesh.triangles {
-        let [a, b, c] = tri.map(|i| mesh.positions[i as usize]);
-        let lo = a.min(b).min(c) - DVec3::splat(band);
-        let hi = a.max(b).max(c) + DVec3::splat(band);
-        let Some((i0, i1)) = grid.range(0, lo.x, hi.x) else { continue };
-        let Some((j0, j1)) = grid.range(1, lo.y, hi.y) else { continue };
-        let Some((k0, k1)) = grid.range(2, lo.z, hi.z) else { continue };
-        let n = (b - a).cross(c - a);
-        let nl = n.length();
-        let nu = if nl > 0.0 { n / nl } else { DVec3::ZERO };
-        for k in k0..=k1 {
-            for j in j0..=j1 {
-                for i in i0..=i1 {
-                    let p = grid.point(i, j, k);
-                    let idx = grid.index(i, j, k);
-                    let cur = d2[idx];
-                    // Cheap rejection by the distance to the plane.
-                    let dp = (p - a).dot(nu);
-                    if dp * dp >= cur {
-                        continue;
-                    }
-                    let q = closest_point_triangle(p, a, b, c);
-                    let dd = q.distance_squared(p);
-                    if dd < cur {
-                        d2[idx] = dd;
+    d2.par_chunks_mut(slab * layer).enumerate().for_each(|(s, out)| {
+        let (ks0, ks1) = (s * slab, (s * slab + out.len() / layer).saturating_sub(1));
+        for tri in &mesh.triangles {
+            let [a, b, c] = tri.map(|i| mesh.positions[i as usize]);
+            let lo = a.min(b).min(c) - DVec3::splat(band);
+            let hi = a.max(b).max(c) + DVec3::splat(band);
+            let Some((k0, k1)) = grid.range(2, lo.z, hi.z) else { continue };
+            let (k0, k1) = (k0.max(ks0), k1.min(ks1));
+            if k0 > k1 {
+                continue;
+            }
+            let Some((i0, i1)) = grid.range(0, lo.x, hi.x) else { continue };
+            let Some((j0, j1)) = grid.range(1, lo.y, hi.y) else { continue };
+            let n = (b - a).cross(c - a);
+            let nl = n.length();
+            let nu = if nl > 0.0 { n / nl } else { DVec3::ZERO };
+            for k in k0..=k1 {
+                for j in j0..=j1 {
+                    for i in i0..=i1 {
+                        let p = grid.point(i, j, k);
+                        let idx = grid.index(i, j, k) - ks0 * layer;
+                        let cur = out[idx];
+                        // Cheap rejection by the distance to the plane.
+                        let dp = (p - a).dot(nu);
+                        if dp * dp >= cur {
+                            continue;
+                        }
+                        let q = closest_point_triangle(p, a, b, c);
+                        let dd = q.distance_squared(p);
+                        if dd < cur {
+                            out[idx] = dd;
+                        }
                     }
                 }
             }
         }
-    }
-    d2.into_iter().map(f64::sqrt).collect()
+    });
+    d2.into_par_iter().map(f64::sqrt).collect()
 }
 
 /// Signed distance (mm) to a closed mesh on the grid, clamped to `[-band, band]` (`band` in mm):

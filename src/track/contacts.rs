@@ -70,9 +70,6 @@ impl Tracker {
             let mut contacts = self.contacts(&mesh)?;
             if let Some((previous, forcing)) = before_local.take() {
                 if !stuck.is_empty() || contacts.iter().any(|c| c.required) {
-                    if std::env::var_os("KEEL_DEBUG_LOCAL").is_some() {
-                        eprintln!("local fallback: {} stuck, {} required of {} contacts: {:?}", stuck.len(), contacts.iter().filter(|c| c.required).count(), contacts.len(), contacts.iter().filter(|c| c.required).map(|c| (c.dilate, c.point)).take(4).collect::<Vec<_>>());
-                    }
                     stats.collision_ms += ms(t);
                     stats.local_fallbacks += 1;
                     let (out, alt) = self.global_change(&previous, &forcing, &reference, &sites, stats)?;

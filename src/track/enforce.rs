@@ -2,6 +2,8 @@
 //! faces closer than m lifted.
 
 use super::*;
+use crate::track::outer::FaceWall;
+use rayon::prelude::*;
 
 impl Tracker {
     /// Projects every vertex with φ < m(1 − tol) onto φ = m along ∇φ (a few Newton
@@ -13,34 +15,36 @@ impl Tracker {
         let t = Instant::now();
         let m = self.params.min_wall;
         let lim = m * (1.0 - self.params.wall_tolerance);
-        let mut targets: Vec<Option<DVec3>> = vec![None; mesh.positions.len()];
-        let mut any = false;
-        for (p, target) in mesh.positions.iter().zip(targets.iter_mut()) {
-            // φ is 1-Lipschitz: the nearest grid sample bounds it from below, which
-            // spares the exact query for vertices well inside.
-            let lb = self.phi_lower_bound(*p);
-            if lb >= lim {
-                continue;
-            }
-            // With 0 ≤ lb ≤ φ, φ < lim needs the wall within lim: a bounded search
-            // (the same sample when it finds one).
-            let found =
-                if lb >= 0.0 { self.outer.wall_within(*p, lim * (1.0 + 1e-9)) } else { Some(self.outer.wall(*p)) };
-            let Some(mut s) = found else { continue };
-            if s.phi >= lim {
-                continue;
-            }
-            let mut x = *p;
-            for _ in 0..6 {
-                x += s.grad * (m - s.phi);
-                s = self.outer.wall(x);
-                if s.phi >= m * (1.0 - 0.25 * self.params.wall_tolerance) {
-                    break;
+        // Each vertex's projection on its own (exact queries, in parallel).
+        let targets: Vec<Option<DVec3>> = mesh
+            .positions
+            .par_iter()
+            .map(|p| {
+                // φ is 1-Lipschitz: the nearest grid sample bounds it from below, which
+                // spares the exact query for vertices well inside.
+                let lb = self.phi_lower_bound(*p);
+                if lb >= lim {
+                    return None;
                 }
-            }
-            *target = Some(x);
-            any = true;
-        }
+                // With 0 ≤ lb ≤ φ, φ < lim needs the wall within lim: a bounded search
+                // (the same sample when it finds one).
+                let mut s =
+                    if lb >= 0.0 { self.outer.wall_within(*p, lim * (1.0 + 1e-9))? } else { self.outer.wall(*p) };
+                if s.phi >= lim {
+                    return None;
+                }
+                let mut x = *p;
+                for _ in 0..6 {
+                    x += s.grad * (m - s.phi);
+                    s = self.outer.wall(x);
+                    if s.phi >= m * (1.0 - 0.25 * self.params.wall_tolerance) {
+                        break;
+                    }
+                }
+                Some(x)
+            })
+            .collect();
+        let any = targets.iter().any(Option::is_some);
         let mut stuck = Vec::new();
         if any {
             let (moved, left) = remesh::guarded_moves(mesh, &targets, self.params.target_edge, 0.0)?;
@@ -73,11 +77,8 @@ impl Tracker {
         // made exact where a face could be close: no point of a face is farther than ℓ/√3 from
         // its vertices, and edges stay below EDGE_BAND.1·L.
         let longest = EDGE_BAND.1 * self.params.target_edge / 3f64.sqrt();
-        let mut phi: Vec<f64> = mesh.positions.iter().map(|&p| self.phi_lower_bound(p)).collect();
         let exact = |p: DVec3, lb: f64| if lb < trigger + longest { self.outer.wall(p).phi } else { lb };
-        for (f, &p) in phi.iter_mut().zip(&mesh.positions) {
-            *f = exact(p, *f);
-        }
+        let mut phi: Vec<f64> = mesh.positions.par_iter().map(|&p| exact(p, self.phi_lower_bound(p))).collect();
         // Faces to test: all at first, then those with a moved vertex.
         let mut active: Vec<bool> = vec![true; mesh.triangles.len()];
         let mut previous_worst = 0.0;
@@ -86,16 +87,24 @@ impl Tracker {
             let normals = mesh.vertex_normals();
             let mut push: Vec<Option<(f64, DVec3)>> = vec![None; mesh.positions.len()];
             let mut close = Vec::new();
-            for (t, ids) in mesh.triangles.iter().enumerate() {
-                if !active[t] {
-                    continue;
-                }
+            // The exact face–wall distances in parallel; the pushes gathered in face order.
+            let found: Vec<(usize, FaceWall)> = (0..mesh.triangles.len())
+                .into_par_iter()
+                .filter_map(|t| {
+                    if !active[t] {
+                        return None;
+                    }
+                    let c = mesh.corners(t);
+                    let lo = mesh.triangles[t].iter().map(|&v| phi[v as usize]).fold(f64::INFINITY, f64::min);
+                    if lo - wall::reach_of_vertices(&c) >= trigger {
+                        return None;
+                    }
+                    self.outer.face_wall(c, trigger).map(|fw| (t, fw))
+                })
+                .collect();
+            for (t, fw) in found {
+                let ids = &mesh.triangles[t];
                 let c = mesh.corners(t);
-                let lo = ids.iter().map(|&v| phi[v as usize]).fold(f64::INFINITY, f64::min);
-                if lo - wall::reach_of_vertices(&c) >= trigger {
-                    continue;
-                }
-                let Some(fw) = self.outer.face_wall(c, trigger) else { continue };
                 close.push(t);
                 // The least vertex motion that lifts the face's closest point by what it lacks:
                 // vertex k moves by lack·β_k/Σβ² (β the point's barycentric coordinates), so a

@@ -177,7 +177,9 @@ fn zip(a: &[u32], b: &[u32], pos: &[DVec3]) -> Vec<[u32; 3]> {
     let rb: Vec<u32> = b.iter().rev().copied().collect();
     let (na, nb) = (a.len(), rb.len());
     let p = |v: u32| pos[v as usize];
-    let j0 = (0..nb).min_by(|&x, &y| p(rb[x]).distance_squared(p(a[0])).total_cmp(&p(rb[y]).distance_squared(p(a[0])))).unwrap_or(0);
+    let j0 = (0..nb)
+        .min_by(|&x, &y| p(rb[x]).distance_squared(p(a[0])).total_cmp(&p(rb[y]).distance_squared(p(a[0]))))
+        .unwrap_or(0);
     let av = |i: usize| a[i % na];
     let bv = |j: usize| rb[(j0 + j) % nb];
     let (mut i, mut j) = (0, 0);
@@ -222,7 +224,7 @@ impl Tracker {
         forcing: &[(DVec3, f64)],
     ) -> Result<Option<TriMesh>> {
         if void.is_empty() || sites.is_empty() {
-            return Ok(dbg_none(line!()));
+            return Ok(None);
         }
         let l = self.params.target_edge;
         let push = forcing.iter().map(|f| f.1.abs()).fold(0.0, f64::max);
@@ -235,7 +237,7 @@ impl Tracker {
         let margin = DVec3::splat(r_kept + 2.0 * self.h());
         bbox.min -= margin;
         bbox.max += margin;
-        let Some((sub, off)) = self.grid.sub_grid(bbox, 4) else { return Ok(dbg_none(line!())) };
+        let Some((sub, off)) = self.grid.sub_grid(bbox, 4) else { return Ok(None) };
         // Only worth it when the region is well below the whole void's.
         let whole = void.bbox();
         let vol = |b: crate::mesh::Aabb| b.extent().x * b.extent().y * b.extent().z;
@@ -244,13 +246,13 @@ impl Tracker {
             max: sub.origin + DVec3::new(sub.n[0] as f64, sub.n[1] as f64, sub.n[2] as f64) * sub.h,
         };
         if vol(region) > 0.5 * vol(whole) {
-            return Ok(dbg_none(line!()));
+            return Ok(None);
         }
         // The new surface over the region, closed by the grid's boundary, re-meshed to L on its
         // own (cheap: the region is small), so the patch meets the kept part at its resolution.
         let raw = isosurface::marching_tetrahedra(&sub, &self.implicit(&sub, off, void, forcing))?;
         if raw.is_empty() {
-            return Ok(dbg_none(line!()));
+            return Ok(None);
         }
         let opts = RemeshOptions {
             iterations: self.params.extraction_remesh_iterations,
@@ -266,7 +268,7 @@ impl Tracker {
             iso.triangles.iter().map(|t| t.iter().all(|&v| inner.contains(iso.positions[v as usize]))).collect();
         let nb_iso = face_neighbours(&iso);
         if !clean_selection(&iso, &nb_iso, &mut in_patch, true) {
-            return Ok(dbg_none(line!()));
+            return Ok(None);
         }
         // The kept part: old faces beyond r_kept, shrunk to simple loops.
         let outer = NearSites::new(sites, r_kept);
@@ -274,24 +276,29 @@ impl Tracker {
             void.triangles.iter().map(|t| t.iter().all(|&v| !outer.contains(void.positions[v as usize]))).collect();
         let nb_void = face_neighbours(void);
         if !clean_selection(void, &nb_void, &mut kept, false) {
-            return Ok(dbg_none(line!()));
+            return Ok(None);
         }
         // A patch face that reaches past the kept part's boundary would overlap it.
         let reach = NearSites::new(sites, r_patch + 0.75 * l);
-        if iso.triangles.iter().zip(&in_patch).any(|(t, &s)| s && t.iter().any(|&v| !reach.contains(iso.positions[v as usize]))) {
-            return Ok(dbg_none(line!()));
+        if iso
+            .triangles
+            .iter()
+            .zip(&in_patch)
+            .any(|(t, &s)| s && t.iter().any(|&v| !reach.contains(iso.positions[v as usize])))
+        {
+            return Ok(None);
         }
 
         // One vertex array: the void's, then the isosurface's.
         let base = void.positions.len() as u32;
         let mut pos = void.positions.clone();
         pos.extend_from_slice(&iso.positions);
-        let Some(kept_loops) = loops(&boundary_edges(void, &nb_void, &kept)) else { return Ok(dbg_none(line!())) };
-        let Some(patch_loops) = loops(&boundary_edges(&iso, &nb_iso, &in_patch)) else { return Ok(dbg_none(line!())) };
+        let Some(kept_loops) = loops(&boundary_edges(void, &nb_void, &kept)) else { return Ok(None) };
+        let Some(patch_loops) = loops(&boundary_edges(&iso, &nb_iso, &in_patch)) else { return Ok(None) };
         let patch_loops: Vec<Vec<u32>> =
             patch_loops.into_iter().map(|lp| lp.into_iter().map(|v| v + base).collect()).collect();
         if kept_loops.len() != patch_loops.len() {
-            return Ok(dbg_none(line!()));
+            return Ok(None);
         }
         // Pair the loops, closest first; each must have its partner about δ away.
         let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
@@ -309,7 +316,7 @@ impl Tracker {
                 continue;
             }
             if d > 2.5 * BAND_WIDTH * l {
-                return Ok(dbg_none(line!()));
+                return Ok(None);
             }
             used_a[i] = true;
             used_b[j] = true;
@@ -317,26 +324,18 @@ impl Tracker {
             band.extend(zip(&kept_loops[i], &patch_loops[j], &pos));
         }
         if paired != kept_loops.len() {
-            return Ok(dbg_none(line!()));
+            return Ok(None);
         }
         let mut out = TriMesh { positions: pos, triangles: Vec::new() };
         out.triangles.extend(void.triangles.iter().zip(&kept).filter(|(_, &k)| k).map(|(t, _)| *t));
-        out.triangles
-            .extend(iso.triangles.iter().zip(&in_patch).filter(|(_, &k)| k).map(|(t, _)| t.map(|v| v + base)));
+        out.triangles.extend(iso.triangles.iter().zip(&in_patch).filter(|(_, &k)| k).map(|(t, _)| t.map(|v| v + base)));
         out.triangles.extend(band);
         out.remove_unused_vertices();
         if out.is_empty() || check::check_topology(&out).is_err() {
-            return Ok(dbg_none(line!()));
+            return Ok(None);
         }
         Ok(Some(out))
     }
-}
-
-fn dbg_none(line: u32) -> Option<TriMesh> {
-    if std::env::var_os("KEEL_DEBUG_LOCAL").is_some() {
-        eprintln!("local: not made (line {line})");
-    }
-    None
 }
 
 #[cfg(test)]

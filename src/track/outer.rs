@@ -140,7 +140,8 @@ impl OuterSurface {
 
     /// [`Self::wall`] at every point.
     pub fn wall_all(&self, points: &[DVec3]) -> Vec<WallSample> {
-        points.iter().map(|&p| self.wall(p)).collect()
+        use rayon::prelude::*;
+        points.par_iter().map(|&p| self.wall(p)).collect()
     }
 
     /// Outward unit pseudo-normal of the feature `loc` of triangle `tri`.
