@@ -11,6 +11,7 @@ pub mod hydro;
 pub mod mass;
 pub mod mesh;
 pub mod plot;
+pub mod report;
 pub mod sim;
 pub mod track;
 pub mod units;

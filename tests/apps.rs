@@ -15,7 +15,13 @@ fn keel() -> Command {
 
 fn run(args: &[&str], model: &Path, out: &Path) -> (std::process::Output, Option<Value>) {
     let res = keel().arg(args[0]).arg(model).args(&args[1..]).args(["--quiet", "--out"]).arg(out).output().unwrap();
-    let report = std::fs::read_to_string(out.join("report.json")).ok().map(|t| serde_json::from_str(&t).unwrap());
+    let report: Option<Value> =
+        std::fs::read_to_string(out.join("report.json")).ok().map(|t| serde_json::from_str(&t).unwrap());
+    if let Some(v) = &report {
+        // report.json reads back into keel's own type as what was written.
+        let typed: keel::report::Report = serde_json::from_value(v.clone()).unwrap();
+        assert_eq!(&serde_json::to_value(&typed).unwrap(), v, "report.json read back and written again");
+    }
     (res, report)
 }
 

@@ -3,7 +3,7 @@
 
 mod sim_support;
 
-use keel::sim::scene::Scene;
+use keel::sim::scene::{Scene, SceneParameters};
 use keel::sim::validate::Outcome;
 use keel::sim::*;
 use serde_json::Value;
@@ -40,7 +40,10 @@ fn run(dir: &Path, opts: &ValidateOptions) -> ValidationReport {
     assert_eq!(scene.units.length, "m");
     assert_eq!(scene.scenarios.len(), r.scenarios.len());
     for s in &scene.scenarios {
-        assert!(s.rapier["carved"]["passed"].is_boolean());
+        assert_eq!(
+            s.rapier.carved.passed(),
+            r.scenarios.iter().find(|x| x.name.name() == s.name).unwrap().carved.passed()
+        );
         let q = s.initial.carved.quaternion_wxyz;
         assert!(((q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt() - 1.0).abs() < 1e-12);
     }
@@ -74,8 +77,8 @@ fn stand_directory_solid_falls_carved_stands() {
     assert!(a.theory[0].agrees && a.theory[0].predicted == 0.0 && a.theory[0].measured == 0.0);
     assert!(m.margin.as_ref().unwrap().passed && !a.margin.as_ref().unwrap().passed);
     let scene: Scene = serde_json::from_value(read_json(&tmp.path().join("scene.json"))).unwrap();
-    let axis = &scene.scenarios[0].parameters["tip_axis"]["carved"];
-    assert!((axis["static_tip_angle_deg"].as_f64().unwrap() - m.static_tip_angle_deg).abs() < 1e-12);
+    let SceneParameters::Stand(p) = &scene.scenarios[0].parameters else { panic!("stand parameters") };
+    assert!((p.tip_axis.carved.static_tip_angle_deg - m.static_tip_angle_deg).abs() < 1e-12);
 }
 
 /// Spin: at the default rate, between the carved and the solid top's minimal rates, the
@@ -99,7 +102,8 @@ fn spin_directory_solid_falls_carved_spins() {
         assert!(c.agrees, "{c:?}");
     }
     let scene: Scene = serde_json::from_value(read_json(&tmp.path().join("scene.json"))).unwrap();
-    assert!((scene.scenarios[0].parameters["rate_rad_s"].as_f64().unwrap() - m.rate_rad_s).abs() < 1e-12);
+    let SceneParameters::Spin(p) = &scene.scenarios[0].parameters else { panic!("spin parameters") };
+    assert!((p.rate_rad_s - m.rate_rad_s).abs() < 1e-12);
     // A duration override reaches the run; a rate override too: at half its minimal rate the
     // carved top falls, and the run stops half a second after the tilt passes the limit.
     let short = ValidateOptions { seconds: Some(1.0), ..Default::default() };
@@ -182,11 +186,11 @@ fn float_scenario_without_a_waterline() {
     let heavy = 3000.0;
     sim_support::write_result_dir(
         tmp.path(),
-        "stand",
+        keel::report::App::Stand,
         &sim_support::l_shape(),
         &[&sim_support::l_arm_void()],
-        serde_json::json!({"density_kg_m3": heavy, "fluid_density_kg_m3": 1000.0}),
-        serde_json::json!({}),
+        sim_support::input(heavy, 1000.0),
+        None,
     );
     let opts = ValidateOptions { scenarios: vec![Scenario::Float], seconds: Some(1.0), ..Default::default() };
     let r = run(tmp.path(), &opts);

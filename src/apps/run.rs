@@ -37,7 +37,7 @@ pub fn run_carve(
     input.thickness_mm = Some(opts.thickness);
     input.density_kg_m3 = Some(opts.density);
     input.smooth = Some(smooth);
-    let mut rep = report::base("carve", input, &out);
+    let mut rep = report::base(report::App::Carve, input, &out);
     let before = (out.before.com - target).length();
     let after = (out.after.com - target).length();
     rep.after.distance_to_target_mm = Some(after);
@@ -62,7 +62,7 @@ pub fn run_float(outer: &TriMesh, draft: f64, fluid: f64, opts: &CarveOptions, m
     input.thickness_mm = Some(opts.thickness);
     input.density_kg_m3 = Some(opts.density);
     input.fluid_density_kg_m3 = Some(fluid);
-    let mut rep = report::base("float", input, &out);
+    let mut rep = report::base(report::App::Float, input, &out);
     rep.target = Some(FloatTargetReport {
         displaced_volume_mm3: target.displaced_volume,
         target_volume_mm3: target.target_volume,
@@ -94,7 +94,7 @@ pub fn run_spin(outer: &TriMesh, given: Option<DVec3>, opts: &CarveOptions, mut 
     input.contact_mm = Some([contact.x, contact.y, contact.z]);
     input.thickness_mm = Some(opts.thickness);
     input.density_kg_m3 = Some(opts.density);
-    let mut rep = report::base("spin", input, &out);
+    let mut rep = report::base(report::App::Spin, input, &out);
     for (body, mp, m) in
         [(&mut rep.before, &out.before, &out.solid_moments), (&mut rep.after, &out.after, &out.carved_moments)]
     {
@@ -184,7 +184,7 @@ pub fn run_stand(outer: &TriMesh, plan: &StandPlan, opts: &CarveOptions, mut inp
     input.contact_tolerance_mm = Some(tolerance);
     input.thickness_mm = Some(opts.thickness);
     input.density_kg_m3 = Some(opts.density);
-    let mut rep = report::base("stand", input, &out);
+    let mut rep = report::base(report::App::Stand, input, &out);
     for (body, mp) in [(&mut rep.before, &out.before), (&mut rep.after, &out.after)] {
         body.stand = Some(report::stand_metrics(mp, poly, target, z_min));
     }

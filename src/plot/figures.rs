@@ -5,38 +5,86 @@
 use super::{line_chart, section, Series, CARVED, OTHER, REFERENCE, SOLID};
 use crate::error::{KeelError, Result};
 use crate::mesh::{io, TriMesh};
+use crate::report::{GzPointReport, Report};
+use crate::sim::theory::TheoryCheck;
+use crate::sim::trace::Trace;
+use crate::sim::ValidationReport;
 use glam::DVec3;
 use plotters::style::RGBColor;
+use serde::de::DeserializeOwned;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 
-fn read_json(path: &Path) -> Result<Value> {
+fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
     let text = std::fs::read_to_string(path).map_err(|source| KeelError::Io { path: path.to_path_buf(), source })?;
     serde_json::from_str(&text).map_err(|e| KeelError::Parse { path: path.to_path_buf(), reason: e.to_string() })
 }
 
-fn vec3(v: &Value) -> Option<DVec3> {
-    Some(DVec3::new(v[0].as_f64()?, v[1].as_f64()?, v[2].as_f64()?))
+/// A point, when all three coordinates are numbers.
+fn finite3(v: [f64; 3]) -> Option<DVec3> {
+    Some(DVec3::from_array(v)).filter(|p| p.is_finite())
 }
 
-fn xy(points: &Value, x: &str, y: &str) -> Vec<(f64, f64)> {
+fn finite(v: f64) -> Option<f64> {
+    Some(v).filter(|v| v.is_finite())
+}
+
+/// The points of a GZ curve whose heel and GZ are numbers.
+fn gz_xy(curve: &[GzPointReport]) -> Vec<(f64, f64)> {
+    curve.iter().filter_map(|q| Some((finite(q.heel_deg)?, finite(q.gz_mm)?))).collect()
+}
+
+/// A trace's column against time, where both are numbers.
+fn trace_xy(trace: &Trace, y: &str) -> Vec<(f64, f64)> {
+    trace.t_s.iter().zip(trace.column(y)).filter_map(|(&a, &b)| Some((finite(a)?, finite(b)?))).collect()
+}
+
+/// The same from a trace of `mujoco_check.json` (written by the MuJoCo script, read as it comes).
+fn mujoco_xy(points: &Value, x: &str, y: &str) -> Vec<(f64, f64)> {
     let (Some(xs), Some(ys)) = (points[x].as_array(), points[y].as_array()) else {
         return Vec::new();
     };
     xs.iter().zip(ys).filter_map(|(a, b)| Some((a.as_f64()?, b.as_f64()?))).collect()
 }
 
+/// A theory row as (measured − predicted) / tolerance, clamped to ±5; none outside the theory.
+fn scaled_row(
+    not_applicable: bool,
+    measured: Option<f64>,
+    predicted: Option<f64>,
+    tolerance: Option<f64>,
+) -> Option<f64> {
+    if not_applicable {
+        return None;
+    }
+    let v = (measured? - predicted?) / tolerance?.max(f64::MIN_POSITIVE);
+    Some(v.clamp(-5.0, 5.0))
+}
+
+fn scaled(row: &TheoryCheck) -> Option<f64> {
+    scaled_row(row.not_applicable.is_some(), finite(row.measured), finite(row.predicted), finite(row.tolerance))
+}
+
+fn scaled_mujoco(row: &Value) -> Option<f64> {
+    scaled_row(
+        !row["not_applicable"].is_null(),
+        row["mujoco"].as_f64(),
+        row["predicted"].as_f64(),
+        row["tolerance"].as_f64(),
+    )
+}
+
 /// Draws the figures of the result directory `dir` and returns their paths (PNG and SVG).
 pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
-    let report = read_json(&dir.join("report.json"))?;
-    let name = |k: &str, d: &str| report[k].as_str().unwrap_or(d).to_string();
-    let outer: TriMesh = io::read_mesh(&dir.join(name("outer_mesh", "outer.obj")))?;
-    let void: TriMesh = io::read_mesh(&dir.join(name("interior_mesh", "interior.obj")))?;
-    let app = report["app"].as_str().unwrap_or("carve").to_string();
+    let report: Report = read_json(&dir.join("report.json"))?;
+    let name = |k: &str, d: &str| if k.is_empty() { d.to_string() } else { k.to_string() };
+    let outer: TriMesh = io::read_mesh(&dir.join(name(&report.outer_mesh, "outer.obj")))?;
+    let void: TriMesh = io::read_mesh(&dir.join(name(&report.interior_mesh, "interior.obj")))?;
+    let app = report.app.name();
     let mut written = Vec::new();
 
     // Cross-section through the carved centre of mass.
-    let (before, after) = (vec3(&report["before"]["com_mm"]), vec3(&report["after"]["com_mm"]));
+    let (before, after) = (finite3(report.before.com_mm), finite3(report.after.com_mm));
     let mut markers = Vec::new();
     if let Some(b) = before {
         markers.push(section::Marker { label: "centre of mass, solid", at: b, color: SOLID });
@@ -44,10 +92,10 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
     if let Some(a) = after {
         markers.push(section::Marker { label: "centre of mass, carved", at: a, color: CARVED });
     }
-    if let Some(t) = vec3(&report["input"]["target_com_mm"]) {
+    if let Some(t) = report.input.target_com_mm.and_then(finite3) {
         markers.push(section::Marker { label: "target", at: t, color: REFERENCE });
     }
-    if let Some(b) = vec3(&report["target"]["cob_mm"]) {
+    if let Some(b) = report.target.as_ref().and_then(|t| finite3(t.cob_mm)) {
         markers.push(section::Marker { label: "centre of buoyancy", at: b, color: OTHER });
     }
     let p = dir.join("section.png");
@@ -59,43 +107,34 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
         &void,
         y0,
         &markers,
-        report["target"]["waterline_z_mm"].as_f64(),
+        report.target.as_ref().and_then(|t| finite(t.waterline_z_mm)),
     )?;
     written.push(p);
 
     // GZ curve of the carved body, with the GM tangent at the origin (floating results).
-    if let Some(curve) = report["after"]["gz_curve"].as_array() {
-        let pts: Vec<(f64, f64)> =
-            curve.iter().filter_map(|q| Some((q["heel_deg"].as_f64()?, q["gz_mm"].as_f64()?))).collect();
-        let gm = report["after"]["gm_mm"]["about_x"].as_f64().unwrap_or(0.0);
+    if let Some(h) = &report.after.hydrostatics {
+        let pts = gz_xy(&h.gz_curve);
+        let gm = finite(h.gm_mm.about_x).unwrap_or(0.0);
         let p = dir.join("gz.png");
         // The naval curves: free trim about x, and about the weakest-GM axis.
-        let naval = &report["after"]["gz_naval"];
-        let weakest = naval["about_weakest_axis"]["axis_deg"].as_f64().unwrap_or(0.0);
-        let mut extra = Vec::new();
-        for (key, trim, name, color, dashed) in [
-            ("about_x", "free_trim", "GZ, carved (about x, free trim)".to_string(), CARVED, true),
+        let naval = &h.gz_naval;
+        let weakest = finite(naval.about_weakest_axis.axis_deg).unwrap_or(0.0);
+        let extra = [
+            ("GZ, carved (about x, free trim)".to_string(), &naval.about_x.free_trim, CARVED, true),
             (
-                "about_weakest_axis",
-                "fixed_trim",
                 format!("GZ, carved (weakest axis {weakest:.0}°, fixed trim)"),
+                &naval.about_weakest_axis.fixed_trim,
                 OTHER,
                 false,
             ),
             (
-                "about_weakest_axis",
-                "free_trim",
                 format!("GZ, carved (weakest axis {weakest:.0}°, free trim)"),
+                &naval.about_weakest_axis.free_trim,
                 OTHER,
                 true,
             ),
-        ] {
-            if let Some(c) = naval[key][trim].as_array() {
-                let points: Vec<(f64, f64)> =
-                    c.iter().filter_map(|q| Some((q["heel_deg"].as_f64()?, q["gz_mm"].as_f64()?))).collect();
-                extra.push((name, points, color, dashed));
-            }
-        }
+        ]
+        .map(|(name, curve, color, dashed)| (name, gz_xy(curve), color, dashed));
         let mut series = vec![
             Series { name: "GZ, carved (about x, fixed trim)", points: pts, color: CARVED, dashed: false },
             Series {
@@ -125,25 +164,20 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
         written.extend(svgs);
         return Ok(written);
     }
-    let val = read_json(&validation)?;
-    let mj = read_json(&dir.join("mujoco_check.json")).ok();
-    for sc in val["scenarios"].as_array().into_iter().flatten() {
-        let scenario = sc["name"].as_str().unwrap_or("?");
+    let val: ValidationReport = read_json(&validation)?;
+    let mj: Option<Value> = read_json(&dir.join("mujoco_check.json")).ok();
+    for sc in &val.scenarios {
+        let scenario = sc.name.name();
         let (column, label, limit) = match scenario {
             "float" => ("heel_deg", "heel (°)", None),
             "spin" => ("tilt_deg", "tilt of the body axis (°)", Some((15.0, "limit 15°"))),
             _ => ("tilt_deg", "tilt (°)", Some((5.0, "limit 5°"))),
         };
         let mut series = vec![
-            Series {
-                name: "solid, rapier3d",
-                points: xy(&sc["traces"]["solid"], "t_s", column),
-                color: SOLID,
-                dashed: false,
-            },
+            Series { name: "solid, rapier3d", points: trace_xy(&sc.traces.solid, column), color: SOLID, dashed: false },
             Series {
                 name: "carved, rapier3d",
-                points: xy(&sc["traces"]["carved"], "t_s", column),
+                points: trace_xy(&sc.traces.carved, column),
                 color: CARVED,
                 dashed: false,
             },
@@ -153,13 +187,13 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
         if let Some(o) = &other {
             series.push(Series {
                 name: "solid, MuJoCo",
-                points: xy(&o["solid"]["mujoco"]["trace"], "t_s", column),
+                points: mujoco_xy(&o["solid"]["mujoco"]["trace"], "t_s", column),
                 color: SOLID,
                 dashed: true,
             });
             series.push(Series {
                 name: "carved, MuJoCo",
-                points: xy(&o["carved"]["mujoco"]["trace"], "t_s", column),
+                points: mujoco_xy(&o["carved"]["mujoco"]["trace"], "t_s", column),
                 color: CARVED,
                 dashed: true,
             });
@@ -173,19 +207,10 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
 
         // The agreement table: each theory row inside its assumptions as
         // (measured − predicted) / tolerance, for both engines (|·| ≤ 1 agrees).
-        let scaled = |row: &Value, key: &str| -> Option<f64> {
-            if !row["not_applicable"].is_null() {
-                return None;
-            }
-            let t = row["tolerance"].as_f64()?;
-            let v = (row[key].as_f64()? - row["predicted"].as_f64()?) / t.max(f64::MIN_POSITIVE);
-            Some(v.clamp(-5.0, 5.0))
-        };
         let mut rows: Vec<Series> = Vec::new();
-        for (which, color) in [("solid", SOLID), ("carved", CARVED)] {
-            let theory = sc[which]["theory"].as_array().cloned().unwrap_or_default();
+        for (which, outcome, color) in [("solid", &sc.solid, SOLID), ("carved", &sc.carved, CARVED)] {
             let rapier: Vec<(f64, f64)> =
-                theory.iter().enumerate().filter_map(|(i, r)| Some(((i + 1) as f64, scaled(r, "measured")?))).collect();
+                outcome.theory().iter().enumerate().filter_map(|(i, r)| Some(((i + 1) as f64, scaled(r)?))).collect();
             rows.push(Series {
                 name: if which == "solid" { "solid, rapier3d" } else { "carved, rapier3d" },
                 points: rapier,
@@ -194,7 +219,7 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
             });
             let mj_rows = other.as_ref().and_then(|o| o[which]["theory"].as_array().cloned()).unwrap_or_default();
             let mujoco: Vec<(f64, f64)> =
-                mj_rows.iter().enumerate().filter_map(|(i, r)| Some(((i + 1) as f64, scaled(r, "mujoco")?))).collect();
+                mj_rows.iter().enumerate().filter_map(|(i, r)| Some(((i + 1) as f64, scaled_mujoco(r)?))).collect();
             rows.push(Series {
                 name: if which == "solid" { "solid, MuJoCo" } else { "carved, MuJoCo" },
                 points: mujoco,
@@ -234,30 +259,29 @@ fn case_style(case: &str) -> (RGBColor, bool, &'static str) {
 }
 
 /// `tolerance.png` from report.json's `tolerance`, when the application has a curve to show.
-fn tolerance_figure(dir: &Path, report: &Value) -> Result<Option<PathBuf>> {
-    let Some(cases) = report["tolerance"]["cases"].as_array() else {
+fn tolerance_figure(dir: &Path, report: &Report) -> Result<Option<PathBuf>> {
+    let Some(tolerance) = &report.tolerance else {
         return Ok(None);
     };
+    let cases = &tolerance.cases;
+    let tip = |c: &crate::report::CaseReport| c.stand.as_ref().and_then(|s| finite(s.tip_over_angle_deg));
     let mut series = Vec::new();
-    let (title, ylabel) = if cases.iter().any(|c| c["gz_curve"].is_array()) {
+    let (title, ylabel) = if cases.iter().any(|c| c.float.is_some()) {
         for c in cases {
-            let pts: Vec<(f64, f64)> = c["gz_curve"]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .filter_map(|q| Some((q["heel_deg"].as_f64()?, q["gz_mm"].as_f64()?)))
-                .collect();
-            series.push((c["case"].as_str().unwrap_or("?").to_string(), pts));
+            let pts = c.float.as_ref().map(|f| gz_xy(&f.gz_curve)).unwrap_or_default();
+            series.push((c.case.clone(), pts));
         }
         ("Printing tolerance: GZ about the weakest-GM axis", "GZ (mm)")
-    } else if cases.iter().any(|c| c["tip_over_angle_deg"].is_number()) {
+    } else if cases.iter().any(|c| tip(c).is_some()) {
         // Tilted by θ about the support edge nearest to it, the centre of mass (e inside the
         // edge, h above the base) is e cos θ − h sin θ inside the edge: zero at the tip-over angle.
         // Up to 1.6 times the largest tip-over angle, so that the zero crossings stand apart.
-        let top = cases.iter().filter_map(|c| c["tip_over_angle_deg"].as_f64()).fold(1.0, f64::max);
+        let top = cases.iter().filter_map(tip).fold(1.0, f64::max);
         let top = (1.6 * top).clamp(5.0, 90.0);
         for c in cases {
-            let (Some(e), Some(h)) = (c["edge_distance_mm"].as_f64(), c["com_height_mm"].as_f64()) else {
+            let Some((e, h)) =
+                c.stand.as_ref().and_then(|s| Some((finite(s.edge_distance_mm)?, finite(s.com_height_mm)?)))
+            else {
                 continue;
             };
             let pts = (0..=200).map(|k| {
@@ -265,7 +289,7 @@ fn tolerance_figure(dir: &Path, report: &Value) -> Result<Option<PathBuf>> {
                 let t = deg.to_radians();
                 (deg, e * t.cos() - h * t.sin())
             });
-            series.push((c["case"].as_str().unwrap_or("?").to_string(), pts.collect()));
+            series.push((c.case.clone(), pts.collect()));
         }
         ("Printing tolerance: lever about the nearest support edge", "e·cos θ − h·sin θ (mm; 0 at the tip-over angle)")
     } else {

@@ -93,7 +93,7 @@ pub mod trace;
 pub mod validate;
 pub mod world;
 
+pub use crate::report::Report;
 pub use body::{ContactShape, RigidMass, SimBody};
-pub use report::ResultReport;
 pub use validate::{validate, validate_dir, Scenario, ValidateOptions, ValidationReport};
 pub use world::{BodyPose, InitialState, SimParams, World};

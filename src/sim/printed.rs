@@ -8,7 +8,7 @@
 //! surface and reversed void in one file). Both come back through [`crate::mesh::io`] as
 //! they were written: an OBJ is exact, a binary STL holds f32 coordinates.
 
-use super::report::{ReportBody, ResultReport};
+use super::report::{self, BodyReport, Report};
 use crate::error::{KeelError, Result};
 use crate::mass::{MassProperties, Moments};
 use crate::mesh::TriMesh;
@@ -57,24 +57,21 @@ pub struct MassCheck {
 
 /// Reads the meshes of the result in `dir` described by `report` and computes the solid's
 /// and the carved body's mass properties at the report's material density.
-pub fn printed_bodies(dir: &Path, report: &ResultReport) -> Result<PrintedBodies> {
+pub fn printed_bodies(dir: &Path, report: &Report) -> Result<PrintedBodies> {
     let outer = crate::mesh::io::read_mesh(&dir.join(&report.outer_mesh))?;
-    let density = report.input.density_kg_m3;
+    let density = report::density(report);
     let solid_m = Moments::of_mesh(&outer);
-    let interior = report.interior_mesh.as_ref().map(|p| dir.join(p)).filter(|p| p.exists());
+    let interior = Some(&report.interior_mesh).filter(|p| !p.is_empty()).map(|p| dir.join(p)).filter(|p| p.exists());
     let (carved_m, source) = if let Some(path) = interior {
         let void = crate::mesh::io::read_mesh(&path)?;
-        (
-            solid_m - Moments::of_mesh(&void),
-            format!("{} − {}", report.outer_mesh, report.interior_mesh.as_deref().unwrap_or_default()),
-        )
+        (solid_m - Moments::of_mesh(&void), format!("{} − {}", report.outer_mesh, report.interior_mesh))
     } else if dir.join("hollow.stl").exists() {
         (Moments::of_mesh(&crate::mesh::io::read_mesh(&dir.join("hollow.stl"))?), "hollow.stl".to_string())
     } else {
         return Err(KeelError::InvalidArgument(format!(
             "{}: no void mesh ({} or hollow.stl): the carved body cannot be computed from what will be printed",
             dir.display(),
-            report.interior_mesh.as_deref().unwrap_or("interior.obj")
+            if report.interior_mesh.is_empty() { "interior.obj" } else { &report.interior_mesh }
         )));
     };
     for (m, what) in [(&solid_m, "outer surface"), (&carved_m, "carved body")] {
@@ -96,7 +93,7 @@ pub fn printed_bodies(dir: &Path, report: &ResultReport) -> Result<PrintedBodies
 
 /// Compares report.json's `before` and `after` with the printed bodies; an error naming
 /// every difference above [`REPORT_TOLERANCE`] (exit status 2), else the rows.
-pub fn check_report(printed: &PrintedBodies, report: &ResultReport) -> Result<MassCheck> {
+pub fn check_report(printed: &PrintedBodies, report: &Report) -> Result<MassCheck> {
     let diag = printed.outer.bbox().diagonal().max(f64::MIN_POSITIVE);
     let mut rows = Vec::new();
     let mut wrong = Vec::new();
@@ -128,7 +125,7 @@ pub fn check_report(printed: &PrintedBodies, report: &ResultReport) -> Result<Ma
 }
 
 /// (quantity, relative difference, what differs in words) for mass, centre and inertia.
-fn differences(mesh: &MassProperties, rep: &ReportBody, diag: f64) -> [(&'static str, f64, String); 3] {
+fn differences(mesh: &MassProperties, rep: &BodyReport, diag: f64) -> [(&'static str, f64, String); 3] {
     let rel_mass = (rep.mass_kg - mesh.mass).abs() / mesh.mass.abs();
     let com = glam::DVec3::from_array(rep.com_mm);
     let rel_com = (com - mesh.com).length() / diag;

@@ -1,142 +1,108 @@
-//! The `report.json` a carving application writes into its result directory, as read
-//! by the validation (lengths in mm, masses in kg, inertia in kg·mm²).
+//! Reading the `report.json` of a result directory for the validation: the one
+//! [`Report`] type the applications write, checked for what the simulation needs.
 
 use crate::error::{KeelError, Result};
-use serde::{Deserialize, Serialize};
+pub use crate::report::{App, BodyReport, Report};
 use std::path::Path;
 
-/// The application that produced a result directory.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum App {
-    Float,
-    Spin,
-    Stand,
-    Carve,
+/// Reads and parses `path`.
+pub fn read(path: &Path) -> Result<Report> {
+    let text = std::fs::read_to_string(path).map_err(|source| KeelError::Io { path: path.to_path_buf(), source })?;
+    parse(&text).map_err(|e| match e {
+        KeelError::Parse { reason, .. } => KeelError::Parse { path: path.to_path_buf(), reason },
+        e => e,
+    })
 }
 
-/// The parts of `report.json` the validation reads; other keys are ignored.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ResultReport {
-    pub app: App,
-    /// Outer surface in the pose the application used (mm), relative to the directory.
-    pub outer_mesh: String,
-    /// Void surface (mm), relative to the directory (not needed by the simulation:
-    /// the mass properties below already account for it).
-    #[serde(default)]
-    pub interior_mesh: Option<String>,
-    pub input: ReportInput,
-    /// The solid (uncarved) model.
-    pub before: ReportBody,
-    /// The carved model.
-    pub after: ReportBody,
-    #[serde(default)]
-    pub target: ReportTarget,
-}
-
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ReportInput {
-    /// Material density (kg/m³).
-    pub density_kg_m3: f64,
-    /// Fluid density (kg/m³).
-    #[serde(default = "default_fluid")]
-    pub fluid_density_kg_m3: f64,
-    /// Immersion depth below the waterline, from the lowest point (mm) (float only).
-    #[serde(default)]
-    pub draft_mm: Option<f64>,
-    /// Contact point of a top (mm) (spin only; default: the lowest point).
-    #[serde(default)]
-    pub contact_mm: Option<[f64; 3]>,
-    /// Height above the lowest point within which vertices touch the ground (stand, mm).
-    #[serde(default)]
-    pub contact_tolerance_mm: Option<f64>,
-}
-
-fn default_fluid() -> f64 {
-    crate::units::WATER_DENSITY
-}
-
-/// Mass properties and derived figures of one body, in file units.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ReportBody {
-    /// Mass (kg).
-    pub mass_kg: f64,
-    /// Centre of mass (mm).
-    pub com_mm: [f64; 3],
-    /// Inertia tensor about the centre of mass (kg·mm²), rows.
-    pub inertia_com_kg_mm2: [[f64; 3]; 3],
-    /// Stand: smallest tilt about a support edge that brings the centre of mass over it (°).
-    #[serde(default)]
-    pub tip_over_angle_deg: Option<f64>,
-    /// Spin: minimal spin rate of a sleeping top (rad/s).
-    #[serde(default)]
-    pub min_spin_rate_rad_s: Option<f64>,
-}
-
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ReportTarget {
-    /// Float: design waterline (mm).
-    #[serde(default)]
-    pub waterline_z_mm: Option<f64>,
-}
-
-impl ResultReport {
-    /// Reads and parses `path`.
-    pub fn read(path: &Path) -> Result<ResultReport> {
-        let text =
-            std::fs::read_to_string(path).map_err(|source| KeelError::Io { path: path.to_path_buf(), source })?;
-        Self::parse(&text).map_err(|e| match e {
-            KeelError::Parse { reason, .. } => KeelError::Parse { path: path.to_path_buf(), reason },
-            e => e,
-        })
-    }
-
-    /// Parses the JSON text of a report.
-    pub fn parse(text: &str) -> Result<ResultReport> {
-        let r: ResultReport = serde_json::from_str(text)
-            .map_err(|e| KeelError::Parse { path: "report.json".into(), reason: e.to_string() })?;
-        let pos = |v: f64, what: &str| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(KeelError::InvalidArgument(format!("report.json: {what} must be positive, got {v}")))
-            }
-        };
-        pos(r.input.density_kg_m3, "input.density_kg_m3")?;
+/// Parses the JSON text of a report and checks its densities.
+pub fn parse(text: &str) -> Result<Report> {
+    let r: Report = serde_json::from_str(text)
+        .map_err(|e| KeelError::Parse { path: "report.json".into(), reason: e.to_string() })?;
+    let pos = |v: Option<f64>, what: &str| match v {
+        Some(v) if v.is_finite() && v > 0.0 => Ok(()),
+        Some(v) => Err(KeelError::InvalidArgument(format!("report.json: {what} must be positive, got {v}"))),
+        None => Err(KeelError::InvalidArgument(format!("report.json: {what} is missing"))),
+    };
+    pos(r.input.density_kg_m3, "input.density_kg_m3")?;
+    if r.input.fluid_density_kg_m3.is_some() {
         pos(r.input.fluid_density_kg_m3, "input.fluid_density_kg_m3")?;
-        Ok(r)
     }
+    Ok(r)
+}
+
+/// The material density (kg/m³), checked by [`parse`].
+pub fn density(r: &Report) -> f64 {
+    r.input.density_kg_m3.unwrap_or(f64::NAN)
+}
+
+/// The fluid density (kg/m³): water unless the report gives one.
+pub fn fluid_density(r: &Report) -> f64 {
+    r.input.fluid_density_kg_m3.unwrap_or(crate::units::WATER_DENSITY)
+}
+
+/// stand: the application's tip-over angle of a body (°), if it gave one.
+pub fn tip_over_angle_deg(b: &BodyReport) -> Option<f64> {
+    b.stand.as_ref().map(|s| s.tip_over_angle_deg)
+}
+
+/// spin: the application's minimal spin rate of a body (rad/s), if it gave one.
+pub fn min_spin_rate_rad_s(b: &BodyReport) -> Option<f64> {
+    b.spin.as_ref().map(|s| s.min_spin_rate_rad_s)
+}
+
+/// float: the design waterline (mm), if the report has one.
+pub fn waterline_z_mm(r: &Report) -> Option<f64> {
+    r.target.as_ref().map(|t| t.waterline_z_mm)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::report::{Input, StandMetrics};
 
-    const STAND: &str = r#"{"app": "stand", "outer_mesh": "outer.obj", "interior_mesh": "interior.obj",
-        "input": {"density_kg_m3": 1200, "fluid_density_kg_m3": 1000},
-        "before": {"mass_kg": 0.1, "com_mm": [1, 2, 3], "inertia_com_kg_mm2": [[1,0,0],[0,1,0],[0,0,1]], "tip_over_angle_deg": 12.5},
-        "after": {"mass_kg": 0.05, "com_mm": [1, 2, 2], "inertia_com_kg_mm2": [[1,0,0],[0,1,0],[0,0,1]], "tip_over_angle_deg": 20.0},
-        "target": {}, "extra": {"ignored": true}}"#;
+    fn stand() -> String {
+        let body = |z: f64, tip: f64| BodyReport {
+            mass_kg: 0.1,
+            com_mm: [1.0, 2.0, z],
+            inertia_com_kg_mm2: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            stand: Some(StandMetrics { tip_over_angle_deg: tip, ..Default::default() }),
+            ..Default::default()
+        };
+        let r = Report {
+            app: App::Stand,
+            outer_mesh: "outer.obj".into(),
+            interior_mesh: "interior.obj".into(),
+            input: Input { density_kg_m3: Some(1200.0), fluid_density_kg_m3: Some(1000.0), ..Default::default() },
+            before: body(3.0, 12.5),
+            after: body(2.0, 20.0),
+            ..Default::default()
+        };
+        serde_json::to_string_pretty(&r).unwrap()
+    }
 
     #[test]
-    fn parses_the_application_keys_and_ignores_the_rest() {
-        let r = ResultReport::parse(STAND).unwrap();
+    fn parses_the_application_keys() {
+        let r = parse(&stand()).unwrap();
         assert_eq!(r.app, App::Stand);
-        assert_eq!(r.after.tip_over_angle_deg, Some(20.0));
+        assert_eq!(tip_over_angle_deg(&r.after), Some(20.0));
         assert_eq!(r.before.com_mm, [1.0, 2.0, 3.0]);
-        assert_eq!(r.target.waterline_z_mm, None);
+        assert_eq!(waterline_z_mm(&r), None);
         assert_eq!(r.input.contact_mm, None);
+        assert_eq!(min_spin_rate_rad_s(&r.after), None);
     }
 
     #[test]
     fn rejects_bad_reports_with_the_reason() {
-        assert!(matches!(ResultReport::parse("{"), Err(KeelError::Parse { .. })));
-        let bad_app = STAND.replace("\"stand\"", "\"sail\"");
-        assert!(matches!(ResultReport::parse(&bad_app), Err(KeelError::Parse { .. })));
-        let bad_density = STAND.replace("\"density_kg_m3\": 1200", "\"density_kg_m3\": -1");
-        let e = ResultReport::parse(&bad_density).unwrap_err();
+        let text = stand();
+        assert!(matches!(parse("{"), Err(KeelError::Parse { .. })));
+        let bad_app = text.replace("\"stand\"", "\"sail\"");
+        assert!(matches!(parse(&bad_app), Err(KeelError::Parse { .. })));
+        let bad_density = text.replace("\"density_kg_m3\": 1200.0", "\"density_kg_m3\": -1.0");
+        assert_ne!(bad_density, text);
+        let e = parse(&bad_density).unwrap_err();
         assert!(e.to_string().contains("density_kg_m3"), "{e}");
-        let missing = STAND.replace("\"mass_kg\": 0.05,", "");
-        assert!(matches!(ResultReport::parse(&missing), Err(KeelError::Parse { .. })));
+        let missing = text.replacen("\"mass_kg\": 0.1,", "", 1);
+        assert_ne!(missing, text);
+        assert!(matches!(parse(&missing), Err(KeelError::Parse { .. })));
     }
 }

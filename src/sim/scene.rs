@@ -30,9 +30,10 @@
 //!   `sample_hz`, `buoyancy_rule` (in words).
 
 use super::body::RigidMass;
+use super::float::Fluid;
+use super::validate::Outcome;
 use super::world::{InitialState, SimParams};
-use serde::{Deserialize, Serialize};
-use serde_json::Value;
+use serde::{Deserialize, Serialize, Serializer};
 
 /// Version of the scene format.
 pub const SCENE_VERSION: u32 = 1;
@@ -164,8 +165,8 @@ pub struct SceneInitial {
     pub carved: SceneState,
 }
 
-/// One scenario: its parameters (as a JSON object, per scenario kind), the initial
-/// states, and rapier's metrics to compare against.
+/// One scenario: its parameters (per scenario kind), the initial states, and rapier's
+/// metrics to compare against.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SceneScenario {
     pub name: String,
@@ -177,7 +178,98 @@ pub struct SceneScenario {
     pub ground: bool,
     pub initial: SceneInitial,
     /// Scenario parameters and pass thresholds.
-    pub parameters: Value,
+    pub parameters: SceneParameters,
     /// rapier's metrics for the solid and the carved body (as in validation.json).
-    pub rapier: Value,
+    pub rapier: SceneRapier,
+}
+
+// The objects below keep their keys in alphabetical order, the order scene.json has always
+// listed them in (and values that are structs of their own are written with sorted keys).
+
+/// Writes `v` with the keys of every object in it sorted.
+fn sorted<T: Serialize, S: Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+    serde_json::to_value(v).map_err(serde::ser::Error::custom)?.serialize(s)
+}
+
+/// rapier's metrics of both bodies, as validation.json has them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SceneRapier {
+    #[serde(serialize_with = "sorted")]
+    pub carved: Outcome,
+    #[serde(serialize_with = "sorted")]
+    pub solid: Outcome,
+}
+
+/// A scenario's parameters, by kind.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SceneParameters {
+    Stand(StandParameters),
+    Spin(SpinParameters),
+    Float(FloatParameters),
+}
+
+/// stand: the release, the limits and the recoverable-tilt search.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StandParameters {
+    pub initial_tilt_deg: f64,
+    pub release_height_m: f64,
+    pub sample_hz: f64,
+    pub search: StandSearch,
+    pub settle_window_s: f64,
+    pub tilt_limit_deg: f64,
+    pub tip_axis: TipAxes,
+}
+
+/// stand: the recoverable-tilt bisection of [`super::stand::search_axis`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StandSearch {
+    pub fall_margin_deg: f64,
+    pub resolution_deg: f64,
+    pub rest_angular_speed_rad_s: f64,
+    pub rest_time_s: f64,
+    pub trial_seconds: f64,
+}
+
+/// stand: each body's weakest support edge.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TipAxes {
+    pub carved: SceneTipAxis,
+    pub solid: SceneTipAxis,
+}
+
+/// A support edge as an axis: a positive rotation about it tips the body over it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SceneTipAxis {
+    pub direction: [f64; 3],
+    pub point_m: [f64; 3],
+    pub static_tip_angle_deg: f64,
+}
+
+/// spin: the rate, the release, the limit and the contact point.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpinParameters {
+    pub contact_point_m: [f64; 3],
+    pub initial_tilt_deg: f64,
+    pub rate_rad_s: f64,
+    pub sample_hz: f64,
+    pub tilt_limit_deg: f64,
+}
+
+/// float: the fluid, the design draft, the release, the limits and the GZ test.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FloatParameters {
+    /// The buoyancy force field, in words.
+    pub buoyancy_rule: String,
+    pub damping_ratio: f64,
+    pub design_draft_m: f64,
+    pub draft_tolerance: f64,
+    #[serde(serialize_with = "sorted")]
+    pub fluid: Fluid,
+    pub gz_angles_deg: Vec<f64>,
+    pub gz_tolerance: f64,
+    pub initial_heel_deg: f64,
+    pub level_limit_deg: f64,
+    pub sample_hz: f64,
+    pub settle_window_s: f64,
 }

@@ -10,10 +10,13 @@ pub struct TheoryCheck {
     /// What is compared, with its unit in the name (`threshold_rate_rad_s`).
     pub quantity: String,
     /// The value of the theory (closed form or a computation that does not simulate).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub predicted: f64,
     /// The value the simulation gives.
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub measured: f64,
     /// Largest |measured − predicted| that counts as agreement, in the quantity's unit.
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub tolerance: f64,
     pub agrees: bool,
     /// The theory, and why the tolerance is what it is, in words.

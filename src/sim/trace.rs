@@ -7,10 +7,17 @@ use std::collections::BTreeMap;
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Trace {
     /// Sample times (s).
+    #[serde(deserialize_with = "crate::report::nan::vec")]
     pub t_s: Vec<f64>,
     /// Columns by name; the name carries the unit (`tilt_deg`, `com_height_mm`).
-    #[serde(flatten)]
+    #[serde(flatten, deserialize_with = "columns")]
     pub series: BTreeMap<String, Vec<f64>>,
+}
+
+/// Trace columns, `null` (a NaN written to JSON) read as NaN.
+fn columns<'de, D: serde::Deserializer<'de>>(d: D) -> Result<BTreeMap<String, Vec<f64>>, D::Error> {
+    let raw = BTreeMap::<String, Vec<Option<f64>>>::deserialize(d)?;
+    Ok(raw.into_iter().map(|(k, v)| (k, v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())).collect())
 }
 
 impl Trace {

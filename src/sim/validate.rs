@@ -40,7 +40,7 @@
 use super::body::{RigidMass, SimBody, MM};
 use super::float::{damping_for, design_draft, equilibrium_waterline, run_float, FloatMetrics, FloatOptions, Fluid};
 use super::printed::{check_report, printed_bodies, MassCheck, PrintedBodies};
-use super::report::{App, ResultReport};
+use super::report::{self, App, Report};
 use super::scene::*;
 use super::spin::{check_theory, contact_point, run_spin, top_figures, SpinMetrics, SpinOptions};
 use super::stand::{run_stand, StandMetrics, StandOptions, FALL_MARGIN_DEG, REST_ANGULAR_SPEED_RAD_S, REST_TIME_S};
@@ -50,7 +50,6 @@ use super::world::SimParams;
 use crate::error::{KeelError, Result};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use serde_json::json;
 use std::path::Path;
 
 /// A validation scenario.
@@ -92,6 +91,9 @@ impl std::str::FromStr for Scenario {
         }
     }
 }
+
+/// The float scenario's buoyancy force field, in words (scene.json's `buoyancy_rule`).
+pub const BUOYANCY_RULE: &str = "each step: force rho_f*g*V up at the centre of buoyancy of the outer surface below z = waterline_z (exact clipped-triangle moments), plus force -linear_damping*v_com and torque -angular_damping*omega (world frame, about the centre of mass)";
 
 /// Options of [`validate_dir`]; the CLI fills them.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -151,10 +153,6 @@ impl Outcome {
             Outcome::Spin(m) => &m.theory,
             Outcome::Float(m) => &m.theory,
         }
-    }
-
-    fn to_value(&self) -> serde_json::Value {
-        serde_json::to_value(self).unwrap_or(serde_json::Value::Null)
     }
 }
 
@@ -245,7 +243,7 @@ pub fn bodies_of(printed: &PrintedBodies) -> Result<(SimBody, SimBody)> {
 /// properties from the meshes; the outer surface in mm, file pose). `mesh_path` is
 /// recorded in the scene. Returns the report and the scene.
 pub fn validate(
-    report: &ResultReport,
+    report: &Report,
     printed: &PrintedBodies,
     mesh_path: &str,
     opts: &ValidateOptions,
@@ -280,22 +278,27 @@ pub fn validate(
                     o.seconds = s;
                     o.settle_window_s = o.settle_window_s.min(0.5 * s);
                 }
-                let a = run_stand(&solid, &o, params, report.before.tip_over_angle_deg)?;
-                let b = run_stand(&carved, &o, params, report.after.tip_over_angle_deg)?;
-                let axis = |r: &super::stand::StandRun| {
-                    json!({"point_m": r.weakest_axis.point.to_array(), "direction": r.weakest_axis.direction.to_array(),
-                           "static_tip_angle_deg": r.weakest_axis.tip_angle.to_degrees()})
+                let a = run_stand(&solid, &o, params, report::tip_over_angle_deg(&report.before))?;
+                let b = run_stand(&carved, &o, params, report::tip_over_angle_deg(&report.after))?;
+                let axis = |r: &super::stand::StandRun| SceneTipAxis {
+                    direction: r.weakest_axis.direction.to_array(),
+                    point_m: r.weakest_axis.point.to_array(),
+                    static_tip_angle_deg: r.weakest_axis.tip_angle.to_degrees(),
                 };
-                let parameters = json!({
-                    "release_height_m": o.release_height_mm * MM,
-                    "initial_tilt_deg": o.initial_tilt_deg,
-                    "tilt_limit_deg": o.tilt_limit_deg,
-                    "settle_window_s": o.settle_window_s,
-                    "sample_hz": o.sample_hz,
-                    "tip_axis": {"solid": axis(&a), "carved": axis(&b)},
-                    "search": {"resolution_deg": o.search_resolution_deg, "trial_seconds": o.search_seconds,
-                               "fall_margin_deg": FALL_MARGIN_DEG, "rest_angular_speed_rad_s": REST_ANGULAR_SPEED_RAD_S,
-                               "rest_time_s": REST_TIME_S},
+                let parameters = SceneParameters::Stand(StandParameters {
+                    initial_tilt_deg: o.initial_tilt_deg,
+                    release_height_m: o.release_height_mm * MM,
+                    sample_hz: o.sample_hz,
+                    search: StandSearch {
+                        fall_margin_deg: FALL_MARGIN_DEG,
+                        resolution_deg: o.search_resolution_deg,
+                        rest_angular_speed_rad_s: REST_ANGULAR_SPEED_RAD_S,
+                        rest_time_s: REST_TIME_S,
+                        trial_seconds: o.search_seconds,
+                    },
+                    settle_window_s: o.settle_window_s,
+                    tilt_limit_deg: o.tilt_limit_deg,
+                    tip_axis: TipAxes { carved: axis(&b), solid: axis(&a) },
                 });
                 let scene = (o.seconds, params.dt, true, initial_pair(&a.initial, &b.initial), parameters);
                 (
@@ -329,17 +332,17 @@ pub fn validate(
                     Ok(r)
                 };
                 let (a, b) = std::thread::scope(|scope| {
-                    let h = scope.spawn(|| run_one(&solid, report.before.min_spin_rate_rad_s));
-                    let b = run_one(&carved, report.after.min_spin_rate_rad_s);
+                    let h = scope.spawn(|| run_one(&solid, report::min_spin_rate_rad_s(&report.before)));
+                    let b = run_one(&carved, report::min_spin_rate_rad_s(&report.after));
                     (h.join().unwrap_or_else(|_| Err(KeelError::Solver("the solid top's run panicked".into()))), b)
                 });
                 let (a, b) = (a?, b?);
-                let parameters = json!({
-                    "rate_rad_s": rate,
-                    "initial_tilt_deg": o.initial_tilt_deg,
-                    "tilt_limit_deg": o.tilt_limit_deg,
-                    "contact_point_m": contact.to_array(),
-                    "sample_hz": o.sample_hz,
+                let parameters = SceneParameters::Spin(SpinParameters {
+                    contact_point_m: contact.to_array(),
+                    initial_tilt_deg: o.initial_tilt_deg,
+                    rate_rad_s: rate,
+                    sample_hz: o.sample_hz,
+                    tilt_limit_deg: o.tilt_limit_deg,
                 });
                 let scene = (o.seconds, params.dt, true, initial_pair(&a.initial, &b.initial), parameters);
                 (Outcome::Spin(a.metrics), Outcome::Spin(b.metrics), Traces { solid: a.trace, carved: b.trace }, scene)
@@ -350,11 +353,11 @@ pub fn validate(
                     o.seconds = s;
                     o.settle_window_s = o.settle_window_s.min(0.5 * s);
                 }
-                let density = report.input.fluid_density_kg_m3;
+                let density = report::fluid_density(report);
                 // Without a design waterline (a result of another application), the carved
                 // body's own upright heave equilibrium; if even the carved body sinks, the
                 // waterline over its top, and the run shows it sinking.
-                let waterline = match report.target.waterline_z_mm {
+                let waterline = match report::waterline_z_mm(report) {
                     Some(z) => z * MM,
                     None => match equilibrium_waterline(&carved, density) {
                         Ok(z) => z,
@@ -382,18 +385,18 @@ pub fn validate(
                     )
                 });
                 let (a, b) = (a?, b?);
-                let parameters = json!({
-                    "fluid": fluid,
-                    "design_draft_m": draft,
-                    "initial_heel_deg": o.initial_heel_deg,
-                    "level_limit_deg": o.level_limit_deg,
-                    "draft_tolerance": o.draft_tolerance,
-                    "settle_window_s": o.settle_window_s,
-                    "damping_ratio": o.damping_ratio,
-                    "gz_angles_deg": o.gz_angles_deg,
-                    "gz_tolerance": o.gz_tolerance,
-                    "sample_hz": o.sample_hz,
-                    "buoyancy_rule": "each step: force rho_f*g*V up at the centre of buoyancy of the outer surface below z = waterline_z (exact clipped-triangle moments), plus force -linear_damping*v_com and torque -angular_damping*omega (world frame, about the centre of mass)",
+                let parameters = SceneParameters::Float(FloatParameters {
+                    buoyancy_rule: BUOYANCY_RULE.into(),
+                    damping_ratio: o.damping_ratio,
+                    design_draft_m: draft,
+                    draft_tolerance: o.draft_tolerance,
+                    fluid,
+                    gz_angles_deg: o.gz_angles_deg.clone(),
+                    gz_tolerance: o.gz_tolerance,
+                    initial_heel_deg: o.initial_heel_deg,
+                    level_limit_deg: o.level_limit_deg,
+                    sample_hz: o.sample_hz,
+                    settle_window_s: o.settle_window_s,
                 });
                 let scene = (o.seconds, o.timestep_s, false, initial_pair(&a.initial, &b.initial), parameters);
                 (
@@ -412,7 +415,7 @@ pub fn validate(
             ground,
             initial,
             parameters,
-            rapier: json!({"solid": solid_out.to_value(), "carved": carved_out.to_value()}),
+            rapier: SceneRapier { carved: carved_out.clone(), solid: solid_out.clone() },
         });
         scenarios.push(ScenarioReport {
             name: sc,
@@ -477,7 +480,7 @@ fn initial_pair(solid: &super::world::InitialState, carved: &super::world::Initi
 }
 
 pub fn validate_dir(dir: &Path, opts: &ValidateOptions) -> Result<ValidationReport> {
-    let report = ResultReport::read(&dir.join("report.json"))?;
+    let report = report::read(&dir.join("report.json"))?;
     let printed = printed_bodies(dir, &report)?;
     let mass_check = check_report(&printed, &report)?;
     let (mut validation, scene) = validate(&report, &printed, &report.outer_mesh, opts)?;

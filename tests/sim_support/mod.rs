@@ -5,8 +5,8 @@
 
 use glam::{DMat3, DVec3};
 use keel::mesh::{shapes, TriMesh};
+use keel::report::{App, BodyReport, FloatTargetReport, Input, Report};
 use keel::{MassProperties, Moments};
-use serde_json::json;
 use std::path::Path;
 
 /// PLA-like material (kg/m³).
@@ -75,22 +75,34 @@ pub fn top_void() -> TriMesh {
     shapes::revolve(&[(0.0, 18.0), (10.5, 18.0), (10.5, 68.5), (0.0, 68.5)], 48)
 }
 
-fn body_json(p: &MassProperties) -> serde_json::Value {
-    let i = p.inertia_com.transpose().to_cols_array_2d();
-    json!({"mass_kg": p.mass, "com_mm": p.com.to_array(), "inertia_com_kg_mm2": i})
+/// report.json's mass properties of a body (kg, mm, kg·mm², inertia as rows).
+fn body_report(p: &MassProperties) -> BodyReport {
+    BodyReport {
+        mass_kg: p.mass,
+        com_mm: p.com.to_array(),
+        inertia_com_kg_mm2: p.inertia_com.transpose().to_cols_array_2d(),
+        ..Default::default()
+    }
+}
+
+/// report.json's `input` of a material and a fluid (kg/m³).
+pub fn input(density: f64, fluid_density: f64) -> Input {
+    Input { density_kg_m3: Some(density), fluid_density_kg_m3: Some(fluid_density), ..Default::default() }
 }
 
 /// Writes `dir/outer.obj`, `dir/interior.obj` (the voids as one mesh) and `dir/report.json`
 /// as a carving application does, with the given `input` (its `density_kg_m3` is the
-/// material) and `target` objects. The report's `before` and `after` are computed from the
-/// meshes as written and read back, as `keel validate` computes them.
+/// material) and, for a float result, the design waterline (mm): the report's `target`,
+/// with the displaced volume and centre of buoyancy at it. The report's `before` and
+/// `after` are computed from the meshes as written and read back, as `keel validate`
+/// computes them.
 pub fn write_result_dir(
     dir: &Path,
-    app: &str,
+    app: App,
     outer: &TriMesh,
     voids: &[&TriMesh],
-    input: serde_json::Value,
-    target: serde_json::Value,
+    input: Input,
+    waterline_z_mm: Option<f64>,
 ) {
     std::fs::create_dir_all(dir).unwrap();
     let mut void = TriMesh::default();
@@ -101,36 +113,40 @@ pub fn write_result_dir(
     keel::mesh::io::write_obj(&dir.join("interior.obj"), &void).unwrap();
     let outer = keel::mesh::io::read_mesh(&dir.join("outer.obj")).unwrap();
     let void = keel::mesh::io::read_mesh(&dir.join("interior.obj")).unwrap();
-    let density = input["density_kg_m3"].as_f64().unwrap();
-    let (b, a) = (body_json(&props(&outer, &[], density)), body_json(&props(&outer, &[&void], density)));
-    let report = json!({
-        "app": app, "outer_mesh": "outer.obj", "interior_mesh": "interior.obj",
-        "input": input, "before": b, "after": a, "target": target,
+    let density = input.density_kg_m3.unwrap();
+    let fluid = input.fluid_density_kg_m3.unwrap_or(keel::units::WATER_DENSITY);
+    let (before, after) = (props(&outer, &[], density), props(&outer, &[&void], density));
+    let target = waterline_z_mm.map(|z| {
+        let h = keel::hydro::hydrostatics_at(&outer, z, after.com, fluid).unwrap();
+        FloatTargetReport {
+            displaced_volume_mm3: h.displaced_volume,
+            target_volume_mm3: after.mass / (fluid * keel::units::KG_M3_TO_KG_MM3),
+            cob_mm: h.cob.to_array(),
+            waterline_z_mm: z,
+        }
     });
+    let report = Report {
+        app,
+        outer_mesh: "outer.obj".into(),
+        interior_mesh: "interior.obj".into(),
+        printable_mesh: "hollow.stl".into(),
+        input,
+        before: body_report(&before),
+        after: body_report(&after),
+        target,
+        ..Default::default()
+    };
     std::fs::write(dir.join("report.json"), serde_json::to_vec_pretty(&report).unwrap()).unwrap();
 }
 
 /// The three procedural result directories: stand (L shape), spin (top), float (box barge).
 pub fn write_stand_dir(dir: &Path) {
-    write_result_dir(
-        dir,
-        "stand",
-        &l_shape(),
-        &[&l_arm_void()],
-        json!({"density_kg_m3": PLA, "fluid_density_kg_m3": 1000.0}),
-        json!({}),
-    );
+    write_result_dir(dir, App::Stand, &l_shape(), &[&l_arm_void()], input(PLA, 1000.0), None);
 }
 
 pub fn write_spin_dir(dir: &Path) {
-    write_result_dir(
-        dir,
-        "spin",
-        &top_shape(),
-        &[&top_void()],
-        json!({"density_kg_m3": PLA, "fluid_density_kg_m3": 1000.0, "contact_mm": [0.0, 0.0, 0.0]}),
-        json!({}),
-    );
+    let input = Input { contact_mm: Some([0.0, 0.0, 0.0]), ..input(PLA, 1000.0) };
+    write_result_dir(dir, App::Spin, &top_shape(), &[&top_void()], input, None);
 }
 
 /// A box barge 60×40×20 mm of PLA: solid it sinks; hollowed to 2 mm walls it floats at
@@ -140,14 +156,8 @@ pub fn write_barge_dir(dir: &Path) {
     let void = shapes::cuboid(DVec3::new(-28.0, -18.0, 2.0), DVec3::new(28.0, 18.0, 18.0));
     let after = props(&outer, &[&void], PLA);
     let draft = after.mass / (1000.0 * 1e-9 * 60.0 * 40.0);
-    write_result_dir(
-        dir,
-        "float",
-        &outer,
-        &[&void],
-        json!({"density_kg_m3": PLA, "fluid_density_kg_m3": 1000.0, "draft_mm": draft}),
-        json!({"waterline_z_mm": draft}),
-    );
+    let input = Input { draft_mm: Some(draft), ..input(PLA, 1000.0) };
+    write_result_dir(dir, App::Float, &outer, &[&void], input, Some(draft));
 }
 
 /// Material of the cabin boat (kg/m³): light enough that the solid boat floats.
@@ -190,14 +200,8 @@ pub fn write_float_dir(dir: &Path) {
     let voids = cabin_boat_voids();
     let after = props(&outer, &[&voids[0], &voids[1]], BOAT_DENSITY);
     let waterline = keel::hydro::equilibrium_draft(&outer, after.mass, 1000.0).unwrap();
-    write_result_dir(
-        dir,
-        "float",
-        &outer,
-        &[&voids[0], &voids[1]],
-        json!({"density_kg_m3": BOAT_DENSITY, "fluid_density_kg_m3": 1000.0, "draft_mm": waterline}),
-        json!({"waterline_z_mm": waterline}),
-    );
+    let input = Input { draft_mm: Some(waterline), ..input(BOAT_DENSITY, 1000.0) };
+    write_result_dir(dir, App::Float, &outer, &[&voids[0], &voids[1]], input, Some(waterline));
 }
 
 /// Rotation helper for tests.
