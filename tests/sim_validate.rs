@@ -31,8 +31,21 @@ fn run(dir: &Path, opts: &ValidateOptions) -> ValidationReport {
             }
         }
     }
-    let back: ValidationReport = serde_json::from_value(v).unwrap();
+    let back: ValidationReport = serde_json::from_value(v.clone()).unwrap();
     assert_eq!(back.carved_passed(), r.carved_passed());
+    assert_eq!(serde_json::to_value(&back).unwrap(), v, "validation.json reads back as written");
+    // A NaN is written as null, in the metrics, the theory rows and the traces alike, and
+    // reads back as NaN.
+    let mut nulls = v.clone();
+    for s in nulls["scenarios"].as_array_mut().unwrap() {
+        s["carved"]["wall_time_s"] = Value::Null;
+        if let Some(row) = s["carved"]["theory"].get_mut(0) {
+            row["measured"] = Value::Null;
+        }
+        s["traces"]["carved"]["t_s"][0] = Value::Null;
+    }
+    let back: ValidationReport = serde_json::from_value(nulls.clone()).unwrap();
+    assert_eq!(serde_json::to_value(&back).unwrap(), nulls);
     let scene: Scene = serde_json::from_value(read_json(&dir.join("scene.json"))).unwrap();
     assert_eq!(scene.format, "keel-scene");
     assert_eq!(scene.mesh.path, "outer.obj");

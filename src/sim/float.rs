@@ -190,10 +190,13 @@ pub fn damping_for(body: &SimBody, density: f64, waterline_z: f64, gravity: f64,
 /// A quasi-static GZ point: simulated against hydrostatic.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GzCheckPoint {
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub heel_deg: f64,
     /// Restoring moment about the heel axis / (m g) at heave rest in the simulation (mm).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub gz_sim_mm: f64,
     /// `keel::hydro::gz_curve` (mm).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub gz_hydro_mm: f64,
 }
 
@@ -202,7 +205,9 @@ pub struct GzCheckPoint {
 pub struct GzCheck {
     pub points: Vec<GzCheckPoint>,
     /// Largest |GZ_sim − GZ_hydro| / max |GZ_hydro| over the points.
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub max_relative_error: f64,
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub tolerance: f64,
     pub passed: bool,
 }
@@ -213,14 +218,19 @@ pub struct FloatMetrics {
     pub passed: bool,
     pub verdict: String,
     /// Heel, trim and tilt (angle of the body z axis from vertical) at the end (°).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub final_heel_deg: f64,
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub final_trim_deg: f64,
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub final_tilt_deg: f64,
     /// Largest tilt over the final window (°).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub settled_tilt_deg: f64,
     /// Draft at the end: waterline above the lowest point (mm); `None` when sunk.
     pub final_draft_mm: Option<f64>,
     /// Design draft (mm).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub design_draft_mm: f64,
     /// `(final − design) / design`.
     pub draft_error: Option<f64>,
@@ -251,6 +261,7 @@ pub struct FloatMetrics {
     /// `GM_min` of the design pose against the required metacentric height (mm).
     #[serde(default)]
     pub margin: Option<Margin>,
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub wall_time_s: f64,
 }
 

@@ -81,25 +81,31 @@ pub struct SpinMetrics {
     pub passed: bool,
     pub verdict: String,
     /// Spin rate at release (rad/s).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub rate_rad_s: f64,
     /// This body's minimal spin rate from its mass properties (rad/s).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub min_spin_rate_rad_s: f64,
     /// The application's minimal spin rate from report.json (rad/s), if given.
     pub report_min_spin_rate_rad_s: Option<f64>,
     /// Largest tilt over the run (°).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub max_tilt_deg: f64,
     /// Tilt at the end (°).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub final_tilt_deg: f64,
     /// Time the tilt first exceeded the limit (s), if it did.
     pub time_over_limit_s: Option<f64>,
     /// Mean precession rate of the axis, about +z (rad/s), over the run (which stops
     /// [`FALLEN_RUN_S`] after the tilt passes the limit).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub mean_precession_rad_s: f64,
     /// Slow steady precession of a Lagrange top at the initial tilt θ: the smaller root of
     /// `I_⊥ cos θ Ω² − I_c ω Ω + m g l = 0` (rad/s); `None` below the minimal rate, where no
     /// steady precession exists. For a fast top it tends to `m g l / (I_c ω)`.
     pub expected_precession_rad_s: Option<f64>,
     /// Spin rate about the body axis at the end (rad/s).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub final_spin_rad_s: f64,
     /// Theory against simulation: the threshold rate found by bisection against the Lagrange
     /// top's, and (when the top spins) the mean precession against the slow precession.
@@ -110,8 +116,11 @@ pub struct SpinMetrics {
     #[serde(default)]
     pub margin: Option<Margin>,
     /// Lowest and highest centre-of-mass height (mm).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub min_com_height_mm: f64,
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub max_com_height_mm: f64,
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub wall_time_s: f64,
 }
 

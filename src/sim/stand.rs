@@ -70,13 +70,17 @@ impl Default for StandOptions {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AxisSearch {
     /// A point of the axis on the support plane (mm, body frame).
+    #[serde(deserialize_with = "crate::report::nan::vec3")]
     pub point_mm: [f64; 3],
     /// Axis direction (unit, body frame).
+    #[serde(deserialize_with = "crate::report::nan::vec3")]
     pub direction: [f64; 3],
     /// Static tip-over angle about the axis (°).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub static_tip_angle_deg: f64,
     /// Largest initial tilt (°) from which the body returns upright (search resolution
     /// `search_resolution_deg`); 0 when it falls even from upright.
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub recoverable_tilt_deg: f64,
     /// Trials run.
     pub trials: usize,
@@ -88,20 +92,25 @@ pub struct StandMetrics {
     pub passed: bool,
     pub verdict: String,
     /// Largest tilt over the final window, or the tilt it came to rest at when fallen (°).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub final_tilt_deg: f64,
     /// Largest tilt over the run (°).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub max_tilt_deg: f64,
     /// Time the tilt first exceeded the limit (s), if it did.
     pub time_over_limit_s: Option<f64>,
     /// Time the run stopped early, the body at rest beyond the limit (s), if it did.
     pub fallen_at_rest_s: Option<f64>,
     /// Static tip-over angle from the support polygon and the centre of mass (°), weakest axis.
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub static_tip_angle_deg: f64,
     /// The application's tip-over angle from report.json (°), if given.
     pub report_tip_angle_deg: Option<f64>,
     /// Largest recoverable initial tilt, minimum over the searched axes (°).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub recoverable_tilt_deg: f64,
     /// `recoverable_tilt_deg − static_tip_angle_deg` (°).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub recoverable_minus_static_deg: f64,
     /// `recoverable_tilt_deg − report_tip_angle_deg` (°), if the report gives one.
     pub recoverable_minus_report_deg: Option<f64>,
@@ -116,6 +125,7 @@ pub struct StandMetrics {
     #[serde(default)]
     pub margin: Option<Margin>,
     /// Wall time of the run and the search (s).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub wall_time_s: f64,
 }
 

@@ -77,7 +77,9 @@ impl TheoryCheck {
 pub struct Margin {
     /// What the margin measures, with its unit (`rate_over_threshold`, `tip_over_angle_deg`).
     pub name: String,
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub value: f64,
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub required: f64,
     pub passed: bool,
 }

@@ -170,6 +170,7 @@ pub struct ScenarioReport {
     /// Traces sampled at the scenario's rate; column names carry their units.
     pub traces: Traces,
     /// Wall time of the scenario, both bodies (s).
+    #[serde(deserialize_with = "crate::report::nan::f64")]
     pub wall_time_s: f64,
 }
 
