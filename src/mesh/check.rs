@@ -2,7 +2,8 @@
 //! a closed, 2-manifold, consistently and outward oriented triangle mesh without
 //! degenerate triangles or self-intersections. Several components are allowed.
 //!
-//! Connectivity is built here from a sorted list of edge uses, one per triangle side (no edge map is
+//! Connectivity is built here, once for the crate ([`connectivity`], also behind the
+//! half-edge mesh), from a sorted list of edge uses, one per triangle side (no edge map is
 //! kept on [`TriMesh`]); fans around vertices come from a union–find over the
 //! triangle corners, glued across manifold edges.
 
@@ -101,37 +102,7 @@ pub fn check_topology(mesh: &TriMesh) -> std::result::Result<MeshInfo, MeshDefec
         return Err(MeshDefect::DegenerateTriangles { count: degenerate });
     }
 
-    let edges = sorted_edge_uses(mesh);
-    let (mut boundary, mut non_manifold, mut misoriented) = (0, 0, 0);
-    let mut triangle_sets = UnionFind::new(mesh.triangles.len());
-    let mut corner_sets = UnionFind::new(3 * mesh.triangles.len());
-    for run in edges.chunk_by(|x, y| (x.lo, x.hi) == (y.lo, y.hi)) {
-        match run {
-            [_] => boundary += 1,
-            [e, f] => {
-                if e.forward == f.forward {
-                    misoriented += 1;
-                }
-                triangle_sets.union(e.corner_lo / 3, f.corner_lo / 3);
-                corner_sets.union(e.corner_lo, f.corner_lo);
-                corner_sets.union(e.corner_hi, f.corner_hi);
-            }
-            _ => non_manifold += 1,
-        }
-    }
-    if boundary > 0 {
-        return Err(MeshDefect::NotClosed { count: boundary });
-    }
-    if non_manifold > 0 {
-        return Err(MeshDefect::NonManifoldEdges { count: non_manifold });
-    }
-    let pinched = non_manifold_vertex_count(mesh, &mut corner_sets);
-    if pinched > 0 {
-        return Err(MeshDefect::NonManifoldVertices { count: pinched });
-    }
-    if misoriented > 0 {
-        return Err(MeshDefect::InconsistentOrientation { count: misoriented });
-    }
+    let Connectivity { mut triangle_sets, .. } = connectivity(mesh)?;
 
     // Components in order of first triangle; V, E = 3F/2 (closed), F per component.
     let mut component_of_root = vec![usize::MAX; mesh.triangles.len()];
@@ -210,8 +181,64 @@ pub fn validate_model(mut mesh: TriMesh) -> std::result::Result<(TriMesh, MeshIn
     Ok((mesh, info))
 }
 
+/// The connectivity of a triangle list that passed the manifold, closed and orientation
+/// checks: its edge uses sorted by undirected edge (two per edge, in opposite
+/// directions) and its triangles' edge-connected components.
+pub(crate) struct Connectivity {
+    pub(crate) edges: Vec<EdgeUse>,
+    pub(crate) triangle_sets: UnionFind,
+}
+
+impl Connectivity {
+    /// The pairs of opposite half-edges, a half-edge being `3·triangle + k` for the side
+    /// from corner `k` to corner `k + 1`, in the order of their undirected edges.
+    pub(crate) fn twins(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        self.edges.chunks_exact(2).map(|run| (run[0].half_edge(), run[1].half_edge()))
+    }
+}
+
+/// The one check of closedness, manifoldness and orientation, shared by [`check_topology`]
+/// and the half-edge mesh ([`super::halfedge::HalfEdgeMesh::from_trimesh`]): boundary edges
+/// (`NotClosed`), edges of more than two triangles, vertices whose triangles form more than
+/// one fan, edges traversed twice in the same direction (`InconsistentOrientation`), in
+/// this order. Indices must be in range and no triangle may repeat a vertex.
+pub(crate) fn connectivity(mesh: &TriMesh) -> std::result::Result<Connectivity, MeshDefect> {
+    let edges = sorted_edge_uses(mesh);
+    let (mut boundary, mut non_manifold, mut misoriented) = (0, 0, 0);
+    let mut triangle_sets = UnionFind::new(mesh.triangles.len());
+    let mut corner_sets = UnionFind::new(3 * mesh.triangles.len());
+    for run in edges.chunk_by(|x, y| (x.lo, x.hi) == (y.lo, y.hi)) {
+        match run {
+            [_] => boundary += 1,
+            [e, f] => {
+                if e.forward == f.forward {
+                    misoriented += 1;
+                }
+                triangle_sets.union(e.corner_lo / 3, f.corner_lo / 3);
+                corner_sets.union(e.corner_lo, f.corner_lo);
+                corner_sets.union(e.corner_hi, f.corner_hi);
+            }
+            _ => non_manifold += 1,
+        }
+    }
+    if boundary > 0 {
+        return Err(MeshDefect::NotClosed { count: boundary });
+    }
+    if non_manifold > 0 {
+        return Err(MeshDefect::NonManifoldEdges { count: non_manifold });
+    }
+    let pinched = non_manifold_vertex_count(mesh, &mut corner_sets);
+    if pinched > 0 {
+        return Err(MeshDefect::NonManifoldVertices { count: pinched });
+    }
+    if misoriented > 0 {
+        return Err(MeshDefect::InconsistentOrientation { count: misoriented });
+    }
+    Ok(Connectivity { edges, triangle_sets })
+}
+
 /// `IndexOutOfRange` with the count of bad indices and the largest (0-based).
-fn check_indices(mesh: &TriMesh) -> std::result::Result<(), MeshDefect> {
+pub(crate) fn check_indices(mesh: &TriMesh) -> std::result::Result<(), MeshDefect> {
     let nv = mesh.positions.len();
     let bad = mesh.triangles.iter().flatten().filter(|&&v| v as usize >= nv);
     let (count, max_index) = bad.fold((0, 0u64), |(n, m), &v| (n + 1, m.max(v as u64)));
@@ -224,7 +251,7 @@ fn check_indices(mesh: &TriMesh) -> std::result::Result<(), MeshDefect> {
 /// One side of a triangle (a directed edge), keyed by its undirected vertex pair: a sort
 /// record for the checks, not a mesh (the half-edge mesh is [`super::halfedge`]).
 #[derive(Clone, Copy)]
-struct EdgeUse {
+pub(crate) struct EdgeUse {
     lo: u32,
     hi: u32,
     /// Whether the triangle runs lo → hi.
@@ -232,6 +259,18 @@ struct EdgeUse {
     /// Corner ids (3·triangle + k) of the triangle at `lo` and at `hi`.
     corner_lo: u32,
     corner_hi: u32,
+}
+
+impl EdgeUse {
+    /// The half-edge (`3·triangle + k`, from corner `k` to `k + 1`) of this use: the
+    /// side starts at `lo` if it runs forward, at `hi` otherwise.
+    fn half_edge(&self) -> u32 {
+        if self.forward {
+            self.corner_lo
+        } else {
+            self.corner_hi
+        }
+    }
 }
 
 fn sorted_edge_uses(mesh: &TriMesh) -> Vec<EdgeUse> {

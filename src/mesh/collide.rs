@@ -1,8 +1,9 @@
 //! Discrete collision detection on one closed mesh: vertex–triangle proximity
-//! between non-adjacent elements and edges crossing triangles, with a uniform grid
-//! of triangle boxes as the broad phase.
+//! between non-adjacent elements and edges crossing triangles, with the bucket grid of
+//! triangle boxes ([`SpatialGrid`]) as the broad phase.
 
 use crate::mesh::distance::{closest_point_triangle, segment_crosses_triangle};
+use crate::mesh::spatial::SpatialGrid;
 use crate::mesh::TriMesh;
 use glam::DVec3;
 
@@ -25,85 +26,6 @@ pub struct Collision {
     pub point: DVec3,
 }
 
-/// Uniform grid over triangle boxes (CSR layout).
-struct TriangleGrid {
-    origin: DVec3,
-    cell: f64,
-    n: [usize; 3],
-    start: Vec<u32>,
-    items: Vec<u32>,
-}
-
-impl TriangleGrid {
-    fn new(mesh: &TriMesh, cell: f64, grow: f64) -> TriangleGrid {
-        let bb = mesh.bbox();
-        let origin = bb.min - DVec3::splat(grow + cell);
-        let ext = bb.max + DVec3::splat(grow + cell) - origin;
-        let mut cell = cell;
-        if !(cell > 0.0 && cell.is_finite()) {
-            cell = (ext.max_element() / 64.0).max(1e-9);
-        }
-        // Keep the cell count bounded (a few per triangle at most).
-        let budget = (32 * mesh.triangles.len()).max(64) as f64;
-        while (ext.x / cell).ceil() * (ext.y / cell).ceil() * (ext.z / cell).ceil() > budget {
-            cell *= 1.25;
-        }
-        let n = [
-            (ext.x / cell).ceil() as usize + 1,
-            (ext.y / cell).ceil() as usize + 1,
-            (ext.z / cell).ceil() as usize + 1,
-        ];
-        let mut g = TriangleGrid { origin, cell, n, start: vec![0; n[0] * n[1] * n[2] + 1], items: Vec::new() };
-        let ranges: Vec<[usize; 6]> = (0..mesh.triangles.len())
-            .map(|t| {
-                let [a, b, c] = mesh.corners(t);
-                g.cell_range(a.min(b).min(c) - DVec3::splat(grow), a.max(b).max(c) + DVec3::splat(grow))
-            })
-            .collect();
-        for r in &ranges {
-            g.for_cells(r, |c, start: &mut Vec<u32>| start[c + 1] += 1);
-        }
-        for i in 0..g.start.len() - 1 {
-            g.start[i + 1] += g.start[i];
-        }
-        let mut fill = g.start.clone();
-        g.items = vec![0; *g.start.last().unwrap_or(&0) as usize];
-        for (t, r) in ranges.iter().enumerate() {
-            let (n0, n1) = (g.n[0], g.n[1]);
-            for k in r[4]..=r[5] {
-                for j in r[2]..=r[3] {
-                    for i in r[0]..=r[1] {
-                        let c = i + n0 * (j + n1 * k);
-                        g.items[fill[c] as usize] = t as u32;
-                        fill[c] += 1;
-                    }
-                }
-            }
-        }
-        g
-    }
-
-    fn cell_range(&self, lo: DVec3, hi: DVec3) -> [usize; 6] {
-        let f = |x: f64, a: usize| (((x - self.origin[a]) / self.cell).floor().max(0.0) as usize).min(self.n[a] - 1);
-        [f(lo.x, 0), f(hi.x, 0), f(lo.y, 1), f(hi.y, 1), f(lo.z, 2), f(hi.z, 2)]
-    }
-
-    fn for_cells(&mut self, r: &[usize; 6], mut f: impl FnMut(usize, &mut Vec<u32>)) {
-        let (n0, n1) = (self.n[0], self.n[1]);
-        for k in r[4]..=r[5] {
-            for j in r[2]..=r[3] {
-                for i in r[0]..=r[1] {
-                    f(i + n0 * (j + n1 * k), &mut self.start);
-                }
-            }
-        }
-    }
-
-    fn cell_items(&self, c: usize) -> &[u32] {
-        &self.items[self.start[c] as usize..self.start[c + 1] as usize]
-    }
-}
-
 /// Finds vertex–triangle pairs closer than `delta` (mm) whose triangle touches
 /// neither the vertex nor its neighbours, and, if `crossings`, edges crossing triangles that share no
 /// vertex with them (a fast floating-point test; the exact test of every kind of
@@ -123,7 +45,7 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
         }
         s / (3 * mesh.triangles.len()) as f64
     };
-    let grid = TriangleGrid::new(mesh, mean_edge.max(delta), delta);
+    let grid = SpatialGrid::of_triangles(mesh, mean_edge.max(delta), delta);
     // Per triangle: unit normal, plane offset and box, for cheap rejections.
     struct Tri {
         n: DVec3,
@@ -138,14 +60,11 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
             Tri { n, d: n.dot(a), lo: a.min(b).min(c), hi: a.max(b).max(c) }
         })
         .collect();
-    let mut stamp = vec![u32::MAX; mesh.triangles.len()];
     let ring = one_rings(mesh);
     // Proximity: each vertex against the triangles of its cell, except those touching
     // its one-ring (a sharp rim or crease brings those close by construction).
     for (v, &p) in mesh.positions.iter().enumerate() {
-        let r = grid.cell_range(p, p);
-        let c = r[0] + grid.n[0] * (r[2] + grid.n[1] * r[4]);
-        for &t in grid.cell_items(c) {
+        for &t in grid.at(p) {
             let tr = &tris[t as usize];
             if (tr.n.dot(p) - tr.d).abs() >= delta
                 || p.cmplt(tr.lo - DVec3::splat(delta)).any()
@@ -177,7 +96,7 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
         return out;
     }
     // Crossings: each edge once against the triangles of the cells its box overlaps.
-    let mut query = 0u32;
+    let mut cand = Vec::new();
     for tri in &mesh.triangles {
         for k in 0..3 {
             let (u, w) = (tri[k], tri[(k + 1) % 3]);
@@ -186,40 +105,25 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
             }
             let (p, q) = (mesh.positions[u as usize], mesh.positions[w as usize]);
             let (lo, hi) = (p.min(q), p.max(q));
-            let r = grid.cell_range(lo, hi);
-            query = query.wrapping_add(1);
-            for kk in r[4]..=r[5] {
-                for j in r[2]..=r[3] {
-                    for i in r[0]..=r[1] {
-                        let c = i + grid.n[0] * (j + grid.n[1] * kk);
-                        for &t in grid.cell_items(c) {
-                            if stamp[t as usize] == query {
-                                continue;
-                            }
-                            stamp[t as usize] = query;
-                            let tr = &tris[t as usize];
-                            if hi.cmplt(tr.lo).any() || lo.cmpgt(tr.hi).any() {
-                                continue;
-                            }
-                            let (sp, sq) = (tr.n.dot(p) - tr.d, tr.n.dot(q) - tr.d);
-                            if (sp > 0.0 && sq > 0.0) || (sp < 0.0 && sq < 0.0) {
-                                continue;
-                            }
-                            let other = mesh.triangles[t as usize];
-                            if other.contains(&u) || other.contains(&w) {
-                                continue;
-                            }
-                            let [a, b, cc] = mesh.corners(t as usize);
-                            if let Some(x) = segment_crosses_triangle(p, q, a, b, cc) {
-                                out.push(Collision {
-                                    kind: CollisionKind::Crossing { edge: [u, w], triangle: t },
-                                    point: x,
-                                });
-                                if out.len() >= limit {
-                                    return out;
-                                }
-                            }
-                        }
+            grid.query(lo, hi, &mut cand);
+            for &t in &cand {
+                let tr = &tris[t as usize];
+                if hi.cmplt(tr.lo).any() || lo.cmpgt(tr.hi).any() {
+                    continue;
+                }
+                let (sp, sq) = (tr.n.dot(p) - tr.d, tr.n.dot(q) - tr.d);
+                if (sp > 0.0 && sq > 0.0) || (sp < 0.0 && sq < 0.0) {
+                    continue;
+                }
+                let other = mesh.triangles[t as usize];
+                if other.contains(&u) || other.contains(&w) {
+                    continue;
+                }
+                let [a, b, cc] = mesh.corners(t as usize);
+                if let Some(x) = segment_crosses_triangle(p, q, a, b, cc) {
+                    out.push(Collision { kind: CollisionKind::Crossing { edge: [u, w], triangle: t }, point: x });
+                    if out.len() >= limit {
+                        return out;
                     }
                 }
             }
@@ -257,7 +161,7 @@ pub fn near_other_parts(mesh: &TriMesh, normals: &[DVec3], dist: f64) -> Vec<boo
     // Cells of 2·dist: a triangle grown by dist spans about two per axis instead of
     // four, which halves the time on a void at its target edge length; the larger
     // candidate lists cost less than the saved entries.
-    let grid = TriangleGrid::new(mesh, 2.0 * dist, dist);
+    let grid = SpatialGrid::of_triangles(mesh, 2.0 * dist, dist);
     // Unit normals, then boxes grown by `dist`: cheap rejections before the exact
     // distance (most candidates face the vertex's way; the normals alone stay in cache).
     let units: Vec<DVec3> = (0..mesh.triangles.len()).map(|t| mesh.triangle_cross(t).normalize_or_zero()).collect();
@@ -269,9 +173,7 @@ pub fn near_other_parts(mesh: &TriMesh, normals: &[DVec3], dist: f64) -> Vec<boo
         .collect();
     for (v, &p) in mesh.positions.iter().enumerate() {
         let nv = normals.get(v).copied().unwrap_or(DVec3::ZERO);
-        let r = grid.cell_range(p, p);
-        let c = r[0] + grid.n[0] * (r[2] + grid.n[1] * r[4]);
-        for &t in grid.cell_items(c) {
+        for &t in grid.at(p) {
             if units[t as usize].dot(nv) >= 0.5 {
                 continue;
             }

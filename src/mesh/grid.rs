@@ -1,6 +1,8 @@
 //! A regular sampling grid and the two fields the tracker samples on it: exact
 //! winding numbers of a closed mesh (ray casting along z, one column per grid
-//! line) and the unsigned distance to a mesh in a narrow band around it.
+//! line) and the unsigned distance to a mesh in a narrow band around it. (Points that
+//! sample fields; the bucket grid that files triangles by cell for proximity queries is
+//! [`super::spatial::SpatialGrid`].)
 
 use crate::error::{KeelError, Result};
 use crate::mesh::distance::closest_point_triangle;
@@ -10,7 +12,7 @@ use glam::DVec3;
 /// Grids larger than this many points are refused (memory and time).
 pub const MAX_GRID_POINTS: usize = 40_000_000;
 
-/// A regular grid of `n[0]·n[1]·n[2]` points `origin + h·(i, j, k)` (mm).
+/// A regular sampling grid of `n[0]·n[1]·n[2]` points `origin + h·(i, j, k)` (mm).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Grid {
     /// Position of point (0, 0, 0) (mm).

@@ -20,6 +20,7 @@ pub mod polygon;
 pub mod remesh;
 pub mod shapes;
 pub mod shells;
+pub(crate) mod spatial;
 pub mod threemf;
 pub mod topology;
 pub(crate) mod unionfind;

@@ -144,26 +144,14 @@ impl Tracker {
         }
         let h = self.h();
         let r = 3.0 * h;
-        let cell = |p: DVec3| ((p.x / r).floor() as i64, (p.y / r).floor() as i64, (p.z / r).floor() as i64);
-        let mut hash: crate::mesh::hash::FastMap<(i64, i64, i64), Vec<DVec3>> =
-            crate::mesh::hash::fast_map(sites.len());
-        for &p in sites {
-            hash.entry(cell(p)).or_default().push(p);
+        let mut grid = crate::mesh::spatial::SpatialGrid::new(DVec3::ZERO, r);
+        for (i, &p) in sites.iter().enumerate() {
+            grid.insert(i as u32, p, p);
         }
-        let near_site = |p: DVec3| {
-            let (i, j, k) = cell(p);
-            for di in -1..=1 {
-                for dj in -1..=1 {
-                    for dk in -1..=1 {
-                        if let Some(v) = hash.get(&(i + di, j + dj, k + dk)) {
-                            if v.iter().any(|q| q.distance_squared(p) < r * r) {
-                                return true;
-                            }
-                        }
-                    }
-                }
-            }
-            false
+        let mut cand = Vec::new();
+        let mut near_site = |p: DVec3| {
+            grid.query(p - DVec3::splat(r), p + DVec3::splat(r), &mut cand);
+            cand.iter().any(|&i| sites[i as usize].distance_squared(p) < r * r)
         };
         let Ok(tree) = parry3d_f64::shape::TriMesh::new(reference.positions.clone(), reference.triangles.clone())
         else {

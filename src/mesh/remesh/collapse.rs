@@ -6,12 +6,12 @@ use super::*;
 impl Remesher {
     /// Whether the collapse of `h` (from v0 into v1) keeps a closed 2-manifold with all
     /// valences ≥ 3: the link condition plus valence checks.
-    pub(crate) fn collapse_topology_ok(&self, h: u32, buf: &mut Vec<u32>) -> bool {
+    pub(crate) fn collapse_topology_ok(&self, h: HalfEdgeId, buf: &mut Vec<HalfEdgeId>) -> bool {
         let v0 = self.mesh.from(h);
-        let v1 = self.mesh.to[h as usize];
-        let vl = self.mesh.to[self.mesh.next[h as usize] as usize];
-        let t = self.mesh.twin[h as usize];
-        let vr = self.mesh.to[self.mesh.next[t as usize] as usize];
+        let v1 = self.mesh.to[h];
+        let vl = self.mesh.to[self.mesh.next[h]];
+        let t = self.mesh.twin[h];
+        let vr = self.mesh.to[self.mesh.next[t]];
         if vl == vr || v0 == v1 {
             return false;
         }
@@ -25,17 +25,17 @@ impl Remesher {
         // Link condition: the common neighbours of v0 and v1 are exactly vl and vr.
         self.mesh.ring(v0, buf);
         let mut common = 0;
-        let start = self.mesh.out[v1 as usize];
+        let start = self.mesh.out[v1];
         let mut h = start;
         for _ in 0..10_000 {
-            let w = self.mesh.to[h as usize];
-            if buf.iter().any(|&o| self.mesh.to[o as usize] == w) {
+            let w = self.mesh.to[h];
+            if buf.iter().any(|&o| self.mesh.to[o] == w) {
                 if w != vl && w != vr {
                     return false;
                 }
                 common += 1;
             }
-            h = self.mesh.twin[self.mesh.prev(h) as usize];
+            h = self.mesh.twin[self.mesh.prev(h)];
             if h == start {
                 break;
             }
@@ -45,28 +45,28 @@ impl Remesher {
 
     /// Tries to collapse edge `h` into a new vertex placed so that the enclosed volume
     /// is unchanged (see [`Self::collapse_position`]). Returns success.
-    pub(crate) fn try_collapse(&mut self, h: u32, max_edge: f64, l: f64, buf: &mut Vec<u32>) -> bool {
+    pub(crate) fn try_collapse(&mut self, h: HalfEdgeId, max_edge: f64, l: f64, buf: &mut Vec<HalfEdgeId>) -> bool {
         match self.collapse_position(h, max_edge, l, buf) {
             Ok(x) => {
                 let v0 = self.mesh.from(h);
-                let v1 = self.mesh.to[h as usize];
-                let vl = self.mesh.to[self.mesh.next[h as usize] as usize];
-                let vr = self.mesh.to[self.mesh.next[self.mesh.twin[h as usize] as usize] as usize];
+                let v1 = self.mesh.to[h];
+                let vl = self.mesh.to[self.mesh.next[h]];
+                let vr = self.mesh.to[self.mesh.next[self.mesh.twin[h]]];
                 if self.guarded(&[v0, v1, vl, vr]) {
                     // The faces after the collapse (v0 renamed v1, placed at x).
-                    let (f0, f1) = (self.mesh.face[h as usize], self.mesh.face[self.mesh.twin[h as usize] as usize]);
+                    let (f0, f1) = (self.mesh.face[h], self.mesh.face[self.mesh.twin[h]]);
                     let mut tris = Vec::new();
                     let mut skip = vec![f0, f1];
                     for v in [v0, v1] {
                         self.mesh.ring(v, buf);
                         for &o in buf.iter() {
-                            let f = self.mesh.face[o as usize];
+                            let f = self.mesh.face[o];
                             if skip.contains(&f) {
                                 continue;
                             }
                             skip.push(f);
                             let ids = self.mesh.face_vertices(o).map(|w| if w == v0 { v1 } else { w });
-                            tris.push((ids, ids.map(|w| if w == v1 { x } else { self.mesh.pos[w as usize] })));
+                            tris.push((ids, ids.map(|w| if w == v1 { x } else { self.mesh.pos[w] })));
                         }
                     }
                     let mut cand = Vec::new();
@@ -74,10 +74,10 @@ impl Remesher {
                         return false;
                     }
                 }
-                let t = self.thin[v0 as usize] || self.thin[v1 as usize];
+                let t = self.thin[v0] || self.thin[v1];
                 self.collapse(h);
-                self.mesh.pos[v1 as usize] = x;
-                self.thin[v1 as usize] = t;
+                self.mesh.pos[v1] = x;
+                self.thin[v1] = t;
                 self.touch_vertex(v1, buf);
                 true
             }
@@ -95,19 +95,19 @@ impl Remesher {
     /// the volume fix would move the vertex by more than a quarter of the edge.
     pub(crate) fn collapse_position(
         &self,
-        h: u32,
+        h: HalfEdgeId,
         max_edge: f64,
         l: f64,
-        buf: &mut Vec<u32>,
+        buf: &mut Vec<HalfEdgeId>,
     ) -> std::result::Result<DVec3, &'static str> {
         if !self.collapse_topology_ok(h, buf) {
             return Err("topology");
         }
         let v0 = self.mesh.from(h);
-        let v1 = self.mesh.to[h as usize];
-        let t = self.mesh.twin[h as usize];
-        let (f0, f1) = (self.mesh.face[h as usize], self.mesh.face[t as usize]);
-        let (p0, p1) = (self.mesh.pos[v0 as usize], self.mesh.pos[v1 as usize]);
+        let v1 = self.mesh.to[h];
+        let t = self.mesh.twin[h];
+        let (f0, f1) = (self.mesh.face[h], self.mesh.face[t]);
+        let (p0, p1) = (self.mesh.pos[v0], self.mesh.pos[v1]);
         let mid = 0.5 * (p0 + p1);
         let elen = p0.distance(p1);
         let very_short = elen < 0.2 * l;
@@ -119,21 +119,21 @@ impl Remesher {
         let reach = (max_edge + max_shift) * (1.0 + 1e-9);
         let seg = p1 - p0;
         let seg2 = seg.length_squared();
-        let mut faces: Vec<u32> = Vec::with_capacity(16);
+        let mut faces: Vec<HalfEdgeId> = Vec::with_capacity(16);
         for v in [v0, v1] {
             self.mesh.ring(v, buf);
             for &o in buf.iter() {
-                let w = self.mesh.to[o as usize];
+                let w = self.mesh.to[o];
                 if w != v0 && w != v1 {
-                    let q = self.mesh.pos[w as usize];
+                    let q = self.mesh.pos[w];
                     let t = if seg2 > 0.0 { ((q - p0).dot(seg) / seg2).clamp(0.0, 1.0) } else { 0.0 };
                     if q.distance_squared(p0 + seg * t) > reach * reach {
                         return Err("long edge");
                     }
                 }
-                let f = self.mesh.face[o as usize];
+                let f = self.mesh.face[o];
                 if f != f0 && f != f1 {
-                    faces.push(self.mesh.fhe[f as usize]);
+                    faces.push(self.mesh.fhe[f]);
                 }
             }
         }
@@ -141,8 +141,8 @@ impl Remesher {
         // 6 × the volume after in the merged vertex x: 6V(x) = (x − mid)·g.
         let rel = |p: DVec3| p - mid;
         let mut v_before = 0.0;
-        for &fh in faces.iter().chain([self.mesh.fhe[f0 as usize], self.mesh.fhe[f1 as usize]].iter()) {
-            let [a, b, c] = self.mesh.face_vertices(fh).map(|v| rel(self.mesh.pos[v as usize]));
+        for &fh in faces.iter().chain([self.mesh.fhe[f0], self.mesh.fhe[f1]].iter()) {
+            let [a, b, c] = self.mesh.face_vertices(fh).map(|v| rel(self.mesh.pos[v]));
             v_before += a.dot(b.cross(c));
         }
         let mut g = DVec3::ZERO;
@@ -151,8 +151,8 @@ impl Remesher {
         for &fh in &faces {
             let vs = self.mesh.face_vertices(fh);
             let k = vs.iter().position(|&v| v == v0 || v == v1).unwrap_or(0);
-            let b = rel(self.mesh.pos[vs[(k + 1) % 3] as usize]);
-            let c = rel(self.mesh.pos[vs[(k + 2) % 3] as usize]);
+            let b = rel(self.mesh.pos[vs[(k + 1) % 3]]);
+            let c = rel(self.mesh.pos[vs[(k + 2) % 3]]);
             g += b.cross(c);
             let cr = self.mesh.face_cross(fh);
             sum_area += cr.length();
@@ -166,11 +166,11 @@ impl Remesher {
         let mut best: Option<(f64, DVec3)> = None;
         let mut why = "volume fix too large";
         // What the candidates are tested against, the same for all three.
-        let old_faces: Vec<([u32; 3], [DVec3; 3], DVec3, f64)> = faces
+        let old_faces: Vec<([VertexId; 3], [DVec3; 3], DVec3, f64)> = faces
             .iter()
             .map(|&fh| {
                 let vs = self.mesh.face_vertices(fh);
-                let old = vs.map(|v| self.mesh.pos[v as usize]);
+                let old = vs.map(|v| self.mesh.pos[v]);
                 let n_old = (old[1] - old[0]).cross(old[2] - old[0]).normalize_or_zero();
                 (vs, old, n_old, triangle_quality(old[0], old[1], old[2]))
             })
@@ -221,46 +221,46 @@ impl Remesher {
 
     /// Collapses `h` (v0 → v1): v0 and the two faces at the edge disappear. The caller
     /// has checked [`Self::collapse_topology_ok`].
-    pub(crate) fn collapse(&mut self, h: u32) {
+    pub(crate) fn collapse(&mut self, h: HalfEdgeId) {
         let v0 = self.mesh.from(h);
-        let v1 = self.mesh.to[h as usize];
-        let h1 = self.mesh.next[h as usize];
-        let h2 = self.mesh.next[h1 as usize];
-        let t = self.mesh.twin[h as usize];
-        let t1 = self.mesh.next[t as usize];
-        let t2 = self.mesh.next[t1 as usize];
-        let (vl, vr) = (self.mesh.to[h1 as usize], self.mesh.to[t1 as usize]);
-        let (f0, f1) = (self.mesh.face[h as usize], self.mesh.face[t as usize]);
+        let v1 = self.mesh.to[h];
+        let h1 = self.mesh.next[h];
+        let h2 = self.mesh.next[h1];
+        let t = self.mesh.twin[h];
+        let t1 = self.mesh.next[t];
+        let t2 = self.mesh.next[t1];
+        let (vl, vr) = (self.mesh.to[h1], self.mesh.to[t1]);
+        let (f0, f1) = (self.mesh.face[h], self.mesh.face[t]);
         let mut ring = Vec::new();
         self.mesh.ring(v0, &mut ring);
         for &o in &ring {
-            let tw = self.mesh.twin[o as usize];
-            self.mesh.to[tw as usize] = v1;
+            let tw = self.mesh.twin[o];
+            self.mesh.to[tw] = v1;
         }
-        let (x, y) = (self.mesh.twin[h1 as usize], self.mesh.twin[h2 as usize]);
-        self.mesh.twin[x as usize] = y;
-        self.mesh.twin[y as usize] = x;
-        let (w, z) = (self.mesh.twin[t1 as usize], self.mesh.twin[t2 as usize]);
-        self.mesh.twin[w as usize] = z;
-        self.mesh.twin[z as usize] = w;
-        self.mesh.out[v1 as usize] = y;
-        self.mesh.out[vl as usize] = x;
-        self.mesh.out[vr as usize] = w;
+        let (x, y) = (self.mesh.twin[h1], self.mesh.twin[h2]);
+        self.mesh.twin[x] = y;
+        self.mesh.twin[y] = x;
+        let (w, z) = (self.mesh.twin[t1], self.mesh.twin[t2]);
+        self.mesh.twin[w] = z;
+        self.mesh.twin[z] = w;
+        self.mesh.out[v1] = y;
+        self.mesh.out[vl] = x;
+        self.mesh.out[vr] = w;
         for d in [h, h1, h2, t, t1, t2] {
-            self.mesh.face[d as usize] = NONE;
+            self.mesh.face[d] = FaceId::NONE;
         }
-        self.mesh.fhe[f0 as usize] = NONE;
-        self.mesh.fhe[f1 as usize] = NONE;
-        self.mesh.out[v0 as usize] = NONE;
-        self.mesh.val[v1 as usize] = self.mesh.val[v0 as usize] + self.mesh.val[v1 as usize] - 4;
-        self.mesh.val[vl as usize] -= 1;
-        self.mesh.val[vr as usize] -= 1;
-        self.mesh.val[v0 as usize] = 0;
+        self.mesh.fhe[f0] = HalfEdgeId::NONE;
+        self.mesh.fhe[f1] = HalfEdgeId::NONE;
+        self.mesh.out[v0] = HalfEdgeId::NONE;
+        self.mesh.val[v1] = self.mesh.val[v0] + self.mesh.val[v1] - 4;
+        self.mesh.val[vl] -= 1;
+        self.mesh.val[vr] -= 1;
+        self.mesh.val[v0] = 0;
     }
 
     /// Removes the valence-3 vertex `v` by collapsing one of its edges (the best
     /// acceptable one). Returns success.
-    pub(crate) fn remove_valence3(&mut self, v: u32, max_edge: f64, l: f64, buf: &mut Vec<u32>) -> bool {
+    pub(crate) fn remove_valence3(&mut self, v: VertexId, max_edge: f64, l: f64, buf: &mut Vec<HalfEdgeId>) -> bool {
         let mut ring = Vec::new();
         self.mesh.ring(v, &mut ring);
         for &o in &ring {
@@ -276,8 +276,8 @@ impl Remesher {
         let mut total = 0;
         let mut refused = 0;
         for _sweep in 0..10 {
-            let mut cand: Vec<(f64, u32)> = (0..self.mesh.to.len() as u32)
-                .filter(|&h| self.mesh.live(h) && h < self.mesh.twin[h as usize])
+            let mut cand: Vec<(f64, HalfEdgeId)> = HalfEdgeId::range(self.mesh.to.len())
+                .filter(|&h| self.mesh.live(h) && h < self.mesh.twin[h])
                 .map(|h| (self.mesh.edge_len(h), h))
                 .filter(|&(len, _)| len < lo)
                 .collect();
@@ -296,8 +296,8 @@ impl Remesher {
                 }
                 // A valence-3 vertex opposite the edge blocks it (it would drop to
                 // valence 2): remove that vertex first, then retry.
-                let vl = self.mesh.to[self.mesh.next[h as usize] as usize];
-                let vr = self.mesh.to[self.mesh.next[self.mesh.twin[h as usize] as usize] as usize];
+                let vl = self.mesh.to[self.mesh.next[h]];
+                let vr = self.mesh.to[self.mesh.next[self.mesh.twin[h]]];
                 let mut removed = false;
                 for v in [vl, vr] {
                     if self.mesh.valence(v) == 3 && self.remove_valence3(v, 1.5 * hi, l, &mut buf) {

@@ -7,33 +7,32 @@ impl Remesher {
     /// ones). Returns how many were removed.
     pub(crate) fn remove_components(&mut self, min_volume: f64, remove_inverted: bool) -> usize {
         let nf = self.mesh.fhe.len();
-        let mut comp = vec![NONE; nf];
+        let mut comp: IdVec<FaceId, FaceId> = IdVec::filled(FaceId::NONE, nf);
         let mut removed = 0;
         let mut stack = Vec::new();
-        for f0 in 0..nf {
-            if self.mesh.fhe[f0] == NONE || comp[f0] != NONE {
+        for f0 in FaceId::range(nf) {
+            if self.mesh.fhe[f0] == HalfEdgeId::NONE || comp[f0] != FaceId::NONE {
                 continue;
             }
             let mut faces = Vec::new();
-            comp[f0] = f0 as u32;
-            stack.push(f0 as u32);
+            comp[f0] = f0;
+            stack.push(f0);
             while let Some(f) = stack.pop() {
                 faces.push(f);
-                let h = self.mesh.fhe[f as usize];
-                for e in [h, self.mesh.next[h as usize], self.mesh.prev(h)] {
-                    let g = self.mesh.face[self.mesh.twin[e as usize] as usize];
-                    if comp[g as usize] == NONE {
-                        comp[g as usize] = f0 as u32;
+                let h = self.mesh.fhe[f];
+                for e in [h, self.mesh.next[h], self.mesh.prev(h)] {
+                    let g = self.mesh.face[self.mesh.twin[e]];
+                    if comp[g] == FaceId::NONE {
+                        comp[g] = f0;
                         stack.push(g);
                     }
                 }
             }
-            let o = self.mesh.pos[self.mesh.to[self.mesh.fhe[f0] as usize] as usize];
+            let o = self.mesh.pos[self.mesh.to[self.mesh.fhe[f0]]];
             let vol: f64 = faces
                 .iter()
                 .map(|&f| {
-                    let [a, b, c] =
-                        self.mesh.face_vertices(self.mesh.fhe[f as usize]).map(|v| self.mesh.pos[v as usize] - o);
+                    let [a, b, c] = self.mesh.face_vertices(self.mesh.fhe[f]).map(|v| self.mesh.pos[v] - o);
                     a.dot(b.cross(c))
                 })
                 .sum::<f64>()
@@ -42,16 +41,16 @@ impl Remesher {
             if tiny || (remove_inverted && vol < 0.0) {
                 removed += 1;
                 for &f in &faces {
-                    let h = self.mesh.fhe[f as usize];
-                    let hs = [h, self.mesh.next[h as usize], self.mesh.prev(h)];
+                    let h = self.mesh.fhe[f];
+                    let hs = [h, self.mesh.next[h], self.mesh.prev(h)];
                     for e in hs {
-                        let v = self.mesh.to[e as usize];
-                        self.mesh.out[v as usize] = NONE;
+                        let v = self.mesh.to[e];
+                        self.mesh.out[v] = HalfEdgeId::NONE;
                     }
                     for e in hs {
-                        self.mesh.face[e as usize] = NONE;
+                        self.mesh.face[e] = FaceId::NONE;
                     }
-                    self.mesh.fhe[f as usize] = NONE;
+                    self.mesh.fhe[f] = HalfEdgeId::NONE;
                 }
             }
         }

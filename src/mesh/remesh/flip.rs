@@ -5,16 +5,16 @@ use super::*;
 
 impl Remesher {
     /// Whether flipping `h0` keeps the mesh valid and the surface unfolded.
-    pub(crate) fn flip_ok(&self, h0: u32) -> bool {
-        let h1 = self.mesh.next[h0 as usize];
-        let t0 = self.mesh.twin[h0 as usize];
-        let t1 = self.mesh.next[t0 as usize];
-        let (a, b) = (self.mesh.from(h0), self.mesh.to[h0 as usize]);
-        let (c, d) = (self.mesh.to[h1 as usize], self.mesh.to[t1 as usize]);
+    pub(crate) fn flip_ok(&self, h0: HalfEdgeId) -> bool {
+        let h1 = self.mesh.next[h0];
+        let t0 = self.mesh.twin[h0];
+        let t1 = self.mesh.next[t0];
+        let (a, b) = (self.mesh.from(h0), self.mesh.to[h0]);
+        let (c, d) = (self.mesh.to[h1], self.mesh.to[t1]);
         if c == d || self.mesh.valence(a) <= 3 || self.mesh.valence(b) <= 3 || self.mesh.has_edge(c, d) {
             return false;
         }
-        let [pa, pb, pc, pd] = [a, b, c, d].map(|v| self.mesh.pos[v as usize]);
+        let [pa, pb, pc, pd] = [a, b, c, d].map(|v| self.mesh.pos[v]);
         let n1 = (pb - pa).cross(pc - pa);
         let n2 = (pa - pb).cross(pd - pb);
         let m1 = (pd - pa).cross(pc - pa);
@@ -37,31 +37,31 @@ impl Remesher {
         p1.min(p2) >= 0.5 * q1.min(q2) && max_angle_cos(pa, pd, pc).min(max_angle_cos(pb, pc, pd)) > COS_MAX_ANGLE
     }
 
-    pub(crate) fn flip(&mut self, h0: u32) {
+    pub(crate) fn flip(&mut self, h0: HalfEdgeId) {
         let Diamond { h: [_, h1, h2], t: [t0, t1, t2], a, b, c, d, f0, f1 } = self.mesh.diamond(h0);
         // f0: a → d → c ; f1: b → c → d
-        self.mesh.to[h0 as usize] = c;
-        self.mesh.to[t0 as usize] = d;
-        self.mesh.next[t1 as usize] = h0;
-        self.mesh.next[h0 as usize] = h2;
-        self.mesh.next[h2 as usize] = t1;
-        self.mesh.face[t1 as usize] = f0;
-        self.mesh.next[h1 as usize] = t0;
-        self.mesh.next[t0 as usize] = t2;
-        self.mesh.next[t2 as usize] = h1;
-        self.mesh.face[h1 as usize] = f1;
-        self.mesh.fhe[f0 as usize] = h0;
-        self.mesh.fhe[f1 as usize] = t0;
-        if self.mesh.out[a as usize] == h0 {
-            self.mesh.out[a as usize] = t1;
+        self.mesh.to[h0] = c;
+        self.mesh.to[t0] = d;
+        self.mesh.next[t1] = h0;
+        self.mesh.next[h0] = h2;
+        self.mesh.next[h2] = t1;
+        self.mesh.face[t1] = f0;
+        self.mesh.next[h1] = t0;
+        self.mesh.next[t0] = t2;
+        self.mesh.next[t2] = h1;
+        self.mesh.face[h1] = f1;
+        self.mesh.fhe[f0] = h0;
+        self.mesh.fhe[f1] = t0;
+        if self.mesh.out[a] == h0 {
+            self.mesh.out[a] = t1;
         }
-        if self.mesh.out[b as usize] == t0 {
-            self.mesh.out[b as usize] = h1;
+        if self.mesh.out[b] == t0 {
+            self.mesh.out[b] = h1;
         }
-        self.mesh.val[a as usize] -= 1;
-        self.mesh.val[b as usize] -= 1;
-        self.mesh.val[c as usize] += 1;
-        self.mesh.val[d as usize] += 1;
+        self.mesh.val[a] -= 1;
+        self.mesh.val[b] -= 1;
+        self.mesh.val[c] += 1;
+        self.mesh.val[d] += 1;
     }
 
     /// Flips edges that bring the four vertices' valences closer to 6, and edges
@@ -73,20 +73,20 @@ impl Remesher {
         let mut total = 0;
         for _sweep in 0..3 {
             let mut done = 0;
-            for h0 in 0..self.mesh.to.len() as u32 {
-                if !self.mesh.live(h0) || h0 > self.mesh.twin[h0 as usize] {
+            for h0 in HalfEdgeId::range(self.mesh.to.len()) {
+                if !self.mesh.live(h0) || h0 > self.mesh.twin[h0] {
                     continue;
                 }
-                let h1 = self.mesh.next[h0 as usize];
-                let t1 = self.mesh.next[self.mesh.twin[h0 as usize] as usize];
-                let (a, b) = (self.mesh.from(h0), self.mesh.to[h0 as usize]);
-                let (c, d) = (self.mesh.to[h1 as usize], self.mesh.to[t1 as usize]);
-                let val = |v: u32| self.mesh.valence(v) as i64;
+                let h1 = self.mesh.next[h0];
+                let t1 = self.mesh.next[self.mesh.twin[h0]];
+                let (a, b) = (self.mesh.from(h0), self.mesh.to[h0]);
+                let (c, d) = (self.mesh.to[h1], self.mesh.to[t1]);
+                let val = |v: VertexId| self.mesh.valence(v) as i64;
                 let (va, vb, vc, vd) = (val(a), val(b), val(c), val(d));
                 let dev = |x: i64| (x - 6).abs();
                 let before = dev(va) + dev(vb) + dev(vc) + dev(vd);
                 let after = dev(va - 1) + dev(vb - 1) + dev(vc + 1) + dev(vd + 1);
-                let [pa, pb, pc, pd] = [a, b, c, d].map(|v| self.mesh.pos[v as usize]);
+                let [pa, pb, pc, pd] = [a, b, c, d].map(|v| self.mesh.pos[v]);
                 // A cap (angle above 150°) is flipped when that improves the pair, even
                 // against valence; caps have low quality, which is cheaper to test first.
                 let cap = || {
@@ -99,7 +99,7 @@ impl Remesher {
                 if !(after < before || cap()) || !self.flip_ok(h0) {
                     continue;
                 }
-                let (f0, f1) = (self.mesh.face[h0 as usize], self.mesh.face[self.mesh.twin[h0 as usize] as usize]);
+                let (f0, f1) = (self.mesh.face[h0], self.mesh.face[self.mesh.twin[h0]]);
                 let guarded = self.guarded(&[a, b, c, d]);
                 if guarded {
                     let tris = [([a, d, c], [pa, pd, pc]), ([b, c, d], [pb, pc, pd])];
@@ -121,7 +121,7 @@ impl Remesher {
                     // 6V is affine in one vertex with gradient g = Σ doubled area vectors,
                     // so dx = −dv·g/|g|² cancels dv (= 6ΔV).
                     let dx = -g * (dv / g.length_squared());
-                    let x = self.mesh.pos[v as usize] + dx;
+                    let x = self.mesh.pos[v] + dx;
                     let mut bad = dx.length() > 0.05 * l || !self.move_keeps_faces(v, x, &mut buf);
                     if !bad && guarded {
                         let (tris, faces) = self.fan_moved(v, x, &mut buf);
@@ -132,7 +132,7 @@ impl Remesher {
                         self.flip(h0); // undo: flipping back restores the original pair
                         continue;
                     }
-                    self.mesh.pos[v as usize] = x;
+                    self.mesh.pos[v] = x;
                     self.touch_vertex(v, &mut buf);
                 }
                 self.touch_face(f0);

@@ -1,75 +1,17 @@
 //! The intersection guard of the remesher: near another part of the surface (vertices
-//! marked thin), every operation is checked against the faces around it through a hash
-//! of face boxes, and refused if it would make two faces intersect.
+//! marked thin), every operation is checked against the faces around it through a bucket
+//! grid of face boxes ([`crate::mesh::spatial::SpatialGrid`]), and refused if it would make two faces intersect.
 
 use super::*;
-use crate::mesh::hash::FastMap;
+use crate::mesh::spatial::SpatialGrid;
 
 /// A triangle as vertex ids and the positions they would have.
-pub(crate) type Tri = ([u32; 3], [DVec3; 3]);
-
-/// Uniform hash of face boxes. Entries are appended when a face changes and the
-/// whole table is rebuilt between passes; queries filter deleted faces and test
-/// current geometry, so stale entries only cost time.
-pub(crate) struct FaceHash {
-    pub(crate) cell: f64,
-    pub(crate) map: FastMap<(i32, i32, i32), Vec<u32>>,
-    /// Per face, the last query that listed it (deduplication without sorting).
-    pub(crate) seen: std::cell::RefCell<(u32, Vec<u32>)>,
-}
-
-impl FaceHash {
-    fn key(&self, p: DVec3) -> (i32, i32, i32) {
-        let q = p / self.cell;
-        (q.x.floor() as i32, q.y.floor() as i32, q.z.floor() as i32)
-    }
-
-    fn insert(&mut self, f: u32, lo: DVec3, hi: DVec3) {
-        let (a, b) = (self.key(lo), self.key(hi));
-        for i in a.0..=b.0 {
-            for j in a.1..=b.1 {
-                for k in a.2..=b.2 {
-                    self.map.entry((i, j, k)).or_default().push(f);
-                }
-            }
-        }
-    }
-
-    /// Candidate faces whose entries overlap the box (each once).
-    fn query(&self, lo: DVec3, hi: DVec3, out: &mut Vec<u32>) {
-        out.clear();
-        let mut seen = self.seen.borrow_mut();
-        let (query, stamp) = &mut *seen;
-        *query = query.wrapping_add(1);
-        if *query == 0 {
-            stamp.iter_mut().for_each(|s| *s = 0);
-            *query = 1;
-        }
-        let (a, b) = (self.key(lo), self.key(hi));
-        for i in a.0..=b.0 {
-            for j in a.1..=b.1 {
-                for k in a.2..=b.2 {
-                    if let Some(v) = self.map.get(&(i, j, k)) {
-                        for &f in v {
-                            if f as usize >= stamp.len() {
-                                stamp.resize(f as usize + 1, 0);
-                            }
-                            if stamp[f as usize] != *query {
-                                stamp[f as usize] = *query;
-                                out.push(f);
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
+pub(crate) type Tri = ([VertexId; 3], [DVec3; 3]);
 
 /// Whether two triangles intersect other than at their shared vertices (a shared
 /// edge is not tested: folds along an edge are caught by the normal checks).
 /// Conservative: touching counts.
-pub(crate) fn triangles_cross(ia: [u32; 3], a: [DVec3; 3], ib: [u32; 3], b: [DVec3; 3]) -> bool {
+pub(crate) fn triangles_cross(ia: [VertexId; 3], a: [DVec3; 3], ib: [VertexId; 3], b: [DVec3; 3]) -> bool {
     let shared: Vec<(usize, usize)> =
         (0..3).flat_map(|i| (0..3).map(move |j| (i, j))).filter(|&(i, j)| ia[i] == ib[j]).collect();
     match shared.len() {
@@ -93,24 +35,22 @@ impl Remesher {
     /// Flags the vertices within `dist` of a part of the surface facing another way
     /// (see [`crate::mesh::collide::near_other_parts`]) and prepares the face hash.
     pub(crate) fn mark_thin(&mut self, mesh: &TriMesh, dist: f64) {
-        self.thin = crate::mesh::collide::near_other_parts(mesh, &mesh.vertex_normals(), dist);
+        self.thin = crate::mesh::collide::near_other_parts(mesh, &mesh.vertex_normals(), dist).into();
         self.guard = self.thin.iter().any(|&t| t);
         // Cells of the guard distance: the checked fans span a few such cells, and
         // faces grown by collapses (a raw extraction shrinks ~15× in vertices) still
         // fall into few of them, where cells an input edge long would make every
         // query visit hundreds.
-        self.hash.cell = dist.max(1e-9);
+        self.hash = SpatialGrid::new(DVec3::ZERO, dist.max(1e-9));
         self.rebuild_hash();
     }
 
     pub(crate) fn rebuild_hash(&mut self) {
-        for v in self.hash.map.values_mut() {
-            v.clear();
-        }
+        self.hash.clear();
         if !self.guard {
             return;
         }
-        for f in 0..self.mesh.fhe.len() as u32 {
+        for f in FaceId::range(self.mesh.fhe.len()) {
             self.touch_face(f);
         }
     }
@@ -118,30 +58,30 @@ impl Remesher {
     /// Records face `f` in the hash if it touches a thin vertex: only those can meet
     /// the faces of a checked operation (the relation "near a part facing another
     /// way" holds on both sides of a thin gap).
-    pub(crate) fn touch_face(&mut self, f: u32) {
-        let h = self.mesh.fhe[f as usize];
-        if h == NONE || !self.guard {
+    pub(crate) fn touch_face(&mut self, f: FaceId) {
+        let h = self.mesh.fhe[f];
+        if h == HalfEdgeId::NONE || !self.guard {
             return;
         }
         let vs = self.mesh.face_vertices(h);
-        if !vs.iter().any(|&v| self.thin[v as usize]) {
+        if !vs.iter().any(|&v| self.thin[v]) {
             return;
         }
-        let [a, b, c] = vs.map(|v| self.mesh.pos[v as usize]);
-        self.hash.insert(f, a.min(b).min(c), a.max(b).max(c));
+        let [a, b, c] = vs.map(|v| self.mesh.pos[v]);
+        self.hash.insert(f.0, a.min(b).min(c), a.max(b).max(c));
     }
 
     /// Whether an operation on these vertices needs the intersection check.
-    pub(crate) fn guarded(&self, vs: &[u32]) -> bool {
-        self.guard && vs.iter().any(|&v| self.thin[v as usize])
+    pub(crate) fn guarded(&self, vs: &[VertexId]) -> bool {
+        self.guard && vs.iter().any(|&v| self.thin[v])
     }
 
-    pub(crate) fn touch_vertex(&mut self, v: u32, buf: &mut Vec<u32>) {
+    pub(crate) fn touch_vertex(&mut self, v: VertexId, buf: &mut Vec<HalfEdgeId>) {
         if !self.guard {
             return;
         }
         self.mesh.ring(v, buf);
-        let faces: Vec<u32> = buf.iter().map(|&o| self.mesh.face[o as usize]).collect();
+        let faces: Vec<FaceId> = buf.iter().map(|&o| self.mesh.face[o]).collect();
         for f in faces {
             self.touch_face(f);
         }
@@ -149,7 +89,7 @@ impl Remesher {
 
     /// Whether the triangles `tris` (vertex ids and the positions they would have)
     /// would intersect a current face other than those in `skip`.
-    pub(crate) fn would_intersect(&self, tris: &[Tri], skip: &[u32], cand: &mut Vec<u32>) -> bool {
+    pub(crate) fn would_intersect(&self, tris: &[Tri], skip: &[FaceId], cand: &mut Vec<u32>) -> bool {
         if tris.is_empty() {
             return false;
         }
@@ -160,12 +100,13 @@ impl Remesher {
         }
         self.hash.query(lo, hi, cand);
         for &f in cand.iter() {
-            let h = self.mesh.fhe[f as usize];
-            if h == NONE || skip.contains(&f) {
+            let f = FaceId(f);
+            let h = self.mesh.fhe[f];
+            if h == HalfEdgeId::NONE || skip.contains(&f) {
                 continue;
             }
             let fid = self.mesh.face_vertices(h);
-            let fp = fid.map(|v| self.mesh.pos[v as usize]);
+            let fp = fid.map(|v| self.mesh.pos[v]);
             let (flo, fhi) = (fp[0].min(fp[1]).min(fp[2]), fp[0].max(fp[1]).max(fp[2]));
             if flo.cmpgt(hi).any() || fhi.cmplt(lo).any() {
                 continue;
@@ -184,25 +125,25 @@ impl Remesher {
     }
 
     /// The faces around `v` as (ids, positions) with `v` moved to `x`, and their ids.
-    pub(crate) fn fan_moved(&self, v: u32, x: DVec3, buf: &mut Vec<u32>) -> (Vec<Tri>, Vec<u32>) {
+    pub(crate) fn fan_moved(&self, v: VertexId, x: DVec3, buf: &mut Vec<HalfEdgeId>) -> (Vec<Tri>, Vec<FaceId>) {
         self.mesh.ring(v, buf);
         let mut tris = Vec::with_capacity(buf.len());
         let mut faces = Vec::with_capacity(buf.len());
         for &o in buf.iter() {
             let ids = self.mesh.face_vertices(o);
-            tris.push((ids, ids.map(|w| if w == v { x } else { self.mesh.pos[w as usize] })));
-            faces.push(self.mesh.face[o as usize]);
+            tris.push((ids, ids.map(|w| if w == v { x } else { self.mesh.pos[w] })));
+            faces.push(self.mesh.face[o]);
         }
         (tris, faces)
     }
 
     /// Whether moving `v` to `x` keeps each of its faces unflipped and not much worse.
-    pub(crate) fn move_keeps_faces(&self, v: u32, x: DVec3, buf: &mut Vec<u32>) -> bool {
+    pub(crate) fn move_keeps_faces(&self, v: VertexId, x: DVec3, buf: &mut Vec<HalfEdgeId>) -> bool {
         self.mesh.ring(v, buf);
         for &o in buf.iter() {
             let vs = self.mesh.face_vertices(o);
-            let old = vs.map(|w| self.mesh.pos[w as usize]);
-            let new = vs.map(|w| if w == v { x } else { self.mesh.pos[w as usize] });
+            let old = vs.map(|w| self.mesh.pos[w]);
+            let new = vs.map(|w| if w == v { x } else { self.mesh.pos[w] });
             let n_old = (old[1] - old[0]).cross(old[2] - old[0]);
             let n_new = (new[1] - new[0]).cross(new[2] - new[0]);
             if n_new.normalize_or_zero().dot(n_old.normalize_or_zero()) < 0.5 {

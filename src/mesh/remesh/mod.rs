@@ -30,11 +30,9 @@ mod split;
 use crate::error::{KeelError, Result};
 use crate::mesh::distance::segment_crosses_triangle;
 use crate::mesh::geom::{max_angle_cos, triangle_quality};
-use crate::mesh::halfedge::{Diamond, HalfEdgeMesh, NONE};
-use crate::mesh::hash::fast_map;
+use crate::mesh::halfedge::{Diamond, FaceId, HalfEdgeId, HalfEdgeMesh, IdVec, VertexId};
 use crate::mesh::TriMesh;
 use glam::DVec3;
-use guard::FaceHash;
 /// Flips never create an angle above 155° (cosine below this).
 const COS_MAX_ANGLE: f64 = -0.906;
 /// Vertices closer than this many target lengths to a part of the surface facing
@@ -95,9 +93,9 @@ pub(crate) struct Remesher {
     pub(crate) mesh: HalfEdgeMesh,
     /// Vertices near another part of the surface (thin sheets, rims, narrow gaps):
     /// operations touching them are checked against intersections.
-    pub(crate) thin: Vec<bool>,
+    pub(crate) thin: IdVec<VertexId, bool>,
     /// Faces by grid cell, for those checks (entries may be stale or repeated).
-    pub(crate) hash: FaceHash,
+    pub(crate) hash: crate::mesh::spatial::SpatialGrid,
     /// Whether any vertex is thin (the checks and the hash are active).
     pub(crate) guard: bool,
 }
@@ -108,8 +106,8 @@ impl Remesher {
         let nv = mesh.pos.len();
         Remesher {
             mesh,
-            thin: vec![false; nv],
-            hash: FaceHash { cell: 1.0, map: fast_map(0), seen: Default::default() },
+            thin: IdVec::filled(false, nv),
+            hash: crate::mesh::spatial::SpatialGrid::new(DVec3::ZERO, 1.0),
             guard: false,
         }
     }
@@ -167,20 +165,23 @@ pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge
     let mut cand = Vec::new();
     for (v, t) in targets.iter().enumerate() {
         let Some(x) = *t else { continue };
-        let v = v as u32;
-        if (v as usize) >= m.mesh.out.len() || m.mesh.out[v as usize] == NONE {
+        if v >= m.mesh.out.len() {
+            continue;
+        }
+        let v = VertexId(v as u32);
+        if m.mesh.out[v] == HalfEdgeId::NONE {
             continue;
         }
         m.mesh.ring(v, &mut buf);
         let flips = buf.iter().any(|&o| {
             let vs = m.mesh.face_vertices(o);
-            let old = vs.map(|w| m.mesh.pos[w as usize]);
-            let new = vs.map(|w| if w == v { x } else { m.mesh.pos[w as usize] });
+            let old = vs.map(|w| m.mesh.pos[w]);
+            let new = vs.map(|w| if w == v { x } else { m.mesh.pos[w] });
             let shortens = min_edge > 0.0
                 && vs.iter().filter(|&&w| w != v).any(|&w| {
-                    let p = m.mesh.pos[w as usize];
+                    let p = m.mesh.pos[w];
                     let d = x.distance(p);
-                    d < min_edge && d < m.mesh.pos[v as usize].distance(p)
+                    d < min_edge && d < m.mesh.pos[v].distance(p)
                 });
             shortens || (new[1] - new[0]).cross(new[2] - new[0]).dot((old[1] - old[0]).cross(old[2] - old[0])) <= 0.0
         });
@@ -189,13 +190,13 @@ pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge
             m.would_intersect(&tris, &faces, &mut cand)
         };
         if flips || crosses {
-            left.push(v);
+            left.push(v.0);
         } else {
-            m.mesh.pos[v as usize] = x;
+            m.mesh.pos[v] = x;
             m.touch_vertex(v, &mut buf);
         }
     }
-    Ok((TriMesh { positions: m.mesh.pos, triangles: mesh.triangles.clone() }, left))
+    Ok((TriMesh { positions: m.mesh.pos.into_vec(), triangles: mesh.triangles.clone() }, left))
 }
 
 /// An edge shorter than wanted that remeshing could not remove, and which way a
@@ -228,29 +229,29 @@ pub fn short_edges(mesh: &TriMesh, min_len: f64) -> Result<Vec<ShortEdge>> {
     let normals = mesh.vertex_normals();
     let mut out = Vec::new();
     let mut buf = Vec::new();
-    for h in 0..m.to.len() as u32 {
-        if !m.live(h) || h > m.twin[h as usize] {
+    for h in HalfEdgeId::range(m.to.len()) {
+        if !m.live(h) || h > m.twin[h] {
             continue;
         }
         let length = m.edge_len(h);
         if length >= min_len {
             continue;
         }
-        let (v0, v1) = (m.from(h), m.to[h as usize]);
-        let vl = m.to[m.next[h as usize] as usize];
-        let vr = m.to[m.next[m.twin[h as usize] as usize] as usize];
+        let (v0, v1) = (m.from(h), m.to[h]);
+        let vl = m.to[m.next[h]];
+        let vr = m.to[m.next[m.twin[h]]];
         // A third common neighbour closes a cycle around a tube.
         m.ring(v0, &mut buf);
-        let n0: Vec<u32> = buf.iter().map(|&o| m.to[o as usize]).collect();
+        let n0: Vec<VertexId> = buf.iter().map(|&o| m.to[o]).collect();
         m.ring(v1, &mut buf);
-        let w = buf.iter().map(|&o| m.to[o as usize]).find(|w| *w != vl && *w != vr && n0.contains(w));
-        let cycle: Vec<u32> = match w {
+        let w = buf.iter().map(|&o| m.to[o]).find(|w| *w != vl && *w != vr && n0.contains(w));
+        let cycle: Vec<VertexId> = match w {
             Some(w) => vec![v0, v1, w],
             None => vec![v0, v1, vl, vr],
         };
-        let c = cycle.iter().map(|&v| m.pos[v as usize]).sum::<DVec3>() / cycle.len() as f64;
-        let s: f64 = cycle.iter().map(|&v| normals[v as usize].dot(m.pos[v as usize] - c)).sum();
-        let p = 0.5 * (m.pos[v0 as usize] + m.pos[v1 as usize]);
+        let c = cycle.iter().map(|&v| m.pos[v]).sum::<DVec3>() / cycle.len() as f64;
+        let s: f64 = cycle.iter().map(|&v| normals[v.idx()].dot(m.pos[v] - c)).sum();
+        let p = 0.5 * (m.pos[v0] + m.pos[v1]);
         out.push(ShortEdge { point: p, length, through_material: s < 0.0 });
     }
     Ok(out)

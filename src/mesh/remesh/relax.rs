@@ -9,20 +9,20 @@ impl Remesher {
     /// volume gradient removed, which keeps the enclosed volume exactly.
     pub(crate) fn relax(&mut self, lambda: f64, l: f64) {
         let nv = self.mesh.pos.len();
-        let mut area = vec![0.0; nv];
-        for &h in &self.mesh.fhe {
-            if h == NONE {
+        let mut area: IdVec<VertexId, f64> = IdVec::filled(0.0, nv);
+        for &h in self.mesh.fhe.iter() {
+            if h == HalfEdgeId::NONE {
                 continue;
             }
             let a = self.mesh.face_cross(h).length() / 6.0;
             for v in self.mesh.face_vertices(h) {
-                area[v as usize] += a;
+                area[v] += a;
             }
         }
         let mut buf = Vec::new();
         let mut buf2 = Vec::new();
-        for v in 0..nv as u32 {
-            if self.mesh.out[v as usize] == NONE {
+        for v in VertexId::range(nv) {
+            if self.mesh.out[v] == HalfEdgeId::NONE {
                 continue;
             }
             self.mesh.ring(v, &mut buf);
@@ -30,16 +30,16 @@ impl Remesher {
             let mut w = 0.0;
             let mut g = DVec3::ZERO;
             for &o in buf.iter() {
-                let n = self.mesh.to[o as usize];
-                let wn = area[n as usize].max(1e-30);
-                c += self.mesh.pos[n as usize] * wn;
+                let n = self.mesh.to[o];
+                let wn = area[n].max(1e-30);
+                c += self.mesh.pos[n] * wn;
                 w += wn;
                 g += self.mesh.face_cross(o);
             }
             if w <= 0.0 || g.length_squared() == 0.0 {
                 continue;
             }
-            let p = self.mesh.pos[v as usize];
+            let p = self.mesh.pos[v];
             let u = c / w - p;
             let mut d = lambda * (u - g * (u.dot(g) / g.length_squared()));
             if d.length() > 0.5 * l {
@@ -54,7 +54,7 @@ impl Remesher {
                     ok = !self.would_intersect(&tris, &faces, &mut cand);
                 }
                 if ok {
-                    self.mesh.pos[v as usize] = p + d;
+                    self.mesh.pos[v] = p + d;
                     self.touch_vertex(v, &mut buf2);
                     break;
                 }

@@ -3,27 +3,27 @@
 use super::*;
 
 impl Remesher {
-    pub(crate) fn split(&mut self, h0: u32) -> u32 {
+    pub(crate) fn split(&mut self, h0: HalfEdgeId) -> VertexId {
         let Diamond { h: [_, h1, h2], t: [t0, t1, t2], a, b, c, d, f0, f1 } = self.mesh.diamond(h0);
-        let m = self.mesh.pos.len() as u32;
-        self.mesh.pos.push(0.5 * (self.mesh.pos[a as usize] + self.mesh.pos[b as usize]));
-        self.mesh.out.push(NONE);
-        let f2 = self.mesh.fhe.len() as u32;
-        let f3 = f2 + 1;
-        self.mesh.fhe.push(NONE);
-        self.mesh.fhe.push(NONE);
+        let m = VertexId(self.mesh.pos.len() as u32);
+        self.mesh.pos.push(0.5 * (self.mesh.pos[a] + self.mesh.pos[b]));
+        self.mesh.out.push(HalfEdgeId::NONE);
+        let f2 = FaceId(self.mesh.fhe.len() as u32);
+        let f3 = FaceId(f2.0 + 1);
+        self.mesh.fhe.push(HalfEdgeId::NONE);
+        self.mesh.fhe.push(HalfEdgeId::NONE);
         let base = self.mesh.to.len() as u32;
-        let (e_mc, e_cm, e_mb, e_md, e_dm, e_ma) = (base, base + 1, base + 2, base + 3, base + 4, base + 5);
+        let [e_mc, e_cm, e_mb, e_md, e_dm, e_ma] = [0, 1, 2, 3, 4, 5].map(|k| HalfEdgeId(base + k));
         for _ in 0..6 {
-            self.mesh.to.push(NONE);
-            self.mesh.next.push(NONE);
-            self.mesh.twin.push(NONE);
-            self.mesh.face.push(NONE);
+            self.mesh.to.push(VertexId::NONE);
+            self.mesh.next.push(HalfEdgeId::NONE);
+            self.mesh.twin.push(HalfEdgeId::NONE);
+            self.mesh.face.push(FaceId::NONE);
         }
-        let mut set = |h: u32, to: u32, next: u32, face: u32| {
-            self.mesh.to[h as usize] = to;
-            self.mesh.next[h as usize] = next;
-            self.mesh.face[h as usize] = face;
+        let mut set = |h: HalfEdgeId, to: VertexId, next: HalfEdgeId, face: FaceId| {
+            self.mesh.to[h] = to;
+            self.mesh.next[h] = next;
+            self.mesh.face[h] = face;
         };
         // f0: a → m → c
         set(h0, m, e_mc, f0);
@@ -42,18 +42,18 @@ impl Remesher {
         set(t1, d, e_dm, f3);
         set(e_dm, m, e_ma, f3);
         for (x, y) in [(h0, e_ma), (t0, e_mb), (e_mc, e_cm), (e_md, e_dm)] {
-            self.mesh.twin[x as usize] = y;
-            self.mesh.twin[y as usize] = x;
+            self.mesh.twin[x] = y;
+            self.mesh.twin[y] = x;
         }
-        self.mesh.fhe[f0 as usize] = h0;
-        self.mesh.fhe[f1 as usize] = t0;
-        self.mesh.fhe[f2 as usize] = e_mb;
-        self.mesh.fhe[f3 as usize] = e_ma;
-        self.mesh.out[m as usize] = e_mb;
+        self.mesh.fhe[f0] = h0;
+        self.mesh.fhe[f1] = t0;
+        self.mesh.fhe[f2] = e_mb;
+        self.mesh.fhe[f3] = e_ma;
+        self.mesh.out[m] = e_mb;
         self.mesh.val.push(4);
-        self.mesh.val[c as usize] += 1;
-        self.mesh.val[d as usize] += 1;
-        let t = self.thin[a as usize] || self.thin[b as usize];
+        self.mesh.val[c] += 1;
+        self.mesh.val[d] += 1;
+        let t = self.thin[a] || self.thin[b];
         self.thin.push(t);
         for f in [f0, f1, f2, f3] {
             self.touch_face(f);
@@ -65,9 +65,8 @@ impl Remesher {
         let mut n = 0;
         for _sweep in 0..20 {
             let mut done = 0;
-            let count = self.mesh.to.len() as u32;
-            for h in 0..count {
-                if !self.mesh.live(h) || h > self.mesh.twin[h as usize] {
+            for h in HalfEdgeId::range(self.mesh.to.len()) {
+                if !self.mesh.live(h) || h > self.mesh.twin[h] {
                     continue;
                 }
                 if self.mesh.edge_len(h) > hi {
