@@ -273,32 +273,56 @@ impl EdgeUse {
     }
 }
 
+/// The edge uses sorted by (lo, hi): bucketed by `lo` (a counting sort), each bucket
+/// (the few edges at one vertex) then sorted by `hi`.
 fn sorted_edge_uses(mesh: &TriMesh) -> Vec<EdgeUse> {
-    let mut edges = Vec::with_capacity(3 * mesh.triangles.len());
+    let nv = mesh.positions.len();
+    let mut start = vec![0u32; nv + 1];
+    for tri in &mesh.triangles {
+        for k in 0..3 {
+            start[tri[k].min(tri[(k + 1) % 3]) as usize + 1] += 1;
+        }
+    }
+    for v in 0..nv {
+        start[v + 1] += start[v];
+    }
+    let mut fill = start.clone();
+    let blank = EdgeUse { lo: 0, hi: 0, forward: false, corner_lo: 0, corner_hi: 0 };
+    let mut edges = vec![blank; 3 * mesh.triangles.len()];
     for (t, tri) in mesh.triangles.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (tri[k], tri[(k + 1) % 3]);
             let (ca, cb) = ((3 * t + k) as u32, (3 * t + (k + 1) % 3) as u32);
-            edges.push(if a < b {
+            let e = if a < b {
                 EdgeUse { lo: a, hi: b, forward: true, corner_lo: ca, corner_hi: cb }
             } else {
                 EdgeUse { lo: b, hi: a, forward: false, corner_lo: cb, corner_hi: ca }
-            });
+            };
+            edges[fill[e.lo as usize] as usize] = e;
+            fill[e.lo as usize] += 1;
         }
     }
-    edges.sort_unstable_by_key(|e| ((e.lo as u64) << 32) | e.hi as u64);
+    for v in 0..nv {
+        edges[start[v] as usize..start[v + 1] as usize].sort_unstable_by_key(|e| e.hi);
+    }
     edges
 }
 
 /// Vertices whose corners fall into more than one fan (corner set glued across
 /// the manifold edges at that vertex).
 fn non_manifold_vertex_count(mesh: &TriMesh, corner_sets: &mut UnionFind) -> usize {
-    let mut vertex_fan: Vec<(u32, u32)> = (0..3 * mesh.triangles.len() as u32)
-        .map(|c| (mesh.triangles[c as usize / 3][c as usize % 3], corner_sets.find(c)))
-        .collect();
-    vertex_fan.sort_unstable();
-    vertex_fan.dedup();
-    vertex_fan.chunk_by(|a, b| a.0 == b.0).filter(|fans| fans.len() > 1).count()
+    let mut fan = vec![u32::MAX; mesh.positions.len()];
+    let mut pinched = vec![false; mesh.positions.len()];
+    for c in 0..3 * mesh.triangles.len() as u32 {
+        let v = mesh.triangles[c as usize / 3][c as usize % 3] as usize;
+        let root = corner_sets.find(c);
+        if fan[v] == u32::MAX {
+            fan[v] = root;
+        } else if fan[v] != root {
+            pinched[v] = true;
+        }
+    }
+    pinched.iter().filter(|&&p| p).count()
 }
 
 #[cfg(test)]

@@ -1,6 +1,7 @@
 //! The crate's one spatial bucket grid: items (triangles, faces, points) filed by the
-//! cubic cells (mm) their boxes overlap, for broad-phase proximity queries. Cells are
-//! hashed, so the grid is unbounded and can take entries after it is built. (Not to be
+//! cubic cells (mm) their boxes overlap, for broad-phase proximity queries. Built in bulk
+//! it is packed over a box; built empty its cells are hashed, so it is unbounded and
+//! takes entries one by one. (Not to be
 //! confused with [`super::grid::Grid`], the sampling grid of scalar fields.)
 
 use super::hash::{fast_map, FastMap};
@@ -13,26 +14,39 @@ type Cell = (i32, i32, i32);
 
 /// A uniform bucket grid of cubic cells of side `cell` (mm) anchored at `origin` (mm):
 /// cell `(i, j, k)` covers `origin + cell·[i, i+1) × [j, j+1) × [k, k+1)`. Each cell lists
-/// item ids in insertion order. Entries are only added (or all cleared): queries must
-/// filter stale ones.
+/// item ids in insertion order. A grid built in bulk ([`SpatialGrid::of_triangles`]) is
+/// packed over the cells of its box; one built empty ([`SpatialGrid::new`]) hashes its
+/// cells and takes entries one by one, which are only added (or all cleared): its
+/// queries must filter stale ones.
 pub(crate) struct SpatialGrid {
     origin: DVec3,
     cell: f64,
-    buckets: FastMap<Cell, Vec<u32>>,
+    storage: Storage,
     /// The current query's stamp and the last stamp per item (deduplication without
     /// sorting).
     seen: RefCell<(u32, Vec<u32>)>,
 }
 
+enum Storage {
+    /// Cells `[0, n)` per axis, cell `i + n₀(j + n₁k)` listing `items[start[c]..start[c + 1]]`.
+    Packed {
+        n: [usize; 3],
+        start: Vec<u32>,
+        items: Vec<u32>,
+    },
+    Hashed(FastMap<Cell, Vec<u32>>),
+}
+
 impl SpatialGrid {
     /// An empty grid with cells of side `cell` (mm, > 0) anchored at `origin` (mm).
     pub(crate) fn new(origin: DVec3, cell: f64) -> SpatialGrid {
-        SpatialGrid { origin, cell, buckets: fast_map(0), seen: RefCell::new((0, Vec::new())) }
+        SpatialGrid { origin, cell, storage: Storage::Hashed(fast_map(0)), seen: RefCell::new((0, Vec::new())) }
     }
 
     /// The triangles of `mesh` filed by their boxes grown by `grow` (mm), in triangle
-    /// order. Cells are about `cell` (mm; a non-positive or non-finite `cell` means 1/64
-    /// of the box), enlarged until there are at most 32 per triangle over the mesh's box.
+    /// order, packed over the cells of the mesh's box (grown by `grow` and a cell). Cells
+    /// are about `cell` (mm; a non-positive or non-finite `cell` means 1/64 of the box),
+    /// enlarged until there are at most 32 per triangle. Takes no further entries.
     pub(crate) fn of_triangles(mesh: &TriMesh, cell: f64, grow: f64) -> SpatialGrid {
         let bb = mesh.bbox();
         let origin = bb.min - DVec3::splat(grow + cell);
@@ -46,12 +60,39 @@ impl SpatialGrid {
         while (ext.x / cell).ceil() * (ext.y / cell).ceil() * (ext.z / cell).ceil() > budget {
             cell *= 1.25;
         }
-        let mut g = SpatialGrid::new(origin, cell);
-        g.buckets.reserve(mesh.triangles.len());
-        for t in 0..mesh.triangles.len() {
-            let [a, b, c] = mesh.corners(t);
-            g.insert(t as u32, a.min(b).min(c) - DVec3::splat(grow), a.max(b).max(c) + DVec3::splat(grow));
+        let n = [
+            (ext.x / cell).ceil() as usize + 1,
+            (ext.y / cell).ceil() as usize + 1,
+            (ext.z / cell).ceil() as usize + 1,
+        ];
+        let mut g = SpatialGrid {
+            origin,
+            cell,
+            storage: Storage::Packed { n, start: Vec::new(), items: Vec::new() },
+            seen: RefCell::new((0, Vec::new())),
+        };
+        let ranges: Vec<[usize; 6]> = (0..mesh.triangles.len())
+            .map(|t| {
+                let [a, b, c] = mesh.corners(t);
+                g.packed_range(n, a.min(b).min(c) - DVec3::splat(grow), a.max(b).max(c) + DVec3::splat(grow))
+            })
+            .collect();
+        let mut start = vec![0u32; n[0] * n[1] * n[2] + 1];
+        for r in &ranges {
+            for_cells(n, r, |c| start[c + 1] += 1);
         }
+        for i in 0..start.len() - 1 {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut items = vec![0; *start.last().unwrap_or(&0) as usize];
+        for (t, r) in ranges.iter().enumerate() {
+            for_cells(n, r, |c| {
+                items[fill[c] as usize] = t as u32;
+                fill[c] += 1;
+            });
+        }
+        g.storage = Storage::Packed { n, start, items };
         g
     }
 
@@ -61,13 +102,24 @@ impl SpatialGrid {
         (q.x.floor() as i32, q.y.floor() as i32, q.z.floor() as i32)
     }
 
-    /// Files `item` in every cell overlapping the box `lo..hi` (mm).
+    /// The packed cells `[i0, i1, j0, j1, k0, k1]` (inclusive) overlapping the box
+    /// `lo..hi` (mm), clamped to the grid.
+    fn packed_range(&self, n: [usize; 3], lo: DVec3, hi: DVec3) -> [usize; 6] {
+        let f = |x: f64, a: usize| (((x - self.origin[a]) / self.cell).floor().max(0.0) as usize).min(n[a] - 1);
+        [f(lo.x, 0), f(hi.x, 0), f(lo.y, 1), f(hi.y, 1), f(lo.z, 2), f(hi.z, 2)]
+    }
+
+    /// Files `item` in every cell overlapping the box `lo..hi` (mm). Only for a grid
+    /// built with [`SpatialGrid::new`].
     pub(crate) fn insert(&mut self, item: u32, lo: DVec3, hi: DVec3) {
         let (a, b) = (self.cell_of(lo), self.cell_of(hi));
+        let Storage::Hashed(buckets) = &mut self.storage else {
+            panic!("a packed spatial grid takes no entries");
+        };
         for k in a.2..=b.2 {
             for j in a.1..=b.1 {
                 for i in a.0..=b.0 {
-                    self.buckets.entry((i, j, k)).or_default().push(item);
+                    buckets.entry((i, j, k)).or_default().push(item);
                 }
             }
         }
@@ -75,14 +127,25 @@ impl SpatialGrid {
 
     /// Removes every entry (keeping the cells' storage).
     pub(crate) fn clear(&mut self) {
-        for v in self.buckets.values_mut() {
-            v.clear();
+        match &mut self.storage {
+            Storage::Packed { start, items, .. } => {
+                start.iter_mut().for_each(|s| *s = 0);
+                items.clear();
+            }
+            Storage::Hashed(buckets) => buckets.values_mut().for_each(Vec::clear),
         }
     }
 
     /// The items filed in the cell of point `p` (mm), in insertion order.
     pub(crate) fn at(&self, p: DVec3) -> &[u32] {
-        self.buckets.get(&self.cell_of(p)).map_or(&[], Vec::as_slice)
+        match &self.storage {
+            Storage::Packed { n, start, items } => {
+                let r = self.packed_range(*n, p, p);
+                let c = r[0] + n[0] * (r[2] + n[1] * r[4]);
+                &items[start[c] as usize..start[c + 1] as usize]
+            }
+            Storage::Hashed(buckets) => buckets.get(&self.cell_of(p)).map_or(&[], Vec::as_slice),
+        }
     }
 
     /// The items filed in the cells overlapping the box `lo..hi` (mm), each once: cells
@@ -96,21 +159,45 @@ impl SpatialGrid {
             stamp.iter_mut().for_each(|s| *s = 0);
             *query = 1;
         }
-        let (a, b) = (self.cell_of(lo), self.cell_of(hi));
-        for k in a.2..=b.2 {
-            for j in a.1..=b.1 {
-                for i in a.0..=b.0 {
-                    let Some(items) = self.buckets.get(&(i, j, k)) else { continue };
-                    for &f in items {
-                        if f as usize >= stamp.len() {
-                            stamp.resize(f as usize + 1, 0);
-                        }
-                        if stamp[f as usize] != *query {
-                            stamp[f as usize] = *query;
-                            out.push(f);
+        let mut take = |items: &[u32]| {
+            for &f in items {
+                if f as usize >= stamp.len() {
+                    stamp.resize(f as usize + 1, 0);
+                }
+                if stamp[f as usize] != *query {
+                    stamp[f as usize] = *query;
+                    out.push(f);
+                }
+            }
+        };
+        match &self.storage {
+            Storage::Packed { n, start, items } => {
+                let r = self.packed_range(*n, lo, hi);
+                for_cells(*n, &r, |c| take(&items[start[c] as usize..start[c + 1] as usize]));
+            }
+            Storage::Hashed(buckets) => {
+                let (a, b) = (self.cell_of(lo), self.cell_of(hi));
+                for k in a.2..=b.2 {
+                    for j in a.1..=b.1 {
+                        for i in a.0..=b.0 {
+                            if let Some(items) = buckets.get(&(i, j, k)) {
+                                take(items);
+                            }
                         }
                     }
                 }
+            }
+        }
+    }
+}
+
+/// Calls `f` on the packed cells of the range `r` (as [`SpatialGrid::packed_range`]), in
+/// z, then y, then x order.
+fn for_cells(n: [usize; 3], r: &[usize; 6], mut f: impl FnMut(usize)) {
+    for k in r[4]..=r[5] {
+        for j in r[2]..=r[3] {
+            for i in r[0]..=r[1] {
+                f(i + n[0] * (j + n[1] * k));
             }
         }
     }
@@ -134,5 +221,23 @@ mod tests {
         g.clear();
         g.query(DVec3::splat(-2.0), DVec3::splat(3.0), &mut out);
         assert!(out.is_empty());
+    }
+
+    #[test]
+    fn packed_and_hashed_grids_agree() {
+        let mesh = crate::mesh::shapes::icosphere(3.0, 2);
+        let packed = SpatialGrid::of_triangles(&mesh, 0.7, 0.2);
+        let mut hashed = SpatialGrid::new(packed.origin, packed.cell);
+        for t in 0..mesh.triangles.len() {
+            let [a, b, c] = mesh.corners(t);
+            hashed.insert(t as u32, a.min(b).min(c) - DVec3::splat(0.2), a.max(b).max(c) + DVec3::splat(0.2));
+        }
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for &p in &mesh.positions {
+            assert_eq!(packed.at(p), hashed.at(p));
+            packed.query(p - DVec3::splat(0.9), p, &mut x);
+            hashed.query(p - DVec3::splat(0.9), p, &mut y);
+            assert_eq!(x, y);
+        }
     }
 }
