@@ -2,7 +2,8 @@
 //! a closed, 2-manifold, consistently and outward oriented triangle mesh without
 //! degenerate triangles or self-intersections. Several components are allowed.
 //!
-//! Connectivity is built here from a sorted list of edge uses, one per triangle side (no edge map is
+//! Connectivity is built here, once for the crate ([`connectivity`], also behind the
+//! half-edge mesh), from a sorted list of edge uses, one per triangle side (no edge map is
 //! kept on [`TriMesh`]); fans around vertices come from a union–find over the
 //! triangle corners, glued across manifold edges.
 
@@ -101,37 +102,7 @@ pub fn check_topology(mesh: &TriMesh) -> std::result::Result<MeshInfo, MeshDefec
         return Err(MeshDefect::DegenerateTriangles { count: degenerate });
     }
 
-    let edges = sorted_edge_uses(mesh);
-    let (mut boundary, mut non_manifold, mut misoriented) = (0, 0, 0);
-    let mut triangle_sets = UnionFind::new(mesh.triangles.len());
-    let mut corner_sets = UnionFind::new(3 * mesh.triangles.len());
-    for run in edges.chunk_by(|x, y| (x.lo, x.hi) == (y.lo, y.hi)) {
-        match run {
-            [_] => boundary += 1,
-            [e, f] => {
-                if e.forward == f.forward {
-                    misoriented += 1;
-                }
-                triangle_sets.union(e.corner_lo / 3, f.corner_lo / 3);
-                corner_sets.union(e.corner_lo, f.corner_lo);
-                corner_sets.union(e.corner_hi, f.corner_hi);
-            }
-            _ => non_manifold += 1,
-        }
-    }
-    if boundary > 0 {
-        return Err(MeshDefect::NotClosed { count: boundary });
-    }
-    if non_manifold > 0 {
-        return Err(MeshDefect::NonManifoldEdges { count: non_manifold });
-    }
-    let pinched = non_manifold_vertex_count(mesh, &mut corner_sets);
-    if pinched > 0 {
-        return Err(MeshDefect::NonManifoldVertices { count: pinched });
-    }
-    if misoriented > 0 {
-        return Err(MeshDefect::InconsistentOrientation { count: misoriented });
-    }
+    let Connectivity { mut triangle_sets, .. } = connectivity(mesh)?;
 
     // Components in order of first triangle; V, E = 3F/2 (closed), F per component.
     let mut component_of_root = vec![usize::MAX; mesh.triangles.len()];
@@ -210,8 +181,64 @@ pub fn validate_model(mut mesh: TriMesh) -> std::result::Result<(TriMesh, MeshIn
     Ok((mesh, info))
 }
 
+/// The connectivity of a triangle list that passed the manifold, closed and orientation
+/// checks: its edge uses sorted by undirected edge (two per edge, in opposite
+/// directions) and its triangles' edge-connected components.
+pub(crate) struct Connectivity {
+    pub(crate) edges: Vec<EdgeUse>,
+    pub(crate) triangle_sets: UnionFind,
+}
+
+impl Connectivity {
+    /// The pairs of opposite half-edges, a half-edge being `3·triangle + k` for the side
+    /// from corner `k` to corner `k + 1`, in the order of their undirected edges.
+    pub(crate) fn twins(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        self.edges.chunks_exact(2).map(|run| (run[0].half_edge(), run[1].half_edge()))
+    }
+}
+
+/// The one check of closedness, manifoldness and orientation, shared by [`check_topology`]
+/// and the half-edge mesh ([`super::halfedge::HalfEdgeMesh::from_trimesh`]): boundary edges
+/// (`NotClosed`), edges of more than two triangles, vertices whose triangles form more than
+/// one fan, edges traversed twice in the same direction (`InconsistentOrientation`), in
+/// this order. Indices must be in range and no triangle may repeat a vertex.
+pub(crate) fn connectivity(mesh: &TriMesh) -> std::result::Result<Connectivity, MeshDefect> {
+    let edges = sorted_edge_uses(mesh);
+    let (mut boundary, mut non_manifold, mut misoriented) = (0, 0, 0);
+    let mut triangle_sets = UnionFind::new(mesh.triangles.len());
+    let mut corner_sets = UnionFind::new(3 * mesh.triangles.len());
+    for run in edges.chunk_by(|x, y| (x.lo, x.hi) == (y.lo, y.hi)) {
+        match run {
+            [_] => boundary += 1,
+            [e, f] => {
+                if e.forward == f.forward {
+                    misoriented += 1;
+                }
+                triangle_sets.union(e.corner_lo / 3, f.corner_lo / 3);
+                corner_sets.union(e.corner_lo, f.corner_lo);
+                corner_sets.union(e.corner_hi, f.corner_hi);
+            }
+            _ => non_manifold += 1,
+        }
+    }
+    if boundary > 0 {
+        return Err(MeshDefect::NotClosed { count: boundary });
+    }
+    if non_manifold > 0 {
+        return Err(MeshDefect::NonManifoldEdges { count: non_manifold });
+    }
+    let pinched = non_manifold_vertex_count(mesh, &mut corner_sets);
+    if pinched > 0 {
+        return Err(MeshDefect::NonManifoldVertices { count: pinched });
+    }
+    if misoriented > 0 {
+        return Err(MeshDefect::InconsistentOrientation { count: misoriented });
+    }
+    Ok(Connectivity { edges, triangle_sets })
+}
+
 /// `IndexOutOfRange` with the count of bad indices and the largest (0-based).
-fn check_indices(mesh: &TriMesh) -> std::result::Result<(), MeshDefect> {
+pub(crate) fn check_indices(mesh: &TriMesh) -> std::result::Result<(), MeshDefect> {
     let nv = mesh.positions.len();
     let bad = mesh.triangles.iter().flatten().filter(|&&v| v as usize >= nv);
     let (count, max_index) = bad.fold((0, 0u64), |(n, m), &v| (n + 1, m.max(v as u64)));
@@ -224,7 +251,7 @@ fn check_indices(mesh: &TriMesh) -> std::result::Result<(), MeshDefect> {
 /// One side of a triangle (a directed edge), keyed by its undirected vertex pair: a sort
 /// record for the checks, not a mesh (the half-edge mesh is [`super::halfedge`]).
 #[derive(Clone, Copy)]
-struct EdgeUse {
+pub(crate) struct EdgeUse {
     lo: u32,
     hi: u32,
     /// Whether the triangle runs lo → hi.
@@ -234,32 +261,68 @@ struct EdgeUse {
     corner_hi: u32,
 }
 
+impl EdgeUse {
+    /// The half-edge (`3·triangle + k`, from corner `k` to `k + 1`) of this use: the
+    /// side starts at `lo` if it runs forward, at `hi` otherwise.
+    fn half_edge(&self) -> u32 {
+        if self.forward {
+            self.corner_lo
+        } else {
+            self.corner_hi
+        }
+    }
+}
+
+/// The edge uses sorted by (lo, hi): bucketed by `lo` (a counting sort), each bucket
+/// (the few edges at one vertex) then sorted by `hi`.
 fn sorted_edge_uses(mesh: &TriMesh) -> Vec<EdgeUse> {
-    let mut edges = Vec::with_capacity(3 * mesh.triangles.len());
+    let nv = mesh.positions.len();
+    let mut start = vec![0u32; nv + 1];
+    for tri in &mesh.triangles {
+        for k in 0..3 {
+            start[tri[k].min(tri[(k + 1) % 3]) as usize + 1] += 1;
+        }
+    }
+    for v in 0..nv {
+        start[v + 1] += start[v];
+    }
+    let mut fill = start.clone();
+    let blank = EdgeUse { lo: 0, hi: 0, forward: false, corner_lo: 0, corner_hi: 0 };
+    let mut edges = vec![blank; 3 * mesh.triangles.len()];
     for (t, tri) in mesh.triangles.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (tri[k], tri[(k + 1) % 3]);
             let (ca, cb) = ((3 * t + k) as u32, (3 * t + (k + 1) % 3) as u32);
-            edges.push(if a < b {
+            let e = if a < b {
                 EdgeUse { lo: a, hi: b, forward: true, corner_lo: ca, corner_hi: cb }
             } else {
                 EdgeUse { lo: b, hi: a, forward: false, corner_lo: cb, corner_hi: ca }
-            });
+            };
+            edges[fill[e.lo as usize] as usize] = e;
+            fill[e.lo as usize] += 1;
         }
     }
-    edges.sort_unstable_by_key(|e| ((e.lo as u64) << 32) | e.hi as u64);
+    for v in 0..nv {
+        edges[start[v] as usize..start[v + 1] as usize].sort_unstable_by_key(|e| e.hi);
+    }
     edges
 }
 
 /// Vertices whose corners fall into more than one fan (corner set glued across
 /// the manifold edges at that vertex).
 fn non_manifold_vertex_count(mesh: &TriMesh, corner_sets: &mut UnionFind) -> usize {
-    let mut vertex_fan: Vec<(u32, u32)> = (0..3 * mesh.triangles.len() as u32)
-        .map(|c| (mesh.triangles[c as usize / 3][c as usize % 3], corner_sets.find(c)))
-        .collect();
-    vertex_fan.sort_unstable();
-    vertex_fan.dedup();
-    vertex_fan.chunk_by(|a, b| a.0 == b.0).filter(|fans| fans.len() > 1).count()
+    let mut fan = vec![u32::MAX; mesh.positions.len()];
+    let mut pinched = vec![false; mesh.positions.len()];
+    for c in 0..3 * mesh.triangles.len() as u32 {
+        let v = mesh.triangles[c as usize / 3][c as usize % 3] as usize;
+        let root = corner_sets.find(c);
+        if fan[v] == u32::MAX {
+            fan[v] = root;
+        } else if fan[v] != root {
+            pinched[v] = true;
+        }
+    }
+    pinched.iter().filter(|&&p| p).count()
 }
 
 #[cfg(test)]
