@@ -17,6 +17,7 @@
 
 use super::*;
 use crate::mesh::hash::{fast_map, FastMap};
+use crate::mesh::spatial::SpatialGrid;
 
 /// Radius of the patch around each site, in target edge lengths, beyond the forcing's push.
 const PATCH_RADIUS: f64 = 2.0;
@@ -26,43 +27,27 @@ const BAND_WIDTH: f64 = 1.25;
 /// boundary a set of simple loops.
 const CLEAN_ROUNDS: usize = 8;
 
-/// Points within `r` of a set of sites, by a bucket hash of cell `r`.
-pub(super) struct NearSites {
+/// Points within `r` of a set of sites (a [`SpatialGrid`] of cell `r` over them).
+pub(super) struct NearSites<'a> {
+    sites: &'a [DVec3],
     r: f64,
-    map: FastMap<(i64, i64, i64), Vec<DVec3>>,
+    grid: SpatialGrid,
 }
 
-impl NearSites {
-    pub(super) fn new(sites: &[DVec3], r: f64) -> Self {
-        let mut map: FastMap<(i64, i64, i64), Vec<DVec3>> = fast_map(sites.len());
-        let mut s = NearSites { r, map: fast_map(0) };
-        for &p in sites {
-            map.entry(s.cell(p)).or_default().push(p);
+impl<'a> NearSites<'a> {
+    pub(super) fn new(sites: &'a [DVec3], r: f64) -> Self {
+        let mut grid = SpatialGrid::new(DVec3::ZERO, r);
+        for (i, &p) in sites.iter().enumerate() {
+            grid.insert(i as u32, p, p);
         }
-        s.map = map;
-        s
+        NearSites { sites, r, grid }
     }
 
-    fn cell(&self, p: DVec3) -> (i64, i64, i64) {
-        ((p.x / self.r).floor() as i64, (p.y / self.r).floor() as i64, (p.z / self.r).floor() as i64)
-    }
-
-    /// Whether `p` lies within `r` of a site.
-    pub(super) fn contains(&self, p: DVec3) -> bool {
-        let (i, j, k) = self.cell(p);
-        let r2 = self.r * self.r;
-        for di in -1..=1 {
-            for dj in -1..=1 {
-                for dk in -1..=1 {
-                    if let Some(v) = self.map.get(&(i + di, j + dj, k + dk)) {
-                        if v.iter().any(|q| q.distance_squared(p) < r2) {
-                            return true;
-                        }
-                    }
-                }
-            }
-        }
-        false
+    /// Whether `p` lies within `r` of a site (`buf`: scratch space for the candidates).
+    pub(super) fn contains(&self, p: DVec3, buf: &mut Vec<u32>) -> bool {
+        let r = DVec3::splat(self.r);
+        self.grid.query(p - r, p + r, buf);
+        buf.iter().any(|&i| self.sites[i as usize].distance_squared(p) < self.r * self.r)
     }
 }
 
@@ -264,8 +249,9 @@ impl Tracker {
 
         // The patch: new faces within r_patch of a site, grown to simple loops.
         let inner = NearSites::new(sites, r_patch);
+        let mut buf = Vec::new();
         let mut in_patch: Vec<bool> =
-            iso.triangles.iter().map(|t| t.iter().all(|&v| inner.contains(iso.positions[v as usize]))).collect();
+            iso.triangles.iter().map(|t| t.iter().all(|&v| inner.contains(iso.positions[v as usize], &mut buf))).collect();
         let nb_iso = face_neighbours(&iso);
         if !clean_selection(&iso, &nb_iso, &mut in_patch, true) {
             return Ok(None);
@@ -273,7 +259,7 @@ impl Tracker {
         // The kept part: old faces beyond r_kept, shrunk to simple loops.
         let outer = NearSites::new(sites, r_kept);
         let mut kept: Vec<bool> =
-            void.triangles.iter().map(|t| t.iter().all(|&v| !outer.contains(void.positions[v as usize]))).collect();
+            void.triangles.iter().map(|t| t.iter().all(|&v| !outer.contains(void.positions[v as usize], &mut buf))).collect();
         let nb_void = face_neighbours(void);
         if !clean_selection(void, &nb_void, &mut kept, false) {
             return Ok(None);
@@ -284,7 +270,7 @@ impl Tracker {
             .triangles
             .iter()
             .zip(&in_patch)
-            .any(|(t, &s)| s && t.iter().any(|&v| !reach.contains(iso.positions[v as usize])))
+            .any(|(t, &s)| s && t.iter().any(|&v| !reach.contains(iso.positions[v as usize], &mut buf)))
         {
             return Ok(None);
         }
