@@ -68,15 +68,9 @@ enum Command {
         /// A result directory written by keel float/spin/stand/carve.
         dir: PathBuf,
     },
-    /// Time every optimization step (the paper's Tables 1-3) on ../shared/meshes or built-in shapes.
-    Bench {
-        /// Directory of OBJ meshes (default ../shared/meshes).
-        #[arg(long)]
-        meshes: Option<PathBuf>,
-        /// Target number of void vertices.
-        #[arg(long, default_value_t = 4000)]
-        void_vertices: usize,
-    },
+    /// Time every optimization step beside the paper's Tables 1-3, and how the time per
+    /// iteration scales with the void's vertex count; on ../shared/meshes or built-in shapes.
+    Bench(cli::bench::BenchArgs),
     /// The whole pipeline on built-in models: carve, validate, plot.
     Demo {
         /// Output directory.
@@ -107,7 +101,7 @@ fn main() -> ExitCode {
         Command::Bound(a) => cli::bound_cmd(&a),
         Command::Validate(a) => cli::validate(&a),
         Command::Plot { dir } => cli::plot(&dir),
-        Command::Bench { meshes, void_vertices } => cli::bench(meshes.as_deref(), void_vertices),
+        Command::Bench(a) => cli::bench(&a),
         Command::Demo { out, no_validate } => cli::demo(&out, !no_validate),
     };
     match result {

@@ -174,3 +174,39 @@ fn validate_refuses_an_edited_report() {
     assert!(err.contains("after.mass_kg") && err.contains("report.json"), "{err}");
     assert!(!dir.path().join("validation.json").exists());
 }
+
+/// `keel bench --quick` on a mesh directory without the shared meshes runs the built-in
+/// shapes at the default resolution only and writes table.md and table.csv with one row per
+/// case (float, spin, stand), and no scaling table.
+#[test]
+fn bench_quick_writes_the_tables() {
+    let dir = tempfile::tempdir().unwrap();
+    let meshes = dir.path().join("meshes");
+    std::fs::create_dir(&meshes).unwrap();
+    let out = dir.path().join("bench");
+    let res = keel()
+        .arg("bench")
+        .args(["--quick", "--void-vertices", "500", "--meshes"])
+        .arg(&meshes)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(res.status.code(), Some(0), "{}", stderr_of(&res));
+    let md = std::fs::read_to_string(out.join("table.md")).unwrap();
+    let csv = std::fs::read_to_string(out.join("table.csv")).unwrap();
+    assert!(md.starts_with("| model | app | pose | void target |"), "{md}");
+    let rows: Vec<&str> = md.lines().filter(|l| l.starts_with("| ") && !l.starts_with("| model")).collect();
+    assert_eq!(rows.len(), 3, "{md}");
+    for (row, app) in rows.iter().zip(["float", "spin", "stand"]) {
+        assert!(row.contains(&format!(" {app} | file | 500 (default) |")) && !row.contains("failed"), "{row}");
+    }
+    let lines: Vec<&str> = csv.lines().collect();
+    assert!(lines[0].starts_with("model,app,pose,resolution,void_target,"), "{csv}");
+    assert_eq!(lines.len(), 4, "{csv}");
+    let columns = lines[0].split(',').count();
+    assert!(lines.iter().all(|l| l.split(',').count() == columns), "{csv}");
+    assert!(!out.join("scaling.md").exists());
+    let stdout = String::from_utf8_lossy(&res.stdout);
+    assert!(stdout.contains("| hull | float |"), "{stdout}");
+}

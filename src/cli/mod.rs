@@ -118,6 +118,15 @@ pub fn parse_vec2(s: &str) -> std::result::Result<DVec2, String> {
     }
 }
 
+/// The model turned so that the direction `up` of its file points along +z (`--up`).
+pub fn turn_up(mesh: &TriMesh, up: DVec3) -> Result<TriMesh> {
+    if !(up.length() > 0.0) {
+        return Err(KeelError::InvalidArgument("--up must be a non-zero direction".into()));
+    }
+    let r = glam::DQuat::from_rotation_arc(up.normalize(), DVec3::Z);
+    Ok(mesh.transformed(glam::DMat3::from_quat(r), DVec3::ZERO))
+}
+
 /// Flags shared by the carving commands.
 #[derive(Args, Clone, Debug)]
 pub struct CommonArgs {
@@ -154,11 +163,7 @@ impl CommonArgs {
         let mesh = load_model_as(path, &self.units, Purpose::Carve)?;
         match self.up {
             None => Ok(mesh),
-            Some(up) if up.length() > 0.0 => {
-                let r = glam::DQuat::from_rotation_arc(up.normalize(), DVec3::Z);
-                Ok(mesh.transformed(glam::DMat3::from_quat(r), DVec3::ZERO))
-            }
-            Some(_) => Err(KeelError::InvalidArgument("--up must be a non-zero direction".into())),
+            Some(up) => turn_up(&mesh, up),
         }
     }
 

@@ -13,6 +13,7 @@ macro_rules! png_and_svg {
     }};
 }
 
+pub mod bench;
 pub mod figures;
 pub mod section;
 
