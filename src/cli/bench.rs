@@ -483,7 +483,7 @@ fn scaling_md(model: &str, rows: &[&Row]) -> String {
                     m.ms_per_iteration,
                     m.us_per_vertex_iteration,
                     m.c_z,
-                    yes_no(m.goal_met)
+                    goal_text(m)
                 );
             }
             Err(e) => {
