@@ -171,7 +171,10 @@ pub fn near_other_parts(mesh: &TriMesh, normals: &[DVec3], dist: f64) -> Vec<boo
             (a.min(b).min(c) - DVec3::splat(dist), a.max(b).max(c) + DVec3::splat(dist))
         })
         .collect();
-    for (v, &p) in mesh.positions.iter().enumerate() {
+    // Each vertex on its own, in parallel.
+    use rayon::prelude::*;
+    out.par_iter_mut().enumerate().for_each(|(v, flag)| {
+        let p = mesh.positions[v];
         let nv = normals.get(v).copied().unwrap_or(DVec3::ZERO);
         for &t in grid.at(p) {
             if units[t as usize].dot(nv) >= 0.5 {
@@ -187,11 +190,11 @@ pub fn near_other_parts(mesh: &TriMesh, normals: &[DVec3], dist: f64) -> Vec<boo
             }
             let [a, b, cc] = mesh.corners(t as usize);
             if closest_point_triangle(p, a, b, cc).distance_squared(p) < dist * dist {
-                out[v] = true;
+                *flag = true;
                 break;
             }
         }
-    }
+    });
     out
 }
 

@@ -7,7 +7,7 @@
 use super::hash::{fast_map, FastMap};
 use super::TriMesh;
 use glam::DVec3;
-use std::cell::RefCell;
+use std::sync::Mutex;
 
 /// Integer coordinates of a cell.
 type Cell = (i32, i32, i32);
@@ -24,7 +24,7 @@ pub(crate) struct SpatialGrid {
     storage: Storage,
     /// The current query's stamp and the last stamp per item (deduplication without
     /// sorting).
-    seen: RefCell<(u32, Vec<u32>)>,
+    seen: Mutex<(u32, Vec<u32>)>,
 }
 
 enum Storage {
@@ -40,7 +40,7 @@ enum Storage {
 impl SpatialGrid {
     /// An empty grid with cells of side `cell` (mm, > 0) anchored at `origin` (mm).
     pub(crate) fn new(origin: DVec3, cell: f64) -> SpatialGrid {
-        SpatialGrid { origin, cell, storage: Storage::Hashed(fast_map(0)), seen: RefCell::new((0, Vec::new())) }
+        SpatialGrid { origin, cell, storage: Storage::Hashed(fast_map(0)), seen: Mutex::new((0, Vec::new())) }
     }
 
     /// The triangles of `mesh` filed by their boxes grown by `grow` (mm), in triangle
@@ -69,7 +69,7 @@ impl SpatialGrid {
             origin,
             cell,
             storage: Storage::Packed { n, start: Vec::new(), items: Vec::new() },
-            seen: RefCell::new((0, Vec::new())),
+            seen: Mutex::new((0, Vec::new())),
         };
         let ranges: Vec<[usize; 6]> = (0..mesh.triangles.len())
             .map(|t| {
@@ -152,7 +152,7 @@ impl SpatialGrid {
     /// in z, then y, then x order, items in insertion order within a cell.
     pub(crate) fn query(&self, lo: DVec3, hi: DVec3, out: &mut Vec<u32>) {
         out.clear();
-        let mut seen = self.seen.borrow_mut();
+        let mut seen = self.seen.lock().unwrap_or_else(|e| e.into_inner());
         let (query, stamp) = &mut *seen;
         *query = query.wrapping_add(1);
         if *query == 0 {

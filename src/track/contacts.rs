@@ -64,14 +64,23 @@ impl Tracker {
         let mut unsnapped: Option<TriMesh> = None;
         // The mesh and forcing before a local topology change, to redo the change globally
         // when the local one leaves anything the invariants forbid.
-        let mut before_local: Option<(TriMesh, Vec<(DVec3, f64)>)> = None;
+        // A failed local change is tried once more over a patch twice as wide.
+        let mut before_local: Option<(TriMesh, Vec<(DVec3, f64)>, f64)> = None;
         loop {
             let t = Instant::now();
             let mut contacts = self.contacts(&mesh)?;
-            if let Some((previous, forcing)) = before_local.take() {
+            if let Some((previous, forcing, scale)) = before_local.take() {
                 if !stuck.is_empty() || contacts.iter().any(|c| c.required) {
                     stats.collision_ms += ms(t);
                     stats.local_fallbacks += 1;
+                    if scale < 2.0 {
+                        if let Some(out) = self.local_change(&previous, &forcing, &sites, 2.0, stats)? {
+                            mesh = out;
+                            stuck = self.enforce_wall(&mut mesh, stats)?;
+                            before_local = Some((previous, forcing, 2.0));
+                            continue;
+                        }
+                    }
                     let (out, alt) = self.global_change(&previous, &forcing, &reference, &sites, stats)?;
                     mesh = out;
                     stuck = self.enforce_wall(&mut mesh, stats)?;
@@ -131,15 +140,12 @@ impl Tracker {
                 contacts.iter().filter_map(|c| c.dilate.map(|d| (c.point, if d { amount } else { -amount }))).collect();
             sites.extend(contacts.iter().map(|c| c.point));
             let t = Instant::now();
-            let local = if self.params.local_topology {
-                self.local_change(&mesh, &forcing, &reference, &sites, stats)?
-            } else {
-                None
-            };
+            let local =
+                if self.params.local_topology { self.local_change(&mesh, &forcing, &sites, 1.0, stats)? } else { None };
             stats.reextract_ms += ms(t);
             match local {
                 Some(out) => {
-                    before_local = Some((std::mem::replace(&mut mesh, out), forcing));
+                    before_local = Some((std::mem::replace(&mut mesh, out), forcing, 1.0));
                     unsnapped = None;
                 }
                 None => {
@@ -153,20 +159,19 @@ impl Tracker {
         }
     }
 
-    /// One local topology change of `mesh` ([`Tracker::reextract_local`]), re-meshed and
-    /// snapped back onto `reference` away from `sites`; `None` where it cannot be made.
+    /// One local topology change of `mesh` ([`Tracker::reextract_local`], patch widened by
+    /// `scale`), re-meshed; `None` where it cannot be made.
     pub(super) fn local_change(
         &self,
         mesh: &TriMesh,
         forcing: &[(DVec3, f64)],
-        reference: &TriMesh,
         sites: &[DVec3],
+        scale: f64,
         stats: &mut AdvanceStats,
     ) -> Result<Option<TriMesh>> {
-        let Some(stitched) = self.reextract_local(mesh, sites, forcing)? else { return Ok(None) };
+        let Some(stitched) = self.reextract_local(mesh, sites, forcing, scale)? else { return Ok(None) };
         stats.reextractions += 1;
         stats.local_reextractions += 1;
-        let _ = reference;
         let t = Instant::now();
         let opts = RemeshOptions {
             iterations: self.params.advance_remesh_iterations + 1,

@@ -188,6 +188,13 @@ fn zip(a: &[u32], b: &[u32], pos: &[DVec3]) -> Vec<[u32; 3]> {
     out
 }
 
+/// The vector area of a closed polyline, ½ Σ p_i × p_{i+1} (mm²): its normal is the way
+/// the loop turns.
+fn vector_area(lp: &[u32], pos: &[DVec3]) -> DVec3 {
+    let n = lp.len();
+    (0..n).map(|i| pos[lp[i] as usize].cross(pos[lp[(i + 1) % n] as usize])).sum::<DVec3>() * 0.5
+}
+
 /// Mean distance from the vertices of loop `a` to the nearest vertex of loop `b` (mm).
 fn loop_distance(a: &[u32], b: &[u32], pos: &[DVec3]) -> f64 {
     let s: f64 = a
@@ -201,19 +208,21 @@ fn loop_distance(a: &[u32], b: &[u32], pos: &[DVec3]) -> f64 {
 impl Tracker {
     /// The void with its topology changed near `sites` only (see the module comment), the
     /// implicit function forced by `forcing` as in [`Tracker::reextract`]; not re-meshed.
-    /// `None` when the change cannot be made locally (it then needs the global one).
+    /// `scale` widens the patch (1 for [`PATCH_RADIUS`]). `None` when the change cannot be
+    /// made locally (it then needs the global one).
     pub(super) fn reextract_local(
         &self,
         void: &TriMesh,
         sites: &[DVec3],
         forcing: &[(DVec3, f64)],
+        scale: f64,
     ) -> Result<Option<TriMesh>> {
         if void.is_empty() || sites.is_empty() {
             return Ok(None);
         }
         let l = self.params.target_edge;
         let push = forcing.iter().map(|f| f.1.abs()).fold(0.0, f64::max);
-        let r_patch = PATCH_RADIUS * l + push;
+        let r_patch = scale * PATCH_RADIUS * l + push;
         let r_kept = r_patch + BAND_WIDTH * l;
         let mut bbox = crate::mesh::Aabb::empty();
         for &s in sites {
@@ -250,16 +259,22 @@ impl Tracker {
         // The patch: new faces within r_patch of a site, grown to simple loops.
         let inner = NearSites::new(sites, r_patch);
         let mut buf = Vec::new();
-        let mut in_patch: Vec<bool> =
-            iso.triangles.iter().map(|t| t.iter().all(|&v| inner.contains(iso.positions[v as usize], &mut buf))).collect();
+        let mut in_patch: Vec<bool> = iso
+            .triangles
+            .iter()
+            .map(|t| t.iter().all(|&v| inner.contains(iso.positions[v as usize], &mut buf)))
+            .collect();
         let nb_iso = face_neighbours(&iso);
         if !clean_selection(&iso, &nb_iso, &mut in_patch, true) {
             return Ok(None);
         }
         // The kept part: old faces beyond r_kept, shrunk to simple loops.
         let outer = NearSites::new(sites, r_kept);
-        let mut kept: Vec<bool> =
-            void.triangles.iter().map(|t| t.iter().all(|&v| !outer.contains(void.positions[v as usize], &mut buf))).collect();
+        let mut kept: Vec<bool> = void
+            .triangles
+            .iter()
+            .map(|t| t.iter().all(|&v| !outer.contains(void.positions[v as usize], &mut buf)))
+            .collect();
         let nb_void = face_neighbours(void);
         if !clean_selection(void, &nb_void, &mut kept, false) {
             return Ok(None);
@@ -288,8 +303,14 @@ impl Tracker {
         }
         // Pair the loops, closest first; each must have its partner about δ away.
         let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+        // A kept loop and its patch loop turn the same way round the band (the patch's loop
+        // runs backwards along it); a loop of a sheet facing the other way never pairs.
         for (i, a) in kept_loops.iter().enumerate() {
+            let turn = vector_area(a, &pos);
             for (j, b) in patch_loops.iter().enumerate() {
+                if turn.dot(vector_area(b, &pos)) >= 0.0 {
+                    continue;
+                }
                 pairs.push((loop_distance(a, b, &pos).max(loop_distance(b, a, &pos)), i, j));
             }
         }
@@ -339,11 +360,11 @@ mod tests {
         let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
         let void = tr.initial_void().unwrap();
         let site = void.positions[0];
-        let stitched = tr.reextract_local(&void, &[site], &[]).unwrap().expect("a local change");
+        let stitched = tr.reextract_local(&void, &[site], &[], 1.0).unwrap().expect("a local change");
         check::check_topology(&stitched).unwrap();
         assert!(intersect::self_intersections(&stitched).is_empty());
         let mut stats = AdvanceStats::default();
-        let mut out = tr.local_change(&void, &[], &void, &[site], &mut stats).unwrap().expect("a local change");
+        let mut out = tr.local_change(&void, &[], &[site], 1.0, &mut stats).unwrap().expect("a local change");
         assert!(tr.enforce_wall(&mut out, &mut stats).unwrap().is_empty());
         tr.check_invariants(&out).unwrap();
         // The patch and band: radius r_kept = (2 + 1.25)·1.5 mm on the sphere of radius 18.
