@@ -14,6 +14,9 @@ pub(super) struct Contact {
     required: bool,
 }
 
+/// The mesh and forcing a local topology change started from, and its patch's scale.
+type BeforeLocal = (TriMesh, Vec<(DVec3, f64)>, f64);
+
 impl Tracker {
     /// Everything that calls for a topology change: proximity closer than the
     /// collision distance ([`collide::detect`]), intersecting triangles
@@ -65,7 +68,7 @@ impl Tracker {
         // The mesh and forcing before a local topology change, to redo the change globally
         // when the local one leaves anything the invariants forbid.
         // A failed local change is tried once more over a patch twice as wide.
-        let mut before_local: Option<(TriMesh, Vec<(DVec3, f64)>, f64)> = None;
+        let mut before_local: Option<BeforeLocal> = None;
         loop {
             let t = Instant::now();
             let mut contacts = self.contacts(&mesh)?;
