@@ -181,10 +181,12 @@ impl Tracker {
             min_component_volume: self.params.min_component_volume * self.params.target_edge.powi(3),
             ..RemeshOptions::new(self.params.target_edge)
         };
-        let (out, rs) = remesh(&stitched, &opts)?;
+        let (mut out, rs) = remesh(&stitched, &opts)?;
         stats.remesh_ms += ms(t);
         stats.remeshes += 1;
         stats.components_removed += rs.components_removed;
+        // Away from the change the surface is the one it came from, as after a global one.
+        self.snap_away_from(&mut out, mesh, sites);
         Ok(Some(out))
     }
 
