@@ -163,16 +163,7 @@ impl Tracker {
                 .collect(),
             triangles: void.triangles.clone(),
         };
-        let t = Instant::now();
-        let opts = RemeshOptions {
-            iterations: self.params.advance_remesh_iterations,
-            min_component_volume: self.params.min_component_volume * self.params.target_edge.powi(3),
-            ..RemeshOptions::new(self.params.target_edge)
-        };
-        let (mut mesh, rs) = remesh(&moved, &opts)?;
-        stats.remesh_ms += ms(t);
-        stats.remeshes += 1;
-        stats.components_removed += rs.components_removed;
+        let mut mesh = self.remesh_rounds(&moved, self.params.advance_remesh_iterations, &mut stats)?;
         let stuck = self.enforce_wall(&mut mesh, &mut stats)?;
         let mesh = self.resolve_contacts(mesh, stuck, &mut stats)?;
         stats.total_ms = ms(t0);
@@ -180,10 +171,17 @@ impl Tracker {
         Ok((mesh, stats))
     }
 
+    /// A freshly extracted void re-meshed (`extraction_remesh_iterations` rounds).
     pub(super) fn remesh_full(&self, mesh: &TriMesh, stats: &mut AdvanceStats) -> Result<TriMesh> {
+        self.remesh_rounds(mesh, self.params.extraction_remesh_iterations, stats)
+    }
+
+    /// `rounds` rounds of [`remesh()`] towards the target edge, tiny or inside-out
+    /// components removed, counted and timed in `stats`.
+    pub(super) fn remesh_rounds(&self, mesh: &TriMesh, rounds: usize, stats: &mut AdvanceStats) -> Result<TriMesh> {
         let t = Instant::now();
         let opts = RemeshOptions {
-            iterations: self.params.extraction_remesh_iterations,
+            iterations: rounds,
             min_component_volume: self.params.min_component_volume * self.params.target_edge.powi(3),
             ..RemeshOptions::new(self.params.target_edge)
         };

@@ -175,16 +175,7 @@ impl Tracker {
         let Some(stitched) = self.reextract_local(mesh, sites, forcing, scale)? else { return Ok(None) };
         stats.reextractions += 1;
         stats.local_reextractions += 1;
-        let t = Instant::now();
-        let opts = RemeshOptions {
-            iterations: self.params.advance_remesh_iterations + 1,
-            min_component_volume: self.params.min_component_volume * self.params.target_edge.powi(3),
-            ..RemeshOptions::new(self.params.target_edge)
-        };
-        let (mut out, rs) = remesh(&stitched, &opts)?;
-        stats.remesh_ms += ms(t);
-        stats.remeshes += 1;
-        stats.components_removed += rs.components_removed;
+        let mut out = self.remesh_rounds(&stitched, self.params.advance_remesh_iterations + 1, stats)?;
         // Away from the change the surface is the one it came from, as after a global one.
         self.snap_away_from(&mut out, mesh, sites);
         Ok(Some(out))
