@@ -41,16 +41,22 @@ fn noise(seed: u64, n: usize) -> Vec<f64> {
         .collect()
 }
 
-fn bench_track(c: &mut Criterion) {
-    let mut g = c.benchmark_group("advance");
+/// A group with few samples and a short measurement: each of its runs takes up to a second.
+fn group<'a>(c: &'a mut Criterion, name: &str) -> criterion::BenchmarkGroup<'a, criterion::measurement::WallTime> {
+    let mut g = c.benchmark_group(name);
     g.sample_size(10)
         .sampling_mode(SamplingMode::Flat)
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(4));
-    for n in SIZES {
-        let (tracker, void) = setup(n);
-        let v = velocity(&void);
-        g.bench_with_input(BenchmarkId::new("ellipsoid", void.vertex_count()), &void, |b, void| {
+    g
+}
+
+fn bench_track(c: &mut Criterion) {
+    let setups: Vec<(Tracker, TriMesh)> = SIZES.iter().map(|&n| setup(n)).collect();
+    let mut g = group(c, "advance");
+    for (tracker, void) in &setups {
+        let v = velocity(void);
+        g.bench_with_input(BenchmarkId::new("ellipsoid", void.vertex_count()), void, |b, void| {
             b.iter(|| tracker.advance(black_box(void), black_box(&v)).expect("advance"))
         });
     }
@@ -58,13 +64,8 @@ fn bench_track(c: &mut Criterion) {
 
     // The LP of one iteration with three kept equalities (as spin's and stand's last steps):
     // one variable per void vertex, a step box of ±0.2 mm.
-    let mut g = c.benchmark_group("lp");
-    g.sample_size(10)
-        .sampling_mode(SamplingMode::Flat)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(4));
-    for n in SIZES {
-        let (_, void) = setup(n);
+    let mut g = group(c, "lp");
+    for (_, void) in &setups {
         let m = void.vertex_count();
         let cost = noise(1, m);
         let (lo, hi) = (vec![-0.2; m], vec![0.2; m]);

@@ -65,9 +65,9 @@ impl Tracker {
         // The last re-extraction before snapping, to fall back on (walled) where
         // snapping caused a contact; walled only when needed.
         let mut unsnapped: Option<TriMesh> = None;
-        // The mesh and forcing before a local topology change, to redo the change globally
-        // when the local one leaves anything the invariants forbid.
-        // A failed local change is tried once more over a patch twice as wide.
+        // The mesh and forcing before a local topology change: when the local one leaves
+        // anything the invariants forbid, it is tried once more over a patch twice as wide,
+        // then made globally.
         let mut before_local: Option<BeforeLocal> = None;
         loop {
             let t = Instant::now();
@@ -142,10 +142,8 @@ impl Tracker {
             let forcing: Vec<(DVec3, f64)> =
                 contacts.iter().filter_map(|c| c.dilate.map(|d| (c.point, if d { amount } else { -amount }))).collect();
             sites.extend(contacts.iter().map(|c| c.point));
-            let t = Instant::now();
             let local =
                 if self.params.local_topology { self.local_change(&mesh, &forcing, &sites, 1.0, stats)? } else { None };
-            stats.reextract_ms += ms(t);
             match local {
                 Some(out) => {
                     before_local = Some((std::mem::replace(&mut mesh, out), forcing, 1.0));
@@ -172,12 +170,17 @@ impl Tracker {
         scale: f64,
         stats: &mut AdvanceStats,
     ) -> Result<Option<TriMesh>> {
-        let Some(stitched) = self.reextract_local(mesh, sites, forcing, scale)? else { return Ok(None) };
+        let t = Instant::now();
+        let stitched = self.reextract_local(mesh, sites, forcing, scale)?;
+        stats.reextract_ms += ms(t);
+        let Some(stitched) = stitched else { return Ok(None) };
         stats.reextractions += 1;
         stats.local_reextractions += 1;
         let mut out = self.remesh_rounds(&stitched, self.params.advance_remesh_iterations + 1, stats)?;
         // Away from the change the surface is the one it came from, as after a global one.
+        let t = Instant::now();
         self.snap_away_from(&mut out, mesh, sites);
+        stats.reextract_ms += ms(t);
         Ok(Some(out))
     }
 

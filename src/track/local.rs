@@ -16,6 +16,7 @@
 //! pair up, e.g. a part that vanishes beyond `R`) is left to the global one at once.
 
 use super::*;
+use crate::mesh::halfedge::{HalfEdgeId, HalfEdgeMesh, VertexId};
 use crate::mesh::hash::{fast_map, FastMap};
 use crate::mesh::spatial::SpatialGrid;
 
@@ -51,37 +52,19 @@ impl<'a> NearSites<'a> {
     }
 }
 
-/// The face across each half-edge `(t, k)` (edge from corner k to k+1 of triangle t) of
-/// a closed manifold mesh, or `u32::MAX` where there is none.
-fn face_neighbours(mesh: &TriMesh) -> Vec<[u32; 3]> {
-    let mut by_edge: FastMap<u64, u32> = fast_map(3 * mesh.triangles.len());
-    for (t, tri) in mesh.triangles.iter().enumerate() {
-        for k in 0..3 {
-            by_edge.insert(((tri[k] as u64) << 32) | tri[(k + 1) % 3] as u64, t as u32);
-        }
-    }
-    mesh.triangles
-        .iter()
-        .map(|tri| {
-            std::array::from_fn(|k| {
-                let twin = ((tri[(k + 1) % 3] as u64) << 32) | tri[k] as u64;
-                by_edge.get(&twin).copied().unwrap_or(u32::MAX)
-            })
-        })
-        .collect()
-}
-
-/// Boundary half-edges `(from, to)` of the selected faces (their neighbour across the
-/// edge is not selected), as oriented by the selected face.
-fn boundary_edges(mesh: &TriMesh, nb: &[[u32; 3]], sel: &[bool]) -> Vec<(u32, u32)> {
+/// Boundary half-edges `(from, to)` of the selected faces of `mesh` (their neighbour across
+/// the edge, by the half-edge structure `he` of `mesh`, is not selected), as oriented by the
+/// selected face.
+fn boundary_edges(mesh: &TriMesh, he: &HalfEdgeMesh, sel: &[bool]) -> Vec<(u32, u32)> {
     let mut out = Vec::new();
     for (t, tri) in mesh.triangles.iter().enumerate() {
         if !sel[t] {
             continue;
         }
         for k in 0..3 {
-            let o = nb[t][k];
-            if o == u32::MAX || !sel[o as usize] {
+            // Half-edge 3t + k runs from corner k to corner k + 1 of triangle t.
+            let across = he.face[he.twin[HalfEdgeId((3 * t + k) as u32)]];
+            if !sel[across.idx()] {
                 out.push((tri[k], tri[(k + 1) % 3]));
             }
         }
@@ -92,11 +75,11 @@ fn boundary_edges(mesh: &TriMesh, nb: &[[u32; 3]], sel: &[bool]) -> Vec<(u32, u3
 /// Makes the boundary of the selection a set of simple loops: at a vertex with more than
 /// one outgoing boundary edge (two fans meeting at a point) every face around it is
 /// selected (`grow`) or deselected. Returns false if that does not settle.
-fn clean_selection(mesh: &TriMesh, nb: &[[u32; 3]], sel: &mut [bool], grow: bool) -> bool {
-    let mut faces_of: Option<Vec<Vec<u32>>> = None;
+fn clean_selection(mesh: &TriMesh, he: &HalfEdgeMesh, sel: &mut [bool], grow: bool) -> bool {
+    let mut ring = Vec::new();
     for _ in 0..CLEAN_ROUNDS {
         let mut outgoing: FastMap<u32, u32> = fast_map(64);
-        for (a, _) in boundary_edges(mesh, nb, sel) {
+        for (a, _) in boundary_edges(mesh, he, sel) {
             *outgoing.entry(a).or_default() += 1;
         }
         let mut bad: Vec<u32> = outgoing.into_iter().filter(|&(_, c)| c > 1).map(|(v, _)| v).collect();
@@ -104,18 +87,10 @@ fn clean_selection(mesh: &TriMesh, nb: &[[u32; 3]], sel: &mut [bool], grow: bool
             return true;
         }
         bad.sort_unstable();
-        let faces_of = faces_of.get_or_insert_with(|| {
-            let mut f = vec![Vec::new(); mesh.positions.len()];
-            for (t, tri) in mesh.triangles.iter().enumerate() {
-                for &v in tri {
-                    f[v as usize].push(t as u32);
-                }
-            }
-            f
-        });
         for v in bad {
-            for &t in &faces_of[v as usize] {
-                sel[t as usize] = grow;
+            he.ring(VertexId(v), &mut ring);
+            for &h in &ring {
+                sel[he.face[h].idx()] = grow;
             }
         }
     }
@@ -264,8 +239,8 @@ impl Tracker {
             .iter()
             .map(|t| t.iter().all(|&v| inner.contains(iso.positions[v as usize], &mut buf)))
             .collect();
-        let nb_iso = face_neighbours(&iso);
-        if !clean_selection(&iso, &nb_iso, &mut in_patch, true) {
+        let Ok(he_iso) = HalfEdgeMesh::from_trimesh(&iso) else { return Ok(None) };
+        if !clean_selection(&iso, &he_iso, &mut in_patch, true) {
             return Ok(None);
         }
         // The kept part: old faces beyond r_kept, shrunk to simple loops.
@@ -275,8 +250,8 @@ impl Tracker {
             .iter()
             .map(|t| t.iter().all(|&v| !outer.contains(void.positions[v as usize], &mut buf)))
             .collect();
-        let nb_void = face_neighbours(void);
-        if !clean_selection(void, &nb_void, &mut kept, false) {
+        let Ok(he_void) = HalfEdgeMesh::from_trimesh(void) else { return Ok(None) };
+        if !clean_selection(void, &he_void, &mut kept, false) {
             return Ok(None);
         }
         // A patch face that reaches past the kept part's boundary would overlap it.
@@ -294,8 +269,8 @@ impl Tracker {
         let base = void.positions.len() as u32;
         let mut pos = void.positions.clone();
         pos.extend_from_slice(&iso.positions);
-        let Some(kept_loops) = loops(&boundary_edges(void, &nb_void, &kept)) else { return Ok(None) };
-        let Some(patch_loops) = loops(&boundary_edges(&iso, &nb_iso, &in_patch)) else { return Ok(None) };
+        let Some(kept_loops) = loops(&boundary_edges(void, &he_void, &kept)) else { return Ok(None) };
+        let Some(patch_loops) = loops(&boundary_edges(&iso, &he_iso, &in_patch)) else { return Ok(None) };
         let patch_loops: Vec<Vec<u32>> =
             patch_loops.into_iter().map(|lp| lp.into_iter().map(|v| v + base).collect()).collect();
         if kept_loops.len() != patch_loops.len() {
