@@ -50,7 +50,16 @@ pub fn install_interrupt_cleanup() -> std::io::Result<()> {
             if let Some(sig) = signals.forever().next() {
                 let list = pending();
                 for p in list.iter() {
-                    clean(&p.tmp, p.created_dir.as_deref());
+                    // The run may still be writing into the folder: a file created after the
+                    // listing makes the removal fail, so repeat until the folder is gone (no
+                    // file can be created in it after that).
+                    for _ in 0..100 {
+                        clean(&p.tmp, p.created_dir.as_deref());
+                        if !p.tmp.exists() {
+                            break;
+                        }
+                        std::thread::sleep(std::time::Duration::from_millis(2));
+                    }
                 }
                 let name = if sig == SIGINT { "SIGINT" } else { "SIGTERM" };
                 eprintln!("\nkeel: interrupted by {name}; no partial result left behind");
