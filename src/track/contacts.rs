@@ -142,11 +142,20 @@ impl Tracker {
             let forcing: Vec<(DVec3, f64)> =
                 contacts.iter().filter_map(|c| c.dilate.map(|d| (c.point, if d { amount } else { -amount }))).collect();
             sites.extend(contacts.iter().map(|c| c.point));
-            let local =
-                if self.params.local_topology { self.local_change(&mesh, &forcing, &sites, 1.0, stats)? } else { None };
+            // Where the patch's loops do not pair with the kept part's, a patch twice as wide
+            // often reaches past what made them differ.
+            let mut local = None;
+            if self.params.local_topology {
+                for scale in [1.0, 2.0] {
+                    if let Some(out) = self.local_change(&mesh, &forcing, &sites, scale, stats)? {
+                        local = Some((out, scale));
+                        break;
+                    }
+                }
+            }
             match local {
-                Some(out) => {
-                    before_local = Some((std::mem::replace(&mut mesh, out), forcing, 1.0));
+                Some((out, scale)) => {
+                    before_local = Some((std::mem::replace(&mut mesh, out), forcing, scale));
                     unsnapped = None;
                 }
                 None => {

@@ -199,27 +199,44 @@ impl Tracker {
         let push = forcing.iter().map(|f| f.1.abs()).fold(0.0, f64::max);
         let r_patch = scale * PATCH_RADIUS * l + push;
         let r_kept = r_patch + BAND_WIDTH * l;
-        let mut bbox = crate::mesh::Aabb::empty();
-        for &s in sites {
-            bbox.grow(s);
-        }
+        // One region per cluster of sites: each site's box, boxes that come near each other
+        // merged into their bounding box, so that sites far apart do not sample all between.
         let margin = DVec3::splat(r_kept + 2.0 * self.h());
-        bbox.min -= margin;
-        bbox.max += margin;
-        let Some((sub, off)) = self.grid.sub_grid(bbox, 4) else { return Ok(None) };
-        // Only worth it when the region is well below the whole void's.
+        let gap = DVec3::splat(6.0 * self.h()); // beyond the sub-grids' padding
+        let mut boxes: Vec<crate::mesh::Aabb> =
+            sites.iter().map(|&s| crate::mesh::Aabb { min: s - margin, max: s + margin }).collect();
+        'merge: loop {
+            for i in 0..boxes.len() {
+                for j in i + 1..boxes.len() {
+                    let (a, b) = (boxes[i], boxes[j]);
+                    if (a.min - gap).cmple(b.max).all() && (b.min - gap).cmple(a.max).all() {
+                        boxes[i] = crate::mesh::Aabb { min: a.min.min(b.min), max: a.max.max(b.max) };
+                        boxes.swap_remove(j);
+                        continue 'merge;
+                    }
+                }
+            }
+            break;
+        }
+        let mut regions = Vec::with_capacity(boxes.len());
+        for b in &boxes {
+            let Some(r) = self.grid.sub_grid(*b, 4) else { return Ok(None) };
+            regions.push(r);
+        }
+        // Only worth it when the regions are well below the whole void's.
         let whole = void.bbox();
         let vol = |b: crate::mesh::Aabb| b.extent().x * b.extent().y * b.extent().z;
-        let region = crate::mesh::Aabb {
-            min: sub.origin,
-            max: sub.origin + DVec3::new(sub.n[0] as f64, sub.n[1] as f64, sub.n[2] as f64) * sub.h,
-        };
-        if vol(region) > 0.5 * vol(whole) {
+        let region: f64 = regions.iter().map(|(sub, _)| sub.n.iter().map(|&n| n as f64 * sub.h).product::<f64>()).sum();
+        if region > 0.5 * vol(whole) {
             return Ok(None);
         }
-        // The new surface over the region, closed by the grid's boundary, re-meshed to L on its
-        // own (cheap: the region is small), so the patch meets the kept part at its resolution.
-        let raw = isosurface::marching_tetrahedra(&sub, &self.implicit(&sub, off, void, forcing))?;
+        // The new surface over each region, closed by the region's boundary, re-meshed to L on
+        // its own (cheap: the regions are small), so the patch meets the kept part at its
+        // resolution.
+        let mut raw = TriMesh::default();
+        for (sub, off) in &regions {
+            raw.append(&isosurface::marching_tetrahedra(sub, &self.implicit(sub, *off, void, forcing))?);
+        }
         if raw.is_empty() {
             return Ok(None);
         }
@@ -227,6 +244,11 @@ impl Tracker {
             iterations: self.params.extraction_remesh_iterations,
             min_component_volume: 0.0,
             remove_inverted: false,
+            // Beyond the patch the surface only closes the region (its caps along the region's
+            // boundary meet the void at right angles, which would mark most vertices thin): it is
+            // thrown away, so it is re-meshed unguarded. What is kept is checked for crossings
+            // after the stitch.
+            guard_within: Some((sites.to_vec(), r_patch + 2.0 * l)),
             ..RemeshOptions::new(l)
         };
         let (iso, _) = remesh(&raw, &opts)?;

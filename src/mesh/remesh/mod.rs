@@ -57,6 +57,10 @@ pub struct RemeshOptions {
     /// Remove components of negative enclosed volume (inside-out shells; for a void,
     /// islands of material floating inside it, which cannot be printed) (default: true).
     pub remove_inverted: bool,
+    /// Only vertices within this distance (mm) of one of these points are guarded against
+    /// intersections (default: none, every vertex may be). For a surface of which only the
+    /// part near the points is kept, the rest serving to close it.
+    pub guard_within: Option<(Vec<DVec3>, f64)>,
 }
 
 impl RemeshOptions {
@@ -68,6 +72,7 @@ impl RemeshOptions {
             smoothing: 0.5,
             min_component_volume: target_edge.powi(3),
             remove_inverted: true,
+            guard_within: None,
         }
     }
 }
@@ -131,6 +136,9 @@ pub fn remesh(mesh: &TriMesh, opts: &RemeshOptions) -> Result<(TriMesh, RemeshSt
     let (lo, hi) = (0.8 * l, 4.0 / 3.0 * l);
     // Operations near another part of the surface are checked against intersections.
     m.mark_thin(mesh, THIN_DISTANCE * l);
+    if let Some((points, r)) = &opts.guard_within {
+        m.guard_only_near(points, *r);
+    }
     for _ in 0..opts.iterations {
         stats.splits += m.split_long_edges(hi);
         m.rebuild_hash();
