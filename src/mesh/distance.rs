@@ -146,8 +146,13 @@ pub fn segment_segment(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> (DVec3, DV
 }
 
 /// Signed distances of `pts` to the plane of triangle `t` (0 for a degenerate triangle).
-fn plane_distances(t: &[DVec3; 3], pts: &[DVec3; 3]) -> [f64; 3] {
-    let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
+/// The unit normal of triangle `t` (zero when degenerate), as the plane tests use it.
+pub fn unit_normal(t: &[DVec3; 3]) -> DVec3 {
+    (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero()
+}
+
+/// Signed distances of `pts` to the plane of `t`, whose unit normal is `n`.
+fn plane_distances(t: &[DVec3; 3], n: DVec3, pts: &[DVec3; 3]) -> [f64; 3] {
     pts.map(|p| n.dot(p - t[0]))
 }
 
@@ -171,11 +176,23 @@ pub fn triangle_triangle(a: [DVec3; 3], b: [DVec3; 3]) -> (f64, DVec3, DVec3) {
 /// distance between the triangles is at least the distance to the plane), and the crossing
 /// tests run only when each triangle straddles the other's plane.
 pub fn triangle_triangle_within(a: [DVec3; 3], b: [DVec3; 3], bound: f64) -> Option<(f64, DVec3, DVec3)> {
-    let da = plane_distances(&b, &a);
+    triangle_triangle_within_normals(a, unit_normal(&a), b, unit_normal(&b), bound)
+}
+
+/// [`triangle_triangle_within`] with the triangles' unit normals ([`unit_normal`]) given, for
+/// callers that test one triangle against many.
+pub fn triangle_triangle_within_normals(
+    a: [DVec3; 3],
+    na: DVec3,
+    b: [DVec3; 3],
+    nb: DVec3,
+    bound: f64,
+) -> Option<(f64, DVec3, DVec3)> {
+    let da = plane_distances(&b, nb, &a);
     if bound.is_finite() && one_side(&da, bound) {
         return None;
     }
-    let db = plane_distances(&a, &b);
+    let db = plane_distances(&a, na, &b);
     if bound.is_finite() && one_side(&db, bound) {
         return None;
     }

@@ -36,6 +36,16 @@ pub struct FaceWall {
 pub struct OuterSurface {
     mesh: ParryTriMesh,
     source: TriMesh,
+    /// Each triangle's corners, unit normal and bounding box, for the face-wall tests.
+    faces: Vec<OuterFace>,
+}
+
+/// A triangle of the outer surface as [`OuterSurface::face_wall`] tests it.
+struct OuterFace {
+    corners: [DVec3; 3],
+    normal: DVec3,
+    lo: DVec3,
+    hi: DVec3,
 }
 
 impl OuterSurface {
@@ -61,7 +71,18 @@ impl OuterSurface {
             what: format!("outer surface ({e})"),
             defect: MeshDefect::Empty,
         })?;
-        Ok(OuterSurface { mesh, source: outer.clone() })
+        let faces = (0..outer.triangles.len())
+            .map(|t| {
+                let c = outer.corners(t);
+                OuterFace {
+                    corners: c,
+                    normal: crate::mesh::distance::unit_normal(&c),
+                    lo: c[0].min(c[1]).min(c[2]),
+                    hi: c[0].max(c[1]).max(c[2]),
+                }
+            })
+            .collect();
+        Ok(OuterSurface { mesh, source: outer.clone(), faces })
     }
 
     /// The mesh this was built from.
@@ -118,19 +139,18 @@ impl OuterSurface {
         let lo = t[0].min(t[1]).min(t[2]) - DVec3::splat(max_dist);
         let hi = t[0].max(t[1]).max(t[2]) + DVec3::splat(max_dist);
         let query = parry3d_f64::bounding_volume::Aabb::new(lo, hi);
-        let verts = self.mesh.vertices();
+        let nt = crate::mesh::distance::unit_normal(&t);
         let mut best: Option<FaceWall> = None;
         let mut bound = max_dist;
         for i in self.mesh.bvh().intersect_aabb(&query) {
-            let ids = self.mesh.indices()[i as usize];
-            let o = ids.map(|v| verts[v as usize]);
+            let f = &self.faces[i as usize];
+            let (o, olo, ohi) = (f.corners, f.lo, f.hi);
             // Boxes farther apart than the best distance so far cannot hold a closer pair.
-            let (olo, ohi) = (o[0].min(o[1]).min(o[2]), o[0].max(o[1]).max(o[2]));
             let gap = (olo - (hi - DVec3::splat(max_dist))).max((lo + DVec3::splat(max_dist)) - ohi).max(DVec3::ZERO);
             if gap.length() >= bound {
                 continue;
             }
-            if let Some((d, p, q)) = crate::mesh::distance::triangle_triangle_within(t, o, bound) {
+            if let Some((d, p, q)) = crate::mesh::distance::triangle_triangle_within_normals(t, nt, o, f.normal, bound) {
                 bound = d;
                 best = Some(FaceWall { dist: d, on_face: p, on_outer: q });
             }
