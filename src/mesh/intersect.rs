@@ -37,15 +37,21 @@ use robust::{orient2d, orient3d, Coord, Coord3D};
 /// (zero-area) triangles are not classified; [`super::check::check_topology`]
 /// rejects them first. Indices must be in range.
 pub fn self_intersections(mesh: &TriMesh) -> Vec<(u32, u32)> {
+    use rayon::prelude::*;
     let tris = triangles_of(mesh);
     let tree = Tree::new(&tris);
-    let mut pairs = Vec::new();
+    // The pairs of overlapping boxes, then their exact tests in parallel (sorted: the same
+    // result whatever the thread count).
+    let mut candidates = Vec::new();
     tree.self_pairs(&mut |i, j| {
-        if triangles_intersect_in_mesh(mesh, &tris, i as usize, j as usize) {
-            pairs.push((i.min(j), i.max(j)));
-        }
+        candidates.push((i, j));
         true
     });
+    let mut pairs: Vec<(u32, u32)> = candidates
+        .par_iter()
+        .filter(|&&(i, j)| triangles_intersect_in_mesh(mesh, &tris, i as usize, j as usize))
+        .map(|&(i, j)| (i.min(j), i.max(j)))
+        .collect();
     pairs.sort_unstable();
     pairs
 }

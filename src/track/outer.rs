@@ -150,7 +150,8 @@ impl OuterSurface {
             if gap.length() >= bound {
                 continue;
             }
-            if let Some((d, p, q)) = crate::mesh::distance::triangle_triangle_within_normals(t, nt, o, f.normal, bound) {
+            if let Some((d, p, q)) = crate::mesh::distance::triangle_triangle_within_normals(t, nt, o, f.normal, bound)
+            {
                 bound = d;
                 best = Some(FaceWall { dist: d, on_face: p, on_outer: q });
             }
