@@ -2,7 +2,8 @@
 //!
 //! A global re-extraction (see `contacts.rs`) rebuilds the whole void from the grid and
 //! re-meshes all of it, which costs as much as the void is large however small the
-//! change. Here the implicit function is sampled on a sub-grid around the sites only,
+//! change. Here the implicit function is sampled on sub-grids around the sites only (one
+//! per cluster of sites, so that sites far apart do not sample all the space between),
 //! and the void is rebuilt from three pieces:
 //! - the kept part K: the faces of the current void farther than `R + δ` from every site;
 //! - the patch P: the faces of the new isosurface within `R` of a site (new topology);
@@ -374,6 +375,37 @@ mod tests {
             out.vertex_count(),
             (v1 - v0) / area
         );
+        assert!((v1 - v0).abs() < 0.1 * tr.h() * area, "volume {v0} → {v1}");
+    }
+
+    /// Two sites on opposite sides of the void: one box around both would hold the whole
+    /// void (and be refused as not local), so the change is made over one region per site.
+    /// The result is closed, oriented, free of intersections, meets every invariant, and
+    /// keeps the volume to a tenth of a grid step over both patches.
+    #[test]
+    fn sites_far_apart_change_locally_in_two_regions() {
+        let outer = shapes::icosphere(20.0, 4);
+        let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
+        let void = tr.initial_void().unwrap();
+        let a = void.positions[0];
+        let b = void
+            .positions
+            .iter()
+            .copied()
+            .max_by(|p, q| p.distance_squared(a).total_cmp(&q.distance_squared(a)))
+            .unwrap();
+        assert!(a.distance(b) > 30.0);
+        let sites = [a, b];
+        let stitched = tr.reextract_local(&void, &sites, &[], 1.0).unwrap().expect("a local change");
+        check::check_topology(&stitched).unwrap();
+        assert!(intersect::self_intersections(&stitched).is_empty());
+        let mut stats = AdvanceStats::default();
+        let mut out = tr.local_change(&void, &[], &sites, 1.0, &mut stats).unwrap().expect("a local change");
+        assert!(tr.enforce_wall(&mut out, &mut stats).unwrap().is_empty());
+        tr.check_invariants(&out).unwrap();
+        let r = (PATCH_RADIUS + BAND_WIDTH) * 1.5;
+        let area = 2.0 * std::f64::consts::PI * r * r;
+        let (v0, v1) = (void.signed_volume(), out.signed_volume());
         assert!((v1 - v0).abs() < 0.1 * tr.h() * area, "volume {v0} → {v1}");
     }
 }
