@@ -348,29 +348,24 @@ mod tests {
     use super::*;
     use crate::mesh::shapes;
 
-    /// With no forcing, a local change at a point of a smooth void rebuilds the same void:
-    /// the stitched mesh is closed, oriented and free of intersections, and after the
-    /// re-meshing and the wall it meets every invariant, with the volume kept to well
-    /// below one grid step times the patch's area.
-    #[test]
-    fn unforced_local_change_keeps_the_void() {
-        let outer = shapes::icosphere(20.0, 4);
-        let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
-        let void = tr.initial_void().unwrap();
-        let site = void.positions[0];
-        let stitched = tr.reextract_local(&void, &[site], &[], 1.0).unwrap().expect("a local change");
+    /// An unforced local change of the void of a sphere of radius 20 (wall 2, L = 1.5) at
+    /// `sites`: the stitched mesh is closed, oriented and free of intersections, and after the
+    /// re-meshing and the wall it meets every invariant, with the volume kept to a tenth of a
+    /// grid step times the patches' area (a disc of radius r_kept = (2 + 1.25)·1.5 mm each).
+    fn check_unforced_change(tr: &Tracker, void: &TriMesh, sites: &[DVec3]) {
+        let stitched = tr.reextract_local(void, sites, &[], 1.0).unwrap().expect("a local change");
         check::check_topology(&stitched).unwrap();
         assert!(intersect::self_intersections(&stitched).is_empty());
         let mut stats = AdvanceStats::default();
-        let mut out = tr.local_change(&void, &[], &[site], 1.0, &mut stats).unwrap().expect("a local change");
+        let mut out = tr.local_change(void, &[], sites, 1.0, &mut stats).unwrap().expect("a local change");
         assert!(tr.enforce_wall(&mut out, &mut stats).unwrap().is_empty());
         tr.check_invariants(&out).unwrap();
-        // The patch and band: radius r_kept = (2 + 1.25)·1.5 mm on the sphere of radius 18.
         let r = (PATCH_RADIUS + BAND_WIDTH) * 1.5;
-        let area = std::f64::consts::PI * r * r;
+        let area = sites.len() as f64 * std::f64::consts::PI * r * r;
         let (v0, v1) = (void.signed_volume(), out.signed_volume());
         eprintln!(
-            "local change: {} → {} vertices, volume {v0:.2} → {v1:.2} ({:.3} mm over {area:.0} mm²)",
+            "local change at {} site(s): {} → {} vertices, volume {v0:.2} → {v1:.2} ({:.3} mm over {area:.0} mm²)",
+            sites.len(),
             void.vertex_count(),
             out.vertex_count(),
             (v1 - v0) / area
@@ -378,15 +373,25 @@ mod tests {
         assert!((v1 - v0).abs() < 0.1 * tr.h() * area, "volume {v0} → {v1}");
     }
 
-    /// Two sites on opposite sides of the void: one box around both would hold the whole
-    /// void (and be refused as not local), so the change is made over one region per site.
-    /// The result is closed, oriented, free of intersections, meets every invariant, and
-    /// keeps the volume to a tenth of a grid step over both patches.
-    #[test]
-    fn sites_far_apart_change_locally_in_two_regions() {
+    fn sphere_void() -> (Tracker, TriMesh) {
         let outer = shapes::icosphere(20.0, 4);
         let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
         let void = tr.initial_void().unwrap();
+        (tr, void)
+    }
+
+    /// With no forcing, a local change at a point of a smooth void rebuilds the same void.
+    #[test]
+    fn unforced_local_change_keeps_the_void() {
+        let (tr, void) = sphere_void();
+        check_unforced_change(&tr, &void, &[void.positions[0]]);
+    }
+
+    /// Two sites on opposite sides of the void: one box around both would hold the whole
+    /// void (and be refused as not local), so the change is made over one region per site.
+    #[test]
+    fn sites_far_apart_change_locally_in_two_regions() {
+        let (tr, void) = sphere_void();
         let a = void.positions[0];
         let b = void
             .positions
@@ -395,17 +400,6 @@ mod tests {
             .max_by(|p, q| p.distance_squared(a).total_cmp(&q.distance_squared(a)))
             .unwrap();
         assert!(a.distance(b) > 30.0);
-        let sites = [a, b];
-        let stitched = tr.reextract_local(&void, &sites, &[], 1.0).unwrap().expect("a local change");
-        check::check_topology(&stitched).unwrap();
-        assert!(intersect::self_intersections(&stitched).is_empty());
-        let mut stats = AdvanceStats::default();
-        let mut out = tr.local_change(&void, &[], &sites, 1.0, &mut stats).unwrap().expect("a local change");
-        assert!(tr.enforce_wall(&mut out, &mut stats).unwrap().is_empty());
-        tr.check_invariants(&out).unwrap();
-        let r = (PATCH_RADIUS + BAND_WIDTH) * 1.5;
-        let area = 2.0 * std::f64::consts::PI * r * r;
-        let (v0, v1) = (void.signed_volume(), out.signed_volume());
-        assert!((v1 - v0).abs() < 0.1 * tr.h() * area, "volume {v0} → {v1}");
+        check_unforced_change(&tr, &void, &[a, b]);
     }
 }
