@@ -9,6 +9,30 @@ use super::TriMesh;
 use glam::DVec3;
 use std::sync::Mutex;
 
+/// Points within `r` of a set of sites (a [`SpatialGrid`] of cell `r` over them).
+pub(crate) struct NearSites<'a> {
+    sites: &'a [DVec3],
+    r: f64,
+    grid: SpatialGrid,
+}
+
+impl<'a> NearSites<'a> {
+    pub(crate) fn new(sites: &'a [DVec3], r: f64) -> Self {
+        let mut grid = SpatialGrid::new(DVec3::ZERO, r);
+        for (i, &p) in sites.iter().enumerate() {
+            grid.insert(i as u32, p, p);
+        }
+        NearSites { sites, r, grid }
+    }
+
+    /// Whether `p` lies within `r` of a site (`buf`: scratch space for the candidates).
+    pub(crate) fn contains(&self, p: DVec3, buf: &mut Vec<u32>) -> bool {
+        let r = DVec3::splat(self.r);
+        self.grid.query(p - r, p + r, buf);
+        buf.iter().any(|&i| self.sites[i as usize].distance_squared(p) < self.r * self.r)
+    }
+}
+
 /// Integer coordinates of a cell.
 type Cell = (i32, i32, i32);
 

@@ -228,7 +228,7 @@ impl Tracker {
             return;
         }
         let h = self.h();
-        let near = super::local::NearSites::new(sites, 3.0 * h);
+        let near = crate::mesh::spatial::NearSites::new(sites, 3.0 * h);
         let mut cand = Vec::new();
         let mut near_site = |p: DVec3| near.contains(p, &mut cand);
         let Ok(tree) = parry3d_f64::shape::TriMesh::new(reference.positions.clone(), reference.triangles.clone())

@@ -19,7 +19,7 @@
 use super::*;
 use crate::mesh::halfedge::{HalfEdgeId, HalfEdgeMesh, VertexId};
 use crate::mesh::hash::{fast_map, FastMap};
-use crate::mesh::spatial::SpatialGrid;
+use crate::mesh::spatial::NearSites;
 
 /// Radius of the patch around each site, in target edge lengths, beyond the forcing's push.
 const PATCH_RADIUS: f64 = 2.0;
@@ -28,30 +28,6 @@ const BAND_WIDTH: f64 = 1.25;
 /// Rounds of growing (patch) or shrinking (kept part) a face selection to make its
 /// boundary a set of simple loops.
 const CLEAN_ROUNDS: usize = 8;
-
-/// Points within `r` of a set of sites (a [`SpatialGrid`] of cell `r` over them).
-pub(super) struct NearSites<'a> {
-    sites: &'a [DVec3],
-    r: f64,
-    grid: SpatialGrid,
-}
-
-impl<'a> NearSites<'a> {
-    pub(super) fn new(sites: &'a [DVec3], r: f64) -> Self {
-        let mut grid = SpatialGrid::new(DVec3::ZERO, r);
-        for (i, &p) in sites.iter().enumerate() {
-            grid.insert(i as u32, p, p);
-        }
-        NearSites { sites, r, grid }
-    }
-
-    /// Whether `p` lies within `r` of a site (`buf`: scratch space for the candidates).
-    pub(super) fn contains(&self, p: DVec3, buf: &mut Vec<u32>) -> bool {
-        let r = DVec3::splat(self.r);
-        self.grid.query(p - r, p + r, buf);
-        buf.iter().any(|&i| self.sites[i as usize].distance_squared(p) < self.r * self.r)
-    }
-}
 
 /// Boundary half-edges `(from, to)` of the selected faces of `mesh` (their neighbour across
 /// the edge, by the half-edge structure `he` of `mesh`, is not selected), as oriented by the

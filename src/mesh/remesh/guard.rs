@@ -48,18 +48,12 @@ impl Remesher {
     /// Keeps the thin flags of the vertices within `r` of one of `points` only (see
     /// [`RemeshOptions::guard_within`]) and rebuilds the face hash.
     pub(crate) fn guard_only_near(&mut self, points: &[DVec3], r: f64) {
-        let mut grid = SpatialGrid::new(DVec3::ZERO, r.max(1e-9));
-        for (i, &p) in points.iter().enumerate() {
-            grid.insert(i as u32, p, p);
-        }
+        let near = crate::mesh::spatial::NearSites::new(points, r.max(1e-9));
         let mut cand = Vec::new();
         for v in VertexId::range(self.thin.len()) {
-            if !self.thin[v] {
-                continue;
+            if self.thin[v] {
+                self.thin[v] = near.contains(self.mesh.pos[v], &mut cand);
             }
-            let p = self.mesh.pos[v];
-            grid.query(p - DVec3::splat(r), p + DVec3::splat(r), &mut cand);
-            self.thin[v] = cand.iter().any(|&i| points[i as usize].distance_squared(p) < r * r);
         }
         self.guard = self.thin.iter().any(|&t| t);
         self.rebuild_hash();
