@@ -123,6 +123,13 @@ pub struct IterationRecord {
     pub tracking_seconds: f64,
     pub distance_seconds: f64,
     pub wall_seconds: f64,
+    /// Parts of `tracking_seconds` (the advance's own clocks, [`crate::track::AdvanceStats`]):
+    /// re-meshing (after the move and after topology changes), the wall passes on vertices
+    /// and faces, the contact search, and the topology changes' extraction and stitching.
+    pub remesh_seconds: f64,
+    pub wall_pass_seconds: f64,
+    pub contacts_seconds: f64,
+    pub reextract_seconds: f64,
 }
 
 /// Why a step ended.
@@ -289,6 +296,10 @@ impl Carver {
                     tracking_seconds,
                     distance_seconds,
                     wall_seconds: t_attempt.elapsed().as_secs_f64(),
+                    remesh_seconds: stats.remesh_ms * 1e-3,
+                    wall_pass_seconds: stats.wall_ms * 1e-3,
+                    contacts_seconds: stats.collision_ms * 1e-3,
+                    reextract_seconds: stats.reextract_ms * 1e-3,
                 };
                 self.trace.push(record);
                 t_attempt = Instant::now();

@@ -191,14 +191,34 @@ struct Measured {
     mean_void_vertices: f64,
     /// Height of the centre of mass above the base (mm).
     c_z: f64,
+    /// Topology changes made locally and globally (re-extractions less the local ones).
+    changes: (usize, usize),
+    /// Shares (%) of the total time: in attempts with a topology change; in the tracker's
+    /// re-meshing, wall passes, contact search and topology changes' extraction and stitching.
+    in_changes: f64,
+    remesh: f64,
+    wall_pass: f64,
+    contacts: f64,
+    reextract: f64,
 }
 
 fn measure(app: &str, rep: &Report, out: &CarveOutcome) -> Measured {
     let (mut tr, mut lp, mut di) = (0.0, 0.0, 0.0);
+    let (mut re, mut wa, mut co, mut ex, mut ch) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let (mut local, mut all) = (0, 0);
     for r in &out.trace {
         tr += r.tracking_seconds;
         lp += r.lp_seconds;
         di += r.distance_seconds;
+        re += r.remesh_seconds;
+        wa += r.wall_pass_seconds;
+        co += r.contacts_seconds;
+        ex += r.reextract_seconds;
+        if r.reextractions > 0 {
+            ch += r.wall_seconds;
+        }
+        local += r.local_reextractions;
+        all += r.reextractions;
     }
     let pct = |x: f64| 100.0 * x / out.seconds.max(1e-9);
     // Attempts of one iteration are consecutive records with the same step and iteration.
@@ -247,6 +267,12 @@ fn measure(app: &str, rep: &Report, out: &CarveOutcome) -> Measured {
         us_per_vertex_iteration: mean(&|i| 1e6 * i.0 / i.1.max(1) as f64),
         mean_void_vertices: mean(&|i| i.1 as f64),
         c_z: out.after.com.z - out.outer.bbox().min.z,
+        changes: (local, all - local),
+        in_changes: pct(ch),
+        remesh: pct(re),
+        wall_pass: pct(wa),
+        contacts: pct(co),
+        reextract: pct(ex),
     }
 }
 
@@ -460,20 +486,29 @@ One stand carving per void vertex target. *iterations* counts the optimizer's it
 all steps; *ms/iteration* is the mean wall time of an iteration (all its attempts, with the \
 linearisation); *µs/vertex-iteration* is each iteration's time divided by the void's vertex \
 count after it, averaged over iterations; *mean void V* is that vertex count averaged; *c_z* is \
-the final height of the centre of mass above the base (mm), the last step's objective.";
+the final height of the centre of mass above the base (mm), the last step's objective. *changes*: \
+topology changes made locally and by a global re-extraction; *in changes %*: the share of the \
+total time spent in attempts that changed the topology. The remaining shares are of the total \
+time, by the tracker's own clocks: *re-mesh* (after each move and after each topology change), \
+*wall* (the vertex and face wall passes), *contacts* (the search for crossings, near contacts \
+and short edges), *extraction* (the topology changes' implicit function, isosurface, its own \
+re-meshing and stitching), *LP* and *distance* (the linearisation's distance queries).";
 
 /// The scaling table's rows: (target, model, result).
 fn scaling_md(model: &str, rows: &[&Row]) -> String {
     let mut t = format!(
-        "| model | target | final void V | mean void V | iterations | total s | ms/iteration | µs/vertex-iteration | c_z mm | goal |\n{}\n",
-        format_args!("|{}", "---|".repeat(10))
+        "| model | target | final void V | mean void V | iterations | total s | ms/iteration | µs/vertex-iteration | \
+         c_z mm | goal | changes local/global | in changes % | re-mesh % | wall % | contacts % | extraction % | \
+         LP % | distance % |\n{}\n",
+        format_args!("|{}", "---|".repeat(18))
     );
     for r in rows {
         match &r.result {
             Ok(m) => {
                 let _ = writeln!(
                     t,
-                    "| {model} {} | {} | {} | {:.0} | {} | {:.1} | {:.0} | {:.1} | {:.2} | {} |",
+                    "| {model} {} | {} | {} | {:.0} | {} | {:.1} | {:.0} | {:.1} | {:.2} | {} | {}/{} | {:.0} | {:.0} | \
+                     {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |",
                     r.app,
                     r.target,
                     m.void_end,
@@ -483,7 +518,16 @@ fn scaling_md(model: &str, rows: &[&Row]) -> String {
                     m.ms_per_iteration,
                     m.us_per_vertex_iteration,
                     m.c_z,
-                    goal_text(m)
+                    goal_text(m),
+                    m.changes.0,
+                    m.changes.1,
+                    m.in_changes,
+                    m.remesh,
+                    m.wall_pass,
+                    m.contacts,
+                    m.reextract,
+                    m.lp,
+                    m.distance
                 );
             }
             Err(e) => {
@@ -493,7 +537,7 @@ fn scaling_md(model: &str, rows: &[&Row]) -> String {
                     r.app,
                     r.target,
                     e.replace('|', "/"),
-                    " - |".repeat(7)
+                    " - |".repeat(15)
                 );
             }
         }
@@ -503,14 +547,15 @@ fn scaling_md(model: &str, rows: &[&Row]) -> String {
 
 /// The CSV header of scaling.csv.
 pub const SCALING_CSV_HEADER: &str = "model,app,void_target,void_end,mean_void_vertices,iterations,total_s,\
-ms_per_iteration,us_per_vertex_iteration,c_z_mm,goal_met,error";
+ms_per_iteration,us_per_vertex_iteration,c_z_mm,goal_met,local_changes,global_changes,in_changes_pct,\
+remesh_pct,wall_pass_pct,contacts_pct,extraction_pct,lp_pct,distance_pct,error";
 
 fn scaling_csv(rows: &[&Row]) -> String {
     let mut t = format!("{SCALING_CSV_HEADER}\n");
     for r in rows {
         let f = match &r.result {
             Ok(m) => format!(
-                "{},{},{},{},{},{},{},{},{},{},{},",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},",
                 csv_field(&r.model),
                 r.app,
                 r.target,
@@ -521,9 +566,18 @@ fn scaling_csv(rows: &[&Row]) -> String {
                 m.ms_per_iteration,
                 m.us_per_vertex_iteration,
                 m.c_z,
-                m.goal_met
+                m.goal_met,
+                m.changes.0,
+                m.changes.1,
+                m.in_changes,
+                m.remesh,
+                m.wall_pass,
+                m.contacts,
+                m.reextract,
+                m.lp,
+                m.distance
             ),
-            Err(e) => format!("{},{},{},,,,,,,,,{}", csv_field(&r.model), r.app, r.target, csv_field(e)),
+            Err(e) => format!("{},{},{},,,,,,,,,,,,,,,,,,{}", csv_field(&r.model), r.app, r.target, csv_field(e)),
         };
         t += &f;
         t.push('\n');

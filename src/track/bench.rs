@@ -96,7 +96,7 @@ fn run(name: &str, outer: &TriMesh, steps: usize) {
     eprintln!(
         "  volume: raw {v_raw:.1}, snapped {v_snap:.1}, walled {:.1}, contacts after: {}",
         re.signed_volume(),
-        tr.contacts(&re).unwrap().len()
+        tr.contacts(&re, &mut AdvanceStats::default()).unwrap().len()
     );
     eprintln!(
         "{name}: global re-extraction {t_ex:.0} ms ({} raw vertices), remesh {:.0} ms -> {} vertices, volume {:.1} -> {:.1} mm³",
@@ -145,7 +145,7 @@ fn raw_remesh() {
         remesh(&void, &RemeshOptions { iterations: 1, ..RemeshOptions::new(l) }).unwrap();
     });
     let t_detect = best(&mut || {
-        tr.contacts(&void).unwrap();
+        tr.contacts(&void, &mut AdvanceStats::default()).unwrap();
     });
     let t_wall = best(&mut || {
         let mut m = void.clone();

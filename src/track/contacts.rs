@@ -23,7 +23,9 @@ impl Tracker {
     /// ([`intersect::self_intersections`]) and edges shorter
     /// than [`EDGE_BAND`]`.0·L` that remeshing could not remove (under-resolved
     /// tubes, [`remesh::short_edges`]).
-    pub(super) fn contacts(&self, mesh: &TriMesh) -> Result<Vec<Contact>> {
+    /// Timed into `stats.collision_ms`.
+    pub(super) fn contacts(&self, mesh: &TriMesh, stats: &mut AdvanceStats) -> Result<Vec<Contact>> {
+        let t = Instant::now();
         let l = self.params.target_edge;
         let delta = self.params.collision_distance * l;
         // Two parts of the void about to touch across material merge. Thin void
@@ -46,6 +48,7 @@ impl Tracker {
         for e in remesh::short_edges(mesh, EDGE_BAND.0 * l)? {
             out.push(Contact { point: e.point, dilate: Some(e.through_material), required: true });
         }
+        stats.collision_ms += ms(t);
         Ok(out)
     }
 
@@ -70,11 +73,9 @@ impl Tracker {
         // then made globally.
         let mut before_local: Option<BeforeLocal> = None;
         loop {
-            let t = Instant::now();
-            let mut contacts = self.contacts(&mesh)?;
+            let mut contacts = self.contacts(&mesh, stats)?;
             if let Some((previous, forcing, scale)) = before_local.take() {
                 if !stuck.is_empty() || contacts.iter().any(|c| c.required) {
-                    stats.collision_ms += ms(t);
                     stats.local_fallbacks += 1;
                     if scale < 2.0 {
                         if let Some(out) = self.local_change(&previous, &forcing, &sites, 2.0, stats)? {
@@ -103,13 +104,12 @@ impl Tracker {
                             *p = q;
                         }
                     }
-                    contacts = self.contacts(&mesh)?;
+                    contacts = self.contacts(&mesh, stats)?;
                     stuck = self.enforce_wall(&mut mesh, stats)?;
                 }
             }
             // Vertices the wall could not take back: the void is too thin there.
             contacts.extend(stuck.drain(..).map(|p| Contact { point: p, dilate: Some(false), required: true }));
-            stats.collision_ms += ms(t);
             stats.collisions += contacts.len();
             if contacts.is_empty() {
                 if attempt > 0 {
