@@ -206,23 +206,44 @@ pub fn triangle_triangle_within_normals(
             }
         }
     }
-    let mut best = (f64::INFINITY, a[0], b[0]);
-    let mut consider = |p: DVec3, q: DVec3| {
+    // The closest pair is a vertex of one and its closest point on the other, or the closest
+    // points of two edges. Only pairs closer than `bound` count. A pair is skipped when a
+    // lower bound of its distance (the distance of the vertex, or of an edge lying wholly on
+    // one side, to the other's plane) cannot beat the best so far; the margin keeps the
+    // result bit for bit what testing it would give.
+    let mut best = (if bound.is_finite() { bound * bound } else { f64::INFINITY }, a[0], b[0]);
+    let can_beat = |lb: f64, best: f64| lb * lb <= best * (1.0 + 1e-9);
+    let consider = |best: &mut (f64, DVec3, DVec3), p: DVec3, q: DVec3| {
         let d2 = p.distance_squared(q);
         if d2 < best.0 {
-            best = (d2, p, q);
+            *best = (d2, p, q);
         }
     };
-    for &p in &a {
-        consider(p, closest_point_on_triangle(p, b));
+    for (i, &p) in a.iter().enumerate() {
+        if can_beat(da[i].abs(), best.0) {
+            consider(&mut best, p, closest_point_on_triangle(p, b));
+        }
     }
-    for &q in &b {
-        consider(closest_point_on_triangle(q, a), q);
+    for (j, &q) in b.iter().enumerate() {
+        if can_beat(db[j].abs(), best.0) {
+            consider(&mut best, closest_point_on_triangle(q, a), q);
+        }
     }
+    let edge_lb = |d: &[f64; 3], i: usize| {
+        let (x, y) = (d[i], d[(i + 1) % 3]);
+        if (x > 0.0 && y > 0.0) || (x < 0.0 && y < 0.0) {
+            x.abs().min(y.abs())
+        } else {
+            0.0
+        }
+    };
     for i in 0..3 {
+        let la = edge_lb(&da, i);
         for j in 0..3 {
-            let (p, q) = segment_segment(a[i], a[(i + 1) % 3], b[j], b[(j + 1) % 3]);
-            consider(p, q);
+            if can_beat(la.max(edge_lb(&db, j)), best.0) {
+                let (p, q) = segment_segment(a[i], a[(i + 1) % 3], b[j], b[(j + 1) % 3]);
+                consider(&mut best, p, q);
+            }
         }
     }
     let d = best.0.sqrt();
@@ -322,6 +343,63 @@ mod tests {
                 None => assert!(d >= bound, "{d} < {bound} rejected"),
             }
         }
+    }
+
+    /// The pruned search gives what testing all fifteen pairs gives, bit for bit (distance and
+    /// closest pair), with and without a bound: near-parallel pairs (where the plane bounds
+    /// prune most), tilted ones and ones farther apart; crossings are found before the pairs.
+    #[test]
+    fn pruning_gives_the_full_search_bit_for_bit() {
+        let full = |a: [DVec3; 3], b: [DVec3; 3]| {
+            let mut best = (f64::INFINITY, a[0], b[0]);
+            let mut consider = |p: DVec3, q: DVec3| {
+                let d2 = p.distance_squared(q);
+                if d2 < best.0 {
+                    best = (d2, p, q);
+                }
+            };
+            for &p in &a {
+                consider(p, closest_point_on_triangle(p, b));
+            }
+            for &q in &b {
+                consider(closest_point_on_triangle(q, a), q);
+            }
+            for i in 0..3 {
+                for j in 0..3 {
+                    let (p, q) = segment_segment(a[i], a[(i + 1) % 3], b[j], b[(j + 1) % 3]);
+                    consider(p, q);
+                }
+            }
+            (best.0.sqrt(), best.1, best.2)
+        };
+        let mut r = stream(11);
+        let mut pruned_cases = 0;
+        for k in 0..6000 {
+            let flat = k % 3 == 0;
+            let mut tri = |off: DVec3| [0; 3].map(|_| DVec3::new(r(), r(), if flat { 0.05 * r() } else { r() }) + off);
+            let a = tri(DVec3::ZERO);
+            let shift = DVec3::new(0.3, 0.3, 0.0) * (k % 7) as f64 / 7.0;
+            let b = tri(shift + DVec3::new(0.0, 0.0, [0.2, 0.7, 1.5][k % 3]));
+            let (d, p, q) = full(a, b);
+            // Crossings are found by the segment tests before the pairs (unchanged code).
+            let got = triangle_triangle(a, b);
+            let crossing = got.0 == 0.0;
+            if !crossing {
+                assert_eq!(got, (d, p, q), "unbounded, case {k}");
+            }
+            let bound = 0.05 + 1.5 * r();
+            match triangle_triangle_within(a, b, bound) {
+                Some(x) if !crossing => assert!(d < bound && x == (d, p, q), "case {k}: {x:?} vs {d}"),
+                Some(x) => assert_eq!(x.0, 0.0),
+                None => assert!(d >= bound, "case {k}: {d} < {bound} rejected"),
+            }
+            // Cases where some pair can be skipped: a vertex farther from the other's plane
+            // than the triangles are apart.
+            if !crossing && (0..3).any(|i| plane_distances(&b, unit_normal(&b), &a)[i].abs() > d * 1.01) {
+                pruned_cases += 1;
+            }
+        }
+        assert!(pruned_cases > 1000, "too few cases where the plane bounds prune: {pruned_cases}");
     }
 
     /// The closest point is never farther than any corner, and brute-force sampling
