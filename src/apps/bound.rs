@@ -274,6 +274,9 @@ pub fn default_resolution(outer: &TriMesh) -> f64 {
     (e.x * e.y * e.z / DEFAULT_GRID_POINTS).cbrt()
 }
 
+/// A cube as its centre and side (mm).
+type Cube = (DVec3, f64);
+
 /// The cells of F' (all that may hold a point at least `m` inside) and how many are certainly free,
 /// in the frame with `origin` at 0. The certainly free cells come first.
 /// Partial cells are split into eight `levels` times (their children classified by the exact
@@ -295,36 +298,46 @@ fn cells_of(outer: &TriMesh, m: f64, h: f64, origin: DVec3, levels: usize) -> Re
     }
     if levels > 0 && !partial.is_empty() {
         let surface = crate::track::OuterSurface::new(outer)?;
+        use rayon::prelude::*;
         for _ in 0..levels {
-            let mut next = Vec::with_capacity(4 * partial.len());
-            for &(c, s) in &partial {
-                let (q, hs) = (0.25 * s, 0.5 * s);
-                let rc = half_diag * hs;
-                let mut kids_free = Vec::with_capacity(8);
-                for k in 0..8 {
-                    let o = DVec3::new(
-                        if k & 1 == 0 { -q } else { q },
-                        if k & 2 == 0 { -q } else { q },
-                        if k & 4 == 0 { -q } else { q },
-                    );
-                    let p = c + o;
-                    // The bounded search is faster; beyond m + rc only the sign matters.
-                    let phi = match surface.wall_within(p, m + rc) {
-                        Some(ws) => ws.phi,
-                        None => surface.wall(p).phi,
-                    };
-                    if phi - rc >= m {
-                        kids_free.push((p, hs));
-                    } else if phi + rc >= m {
-                        next.push((p, hs));
+            // Each partial cell's eight children on their own (in parallel), gathered in order.
+            let split: Vec<(Vec<Cube>, Vec<Cube>)> = partial
+                .par_iter()
+                .map(|&(c, s)| {
+                    let (q, hs) = (0.25 * s, 0.5 * s);
+                    let rc = half_diag * hs;
+                    let mut kids_free = Vec::with_capacity(8);
+                    let mut kids_partial = Vec::new();
+                    for k in 0..8 {
+                        let o = DVec3::new(
+                            if k & 1 == 0 { -q } else { q },
+                            if k & 2 == 0 { -q } else { q },
+                            if k & 4 == 0 { -q } else { q },
+                        );
+                        let p = c + o;
+                        // The bounded search is faster; beyond m + rc only the sign matters.
+                        let phi = match surface.wall_within(p, m + rc) {
+                            Some(ws) => ws.phi,
+                            None => surface.wall(p).phi,
+                        };
+                        if phi - rc >= m {
+                            kids_free.push((p, hs));
+                        } else if phi + rc >= m {
+                            kids_partial.push((p, hs));
+                        }
                     }
-                }
-                // All eight certainly free: the parent is, as one cell (fewer cells to sum over).
-                if kids_free.len() == 8 {
-                    free.push((c, s));
-                } else {
-                    free.extend(kids_free);
-                }
+                    // All eight certainly free: the parent is, as one cell (fewer cells to sum over).
+                    if kids_free.len() == 8 {
+                        (vec![(c, s)], kids_partial)
+                    } else {
+                        (kids_free, kids_partial)
+                    }
+                })
+                .collect();
+            let mut next = Vec::with_capacity(4 * partial.len());
+            for (kids_free, kids_partial) in split {
+                free.extend(kids_free);
+                next.extend(kids_partial);
             }
             partial = next;
         }
