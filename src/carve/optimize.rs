@@ -7,7 +7,7 @@ use super::weights::{smoothness_gradient, vertex_weights};
 use crate::error::{KeelError, Result};
 use crate::mass::Moments;
 use crate::mesh::TriMesh;
-use crate::track::{TrackParams, Tracker};
+use crate::track::{TrackParams, Tracker, WallState};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -158,6 +158,8 @@ pub struct Carver {
     outer: Moments,
     tracker: Tracker,
     void: TriMesh,
+    /// The wall at the current void, when the advance that made it measured it.
+    wall: Option<WallState>,
     opts: OptimizerOptions,
     u0: f64,
     /// Every iteration so far, in order.
@@ -191,6 +193,7 @@ impl Carver {
             outer: Moments::of_mesh(outer),
             tracker,
             void,
+            wall: None,
             opts,
             u0,
             trace: Vec::new(),
@@ -255,27 +258,27 @@ impl Carver {
                 let t_track = Instant::now();
                 // A step the tracker cannot resolve (contacts left after its re-extractions)
                 // is rejected like one that raises J: a shorter step moves the surface less.
-                let advanced = match self.tracker.advance(&self.void, &sol.v) {
+                let advanced = match self.tracker.advance_with_wall(&self.void, &sol.v, Some(self.sag_reach())) {
                     Ok(r) => Some(r),
                     Err(KeelError::Topology(_)) => None,
                     Err(e) => return Err(e),
                 };
                 let tracking_seconds = t_track.elapsed().as_secs_f64();
                 let (next, stats, j_next) = match advanced {
-                    Some((next, stats)) => {
+                    Some((next, stats, wall)) => {
                         let j_next = evaluate(&step.objective, &(self.outer - Moments::of_mesh(&next)).0).v;
-                        (Some(next), stats, j_next)
+                        (Some((next, wall)), stats, j_next)
                     }
                     None => (None, Default::default(), f64::NAN),
                 };
                 // Step acceptance (§3.4): J must not rise. While the kept equalities cannot all
                 // be met (the LP had to relax them), the LP's own exact-penalty priority holds:
                 // the attempt is kept when it brings the kept quantities closer to their targets.
-                let ok = match (&next, sol.relaxed) {
+                let ok = match (next.as_ref().map(|(n, _)| n), sol.relaxed) {
                     (Some(n), true) => keep_residual(step, &(self.outer - Moments::of_mesh(n)).0, self.u0) < residual,
                     _ => j_next <= j,
                 };
-                let shown = next.as_ref().unwrap_or(&self.void);
+                let shown = next.as_ref().map_or(&self.void, |(n, _)| n);
                 let record = IterationRecord {
                     step: step.name.clone(),
                     iteration: iterations,
@@ -314,13 +317,14 @@ impl Carver {
             };
             match accepted {
                 None => break StopReason::StepTooSmall,
-                Some((next, j_next, relaxed)) => {
+                Some(((next, wall), j_next, relaxed)) => {
                     if self.opts.check_invariants {
                         self.tracker.check_invariants(&next).map_err(|e| {
                             KeelError::Topology(format!("after iteration {iterations} of {}: {e}", step.name))
                         })?;
                     }
                     self.void = next;
+                    self.wall = wall;
                     let rel = (j - j_next).abs() / j.abs().max(step.scale).max(1e-300);
                     j = j_next;
                     if let Some(b) = &bar {
@@ -384,8 +388,10 @@ impl Carver {
                 continue;
             }
             let previous = std::mem::replace(&mut self.void, next);
+            let previous_wall = self.wall.take();
             if residual(self) >= before || self.tracker.check_invariants(&self.void).is_err() {
                 self.void = previous;
+                self.wall = previous_wall;
                 cap *= 0.5;
                 continue;
             }
@@ -396,9 +402,18 @@ impl Carver {
 
     fn linearise(&self, step: &Step) -> Result<Frame> {
         let normals: Vec<DVec3> = self.void.vertex_normals();
+        // The wall at this void: as the advance that made it measured it, or measured now.
         let t_dist = Instant::now();
-        let samples = self.tracker.outer().wall_all(&self.void.positions);
+        let measured;
+        let state = match &self.wall {
+            Some(w) => w,
+            None => {
+                measured = self.tracker.wall_state(&self.void, self.sag_reach());
+                &measured
+            }
+        };
         let distance_seconds = t_dist.elapsed().as_secs_f64();
+        let samples = &state.samples;
         let w = vertex_weights(&self.void, &normals);
         let s = self.solid().0;
         let g = evaluate(&step.objective, &s);
@@ -422,13 +437,13 @@ impl Carver {
             })
             .collect();
         let m = self.tracker.params().min_wall * (1.0 + LP_WALL_MARGIN);
-        let margin = self.sag_margins(&samples);
+        let margin = &state.sags;
         // Eq. 22 as a bound on v_i alone, with the vertex's sag margin s_i:
         // φ_i + (∇φ_i·n_i) v_i ≥ m + s_i.
         let wall: Vec<(f64, f64)> = samples
             .iter()
             .zip(&normals)
-            .zip(&margin)
+            .zip(margin)
             .map(|((smp, n), s)| {
                 let m = m + s;
                 let gd = smp.grad.dot(*n);
@@ -444,41 +459,10 @@ impl Carver {
         Ok(Frame { cost, rows, wall, distance_seconds })
     }
 
-    /// Per-vertex margins on Eq. 22 that keep the wall on faces, not only at vertices
-    /// (DESIGN.md §4): a face near the wall dips below its lowest vertex by its sag
-    /// `σ_T = min_v φ(v) − d_T` (d_T its exact distance to the outer surface), about L²/(8R)
-    /// where the offset surface is concave seen from the void; each vertex keeps the largest
-    /// sag of its faces above m, so that the LP leaves its faces at the wall rather than
-    /// through it. Faces farther than two step limits from the wall get none.
-    fn sag_margins(&self, samples: &[crate::track::WallSample]) -> Vec<f64> {
-        let m = self.tracker.params().min_wall;
-        let reach = m + 2.0 * self.u0;
-        let outer = self.tracker.outer();
-        use rayon::prelude::*;
-        // The faces' sags in parallel (one exact query each), gathered in face order.
-        let sags: Vec<Option<f64>> = (0..self.void.triangles.len())
-            .into_par_iter()
-            .map(|t| {
-                let ids = self.void.triangles[t];
-                let c = self.void.corners(t);
-                let lowest = ids.iter().map(|&v| samples[v as usize].phi).fold(f64::INFINITY, f64::min);
-                if lowest - crate::track::wall::reach_of_vertices(&c) >= reach {
-                    return None;
-                }
-                // A face is never farther than its lowest vertex: only a closer one has a sag, and
-                // bounding the search there lets most flat faces go at the first plane test.
-                let fw = outer.face_wall(c, lowest)?;
-                Some((lowest - fw.dist).max(0.0))
-            })
-            .collect();
-        let mut margin = vec![0.0f64; samples.len()];
-        for (ids, sag) in self.void.triangles.iter().zip(sags) {
-            let Some(sag) = sag else { continue };
-            for &v in ids {
-                margin[v as usize] = margin[v as usize].max(sag);
-            }
-        }
-        margin
+    /// How near the wall a vertex must come for its faces' sags to count: m and two initial
+    /// step limits; faces farther than that get none.
+    fn sag_reach(&self) -> f64 {
+        self.tracker.params().min_wall + 2.0 * self.u0
     }
 
     /// Seconds since this carver was created.

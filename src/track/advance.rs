@@ -137,6 +137,18 @@ impl Tracker {
     /// persist after `max_topology_attempts` re-extractions (near-contacts that
     /// persist are only counted in [`AdvanceStats::unresolved_contacts`]).
     pub fn advance(&self, void: &TriMesh, normal_velocity: &[f64]) -> Result<(TriMesh, AdvanceStats)> {
+        self.advance_with_wall(void, normal_velocity, None).map(|(mesh, stats, _)| (mesh, stats))
+    }
+
+    /// [`Self::advance`], and with `sag_reach` given, the [`WallState`] of the void it returns
+    /// (with that reach) when the wall pass found it and nothing changed the void after it (no
+    /// topology change): what [`Self::wall_state`] would measure, without measuring again.
+    pub fn advance_with_wall(
+        &self,
+        void: &TriMesh,
+        normal_velocity: &[f64],
+        sag_reach: Option<f64>,
+    ) -> Result<(TriMesh, AdvanceStats, Option<WallState>)> {
         let t0 = Instant::now();
         let mut stats = AdvanceStats::default();
         if normal_velocity.len() != void.positions.len() {
@@ -150,7 +162,7 @@ impl Tracker {
             return Err(KeelError::InvalidArgument(format!("normal velocity {i} is not finite")));
         }
         if void.is_empty() {
-            return Ok((TriMesh::default(), stats));
+            return Ok((TriMesh::default(), stats, None));
         }
         let normals = void.vertex_normals();
         let moved = TriMesh {
@@ -164,11 +176,14 @@ impl Tracker {
             triangles: void.triangles.clone(),
         };
         let mut mesh = self.remesh_rounds(&moved, self.params.advance_remesh_iterations, &mut stats)?;
-        let stuck = self.enforce_wall(&mut mesh, &mut stats)?;
+        let (stuck, state) = self.enforce_wall_state(&mut mesh, &mut stats, sag_reach)?;
+        let walled = state.is_some().then(|| mesh.clone());
         let mesh = self.resolve_contacts(mesh, stuck, &mut stats)?;
+        // The state holds only for the very mesh the wall pass left.
+        let state = state.filter(|_| walled.as_ref() == Some(&mesh));
         stats.total_ms = ms(t0);
         stats.vertices = mesh.positions.len();
-        Ok((mesh, stats))
+        Ok((mesh, stats, state))
     }
 
     /// A freshly extracted void re-meshed (`extraction_remesh_iterations` rounds).

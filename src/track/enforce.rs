@@ -2,8 +2,38 @@
 //! faces closer than m lifted.
 
 use super::*;
-use crate::track::outer::FaceWall;
+use crate::track::outer::{FaceWall, WallSample};
 use rayon::prelude::*;
+
+/// The wall at a void's vertices and on its faces, what each linearisation needs (Eq. 22 and
+/// DESIGN.md §4): the exact sample at every vertex, and per vertex the largest sag of its
+/// faces, `σ_T = min_v φ(v) − d_T` (d_T the face's exact distance to the outer surface),
+/// about L²/(8R) where the offset surface is concave seen from the void; the LP keeps each
+/// vertex that much above m, so that its faces stay at the wall rather than pass it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WallState {
+    /// φ and ∇φ at each vertex, exact.
+    pub samples: Vec<WallSample>,
+    /// Each vertex's sag margin (mm, ≥ 0).
+    pub sags: Vec<f64>,
+}
+
+impl WallState {
+    /// From the exact samples and each face's distance (`None`: not measured, or no closer
+    /// than its lowest vertex).
+    fn from_faces(mesh: &TriMesh, samples: Vec<WallSample>, dist: &[Option<f64>]) -> WallState {
+        let mut sags = vec![0.0f64; samples.len()];
+        for (ids, d) in mesh.triangles.iter().zip(dist) {
+            let Some(d) = *d else { continue };
+            let lowest = ids.iter().map(|&v| samples[v as usize].phi).fold(f64::INFINITY, f64::min);
+            let sag = (lowest - d).max(0.0);
+            for &v in ids {
+                sags[v as usize] = sags[v as usize].max(sag);
+            }
+        }
+        WallState { samples, sags }
+    }
+}
 
 impl Tracker {
     /// Projects every vertex with φ < m(1 − tol) onto φ = m along ∇φ (a few Newton
@@ -12,6 +42,17 @@ impl Tracker {
     /// (where the void is too thin to respect the wall on both sides) are returned,
     /// for a topology change.
     pub(super) fn enforce_wall(&self, mesh: &mut TriMesh, stats: &mut AdvanceStats) -> Result<Vec<DVec3>> {
+        Ok(self.enforce_wall_state(mesh, stats, None)?.0)
+    }
+
+    /// [`Self::enforce_wall`], and with `sag_reach` given, the [`WallState`] of the mesh it
+    /// leaves (with that reach), found in its face pass, when no vertex is left stuck.
+    pub(super) fn enforce_wall_state(
+        &self,
+        mesh: &mut TriMesh,
+        stats: &mut AdvanceStats,
+        sag_reach: Option<f64>,
+    ) -> Result<(Vec<DVec3>, Option<WallState>)> {
         let t = Instant::now();
         let m = self.params.min_wall;
         let lim = m * (1.0 - self.params.wall_tolerance);
@@ -52,9 +93,11 @@ impl Tracker {
             stuck = left.iter().map(|&v| mesh.positions[v as usize]).collect();
             *mesh = moved;
         }
-        stuck.extend(self.enforce_face_wall(mesh, stats)?);
+        let (lifted, state) = self.enforce_face_wall(mesh, stats, sag_reach)?;
+        stuck.extend(lifted);
         stats.wall_ms += ms(t);
-        Ok(stuck)
+        let state = if stuck.is_empty() { state } else { None };
+        Ok((stuck, state))
     }
 
     /// The wall on faces (DESIGN.md §4): every triangle closer than `m (1 − FACE_TRIGGER)` to
@@ -66,7 +109,17 @@ impl Tracker {
     /// ([`remesh::guarded_moves`]); the vertices of faces still thinner than the promise
     /// (`m (1 − WALL_TOLERANCE/2)`) are returned for a topology change: the void is too thin
     /// there to keep its wall on both sides.
-    fn enforce_face_wall(&self, mesh: &mut TriMesh, stats: &mut AdvanceStats) -> Result<Vec<DVec3>> {
+    ///
+    /// With `sag_reach` given, φ is exact at every vertex, the faces whose lowest vertex is
+    /// within `sag_reach` (less [`wall::reach_of_vertices`]) of the wall are measured up to
+    /// that vertex's φ, and the [`WallState`] of the mesh left is returned with it when no
+    /// face is left too close: the next linearisation's samples and sags, without a second pass.
+    fn enforce_face_wall(
+        &self,
+        mesh: &mut TriMesh,
+        stats: &mut AdvanceStats,
+        sag_reach: Option<f64>,
+    ) -> Result<(Vec<DVec3>, Option<WallState>)> {
         const FACE_TRIGGER: f64 = 5e-4;
         const FACE_GOAL: f64 = 1e-3;
         const ROUNDS: usize = 6;
@@ -78,7 +131,16 @@ impl Tracker {
         // its vertices, and edges stay below EDGE_BAND.1·L.
         let longest = EDGE_BAND.1 * self.params.target_edge / 3f64.sqrt();
         let exact = |p: DVec3, lb: f64| if lb < trigger + longest { self.outer.wall(p).phi } else { lb };
-        let mut phi: Vec<f64> = mesh.positions.par_iter().map(|&p| exact(p, self.phi_lower_bound(p))).collect();
+        // With a sag reach, the exact sample at every vertex (the state's).
+        let mut samples = if sag_reach.is_some() { self.outer.wall_all(&mesh.positions) } else { Vec::new() };
+        let mut phi: Vec<f64> = if sag_reach.is_some() {
+            samples.iter().map(|s| s.phi).collect()
+        } else {
+            mesh.positions.par_iter().map(|&p| exact(p, self.phi_lower_bound(p))).collect()
+        };
+        // Each face's distance to the wall below its bound, as last measured (with a sag reach).
+        let mut dist: Vec<Option<f64>> = vec![None; if sag_reach.is_some() { mesh.triangles.len() } else { 0 }];
+        let skip_above = sag_reach.map_or(trigger, |r| r.max(trigger));
         // Faces to test: all at first, then those with a moved vertex.
         let mut active: Vec<bool> = vec![true; mesh.triangles.len()];
         let mut previous_worst = 0.0;
@@ -88,7 +150,7 @@ impl Tracker {
             let mut push: Vec<Option<(f64, DVec3)>> = vec![None; mesh.positions.len()];
             let mut close = Vec::new();
             // The exact face–wall distances in parallel; the pushes gathered in face order.
-            let found: Vec<(usize, FaceWall)> = (0..mesh.triangles.len())
+            let found: Vec<(usize, Option<FaceWall>)> = (0..mesh.triangles.len())
                 .into_par_iter()
                 .filter_map(|t| {
                     if !active[t] {
@@ -96,13 +158,19 @@ impl Tracker {
                     }
                     let c = mesh.corners(t);
                     let lo = mesh.triangles[t].iter().map(|&v| phi[v as usize]).fold(f64::INFINITY, f64::min);
-                    if lo - wall::reach_of_vertices(&c) >= trigger {
-                        return None;
-                    }
-                    self.outer.face_wall(c, trigger).map(|fw| (t, fw))
+                    let fw = if lo - wall::reach_of_vertices(&c) >= skip_above {
+                        None
+                    } else {
+                        self.outer.face_wall(c, if sag_reach.is_some() { lo.max(trigger) } else { trigger })
+                    };
+                    (fw.is_some() || sag_reach.is_some()).then_some((t, fw))
                 })
                 .collect();
             for (t, fw) in found {
+                if sag_reach.is_some() {
+                    dist[t] = fw.map(|f| f.dist);
+                }
+                let Some(fw) = fw.filter(|f| f.dist < trigger) else { continue };
                 let ids = &mesh.triangles[t];
                 let c = mesh.corners(t);
                 close.push(t);
@@ -131,7 +199,8 @@ impl Tracker {
                 }
             }
             if close.is_empty() {
-                return Ok(Vec::new());
+                let state = sag_reach.map(|_| WallState::from_faces(mesh, samples, &dist));
+                return Ok((Vec::new(), state));
             }
             // A face pushed off one part of the wall onto another (the void is too thin
             // between them) gets worse, not better: stop there.
@@ -141,11 +210,12 @@ impl Tracker {
                 // Faces a hair short of the goal keep the promise; only those thinner than it
                 // call for a topology change.
                 let promise = m * (1.0 - 0.5 * WALL_TOLERANCE);
-                return Ok(close
+                let left = close
                     .iter()
                     .filter(|&&t| self.outer.face_wall(mesh.corners(t), promise).is_some())
                     .map(|&t| mesh.corners(t)[0])
-                    .collect());
+                    .collect();
+                return Ok((left, None));
             }
             let targets: Vec<Option<DVec3>> =
                 push.iter().zip(&mesh.positions).map(|(p, &x)| p.map(|(_, d)| x + d)).collect();
@@ -154,7 +224,7 @@ impl Tracker {
             let (moved, left) = remesh::guarded_moves(mesh, &targets, self.params.target_edge, min_edge)?;
             stats.face_projections += wanted - left.len();
             if left.len() == wanted {
-                return Ok(left.iter().map(|&v| mesh.positions[v as usize]).collect());
+                return Ok((left.iter().map(|&v| mesh.positions[v as usize]).collect(), None));
             }
             *mesh = moved;
             active.iter_mut().for_each(|a| *a = false);
@@ -165,11 +235,37 @@ impl Tracker {
             }
             for (v, t) in targets.iter().enumerate() {
                 if t.is_some() {
-                    phi[v] = self.outer.wall(mesh.positions[v]).phi;
+                    let s = self.outer.wall(mesh.positions[v]);
+                    phi[v] = s.phi;
+                    if let Some(slot) = samples.get_mut(v) {
+                        *slot = s;
+                    }
                 }
             }
         }
-        Ok(Vec::new())
+        Ok((Vec::new(), None))
+    }
+
+    /// The [`WallState`] of `mesh`, measured afresh: φ exact at every vertex, and the sag
+    /// of every face whose lowest vertex is within `sag_reach` (less
+    /// [`wall::reach_of_vertices`]) of the wall.
+    pub fn wall_state(&self, mesh: &TriMesh, sag_reach: f64) -> WallState {
+        let samples = self.outer.wall_all(&mesh.positions);
+        // The faces' distances in parallel (one exact query each), gathered in face order.
+        let dist: Vec<Option<f64>> = (0..mesh.triangles.len())
+            .into_par_iter()
+            .map(|t| {
+                let c = mesh.corners(t);
+                let lowest = mesh.triangles[t].iter().map(|&v| samples[v as usize].phi).fold(f64::INFINITY, f64::min);
+                if lowest - wall::reach_of_vertices(&c) >= sag_reach {
+                    return None;
+                }
+                // A face is never farther than its lowest vertex: only a closer one has a sag,
+                // and bounding the search there lets most flat faces go at the first plane test.
+                self.outer.face_wall(c, lowest).map(|fw| fw.dist)
+            })
+            .collect();
+        WallState::from_faces(mesh, samples, &dist)
     }
 
     /// Puts the vertices of `mesh` that came closer than m back on the wall and lifts the

@@ -38,6 +38,7 @@ pub mod wall;
 pub use crate::mesh::{collide, grid, isosurface, remesh, topology};
 
 pub use advance::AdvanceStats;
+pub use enforce::WallState;
 pub use invariants::InvariantReport;
 pub use outer::{OuterSurface, WallSample};
 pub use params::TrackParams;

@@ -210,3 +210,33 @@ fn neck_pinches_off() {
     // Neck radius 2 shrinking at 0.3 per step closes near step 7.
     assert!((4..=9).contains(&at), "split at step {at}");
 }
+
+/// The wall state an advance hands back (found in its wall pass, for the next linearisation)
+/// is the one measured afresh on the void it returns: the same exact samples at every vertex
+/// and the same sags, also after the face pass lifted faces. In a torus the void's faces on
+/// the inner side sag towards the wall (the offset surface is concave there seen from the
+/// void), and inflation pushes vertices and faces into it.
+#[test]
+fn advance_hands_back_the_wall_state_a_fresh_measure_finds() {
+    let outer = shapes::torus(20.0, 8.0, 64, 24);
+    let m = 1.5;
+    let tr = Tracker::new(&outer, TrackParams { min_wall: m, target_edge: 1.5, ..Default::default() }).unwrap();
+    let mut void = tr.initial_void().unwrap();
+    let reach = m + 0.6;
+    let (mut handed, mut sagging, mut lifted) = (0, 0, 0);
+    for step in 0..4 {
+        let v = vec![0.3; void.positions.len()];
+        let (next, st, state) = tr.advance_with_wall(&void, &v, Some(reach)).unwrap();
+        if let Some(state) = state {
+            let fresh = tr.wall_state(&next, reach);
+            assert_eq!(state.samples, fresh.samples, "step {step}: samples");
+            assert_eq!(state.sags, fresh.sags, "step {step}: sags");
+            handed += 1;
+            sagging += state.sags.iter().filter(|&&s| s > 1e-6).count();
+            lifted += st.face_projections;
+        }
+        void = next;
+    }
+    eprintln!("wall state: handed back {handed} of 4, {sagging} sagging vertices, {lifted} faces lifted");
+    assert!(handed >= 3 && sagging > 0 && lifted > 0, "{handed} {sagging} {lifted}");
+}
