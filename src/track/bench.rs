@@ -90,7 +90,7 @@ fn run(name: &str, outer: &TriMesh, steps: usize) {
     let t = Instant::now();
     let mut re = tr.remesh_full(&iso, &mut st).unwrap();
     let v_raw = re.signed_volume();
-    tr.snap_away_from(&mut re, &void, &[]);
+    tr.snap_away_from(&mut re, &void, &[], 3.0 * tr.h());
     let v_snap = re.signed_volume();
     tr.enforce_wall(&mut re, &mut st).unwrap();
     eprintln!(

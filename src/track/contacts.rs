@@ -15,7 +15,7 @@ pub(super) struct Contact {
 }
 
 /// The mesh and forcing a local topology change started from, and its patch's scale.
-type BeforeLocal = (TriMesh, Vec<(DVec3, f64)>, f64);
+type BeforeLocal = (TriMesh, Vec<(DVec3, f64)>, f64, usize);
 
 impl Tracker {
     /// Everything that calls for a topology change: proximity closer than the
@@ -68,20 +68,26 @@ impl Tracker {
         // The last re-extraction before snapping, to fall back on (walled) where
         // snapping caused a contact; walled only when needed.
         let mut unsnapped: Option<TriMesh> = None;
-        // The mesh and forcing before a local topology change: when the local one leaves
-        // anything the invariants forbid, it is tried once more over a patch twice as wide,
-        // then made globally.
+        // The mesh and forcing before a local topology change, its scale and retries: when the
+        // local one leaves anything the invariants forbid, it is made again from that mesh with
+        // what it left joining its sites, at the same scale, then over a patch twice as wide,
+        // then globally.
         let mut before_local: Option<BeforeLocal> = None;
         loop {
             let mut contacts = self.contacts(&mesh, stats)?;
-            if let Some((previous, forcing, scale)) = before_local.take() {
+            if let Some((previous, forcing, scale, tries)) = before_local.take() {
                 if !stuck.is_empty() || contacts.iter().any(|c| c.required) {
                     stats.local_fallbacks += 1;
-                    if scale < 2.0 {
-                        if let Some(out) = self.local_change(&previous, &forcing, &sites, 2.0, stats)? {
+                    if tries < 2 {
+                        // What the change left joins its sites, so that the next patch covers it.
+                        sites.extend(contacts.iter().filter(|c| c.required).map(|c| c.point));
+                        sites.extend(stuck.iter().copied());
+                        let wider = if tries == 0 { scale } else { 2.0 };
+                        if let Some((out, grown)) = self.local_change(&previous, &forcing, &sites, wider, stats)? {
                             mesh = out;
+                            sites = grown;
                             stuck = self.enforce_wall(&mut mesh, stats)?;
-                            before_local = Some((previous, forcing, 2.0));
+                            before_local = Some((previous, forcing, wider, tries + 1));
                             continue;
                         }
                     }
@@ -147,15 +153,16 @@ impl Tracker {
             let mut local = None;
             if self.params.local_topology {
                 for scale in [1.0, 2.0] {
-                    if let Some(out) = self.local_change(&mesh, &forcing, &sites, scale, stats)? {
+                    if let Some((out, grown)) = self.local_change(&mesh, &forcing, &sites, scale, stats)? {
                         local = Some((out, scale));
+                        sites = grown;
                         break;
                     }
                 }
             }
             match local {
                 Some((out, scale)) => {
-                    before_local = Some((std::mem::replace(&mut mesh, out), forcing, scale));
+                    before_local = Some((std::mem::replace(&mut mesh, out), forcing, scale, 0));
                     unsnapped = None;
                 }
                 None => {
@@ -170,7 +177,7 @@ impl Tracker {
     }
 
     /// One local topology change of `mesh` ([`Tracker::reextract_local`], patch widened by
-    /// `scale`), re-meshed; `None` where it cannot be made.
+    /// `scale`), re-meshed, with the sites it was made for; `None` where it cannot be made.
     pub(super) fn local_change(
         &self,
         mesh: &TriMesh,
@@ -178,19 +185,22 @@ impl Tracker {
         sites: &[DVec3],
         scale: f64,
         stats: &mut AdvanceStats,
-    ) -> Result<Option<TriMesh>> {
+    ) -> Result<Option<(TriMesh, Vec<DVec3>)>> {
         let t = Instant::now();
         let stitched = self.reextract_local(mesh, sites, forcing, scale)?;
         stats.reextract_ms += ms(t);
-        let Some(stitched) = stitched else { return Ok(None) };
+        let Some((stitched, sites)) = stitched else { return Ok(None) };
+        let sites = &sites[..];
         stats.reextractions += 1;
         stats.local_reextractions += 1;
         let mut out = self.remesh_rounds(&stitched, self.params.advance_remesh_iterations + 1, stats)?;
         // Away from the change the surface is the one it came from, as after a global one.
         let t = Instant::now();
-        self.snap_away_from(&mut out, mesh, sites);
+        // The patch itself is the new surface: only the band and the kept part are snapped.
+        let r = self.patch_radius(forcing, scale).max(3.0 * self.h());
+        self.snap_away_from(&mut out, mesh, sites, r);
         stats.reextract_ms += ms(t);
-        Ok(Some(out))
+        Ok(Some((out, sites.to_vec())))
     }
 
     /// One global re-extraction of `mesh` forced by `forcing` ([`Tracker::reextract`]),
@@ -211,24 +221,25 @@ impl Tracker {
         let mut out = if iso.is_empty() { iso } else { self.remesh_full(&iso, stats)? };
         let alt = out.clone();
         let t = Instant::now();
-        self.snap_away_from(&mut out, reference, sites);
+        self.snap_away_from(&mut out, reference, sites, 3.0 * self.h());
         stats.reextract_ms += ms(t);
         Ok((out, alt))
     }
 
-    /// Moves every vertex of `mesh` farther than 3h from all `sites` onto `reference`:
+    /// Moves every vertex of `mesh` farther than `radius` (mm; 3h after a global change, the
+    /// patch's radius after a local one) from all `sites` onto `reference`:
     /// to its closest point there (when within h and facing the same way), lifted
     /// onto the smooth Phong surface through the reference's vertices and normals
     /// (Boubekeur & Alexa 2008), which the reference's own vertices lie on. A global
     /// re-extraction thereby changes the surface only near the topology change; the
     /// rest is resampled from the surface it came from. (Landing on the flat faces
     /// instead would cut every corner twice and lose volume systematically.)
-    pub(super) fn snap_away_from(&self, mesh: &mut TriMesh, reference: &TriMesh, sites: &[DVec3]) {
+    pub(super) fn snap_away_from(&self, mesh: &mut TriMesh, reference: &TriMesh, sites: &[DVec3], radius: f64) {
         if mesh.is_empty() || reference.is_empty() {
             return;
         }
         let h = self.h();
-        let near = crate::mesh::spatial::NearSites::new(sites, 3.0 * h);
+        let near = crate::mesh::spatial::NearSites::new(sites, radius);
         let mut cand = Vec::new();
         let mut near_site = |p: DVec3| near.contains(p, &mut cand);
         let Ok(tree) = parry3d_f64::shape::TriMesh::new(reference.positions.clone(), reference.triangles.clone())

@@ -157,25 +157,103 @@ fn loop_distance(a: &[u32], b: &[u32], pos: &[DVec3]) -> f64 {
     s / a.len().max(1) as f64
 }
 
+/// The vertices of `void` inside one of `regions` where the region's implicit function
+/// (`fields`, trilinear between its grid points) is farther than `tolerance` (mm) from zero:
+/// the old surface is not where the new one is. One per cell of size `spacing` (mm), the
+/// first in vertex order.
+fn changed_surface(
+    void: &TriMesh,
+    regions: &[(Grid, [usize; 3])],
+    fields: &[Vec<f64>],
+    tolerance: f64,
+    spacing: f64,
+) -> Vec<DVec3> {
+    let mut cells: FastMap<[i64; 3], ()> = fast_map(64);
+    let mut out = Vec::new();
+    for &p in &void.positions {
+        let off_level = regions.iter().zip(fields).any(|((sub, _), field)| {
+            let f = (p - sub.origin) / sub.h;
+            let i = f.floor();
+            if i.cmplt(DVec3::ZERO).any() || (0..3).any(|a| i[a] as usize + 1 >= sub.n[a]) {
+                return false;
+            }
+            let (i0, j0, k0) = (i.x as usize, i.y as usize, i.z as usize);
+            let t = f - i;
+            let mut v = 0.0;
+            for (dk, wz) in [(0, 1.0 - t.z), (1, t.z)] {
+                for (dj, wy) in [(0, 1.0 - t.y), (1, t.y)] {
+                    for (di, wx) in [(0, 1.0 - t.x), (1, t.x)] {
+                        v += wx * wy * wz * field[sub.index(i0 + di, j0 + dj, k0 + dk)];
+                    }
+                }
+            }
+            v.abs() > tolerance
+        });
+        if off_level {
+            let c = (p / spacing).floor();
+            if cells.insert([c.x as i64, c.y as i64, c.z as i64], ()).is_none() {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
 impl Tracker {
+    /// The radius of a local change's patch around each site (mm): [`PATCH_RADIUS`] target
+    /// edges times `scale`, beyond the forcing's largest push.
+    pub(super) fn patch_radius(&self, forcing: &[(DVec3, f64)], scale: f64) -> f64 {
+        let push = forcing.iter().map(|f| f.1.abs()).fold(0.0, f64::max);
+        scale * PATCH_RADIUS * self.params.target_edge + push
+    }
+
     /// The void with its topology changed near `sites` only (see the module comment), the
     /// implicit function forced by `forcing` as in [`Tracker::reextract`]; not re-meshed.
     /// `scale` widens the patch (1 for [`PATCH_RADIUS`]). `None` when the change cannot be
     /// made locally (it then needs the global one).
+    ///
+    /// The sites grow first by the old surface the new function no longer has at its zero
+    /// level (see [`changed_surface`]): where parts of the void cross, the crossing triangles
+    /// mark only the curve where they cross, and the surface each part holds inside the
+    /// other, which the union removes, would otherwise be kept. Returns the mesh with the
+    /// sites it was made for.
     pub(super) fn reextract_local(
         &self,
         void: &TriMesh,
         sites: &[DVec3],
         forcing: &[(DVec3, f64)],
         scale: f64,
-    ) -> Result<Option<TriMesh>> {
+    ) -> Result<Option<(TriMesh, Vec<DVec3>)>> {
         if void.is_empty() || sites.is_empty() {
             return Ok(None);
         }
-        let l = self.params.target_edge;
-        let push = forcing.iter().map(|f| f.1.abs()).fold(0.0, f64::max);
-        let r_patch = scale * PATCH_RADIUS * l + push;
-        let r_kept = r_patch + BAND_WIDTH * l;
+        let Some(regions) = self.change_regions(void, sites, forcing, scale) else { return Ok(None) };
+        let fields: Vec<Vec<f64>> = regions.iter().map(|(sub, off)| self.implicit(sub, *off, void, forcing)).collect();
+        let changed = changed_surface(void, &regions, &fields, 0.5 * self.h(), 2.0 * self.params.target_edge);
+        let near = NearSites::new(sites, self.patch_radius(forcing, scale));
+        let mut buf = Vec::new();
+        let extra: Vec<DVec3> = changed.into_iter().filter(|&p| !near.contains(p, &mut buf)).collect();
+        if extra.is_empty() {
+            return Ok(self.stitch(void, sites, forcing, scale, &regions, &fields)?.map(|m| (m, sites.to_vec())));
+        }
+        let mut grown = sites.to_vec();
+        grown.extend(extra);
+        let Some(regions) = self.change_regions(void, &grown, forcing, scale) else { return Ok(None) };
+        let fields: Vec<Vec<f64>> = regions.iter().map(|(sub, off)| self.implicit(sub, *off, void, forcing)).collect();
+        Ok(self.stitch(void, &grown, forcing, scale, &regions, &fields)?.map(|m| (m, grown)))
+    }
+
+    /// The sub-grids a local change at `sites` samples: one per cluster of sites, or `None`
+    /// when they would not be well below the whole void's box.
+    fn change_regions(
+        &self,
+        void: &TriMesh,
+        sites: &[DVec3],
+        forcing: &[(DVec3, f64)],
+        scale: f64,
+    ) -> Option<Vec<(Grid, [usize; 3])>> {
+        let r_patch = self.patch_radius(forcing, scale);
+        let r_kept = r_patch + BAND_WIDTH * self.params.target_edge;
         // One region per cluster of sites: each site's box, boxes that come near each other
         // merged into their bounding box, so that sites far apart do not sample all between.
         let margin = DVec3::splat(r_kept + 2.0 * self.h());
@@ -197,22 +275,36 @@ impl Tracker {
         }
         let mut regions = Vec::with_capacity(boxes.len());
         for b in &boxes {
-            let Some(r) = self.grid.sub_grid(*b, 4) else { return Ok(None) };
-            regions.push(r);
+            regions.push(self.grid.sub_grid(*b, 4)?);
         }
         // Only worth it when the regions are well below the whole void's.
         let whole = void.bbox();
         let vol = |b: crate::mesh::Aabb| b.extent().x * b.extent().y * b.extent().z;
         let region: f64 = regions.iter().map(|(sub, _)| sub.n.iter().map(|&n| n as f64 * sub.h).product::<f64>()).sum();
-        if region > 0.5 * vol(whole) {
-            return Ok(None);
-        }
+        (region <= 0.5 * vol(whole)).then_some(regions)
+    }
+
+    /// The void rebuilt from the kept part, the patch of the new surface over `regions`
+    /// (whose implicit functions are `fields`) and the bands zipping them (the module
+    /// comment); `None` when they do not make a closed, oriented 2-manifold.
+    fn stitch(
+        &self,
+        void: &TriMesh,
+        sites: &[DVec3],
+        forcing: &[(DVec3, f64)],
+        scale: f64,
+        regions: &[(Grid, [usize; 3])],
+        fields: &[Vec<f64>],
+    ) -> Result<Option<TriMesh>> {
+        let l = self.params.target_edge;
+        let r_patch = self.patch_radius(forcing, scale);
+        let r_kept = r_patch + BAND_WIDTH * l;
         // The new surface over each region, closed by the region's boundary, re-meshed to L on
         // its own (cheap: the regions are small), so the patch meets the kept part at its
         // resolution.
         let mut raw = TriMesh::default();
-        for (sub, off) in &regions {
-            raw.append(&isosurface::marching_tetrahedra(sub, &self.implicit(sub, *off, void, forcing))?);
+        for ((sub, _), field) in regions.iter().zip(fields) {
+            raw.append(&isosurface::marching_tetrahedra(sub, field)?);
         }
         if raw.is_empty() {
             return Ok(None);
@@ -329,11 +421,13 @@ mod tests {
     /// re-meshing and the wall it meets every invariant, with the volume kept to a tenth of a
     /// grid step times the patches' area (a disc of radius r_kept = (2 + 1.25)·1.5 mm each).
     fn check_unforced_change(tr: &Tracker, void: &TriMesh, sites: &[DVec3]) {
-        let stitched = tr.reextract_local(void, sites, &[], 1.0).unwrap().expect("a local change");
+        let (stitched, grown) = tr.reextract_local(void, sites, &[], 1.0).unwrap().expect("a local change");
+        // Unforced, the new function has the old surface at its zero level: no site is added.
+        assert_eq!(grown, sites, "an unforced change grew its sites");
         check::check_topology(&stitched).unwrap();
         assert!(intersect::self_intersections(&stitched).is_empty());
         let mut stats = AdvanceStats::default();
-        let mut out = tr.local_change(void, &[], sites, 1.0, &mut stats).unwrap().expect("a local change");
+        let mut out = tr.local_change(void, &[], sites, 1.0, &mut stats).unwrap().expect("a local change").0;
         assert!(tr.enforce_wall(&mut out, &mut stats).unwrap().is_empty());
         tr.check_invariants(&out).unwrap();
         let r = (PATCH_RADIUS + BAND_WIDTH) * 1.5;
@@ -354,6 +448,32 @@ mod tests {
         let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
         let void = tr.initial_void().unwrap();
         (tr, void)
+    }
+
+    /// The old surface off the new function's zero level: a sphere void of radius 18 against
+    /// the signed distance to itself (none off it) and to a sphere 1.5h larger, sampled on a
+    /// sub-grid (every vertex off it, one kept per cell of 2L).
+    #[test]
+    fn changed_surface_finds_the_old_surface_off_the_new_level() {
+        let (tr, void) = sphere_void();
+        let h = tr.h();
+        let (sub, off) = tr.grid.sub_grid(void.bbox(), 2).unwrap();
+        let same = grid::clamped_signed_distance(&sub, &void, 3.0 * h);
+        let regions = [(sub.clone(), off)];
+        assert!(changed_surface(&void, &regions, &[same], 0.5 * h, 3.0).is_empty());
+        let mut grown = void.clone();
+        grown.positions.iter_mut().for_each(|p| *p *= 1.0 + 1.5 * h / 18.0);
+        let larger = grid::clamped_signed_distance(&sub, &grown, 3.0 * h);
+        let found = changed_surface(&void, &regions, &[larger], 0.5 * h, 3.0);
+        let cells: std::collections::HashSet<[i64; 3]> = void
+            .positions
+            .iter()
+            .map(|p| {
+                let c = (*p / 3.0).floor();
+                [c.x as i64, c.y as i64, c.z as i64]
+            })
+            .collect();
+        assert_eq!(found.len(), cells.len());
     }
 
     /// With no forcing, a local change at a point of a smooth void rebuilds the same void.
