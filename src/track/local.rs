@@ -212,11 +212,11 @@ impl Tracker {
     /// `scale` widens the patch (1 for [`PATCH_RADIUS`]). `None` when the change cannot be
     /// made locally (it then needs the global one).
     ///
-    /// The sites grow first by the old surface the new function no longer has at its zero
-    /// level (see [`changed_surface`]): where parts of the void cross, the crossing triangles
-    /// mark only the curve where they cross, and the surface each part holds inside the
-    /// other, which the union removes, would otherwise be kept. Returns the mesh with the
-    /// sites it was made for.
+    /// The sites grow first by the old surface the new function has moved off its zero level
+    /// by more than h/2 ([`changed_surface`]: eroded, dilated or thinned away beyond the
+    /// patch), which would otherwise be kept. (Surface engulfed by another part of the void,
+    /// where the function is small on both sides, is not found so: such a change goes global
+    /// when its loops do not pair.) Returns the mesh with the sites it was made for.
     pub(super) fn reextract_local(
         &self,
         void: &TriMesh,
