@@ -66,6 +66,27 @@ impl Grid {
         i + self.n[0] * (j + self.n[1] * k)
     }
 
+    /// `values` (one per point) interpolated trilinearly at `p`; `None` outside the grid's
+    /// cells.
+    pub fn interpolate(&self, values: &[f64], p: DVec3) -> Option<f64> {
+        let f = (p - self.origin) / self.h;
+        let i = f.floor();
+        if i.cmplt(DVec3::ZERO).any() || (0..3).any(|a| i[a] as usize + 1 >= self.n[a]) {
+            return None;
+        }
+        let (i0, j0, k0) = (i.x as usize, i.y as usize, i.z as usize);
+        let t = f - i;
+        let mut v = 0.0;
+        for (dk, wz) in [(0, 1.0 - t.z), (1, t.z)] {
+            for (dj, wy) in [(0, 1.0 - t.y), (1, t.y)] {
+                for (di, wx) in [(0, 1.0 - t.x), (1, t.x)] {
+                    v += wx * wy * wz * values[self.index(i0 + di, j0 + dj, k0 + dk)];
+                }
+            }
+        }
+        Some(v)
+    }
+
     /// Position of point (i, j, k) (mm).
     #[inline]
     pub fn point(&self, i: usize, j: usize, k: usize) -> DVec3 {
@@ -318,6 +339,25 @@ pub fn remove_thin(grid: &Grid, f: &mut [f64], tau: f64) {
 mod tests {
     use super::*;
     use crate::mesh::shapes;
+
+    /// Trilinear interpolation reproduces trilinear functions (2x − 3y + z/2 + 1 and x·y·z,
+    /// their closed forms) to rounding anywhere in the grid's cells, and gives nothing outside.
+    #[test]
+    fn interpolation_is_exact_for_trilinear_functions() {
+        let g = Grid::covering(Aabb { min: DVec3::ZERO, max: DVec3::new(10.0, 6.0, 4.0) }, 0.7, 1).unwrap();
+        let lin = |p: DVec3| 2.0 * p.x - 3.0 * p.y + 0.5 * p.z + 1.0;
+        let tri = |p: DVec3| p.x * p.y * p.z;
+        let a: Vec<f64> = (0..g.len()).map(|i| lin(g.point_of(i))).collect();
+        let b: Vec<f64> = (0..g.len()).map(|i| tri(g.point_of(i))).collect();
+        for k in 0..200 {
+            let t = k as f64 / 200.0;
+            let p = DVec3::new(10.0 * t, 6.0 * (1.0 - t) * t * 4.0 % 6.0, 4.0 * (0.5 + 0.5 * (7.0 * t).sin()));
+            assert!((g.interpolate(&a, p).unwrap() - lin(p)).abs() < 1e-9, "{p}");
+            assert!((g.interpolate(&b, p).unwrap() - tri(p)).abs() < 1e-9, "{p}");
+        }
+        assert_eq!(g.interpolate(&a, g.origin - DVec3::splat(0.1)), None);
+        assert_eq!(g.interpolate(&a, g.point(g.n[0] - 1, 0, 0) + DVec3::X * 0.01), None);
+    }
 
     /// Winding numbers of a box (aligned with grid planes on purpose) and a sphere
     /// agree with the exact point-in-solid test at every grid point.

@@ -177,10 +177,10 @@ impl Tracker {
         };
         let mut mesh = self.remesh_rounds(&moved, self.params.advance_remesh_iterations, &mut stats)?;
         let (stuck, state) = self.enforce_wall_state(&mut mesh, &mut stats, sag_reach)?;
-        let walled = state.is_some().then(|| mesh.clone());
         let mesh = self.resolve_contacts(mesh, stuck, &mut stats)?;
-        // The state holds only for the very mesh the wall pass left.
-        let state = state.filter(|_| walled.as_ref() == Some(&mesh));
+        // The state holds only for the very mesh the wall pass left: the contacts change it
+        // only by re-extracting (locally or globally).
+        let state = state.filter(|_| stats.reextractions == 0);
         stats.total_ms = ms(t0);
         stats.vertices = mesh.positions.len();
         Ok((mesh, stats, state))

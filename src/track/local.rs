@@ -171,24 +171,10 @@ fn changed_surface(
     let mut cells: FastMap<[i64; 3], ()> = fast_map(64);
     let mut out = Vec::new();
     for &p in &void.positions {
-        let off_level = regions.iter().zip(fields).any(|((sub, _), field)| {
-            let f = (p - sub.origin) / sub.h;
-            let i = f.floor();
-            if i.cmplt(DVec3::ZERO).any() || (0..3).any(|a| i[a] as usize + 1 >= sub.n[a]) {
-                return false;
-            }
-            let (i0, j0, k0) = (i.x as usize, i.y as usize, i.z as usize);
-            let t = f - i;
-            let mut v = 0.0;
-            for (dk, wz) in [(0, 1.0 - t.z), (1, t.z)] {
-                for (dj, wy) in [(0, 1.0 - t.y), (1, t.y)] {
-                    for (di, wx) in [(0, 1.0 - t.x), (1, t.x)] {
-                        v += wx * wy * wz * field[sub.index(i0 + di, j0 + dj, k0 + dk)];
-                    }
-                }
-            }
-            v.abs() > tolerance
-        });
+        let off_level = regions
+            .iter()
+            .zip(fields)
+            .any(|((sub, _), field)| sub.interpolate(field, p).is_some_and(|v| v.abs() > tolerance));
         if off_level {
             let c = (p / spacing).floor();
             if cells.insert([c.x as i64, c.y as i64, c.z as i64], ()).is_none() {
@@ -227,20 +213,26 @@ impl Tracker {
         if void.is_empty() || sites.is_empty() {
             return Ok(None);
         }
-        let Some(regions) = self.change_regions(void, sites, forcing, scale) else { return Ok(None) };
-        let fields: Vec<Vec<f64>> = regions.iter().map(|(sub, off)| self.implicit(sub, *off, void, forcing)).collect();
+        // The regions of a change at `sites` and the new implicit function on each.
+        let sample = |sites: &[DVec3]| {
+            self.change_regions(void, sites, forcing, scale).map(|regions| {
+                let fields: Vec<Vec<f64>> =
+                    regions.iter().map(|(sub, off)| self.implicit(sub, *off, void, forcing)).collect();
+                (regions, fields)
+            })
+        };
+        let mut sites = sites.to_vec();
+        let Some((mut regions, mut fields)) = sample(&sites) else { return Ok(None) };
         let changed = changed_surface(void, &regions, &fields, 0.5 * self.h(), 2.0 * self.params.target_edge);
-        let near = NearSites::new(sites, self.patch_radius(forcing, scale));
+        let near = NearSites::new(&sites, self.patch_radius(forcing, scale));
         let mut buf = Vec::new();
         let extra: Vec<DVec3> = changed.into_iter().filter(|&p| !near.contains(p, &mut buf)).collect();
-        if extra.is_empty() {
-            return Ok(self.stitch(void, sites, forcing, scale, &regions, &fields)?.map(|m| (m, sites.to_vec())));
+        if !extra.is_empty() {
+            sites.extend(extra);
+            let Some(again) = sample(&sites) else { return Ok(None) };
+            (regions, fields) = again;
         }
-        let mut grown = sites.to_vec();
-        grown.extend(extra);
-        let Some(regions) = self.change_regions(void, &grown, forcing, scale) else { return Ok(None) };
-        let fields: Vec<Vec<f64>> = regions.iter().map(|(sub, off)| self.implicit(sub, *off, void, forcing)).collect();
-        Ok(self.stitch(void, &grown, forcing, scale, &regions, &fields)?.map(|m| (m, grown)))
+        Ok(self.stitch(void, &sites, forcing, scale, &regions, &fields)?.map(|m| (m, sites)))
     }
 
     /// The sub-grids a local change at `sites` samples: one per cluster of sites, or `None`
