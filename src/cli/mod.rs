@@ -553,15 +553,16 @@ fn error_text(e: Option<f64>) -> String {
     }
 }
 
-/// "; c_z 12.70 mm; no carving can go below 12.62 mm" from report.json's `bound`.
+/// "; c_z 12.70 mm; no carving can go below 12.62 mm" from report.json's `bound`, when the
+/// bound applies to the result (it has a gap); else its note on why not.
 pub(crate) fn bound_text(rep: &Report) -> String {
     let Some(b) = &rep.bound else { return String::new() };
     let f = b.figures.as_ref();
-    match (f.and_then(|f| finite(f.c_z_min_mm)), finite(rep.after.com_mm[2])) {
-        (Some(lo), Some(cz)) => format!(
-            "; c_z {cz:.2} mm; no carving can go below {lo:.2} mm (gap {:.2} mm, {:.1} % of the height; \
+    let gap = f.and_then(|f| f.gap_mm).and_then(finite);
+    match (f.and_then(|f| finite(f.c_z_min_mm)), finite(rep.after.com_mm[2]), gap) {
+        (Some(lo), Some(cz), Some(gap)) => format!(
+            "; c_z {cz:.2} mm; no carving can go below {lo:.2} mm (gap {gap:.2} mm, {:.1} % of the height; \
              bound on {:.2} mm cells{})",
-            cz - lo,
             num(f.and_then(|f| f.gap_percent_of_height)),
             num(f.map(|f| f.resolution_mm)),
             error_text(f.and_then(|f| f.discretisation_error_mm))
@@ -669,4 +670,44 @@ pub fn plot(dir: &Path) -> Result<u8> {
         println!("wrote {}", p.display());
     }
     Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use keel::report::{BoundFigures, BoundReport};
+
+    fn with_bound(gap: Option<f64>, note: Option<&str>) -> Report {
+        let mut rep = Report::default();
+        rep.after.com_mm = [0.0, 0.0, 31.0];
+        rep.bound = Some(BoundReport {
+            figures: Some(BoundFigures {
+                c_z_inner_mm: None,
+                c_z_min_mm: 30.0,
+                cells_free: 2,
+                cells_partial: 3,
+                discretisation_error_mm: None,
+                frame_origin_mm: [0.0; 3],
+                gap_mm: gap,
+                gap_percent_of_height: gap.map(|g| 100.0 * g / 50.0),
+                method: "m".into(),
+                resolution_mm: 1.5,
+                seconds: 0.25,
+                threshold_multipliers: [1.0, 0.0, 2.0],
+            }),
+            note: note.map(String::from),
+        });
+        rep
+    }
+
+    /// The gap is report.json's; a bound that does not apply to the result (no gap) is named
+    /// by its note, not printed with a NaN share of the height.
+    #[test]
+    fn bound_text_prints_the_gap_only_where_the_bound_applies() {
+        let applies = bound_text(&with_bound(Some(1.0), None));
+        assert!(applies.contains("no carving can go below 30.00 mm (gap 1.00 mm, 2.0 % of the height"), "{applies}");
+        let missed = bound_text(&with_bound(None, Some("the carving did not reach the target")));
+        assert_eq!(missed, "; no optimality bound: the carving did not reach the target");
+        assert!(!missed.contains("NaN"));
+    }
 }
