@@ -233,6 +233,46 @@ fn stand_reaches_a_reachable_target() {
     assert!((up - mp.com.z) * (down - mp.com.z) < 0.0 && (up - down).abs() < 1.0, "{up} {down} {}", mp.com.z);
 }
 
+/// The steps before the last carved coarse (--coarse-vertices 400), the last at
+/// --void-vertices 1500: the trace shows the switch, the target reached by the first step is
+/// still kept to 0.001 mm at the fine resolution (recomputed from interior.obj), and the
+/// centre of mass ends within 0.05 mm of the height the same carving reaches with every step
+/// at 1500 vertices.
+#[test]
+fn stand_carved_coarse_first_keeps_its_target_at_the_fine_resolution() {
+    let dir = tempfile::tempdir().unwrap();
+    let b = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(60.0, 40.0, 30.0), 12);
+    let model = dir.path().join("box.obj");
+    io::write_mesh(&model, &b).unwrap();
+    let mut heights = Vec::new();
+    for coarse in ["400", "0"] {
+        let out = dir.path().join(format!("out{coarse}"));
+        let args = ["stand", "--target", "36,24", "--void-vertices", "1500", "--coarse-vertices", coarse];
+        let (res, rep) = run(&args, &model, &out);
+        assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
+        let rep = rep.unwrap();
+        let (_, mp) = carved(&out, &b, 1200.0);
+        let off = (mp.com.x - 36.0).hypot(mp.com.y - 24.0);
+        assert!(off < 1e-3, "coarse {coarse}: centre of mass {off} mm from the target");
+        let trace: Value = serde_json::from_str(&std::fs::read_to_string(out.join("trace.json")).unwrap()).unwrap();
+        let sizes = |step: &str| -> Vec<f64> {
+            trace.as_array().unwrap().iter().filter(|r| r["step"] == step).map(|r| f(&r["void_vertices"])).collect()
+        };
+        let (first, last) = (sizes("com over target"), sizes("lower com"));
+        let first_max = first.iter().copied().fold(0.0, f64::max);
+        let last_min = last.iter().copied().fold(f64::INFINITY, f64::min);
+        eprintln!("coarse {coarse}: first step ≤ {first_max} vertices, last ≥ {last_min}, c_z {:.3} mm", mp.com.z);
+        if coarse == "0" {
+            assert!(first_max > 0.6 * last_min, "one resolution throughout: {first_max} vs {last_min}");
+        } else {
+            assert!(first_max < 0.5 * last_min, "the last step at the finer resolution: {first_max} vs {last_min}");
+            assert!(f(&rep["void"]["initial_vertices"]) < 0.5 * f(&rep["void"]["final_vertices"]));
+        }
+        heights.push(mp.com.z);
+    }
+    assert!((heights[0] - heights[1]).abs() < 0.05, "c_z coarse first {} vs one resolution {}", heights[0], heights[1]);
+}
+
 /// A sphere touches the ground at one point: no support polygon, exit 3.
 #[test]
 fn stand_without_a_support_polygon_exits_3() {

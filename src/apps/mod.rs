@@ -34,8 +34,16 @@ pub struct CarveOptions {
     pub density: f64,
     /// Target number of void vertices; sets the tracker's edge length (default 4000).
     pub void_vertices: usize,
+    /// The steps before the last run at no more than this many void vertices (default
+    /// [`COARSE_VERTICES`]; 0 = every step at `void_vertices`): a finer void is carved coarse
+    /// first, then re-meshed to its own resolution for the last step, which keeps what the
+    /// earlier ones reached.
+    pub coarse_vertices: usize,
     pub optimizer: OptimizerOptions,
 }
+
+/// The void resolution of the steps before the last ([`CarveOptions::coarse_vertices`]).
+pub const COARSE_VERTICES: usize = 4000;
 
 impl Default for CarveOptions {
     fn default() -> Self {
@@ -43,6 +51,7 @@ impl Default for CarveOptions {
             thickness: 1.5,
             density: MATERIAL_DENSITY,
             void_vertices: 4000,
+            coarse_vertices: COARSE_VERTICES,
             optimizer: OptimizerOptions::default(),
         }
     }
@@ -79,7 +88,27 @@ pub fn edge_length_for(area: f64, n: usize) -> f64 {
     (area / (n.max(100) as f64 * 3f64.sqrt() / 2.0)).sqrt()
 }
 
-/// Sets up a carver for `outer` translated by `-origin`.
+impl CarveOptions {
+    /// The number of void vertices the steps before the last aim at.
+    pub fn first_steps_vertices(&self) -> usize {
+        match self.coarse_vertices {
+            0 => self.void_vertices,
+            c => self.void_vertices.min(c),
+        }
+    }
+}
+
+/// Before the last step: a carver started coarse ([`CarveOptions::coarse_vertices`])
+/// continues at the resolution asked for.
+fn to_last_step_resolution(carver: &mut Carver, outer: &TriMesh, opts: &CarveOptions) -> Result<()> {
+    if opts.first_steps_vertices() < opts.void_vertices {
+        carver.refine(edge_length_for(outer.area(), opts.void_vertices))?;
+    }
+    Ok(())
+}
+
+/// Sets up a carver for `outer` translated by `-origin`, at the resolution of the first
+/// steps ([`CarveOptions::first_steps_vertices`]).
 fn start(outer: &TriMesh, origin: DVec3, opts: &CarveOptions) -> Result<Carver> {
     if !(opts.thickness > 0.0 && opts.thickness.is_finite()) {
         return Err(KeelError::InvalidArgument(format!(
@@ -95,7 +124,7 @@ fn start(outer: &TriMesh, origin: DVec3, opts: &CarveOptions) -> Result<Carver> 
     // The void lies a wall inside the outer surface: size its edges from the offset area.
     let params = TrackParams {
         min_wall: opts.thickness,
-        target_edge: edge_length_for(outer.area(), opts.void_vertices),
+        target_edge: edge_length_for(outer.area(), opts.first_steps_vertices()),
         ..TrackParams::default()
     };
     Carver::new(&framed, params, opts.optimizer.clone())
@@ -171,6 +200,7 @@ fn finish_lowering(
         goal: None,
         scale: 0.01 * outer.bbox().diagonal(),
     };
+    to_last_step_resolution(&mut carver, outer, opts)?;
     steps.push(carver.run_step(&last)?);
     carver.polish(&last, 16)?;
     finish(carver, outer, origin, steps, initial_void_vertices, opts)
@@ -193,6 +223,9 @@ pub fn carve_to_point(outer: &TriMesh, target: DVec3, opts: &CarveOptions) -> Re
         goal: Some(1e-12),
         scale: 0.0,
     };
+    // Its one step is the last: carved at the resolution asked for (started coarse, which
+    // sets up faster than a fine initial void).
+    to_last_step_resolution(&mut carver, outer, opts)?;
     let s = carver.run_step(&step)?;
     // Close the last gap when the target was reachable: the polish moves at most u0/8 per round.
     let keeps: Vec<Keep> = ["com x", "com y", "com z"]
@@ -327,6 +360,7 @@ pub fn spin(outer: &TriMesh, contact: DVec3, opts: &CarveOptions) -> Result<Carv
     keeps.push(keep("tilt y", objectives::axis_tilt_component(1), 0.0));
     let last =
         Step { name: "spin energy".into(), objective: objectives::spin_energy(), keep: keeps, goal: None, scale: 0.0 };
+    to_last_step_resolution(&mut carver, outer, opts)?;
     steps.push(carver.run_step(&last)?);
     carver.polish(&last, 16)?;
     finish(carver, outer, origin, steps, n0, opts)

@@ -208,6 +208,29 @@ impl Carver {
     }
 
     /// The current void (normals out of the void).
+    /// Continues at target edge length `target_edge` (mm): a new tracker over the same model
+    /// and the void re-meshed to it, its wall and contacts enforced ([`Tracker::adopt`]).
+    /// The wall state is measured afresh at the next linearisation. As for the initial void,
+    /// a grid that keeps a contact is tried again slightly finer.
+    pub fn refine(&mut self, target_edge: f64) -> Result<()> {
+        let base = TrackParams { target_edge, ..self.tracker.params().clone() };
+        let mut attempt = 0;
+        let (tracker, void) = loop {
+            let mut p = base.clone();
+            p.grid_spacing *= [1.0, 0.9, 0.8][attempt];
+            let tracker = Tracker::new(self.tracker.outer().mesh(), p)?;
+            match tracker.adopt(&self.void) {
+                Ok(void) => break (tracker, void),
+                Err(KeelError::Topology(_)) if attempt < 2 => attempt += 1,
+                Err(e) => return Err(e),
+            }
+        };
+        self.tracker = tracker;
+        self.void = void;
+        self.wall = None;
+        Ok(())
+    }
+
     pub fn void(&self) -> &TriMesh {
         &self.void
     }

@@ -149,9 +149,11 @@ fn cases(dir: Option<&Path>) -> Result<Vec<Case>> {
     Ok(out)
 }
 
-/// The same application runs as the commands (with their checks and report), files dropped.
-fn run_case(case: &Case, void_vertices: usize) -> Result<run::AppOutcome> {
-    let opts = CarveOptions { thickness: case.thickness, void_vertices, ..Default::default() };
+/// The same application runs as the commands (with their checks and report), files dropped;
+/// the steps before the last at no more than `coarse_vertices` void vertices (0: every step at
+/// `void_vertices`, the paper's schedule).
+fn run_case(case: &Case, void_vertices: usize, coarse_vertices: usize) -> Result<run::AppOutcome> {
+    let opts = CarveOptions { thickness: case.thickness, void_vertices, coarse_vertices, ..Default::default() };
     let input = keel::apps::report::Input { model: case.name.clone(), ..Default::default() };
     match case.app {
         "float" => run::run_float(&case.mesh, case.draft, keel::units::WATER_DENSITY, &opts, input),
@@ -281,7 +283,7 @@ struct Row {
     model: String,
     app: &'static str,
     pose: String,
-    /// "default" or "paper".
+    /// "default", "paper", "scaling" or [`COARSE_START`].
     resolution: &'static str,
     target: usize,
     input: (usize, usize),
@@ -289,9 +291,16 @@ struct Row {
     paper: Option<&'static Paper>,
 }
 
+/// The resolution of the one row that carves its first steps coarse, as the commands do.
+const COARSE_START: &str = "coarse start";
+
+/// A row: every step at `target` void vertices (the paper's schedule), except for the
+/// [`COARSE_START`] row, whose steps before the last run at the commands' default.
 fn bench_row(case: &Case, resolution: &'static str, target: usize) -> Row {
-    eprintln!("keel bench: {} {} ({}) at {target} void vertices", case.name, case.app, case.pose());
-    let result = run_case(case, target).map(|a| measure(case.app, &a.report, &a.carve)).map_err(|e| e.to_string());
+    let coarse = if resolution == COARSE_START { keel::apps::COARSE_VERTICES } else { 0 };
+    eprintln!("keel bench: {} {} ({}) at {target} void vertices ({resolution})", case.name, case.app, case.pose());
+    let result =
+        run_case(case, target, coarse).map(|a| measure(case.app, &a.report, &a.carve)).map_err(|e| e.to_string());
     if let Ok(m) = &result {
         eprintln!("keel bench:   {:.1} s, {} iterations, goal {}", m.total, m.iterations, yes_no(m.goal_met));
     }
@@ -495,7 +504,7 @@ and short edges), *extraction* (the topology changes' implicit function, isosurf
 re-meshing and stitching), *LP* and *distance* (the linearisation's distance queries).";
 
 /// The scaling table's rows: (target, model, result).
-fn scaling_md(model: &str, rows: &[&Row]) -> String {
+fn scaling_md(rows: &[&Row]) -> String {
     let mut t = format!(
         "| model | target | final void V | mean void V | iterations | total s | ms/iteration | µs/vertex-iteration | \
          c_z mm | goal | changes local/global | in changes % | re-mesh % | wall % | contacts % | extraction % | \
@@ -507,8 +516,9 @@ fn scaling_md(model: &str, rows: &[&Row]) -> String {
             Ok(m) => {
                 let _ = writeln!(
                     t,
-                    "| {model} {} | {} | {} | {:.0} | {} | {:.1} | {:.0} | {:.1} | {:.2} | {} | {}/{} | {:.0} | {:.0} | \
+                    "| {} {} | {} | {} | {:.0} | {} | {:.1} | {:.0} | {:.1} | {:.2} | {} | {}/{} | {:.0} | {:.0} | \
                      {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |",
+                    r.model,
                     r.app,
                     r.target,
                     m.void_end,
@@ -533,7 +543,8 @@ fn scaling_md(model: &str, rows: &[&Row]) -> String {
             Err(e) => {
                 let _ = writeln!(
                     t,
-                    "| {model} {} | {} | failed: {} |{}",
+                    "| {} {} | {} | failed: {} |{}",
+                    r.model,
                     r.app,
                     r.target,
                     e.replace('|', "/"),
@@ -614,6 +625,13 @@ pub fn bench(a: &BenchArgs) -> Result<u8> {
             }
         }
     }
+    // The largest scaling target once more as the commands carve it: the steps before the last
+    // coarse.
+    let coarse_row = scaled.filter(|_| !a.quick).map(|case| {
+        let mut r = bench_row(case, COARSE_START, SCALING_TARGETS[SCALING_TARGETS.len() - 1]);
+        r.model = format!("{} (steps before the last at ≤ {})", r.model, keel::apps::COARSE_VERTICES);
+        r
+    });
     let mut staged = Staged::new(&a.out)?;
     if !a.scaling {
         let md = format!("{}\n{TABLE_CAPTION}\n", table_md(&rows));
@@ -626,16 +644,17 @@ pub fn bench(a: &BenchArgs) -> Result<u8> {
         s.retain(|r| SCALING_TARGETS.contains(&r.target));
         s.sort_by_key(|r| r.target);
         s.dedup_by_key(|r| r.target);
-        let md = format!("{}\n{SCALING_CAPTION}\n", scaling_md(&case.name, &s));
-        println!();
-        print!("{md}");
-        staged.bytes("scaling.md", md.as_bytes())?;
-        staged.bytes("scaling.csv", scaling_csv(&s).as_bytes())?;
         let points: Vec<(f64, f64)> = s
             .iter()
             .filter_map(|r| r.result.as_ref().ok())
             .map(|m| (m.mean_void_vertices, m.ms_per_iteration))
             .collect();
+        s.extend(coarse_row.as_ref());
+        let md = format!("{}\n{SCALING_CAPTION}\n", scaling_md(&s));
+        println!();
+        print!("{md}");
+        staged.bytes("scaling.md", md.as_bytes())?;
+        staged.bytes("scaling.csv", scaling_csv(&s).as_bytes())?;
         let title = format!("Time per iteration against void size ({} {})", case.name, case.app);
         keel::plot::bench::write_scaling(&staged.staging_path("scaling.png"), &points, &title)?;
         staged.add_existing("scaling.png");

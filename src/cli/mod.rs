@@ -140,6 +140,11 @@ pub struct CommonArgs {
     /// Target number of vertices of the void's mesh.
     #[arg(long, default_value_t = 4000)]
     pub void_vertices: usize,
+    /// The steps before the last are carved at no more than this many void vertices, the
+    /// last (which keeps what they reached) at --void-vertices; 0 carves every step at
+    /// --void-vertices (the paper's schedule).
+    #[arg(long, default_value_t = keel::apps::COARSE_VERTICES)]
+    pub coarse_vertices: usize,
     /// Iteration cap per optimization step.
     #[arg(long, default_value_t = 300)]
     pub max_iterations: usize,
@@ -182,7 +187,13 @@ impl CommonArgs {
 
     fn options(&self, thickness: f64) -> Result<CarveOptions> {
         let density = self.material.density()?;
-        let mut o = CarveOptions { thickness, density, void_vertices: self.void_vertices, ..Default::default() };
+        let mut o = CarveOptions {
+            thickness,
+            density,
+            void_vertices: self.void_vertices,
+            coarse_vertices: self.coarse_vertices,
+            ..Default::default()
+        };
         o.optimizer.smooth_weight = self.smooth;
         o.optimizer.max_iterations = self.max_iterations;
         o.optimizer.progress = (!self.quiet).then(|| std::sync::Arc::new(progress::Bars) as _);

@@ -47,6 +47,19 @@ impl Tracker {
         self.initial_void_with_stats().map(|(m, _)| m)
     }
 
+    /// `void` (a void of this model tracked at another resolution) re-meshed to this tracker's
+    /// edge length, its wall enforced and its contacts resolved: the same invariants as
+    /// [`Tracker::initial_void`].
+    pub fn adopt(&self, void: &TriMesh) -> Result<TriMesh> {
+        if void.is_empty() {
+            return Ok(TriMesh::default());
+        }
+        let mut stats = AdvanceStats::default();
+        let mut mesh = self.remesh_full(void, &mut stats)?;
+        let stuck = self.enforce_wall(&mut mesh, &mut stats)?;
+        self.resolve_contacts(mesh, stuck, &mut stats)
+    }
+
     /// [`Tracker::initial_void`] with its counts and times.
     pub fn initial_void_with_stats(&self) -> Result<(TriMesh, AdvanceStats)> {
         let t0 = Instant::now();
