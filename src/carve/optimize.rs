@@ -207,7 +207,6 @@ impl Carver {
         self.u0
     }
 
-    /// The current void (normals out of the void).
     /// Continues at target edge length `target_edge` (mm): a new tracker over the same model
     /// and the void re-meshed to it, its wall and contacts enforced ([`Tracker::adopt`]).
     /// The wall state is measured afresh at the next linearisation. As for the initial void,
@@ -231,6 +230,7 @@ impl Carver {
         Ok(())
     }
 
+    /// The current void (normals out of the void).
     pub fn void(&self) -> &TriMesh {
         &self.void
     }
