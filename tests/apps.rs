@@ -237,15 +237,17 @@ fn stand_reaches_a_reachable_target() {
 /// --void-vertices 1500: the trace shows the switch, the target reached by the first step is
 /// still kept to 0.001 mm at the fine resolution (recomputed from interior.obj), and the
 /// centre of mass ends within 0.05 mm of the height the same carving reaches with every step
-/// at 1500 vertices.
+/// at 1500 vertices (--coarse-vertices 0). A void of 100 vertices cannot bring the centre of
+/// mass within a step of the target: that carving starts over at 1500 and gives the
+/// one-resolution result exactly.
 #[test]
 fn stand_carved_coarse_first_keeps_its_target_at_the_fine_resolution() {
     let dir = tempfile::tempdir().unwrap();
     let b = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(60.0, 40.0, 30.0), 12);
     let model = dir.path().join("box.obj");
     io::write_mesh(&model, &b).unwrap();
-    let mut heights = Vec::new();
-    for coarse in ["400", "0"] {
+    let mut com = std::collections::HashMap::new();
+    for coarse in ["0", "400", "100"] {
         let out = dir.path().join(format!("out{coarse}"));
         let args = ["stand", "--target", "36,24", "--void-vertices", "1500", "--coarse-vertices", coarse];
         let (res, rep) = run(&args, &model, &out);
@@ -262,15 +264,17 @@ fn stand_carved_coarse_first_keeps_its_target_at_the_fine_resolution() {
         let first_max = first.iter().copied().fold(0.0, f64::max);
         let last_min = last.iter().copied().fold(f64::INFINITY, f64::min);
         eprintln!("coarse {coarse}: first step ≤ {first_max} vertices, last ≥ {last_min}, c_z {:.3} mm", mp.com.z);
-        if coarse == "0" {
-            assert!(first_max > 0.6 * last_min, "one resolution throughout: {first_max} vs {last_min}");
-        } else {
+        if coarse == "400" {
             assert!(first_max < 0.5 * last_min, "the last step at the finer resolution: {first_max} vs {last_min}");
             assert!(f(&rep["void"]["initial_vertices"]) < 0.5 * f(&rep["void"]["final_vertices"]));
+        } else {
+            assert!(first_max > 0.6 * last_min, "one resolution throughout: {first_max} vs {last_min}");
         }
-        heights.push(mp.com.z);
+        com.insert(coarse, mp.com);
     }
-    assert!((heights[0] - heights[1]).abs() < 0.05, "c_z coarse first {} vs one resolution {}", heights[0], heights[1]);
+    let (one, coarse, over) = (com["0"], com["400"], com["100"]);
+    assert!((coarse.z - one.z).abs() < 0.05, "c_z coarse first {} vs one resolution {}", coarse.z, one.z);
+    assert_eq!(over, one, "started over at 1500 vertices: the one-resolution carving");
 }
 
 /// A sphere touches the ground at one point: no support polygon, exit 3.

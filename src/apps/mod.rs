@@ -101,8 +101,9 @@ impl CarveOptions {
 /// Before the last step: a carver started coarse ([`CarveOptions::coarse_vertices`])
 /// continues at the resolution asked for.
 fn to_last_step_resolution(carver: &mut Carver, outer: &TriMesh, opts: &CarveOptions) -> Result<()> {
-    if opts.first_steps_vertices() < opts.void_vertices {
-        carver.refine(edge_length_for(outer.area(), opts.void_vertices))?;
+    let fine = edge_length_for(outer.area(), opts.void_vertices);
+    if carver.tracker().params().target_edge != fine {
+        carver.refine(fine)?;
     }
     Ok(())
 }
@@ -373,18 +374,29 @@ pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Resul
     let origin = DVec3::new(target.x, target.y, outer.bbox().min.z);
     let mut carver = start(outer, origin, opts)?;
     let n0 = carver.void().vertex_count();
-    let steps = vec![carver.run_step(&Step {
+    let first = Step {
         name: "com over target".into(),
         objective: objectives::com_to_vertical(0.0, 0.0),
         keep: vec![],
         goal: Some(0.5 * 1e-8),
         scale: 0.0,
-    })?];
+    };
+    let steps = vec![carver.run_step(&first)?];
     let reached = carver.solid().centroid();
+    let within = reached.x.hypot(reached.y) < carver.initial_step();
+    if !within && opts.first_steps_vertices() < opts.void_vertices {
+        // Out of reach of the coarse void: the carving starts over with every step at the
+        // resolution asked for, which reaches thinner places, before the target is given up.
+        // Its time counts the coarse attempt too.
+        let spent = carver.elapsed();
+        let mut out = stand(outer, target, &CarveOptions { coarse_vertices: 0, ..opts.clone() })?;
+        out.seconds += spent;
+        return Ok(out);
+    }
     // Keep the target itself when Step 1 came within one step limit of it (the compensated
     // equalities close such a gap); otherwise it is out of reach and Step 2 keeps the
     // closest position reached.
-    let (kx, ky) = if reached.x.hypot(reached.y) < carver.initial_step() { (0.0, 0.0) } else { (reached.x, reached.y) };
+    let (kx, ky) = if within { (0.0, 0.0) } else { (reached.x, reached.y) };
     let keeps = vec![keep("com x", objectives::com_component(0), kx), keep("com y", objectives::com_component(1), ky)];
     finish_lowering(carver, outer, origin, steps, keeps, n0, opts)
 }
