@@ -197,14 +197,20 @@ fn spin_balances_a_tilted_ellipsoid() {
     assert!((f(&case(&rep, "com_shifted_0.5mm")["lean_deg"]) - lean).abs() < 1e-3 * lean);
 }
 
+/// The 60 × 40 × 30 box the stand tests carve, and its file in `dir`.
+fn stand_box(dir: &Path) -> (TriMesh, std::path::PathBuf) {
+    let b = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(60.0, 40.0, 30.0), 12);
+    let model = dir.join("box.obj");
+    io::write_mesh(&model, &b).unwrap();
+    (b, model)
+}
+
 /// §4.4 on a box whose centre of mass must move 6 mm over its base: within 0.001 mm of the
 /// target, lower than the solid's, and a positive tip-over angle.
 #[test]
 fn stand_reaches_a_reachable_target() {
     let dir = tempfile::tempdir().unwrap();
-    let b = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(60.0, 40.0, 30.0), 12);
-    let model = dir.path().join("box.obj");
-    io::write_mesh(&model, &b).unwrap();
+    let (b, model) = stand_box(dir.path());
     let out = dir.path().join("out");
     let (res, rep) = run(&["stand", "--target", "36,24", "--void-vertices", "1500"], &model, &out);
     assert!(res.status.success(), "{}", String::from_utf8_lossy(&res.stderr));
@@ -243,9 +249,7 @@ fn stand_reaches_a_reachable_target() {
 #[test]
 fn stand_carved_coarse_first_keeps_its_target_at_the_fine_resolution() {
     let dir = tempfile::tempdir().unwrap();
-    let b = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(60.0, 40.0, 30.0), 12);
-    let model = dir.path().join("box.obj");
-    io::write_mesh(&model, &b).unwrap();
+    let (b, model) = stand_box(dir.path());
     let mut com = std::collections::HashMap::new();
     for coarse in ["0", "400", "100"] {
         let out = dir.path().join(format!("out{coarse}"));
