@@ -96,14 +96,24 @@ impl CarveOptions {
             c => self.void_vertices.min(c),
         }
     }
+
+    /// The tracker's edge length for `outer` (mm): of the steps before the last (`first`) or
+    /// of the last.
+    fn edge_length(&self, outer: &TriMesh, first: bool) -> f64 {
+        edge_length_for(outer.area(), if first { self.first_steps_vertices() } else { self.void_vertices })
+    }
+
+    /// Whether the steps before the last run at a coarser edge length than the last.
+    fn starts_coarse(&self, outer: &TriMesh) -> bool {
+        self.edge_length(outer, true) != self.edge_length(outer, false)
+    }
 }
 
 /// Before the last step: a carver started coarse ([`CarveOptions::coarse_vertices`])
 /// continues at the resolution asked for.
 fn to_last_step_resolution(carver: &mut Carver, outer: &TriMesh, opts: &CarveOptions) -> Result<()> {
-    let fine = edge_length_for(outer.area(), opts.void_vertices);
-    if carver.tracker().params().target_edge != fine {
-        carver.refine(fine)?;
+    if opts.starts_coarse(outer) {
+        carver.refine(opts.edge_length(outer, false))?;
     }
     Ok(())
 }
@@ -123,11 +133,8 @@ fn start(outer: &TriMesh, origin: DVec3, opts: &CarveOptions) -> Result<Carver> 
     let mut framed = outer.clone();
     framed.translate(-origin);
     // The void lies a wall inside the outer surface: size its edges from the offset area.
-    let params = TrackParams {
-        min_wall: opts.thickness,
-        target_edge: edge_length_for(outer.area(), opts.first_steps_vertices()),
-        ..TrackParams::default()
-    };
+    let params =
+        TrackParams { min_wall: opts.thickness, target_edge: opts.edge_length(outer, true), ..TrackParams::default() };
     Carver::new(&framed, params, opts.optimizer.clone())
 }
 
@@ -384,7 +391,7 @@ pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Resul
     let steps = vec![carver.run_step(&first)?];
     let reached = carver.solid().centroid();
     let within = reached.x.hypot(reached.y) < carver.initial_step();
-    if !within && opts.first_steps_vertices() < opts.void_vertices {
+    if !within && opts.starts_coarse(outer) {
         // Out of reach of the coarse void: the carving starts over with every step at the
         // resolution asked for, which reaches thinner places, before the target is given up.
         // Its time counts the coarse attempt too.

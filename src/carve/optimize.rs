@@ -169,24 +169,33 @@ pub struct Carver {
     pub setup_seconds: f64,
 }
 
+/// A tracker for `outer` with `params` and the void `make` builds with it. A sampling grid can
+/// fall so that the void keeps a contact its re-extractions cannot resolve; a slightly finer
+/// grid samples it differently, so two finer ones are tried before the error stands.
+fn tracker_and_void(
+    outer: &TriMesh,
+    params: &TrackParams,
+    make: impl Fn(&Tracker) -> Result<TriMesh>,
+) -> Result<(Tracker, TriMesh)> {
+    let mut attempt = 0;
+    loop {
+        let mut p = params.clone();
+        p.grid_spacing *= [1.0, 0.9, 0.8][attempt];
+        let tracker = Tracker::new(outer, p)?;
+        match make(&tracker) {
+            Ok(void) => return Ok((tracker, void)),
+            Err(KeelError::Topology(_)) if attempt < 2 => attempt += 1,
+            Err(e) => return Err(e),
+        }
+    }
+}
+
 impl Carver {
     /// Builds the tracker and the initial void (the outer surface offset inward by the
     /// minimum wall, §4.1 of the paper).
     pub fn new(outer: &TriMesh, params: TrackParams, opts: OptimizerOptions) -> Result<Carver> {
         let started = Instant::now();
-        // A sampling grid can fall so that the offset surface keeps a contact its
-        // re-extractions cannot resolve; a slightly finer grid samples it differently.
-        let mut attempt = 0;
-        let (tracker, void) = loop {
-            let mut p = params.clone();
-            p.grid_spacing *= [1.0, 0.9, 0.8][attempt];
-            let tracker = Tracker::new(outer, p)?;
-            match tracker.initial_void() {
-                Ok(void) => break (tracker, void),
-                Err(KeelError::Topology(_)) if attempt < 2 => attempt += 1,
-                Err(e) => return Err(e),
-            }
-        };
+        let (tracker, void) = tracker_and_void(outer, &params, Tracker::initial_void)?;
         let setup_seconds = started.elapsed().as_secs_f64();
         let u0 = opts.initial_step.unwrap_or(outer.bbox().diagonal() / 500.0);
         Ok(Carver {
@@ -210,20 +219,10 @@ impl Carver {
     /// Continues at target edge length `target_edge` (mm): a new tracker over the same model
     /// and the void re-meshed to it, its wall and contacts enforced ([`Tracker::adopt`]).
     /// The wall state is measured afresh at the next linearisation. As for the initial void,
-    /// a grid that keeps a contact is tried again slightly finer.
+    /// a grid that keeps a contact is tried again slightly finer ([`tracker_and_void`]).
     pub fn refine(&mut self, target_edge: f64) -> Result<()> {
-        let base = TrackParams { target_edge, ..self.tracker.params().clone() };
-        let mut attempt = 0;
-        let (tracker, void) = loop {
-            let mut p = base.clone();
-            p.grid_spacing *= [1.0, 0.9, 0.8][attempt];
-            let tracker = Tracker::new(self.tracker.outer().mesh(), p)?;
-            match tracker.adopt(&self.void) {
-                Ok(void) => break (tracker, void),
-                Err(KeelError::Topology(_)) if attempt < 2 => attempt += 1,
-                Err(e) => return Err(e),
-            }
-        };
+        let params = TrackParams { target_edge, ..self.tracker.params().clone() };
+        let (tracker, void) = tracker_and_void(self.tracker.outer().mesh(), &params, |t| t.adopt(&self.void))?;
         self.tracker = tracker;
         self.void = void;
         self.wall = None;

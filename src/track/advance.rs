@@ -54,10 +54,14 @@ impl Tracker {
         if void.is_empty() {
             return Ok(TriMesh::default());
         }
-        let mut stats = AdvanceStats::default();
-        let mut mesh = self.remesh_full(void, &mut stats)?;
-        let stuck = self.enforce_wall(&mut mesh, &mut stats)?;
-        self.resolve_contacts(mesh, stuck, &mut stats)
+        self.settle(void, &mut AdvanceStats::default())
+    }
+
+    /// `raw` re-meshed to the target edge length, its wall enforced and its contacts resolved.
+    fn settle(&self, raw: &TriMesh, stats: &mut AdvanceStats) -> Result<TriMesh> {
+        let mut mesh = self.remesh_full(raw, stats)?;
+        let stuck = self.enforce_wall(&mut mesh, stats)?;
+        self.resolve_contacts(mesh, stuck, stats)
     }
 
     /// [`Tracker::initial_void`] with its counts and times.
@@ -86,9 +90,7 @@ impl Tracker {
         if iso.is_empty() {
             return Err(no_room(""));
         }
-        let mut mesh = self.remesh_full(&iso, &mut stats)?;
-        let stuck = self.enforce_wall(&mut mesh, &mut stats)?;
-        let mesh = self.resolve_contacts(mesh, stuck, &mut stats)?;
+        let mesh = self.settle(&iso, &mut stats)?;
         if mesh.is_empty() {
             return Err(no_room(" larger than the smallest allowed pocket"));
         }
