@@ -159,8 +159,11 @@ fn bang_bang(c: f64, lo: f64, hi: f64) -> f64 {
 /// their bounds; the row multipliers λ are recovered from the reduced solution, and if any
 /// fixed variable's reduced cost then points the other way it joins the set and the reduced
 /// LP is solved again. When no fixed variable disagrees, the KKT conditions of the full LP
-/// hold: the solution is the full LP's optimum, found with LPs of a few hundred variables
-/// instead of thousands.
+/// hold: the solution is the full LP's optimum, found with LPs of a hundred or so variables
+/// instead of thousands. The first set is ranked by the reduced costs at the multipliers of
+/// a smoothed LP ([`smoothed_multipliers`], started from the hint), which are close to the
+/// LP's own: the first reduced LP is usually the last. Only when the rows cannot be met
+/// at all is the whole LP solved at once.
 fn working_set(
     c: &[f64],
     lower: &[f64],
@@ -172,9 +175,13 @@ fn working_set(
     let n = c.len();
     let k = rows.len();
     let reduced = |lambda: &[f64], i: usize| c[i] - (0..k).map(|j| lambda[j] * rows[j].coeffs[i]).sum::<f64>();
-    // Without a hint the whole LP is solved once; its multipliers seed the next ones.
-    let mut lambda = hint.map(<[f64]>::to_vec).unwrap_or_else(|| vec![0.0; k]);
-    let mut size = if hint.is_some() { (WORKING_SET_BASE + WORKING_SET_PER_ROW * k).min(n) } else { n };
+    // The multipliers of the smoothed LP, from the hint (the last iteration's) or from zero,
+    // pick the first set; when the rows cannot be met at all, the whole LP is solved.
+    let start = hint.map(<[f64]>::to_vec).unwrap_or_else(|| vec![0.0; k]);
+    let (mut lambda, mut size) = match smoothed_multipliers(c, lower, upper, rows, &start) {
+        Some(l) => (l, (WORKING_SET_BASE + WORKING_SET_PER_ROW * k).min(n)),
+        None => (start, n),
+    };
     let mut in_set = vec![false; n];
     let pick = |lambda: &[f64], size: usize, in_set: &mut Vec<bool>| {
         let mut order: Vec<usize> = (0..n).filter(|&i| !in_set[i]).collect();
@@ -229,9 +236,89 @@ fn working_set(
     }
 }
 
+/// Row multipliers of the LP with a small quadratic term added (`κ/2·|v − mid|²`, `mid` the
+/// middle of each range), found by Newton's method on its smooth dual: each variable is
+/// then `clamp(mid − d/κ)` of its reduced cost `d`, and the rows' residual is a piecewise
+/// linear function of the k multipliers. As κ shrinks the multipliers tend to the LP's;
+/// [`working_set`] starts from them, so its first set holds the variables that will be
+/// inside their ranges. `None` when the rows cannot be met (no root).
+fn smoothed_multipliers(c: &[f64], lower: &[f64], upper: &[f64], rows: &[Row], start: &[f64]) -> Option<Vec<f64>> {
+    let n = c.len();
+    let k = rows.len();
+    if k > 8 {
+        return None;
+    }
+    let range = (0..n).map(|i| upper[i] - lower[i]).fold(0.0f64, f64::max);
+    if range <= 0.0 {
+        return None;
+    }
+    let mut lambda = start.to_vec();
+    // Residual and Jacobian at λ for the smoothing κ.
+    let eval = |lambda: &[f64], kappa: f64| -> (nalgebra::DVector<f64>, nalgebra::DMatrix<f64>) {
+        let mut f = nalgebra::DVector::from_fn(k, |j, _| -rows[j].rhs);
+        let mut jm = nalgebra::DMatrix::zeros(k, k);
+        let mut a = [0.0f64; 8];
+        for i in 0..n {
+            let mut d = c[i];
+            for j in 0..k {
+                a[j] = rows[j].coeffs[i];
+                d -= lambda[j] * a[j];
+            }
+            let x = 0.5 * (lower[i] + upper[i]) - d / kappa;
+            let v = x.clamp(lower[i], upper[i]);
+            for j in 0..k {
+                f[j] += a[j] * v;
+            }
+            if x > lower[i] && x < upper[i] {
+                for p in 0..k {
+                    for q in 0..k {
+                        jm[(p, q)] += a[p] * a[q] / kappa;
+                    }
+                }
+            }
+        }
+        (f, jm)
+    };
+    // The rows' size: their right-hand sides, or the activity the step box allows.
+    let reach = rows.iter().map(|r| r.coeffs.iter().map(|a| a.abs()).sum::<f64>() * range).fold(0.0, f64::max);
+    let scale = rows.iter().map(|r| r.rhs.abs()).fold(1e-9 * reach, f64::max).max(1e-300);
+    let mut last = f64::INFINITY;
+    for kappa in [1.0, 0.1, 0.01].map(|s| s / range) {
+        let (mut f, mut jm) = eval(&lambda, kappa);
+        for _ in 0..40 {
+            if f.norm() <= 1e-10 * scale {
+                break;
+            }
+            let reg = 1e-12 * (jm.trace() + 1e-300);
+            for a in 0..k {
+                jm[(a, a)] += reg;
+            }
+            let step = jm.clone().lu().solve(&(-&f))?;
+            // Backtracking on the residual's norm.
+            let mut t = 1.0;
+            loop {
+                let trial: Vec<f64> = (0..k).map(|j| lambda[j] + t * step[j]).collect();
+                let (ft, jt) = eval(&trial, kappa);
+                if ft.norm() < f.norm() || t < 1e-6 {
+                    lambda = trial;
+                    f = ft;
+                    jm = jt;
+                    break;
+                }
+                t *= 0.5;
+            }
+        }
+        if !lambda.iter().all(|x| x.is_finite() && x.abs() < PENALTY) {
+            return None;
+        }
+        last = f.norm();
+    }
+    (last <= 1e-6 * scale).then_some(lambda)
+}
+
 /// Variables the working set starts with, plus this many per row.
-const WORKING_SET_BASE: usize = 200;
-const WORKING_SET_PER_ROW: usize = 100;
+const WORKING_SET_BASE: usize = 50;
+const WORKING_SET_PER_ROW: usize = 25;
 
 /// Solves the elastic LP over the variables `set`, the others held at `fixed`. Returns the
 /// set's values and each row's slacks (excess, deficit).
@@ -373,52 +460,105 @@ mod tests {
         }
     }
 
-    /// The working set reaches the optimum of the full LP: on random problems of the
-    /// optimizer's shape (thousands of boxed variables, a few dense rows, some of them
-    /// infeasible), its objective equals that of good_lp solving the whole LP at once.
-    #[test]
-    fn working_set_matches_the_full_lp() {
-        let mut seed = 7u64;
-        let mut rnd = || {
+    /// A random LP of the optimizer's shape: `n` boxed variables, `k` dense rows.
+    fn random_lp(
+        n: usize,
+        k: usize,
+        rhs_scale: f64,
+        rnd: &mut impl FnMut() -> f64,
+    ) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<Row>) {
+        let c: Vec<f64> = (0..n).map(|i| (i as f64 * 0.01).sin() + 0.3 * rnd()).collect();
+        let lo: Vec<f64> = (0..n).map(|_| -0.3 + 0.05 * rnd()).collect();
+        let hi: Vec<f64> = (0..n).map(|_| 0.3 + 0.05 * rnd()).collect();
+        let rows: Vec<Row> = (0..k)
+            .map(|j| Row {
+                coeffs: (0..n).map(|i| ((i * (j + 1)) as f64 * 0.003).cos() + 0.2 * rnd()).collect(),
+                rhs: rhs_scale * rnd(),
+                kind: RowKind::Equal,
+            })
+            .collect();
+        (c, lo, hi, rows)
+    }
+
+    fn lcg(seed: u64) -> impl FnMut() -> f64 {
+        let mut seed = seed;
+        move || {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             ((seed >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
-        };
+        }
+    }
+
+    /// `c` and `rows` as [`solve`] normalises them.
+    fn normalised(c: &[f64], rows: &[Row]) -> (Vec<f64>, Vec<Row>) {
+        let cscale = c.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+        let rn = rows
+            .iter()
+            .map(|r| {
+                let s = r.coeffs.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+                Row { coeffs: r.coeffs.iter().map(|x| x / s).collect(), rhs: r.rhs / s, kind: r.kind }
+            })
+            .collect();
+        (c.iter().map(|x| x / cscale).collect(), rn)
+    }
+
+    /// The working set reaches the optimum of the full LP: on random problems of the
+    /// optimizer's shape (thousands of boxed variables, a few dense rows, some of them
+    /// infeasible), its objective equals that of good_lp solving the whole LP at once, both
+    /// without a hint and started from the multipliers of a similar LP.
+    #[test]
+    fn working_set_matches_the_full_lp() {
+        let mut rnd = lcg(7);
         for (n, k, rhs_scale) in [(3000usize, 1usize, 0.1), (3000, 4, 0.1), (2500, 3, 50.0), (4000, 5, 1.0)] {
-            let c: Vec<f64> = (0..n).map(|i| (i as f64 * 0.01).sin() + 0.3 * rnd()).collect();
-            let lo: Vec<f64> = (0..n).map(|_| -0.3 + 0.05 * rnd()).collect();
-            let hi: Vec<f64> = (0..n).map(|_| 0.3 + 0.05 * rnd()).collect();
-            let rows: Vec<Row> = (0..k)
-                .map(|j| Row {
-                    coeffs: (0..n).map(|i| ((i * (j + 1)) as f64 * 0.003).cos() + 0.2 * rnd()).collect(),
-                    rhs: rhs_scale * rnd(),
-                    kind: RowKind::Equal,
-                })
-                .collect();
-            // The full solve (no hint), then a perturbed problem started from its multipliers.
-            let first = solve(&c, &lo, &hi, &rows, LpBackend::MicroLp, None).unwrap();
-            let c: Vec<f64> = c.iter().map(|x| x * (1.0 + 0.02 * rnd())).collect();
-            let ws = solve(&c, &lo, &hi, &rows, LpBackend::MicroLp, Some(&first.multipliers)).unwrap();
-            let cscale = c.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
-            let cn: Vec<f64> = c.iter().map(|x| x / cscale).collect();
-            let all: Vec<usize> = (0..n).collect();
-            let rn: Vec<Row> = rows
-                .iter()
-                .map(|r| {
-                    let s = r.coeffs.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
-                    Row { coeffs: r.coeffs.iter().map(|x| x / s).collect(), rhs: r.rhs / s, kind: r.kind }
-                })
-                .collect();
-            let (full, slack) = elastic(&cn, &lo, &hi, &rn, &all, &vec![0.0; n], LpBackend::MicroLp).unwrap();
-            let c = cn;
-            let obj = |v: &[f64], viol: f64| v.iter().zip(&c).map(|(a, b)| a * b).sum::<f64>() + PENALTY * viol;
-            let full_viol: f64 = slack.iter().map(|(p, m)| p + m).sum();
-            let (a, b) = (obj(&ws.v, ws.violation), obj(&full, full_viol));
-            assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "n={n} k={k}: working set {a} vs full {b}");
-            assert_eq!(ws.relaxed, full_viol > 1e-9, "n={n} k={k}");
-            for i in 0..n {
-                assert!(ws.v[i] >= lo[i] - 1e-12 && ws.v[i] <= hi[i] + 1e-12);
+            let (c0, lo, hi, rows) = random_lp(n, k, rhs_scale, &mut rnd);
+            let first = solve(&c0, &lo, &hi, &rows, LpBackend::MicroLp, None).unwrap();
+            let c1: Vec<f64> = c0.iter().map(|x| x * (1.0 + 0.02 * rnd())).collect();
+            let ws = solve(&c1, &lo, &hi, &rows, LpBackend::MicroLp, Some(&first.multipliers)).unwrap();
+            for (c, s) in [(&c0, &first), (&c1, &ws)] {
+                let (cn, rn) = normalised(c, &rows);
+                let all: Vec<usize> = (0..n).collect();
+                let (full, slack) = elastic(&cn, &lo, &hi, &rn, &all, &vec![0.0; n], LpBackend::MicroLp).unwrap();
+                let obj = |v: &[f64], viol: f64| v.iter().zip(&cn).map(|(a, b)| a * b).sum::<f64>() + PENALTY * viol;
+                let full_viol: f64 = slack.iter().map(|(p, m)| p + m).sum();
+                let (a, b) = (obj(&s.v, s.violation), obj(&full, full_viol));
+                assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "n={n} k={k}: working set {a} vs full {b}");
+                assert_eq!(s.relaxed, full_viol > 1e-9, "n={n} k={k}");
+                for i in 0..n {
+                    assert!(s.v[i] >= lo[i] - 1e-12 && s.v[i] <= hi[i] + 1e-12);
+                }
             }
         }
+    }
+
+    /// The smoothed multipliers predict the optimum: the variables off the bound their reduced
+    /// cost points to, at those multipliers, are the ones the exact optimum has inside its
+    /// range or at the other bound, all but a few, and far fewer than at λ = 0; and they fit
+    /// in the first working set. Where the rows cannot be met there are none.
+    #[test]
+    fn smoothed_multipliers_predict_the_optimum() {
+        let mut rnd = lcg(11);
+        for (n, k) in [(3000usize, 1usize), (3000, 2), (4000, 4)] {
+            let (c, lo, hi, rows) = random_lp(n, k, 1.0, &mut rnd);
+            let (cn, rn) = normalised(&c, &rows);
+            let all: Vec<usize> = (0..n).collect();
+            let (opt, slack) = elastic(&cn, &lo, &hi, &rn, &all, &vec![0.0; n], LpBackend::MicroLp).unwrap();
+            assert!(slack.iter().all(|&(p, m)| p + m < 1e-9), "n={n} k={k}: the test LP should be feasible");
+            let wrong = |lambda: &[f64]| {
+                (0..n)
+                    .filter(|&i| {
+                        let d = cn[i] - (0..k).map(|j| lambda[j] * rn[j].coeffs[i]).sum::<f64>();
+                        (bang_bang(d, lo[i], hi[i]) - opt[i]).abs() > 1e-9
+                    })
+                    .count()
+            };
+            let lambda =
+                smoothed_multipliers(&cn, &lo, &hi, &rn, &vec![0.0; k]).expect("feasible rows have multipliers");
+            let (at_smoothed, at_zero) = (wrong(&lambda), wrong(&vec![0.0; k]));
+            assert!(at_smoothed <= WORKING_SET_BASE + WORKING_SET_PER_ROW * k, "n={n} k={k}: {at_smoothed} off");
+            assert!(10 * at_smoothed < at_zero, "n={n} k={k}: {at_smoothed} off against {at_zero} at λ = 0");
+        }
+        // x0 + x1 = 5 with x in [0, 1]²: no multipliers, the whole LP is solved.
+        let rows = [Row { coeffs: vec![1.0, 1.0], rhs: 5.0, kind: RowKind::Equal }];
+        assert!(smoothed_multipliers(&[1.0, -1.0], &[0.0, 0.0], &[1.0, 1.0], &rows, &[0.0]).is_none());
     }
 
     /// An empty range is reported, not solved.

@@ -25,6 +25,16 @@ pub struct OptimizerOptions {
     pub initial_step: Option<f64>,
     /// Stop when the step limit falls below this fraction of `u0` (default 1/8, §3.4).
     pub min_step_fraction: f64,
+    /// After an accepted iteration that gained at least half the decrease of J its LP
+    /// predicted, double a halved step limit again, up to `u0` (default on). The paper's
+    /// §3.4 only halves: one iteration a topology change spoils then slows, or ends, the
+    /// rest of the step.
+    pub step_recovery: bool,
+    /// Where an attempt's topology change raised J, hold the void back (no outward motion
+    /// within three edge lengths of where the change was called for) for the rest of the
+    /// step, and try the same step limit again (default on). Otherwise a change the
+    /// objective does not want blocks the whole step: every longer step makes it again.
+    pub hold_changes: bool,
     /// Stop when the relative change of J falls below this (default 1e-5, §5).
     pub rel_tolerance: f64,
     /// Iteration cap per step (default 300).
@@ -63,6 +73,8 @@ impl Default for OptimizerOptions {
         OptimizerOptions {
             initial_step: None,
             min_step_fraction: 1.0 / 8.0,
+            step_recovery: true,
+            hold_changes: true,
             rel_tolerance: 1e-5,
             max_iterations: 300,
             smooth_weight: 0.0,
@@ -164,6 +176,9 @@ pub struct Carver {
     u0: f64,
     /// Every iteration so far, in order.
     pub trace: Vec<IterationRecord>,
+    /// The LP's row multipliers at the end of the last step: the polish of that step
+    /// solves the same rows and starts from them.
+    multipliers: Option<Vec<f64>>,
     started: Instant,
     /// Time to build the tracker (distance structure) and the initial void (s).
     pub setup_seconds: f64,
@@ -206,6 +221,7 @@ impl Carver {
             opts,
             u0,
             trace: Vec::new(),
+            multipliers: None,
             started,
             setup_seconds,
         })
@@ -254,6 +270,9 @@ impl Carver {
         let mut iterations = 0;
         // The LP's row multipliers carry over between iterations of a step.
         let mut hint: Option<Vec<f64>> = None;
+        // Where a topology change raised J in this step: the void does not advance there.
+        let mut blocked: Vec<DVec3> = Vec::new();
+        let hold_radius = 3.0 * self.tracker.params().target_edge;
         let stop = loop {
             if let Some(goal) = step.goal {
                 if j <= goal {
@@ -270,10 +289,11 @@ impl Carver {
             // Each attempt's wall time; the first one includes the linearisation.
             let mut t_attempt = t_iter;
             let mut distance_seconds = frame.distance_seconds;
+            let mut held = held_vertices(&self.void, &blocked, hold_radius);
             // Retry with halved step limits until J does not rise (§3.4).
             let accepted = loop {
                 let t_lp = Instant::now();
-                let (lo, hi) = frame.bounds(u);
+                let (lo, hi) = frame.bounds(u, &held);
                 let sol = lp::solve(&frame.cost, &lo, &hi, &frame.rows, self.opts.backend, hint.as_deref())?;
                 hint = Some(sol.multipliers.clone());
                 let lp_seconds = t_lp.elapsed().as_secs_f64();
@@ -329,8 +349,24 @@ impl Carver {
                 self.trace.push(record);
                 t_attempt = Instant::now();
                 distance_seconds = 0.0;
+                // A topology change that raised J: the void is held back where it was called
+                // for, and the same step limit tried again, when that holds anything new.
+                if !ok && next.is_some() && self.opts.hold_changes {
+                    let fresh: Vec<DVec3> = stats
+                        .change_sites
+                        .iter()
+                        .copied()
+                        .filter(|p| blocked.iter().all(|b| b.distance(*p) > 0.5 * hold_radius))
+                        .collect();
+                    if !fresh.is_empty() {
+                        blocked.extend(fresh);
+                        held = held_vertices(&self.void, &blocked, hold_radius);
+                        continue;
+                    }
+                }
                 if let (true, Some(next)) = (ok, next) {
-                    break Some((next, j_next, sol.relaxed));
+                    let predicted: f64 = frame.gradient.iter().zip(&sol.v).map(|(g, v)| g * v).sum();
+                    break Some((next, j_next, sol.relaxed, predicted));
                 }
                 u *= 0.5;
                 if u < u_min {
@@ -339,7 +375,12 @@ impl Carver {
             };
             match accepted {
                 None => break StopReason::StepTooSmall,
-                Some(((next, wall), j_next, relaxed)) => {
+                Some(((next, wall), j_next, relaxed, predicted)) => {
+                    // The linear model held (J fell by at least half what the LP predicted):
+                    // a step limit halved earlier in this step grows back toward u0.
+                    if self.opts.step_recovery && !relaxed {
+                        u = recovered_step(u, self.u0, predicted, j_next - j);
+                    }
                     if self.opts.check_invariants {
                         self.tracker.check_invariants(&next).map_err(|e| {
                             KeelError::Topology(format!("after iteration {iterations} of {}: {e}", step.name))
@@ -363,6 +404,7 @@ impl Carver {
         if let Some(b) = bar {
             b.finish(j, stop);
         }
+        self.multipliers = hint;
         Ok(StepSummary {
             name: step.name.clone(),
             iterations,
@@ -388,14 +430,14 @@ impl Carver {
         let mut cap = self.u0 * self.opts.min_step_fraction;
         let residual = |c: &Carver| -> f64 { keep_residual(step, &c.solid().0, c.u0) };
         let mut kept = 0;
-        let mut hint: Option<Vec<f64>> = None;
+        let mut hint: Option<Vec<f64>> = self.multipliers.take();
         for _ in 0..rounds {
             let before = residual(self);
             if before < 1e-14 {
                 break;
             }
             let frame = self.linearise(step)?;
-            let (lo, hi) = frame.bounds(cap);
+            let (lo, hi) = frame.bounds(cap, &vec![false; self.void.vertex_count()]);
             let sol = lp::solve(&frame.cost, &lo, &hi, &frame.rows, self.opts.backend, hint.as_deref())?;
             hint = Some(sol.multipliers);
             let normals = self.void.vertex_normals();
@@ -439,7 +481,8 @@ impl Carver {
         let w = vertex_weights(&self.void, &normals);
         let s = self.solid().0;
         let g = evaluate(&step.objective, &s);
-        let mut cost = row_coefficients(&g.d, &w);
+        let gradient = row_coefficients(&g.d, &w);
+        let mut cost = gradient.clone();
         if self.opts.smooth_weight != 0.0 {
             // Eq. 24, scaled to the objective's own gradient so that the weight means the same
             // in every step whatever J's units (mm⁶ for a volume error, mm for a height).
@@ -478,7 +521,7 @@ impl Carver {
                 }
             })
             .collect();
-        Ok(Frame { cost, rows, wall, distance_seconds })
+        Ok(Frame { cost, gradient, rows, wall, distance_seconds })
     }
 
     /// How near the wall a vertex must come for its faces' sags to count: m and two initial
@@ -491,6 +534,23 @@ impl Carver {
     pub fn elapsed(&self) -> f64 {
         self.started.elapsed().as_secs_f64()
     }
+}
+
+/// The step limit after an accepted iteration at limit `u` that changed J by `change` where
+/// its LP predicted `predicted`: doubled, up to `u0`, when J fell by at least half the
+/// predicted decrease; unchanged otherwise.
+fn recovered_step(u: f64, u0: f64, predicted: f64, change: f64) -> f64 {
+    if predicted < 0.0 && change <= 0.5 * predicted {
+        (2.0 * u).min(u0)
+    } else {
+        u
+    }
+}
+
+/// Which vertices of `void` lie within `radius` of a site in `sites`.
+fn held_vertices(void: &TriMesh, sites: &[DVec3], radius: f64) -> Vec<bool> {
+    let r2 = radius * radius;
+    void.positions.iter().map(|p| sites.iter().any(|s| s.distance_squared(*p) < r2)).collect()
 }
 
 /// The largest relative error of the quantities `step` keeps, for moments `s`: each as
@@ -507,6 +567,8 @@ fn row_coefficients(grad: &[f64; 10], w: &[[f64; 10]]) -> Vec<f64> {
 /// The linearised problem of one iteration; only the step box changes on a retry.
 struct Frame {
     cost: Vec<f64>,
+    /// dJ/dv_i of the objective alone (the cost less the smoothness term).
+    gradient: Vec<f64>,
     rows: Vec<Row>,
     /// Bounds on v_i from the wall constraint (Eq. 22).
     wall: Vec<(f64, f64)>,
@@ -515,11 +577,14 @@ struct Frame {
 
 impl Frame {
     /// Eq. 18 intersected with Eq. 22. Where the wall already forbids staying put
-    /// (a vertex closer than m), the vertex retreats as far as the box allows.
-    fn bounds(&self, u: f64) -> (Vec<f64>, Vec<f64>) {
+    /// (a vertex closer than m), the vertex retreats as far as the box allows. A `held`
+    /// vertex does not advance (v ≤ 0) unless its wall bound asks it to.
+    fn bounds(&self, u: f64, held: &[bool]) -> (Vec<f64>, Vec<f64>) {
         self.wall
             .iter()
-            .map(|&(wl, wh)| {
+            .zip(held)
+            .map(|(&(wl, wh), &held)| {
+                let wh = if held { wh.min(0.0).max(wl) } else { wh };
                 let (lo, hi) = (wl.max(-u), wh.min(u));
                 if lo <= hi {
                     (lo, hi)
@@ -530,5 +595,52 @@ impl Frame {
                 }
             })
             .unzip()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A halved limit grows back only when the linear model held, and never past u0.
+    #[test]
+    fn step_limit_recovers_only_where_the_lp_predicted_well() {
+        let u0 = 0.4;
+        assert_eq!(recovered_step(0.05, u0, -1.0, -0.6), 0.1);
+        assert_eq!(recovered_step(0.3, u0, -1.0, -0.9), u0);
+        assert_eq!(recovered_step(u0, u0, -1.0, -1.0), u0);
+        // Less than half the predicted gain, a predicted rise, or no prediction: unchanged.
+        assert_eq!(recovered_step(0.05, u0, -1.0, -0.4), 0.05);
+        assert_eq!(recovered_step(0.05, u0, 0.2, -0.4), 0.05);
+        assert_eq!(recovered_step(0.05, u0, 0.0, 0.0), 0.05);
+    }
+
+    /// A held vertex keeps its retreat but loses its advance; where the wall forces it
+    /// outward (a vertex closer than m) the wall still wins. Vertices near a site are held.
+    #[test]
+    fn held_vertices_do_not_advance() {
+        let frame = Frame {
+            cost: vec![0.0; 4],
+            gradient: vec![0.0; 4],
+            rows: Vec::new(),
+            wall: vec![
+                (f64::NEG_INFINITY, f64::INFINITY),
+                (f64::NEG_INFINITY, 0.1),
+                (0.05, f64::INFINITY),
+                (f64::NEG_INFINITY, f64::INFINITY),
+            ],
+            distance_seconds: 0.0,
+        };
+        let (lo, hi) = frame.bounds(0.3, &[true, true, true, false]);
+        assert_eq!(lo, vec![-0.3, -0.3, 0.05, -0.3]);
+        assert_eq!(hi, vec![0.0, 0.0, 0.05, 0.3]);
+        let (lo, hi) = frame.bounds(0.3, &[false; 4]);
+        assert_eq!((lo[0], hi[0], hi[1], hi[2]), (-0.3, 0.3, 0.1, 0.3));
+        let void = TriMesh {
+            positions: vec![DVec3::ZERO, DVec3::new(2.9, 0.0, 0.0), DVec3::new(3.1, 0.0, 0.0)],
+            triangles: vec![[0, 1, 2]],
+        };
+        assert_eq!(held_vertices(&void, &[DVec3::ZERO], 3.0), vec![true, true, false]);
+        assert_eq!(held_vertices(&void, &[], 3.0), vec![false; 3]);
     }
 }

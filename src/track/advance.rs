@@ -34,6 +34,9 @@ pub struct AdvanceStats {
     pub unresolved_contacts: usize,
     /// Vertices of the result.
     pub vertices: usize,
+    /// Where the topology changes were called for: the contacts and the vertices stuck
+    /// below the wall that each re-extraction resolved (mm).
+    pub change_sites: Vec<DVec3>,
 }
 
 impl Tracker {

@@ -148,6 +148,7 @@ impl Tracker {
             let forcing: Vec<(DVec3, f64)> =
                 contacts.iter().filter_map(|c| c.dilate.map(|d| (c.point, if d { amount } else { -amount }))).collect();
             sites.extend(contacts.iter().map(|c| c.point));
+            stats.change_sites.extend(contacts.iter().map(|c| c.point));
             // Where the patch's loops do not pair with the kept part's, a patch twice as wide
             // often reaches past what made them differ.
             let mut local = None;
