@@ -549,8 +549,12 @@ fn recovered_step(u: f64, u0: f64, predicted: f64, change: f64) -> f64 {
 
 /// Which vertices of `void` lie within `radius` of a site in `sites`.
 fn held_vertices(void: &TriMesh, sites: &[DVec3], radius: f64) -> Vec<bool> {
-    let r2 = radius * radius;
-    void.positions.iter().map(|p| sites.iter().any(|s| s.distance_squared(*p) < r2)).collect()
+    if sites.is_empty() {
+        return vec![false; void.vertex_count()];
+    }
+    let near = crate::mesh::spatial::NearSites::new(sites, radius);
+    let mut buf = Vec::new();
+    void.positions.iter().map(|p| near.contains(*p, &mut buf)).collect()
 }
 
 /// The largest relative error of the quantities `step` keeps, for moments `s`: each as
