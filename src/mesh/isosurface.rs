@@ -1,6 +1,8 @@
-//! Isosurface extraction by marching tetrahedra on a regular grid.
+//! Isosurface extraction on a regular grid: marching cubes ([`marching_cubes`], what the
+//! tracker uses through [`extract`]) and marching tetrahedra ([`marching_tetrahedra`], its
+//! fallback).
 //!
-//! Each grid cube is split into the six tetrahedra of the Kuhn (Freudenthal)
+//! Marching tetrahedra: each grid cube is split into the six tetrahedra of the Kuhn (Freudenthal)
 //! triangulation: all share the cube's main diagonal, and every cube face is cut
 //! by its diagonal from its lowest to its highest corner, so neighbouring cubes
 //! agree and the tetrahedra form a conforming mesh of the whole grid. The zero set
@@ -8,7 +10,12 @@
 //! zero, is a closed 2-manifold (inside the grid); its vertices live on tetrahedron
 //! edges and are welded by edge, so the output is a closed, 2-manifold,
 //! consistently oriented triangle mesh whenever the field is negative on the grid's
-//! boundary (the extractor forces that).
+//! boundary (the extractor forces that). Its vertices lie on the cube edges and on
+//! the face and main diagonals: a raw extraction has about 15 times as many vertices as the
+//! void re-meshed at L = 2h, and the remesher's first round spends most of a topology
+//! change collapsing them. Marching cubes puts vertices on the cube edges only (the same
+//! ones), about a third as many, and the first round costs a third as much; its fans are
+//! checked for self-intersections, which the tetrahedra cannot have.
 //!
 //! **Convention.** The region `{f > 0}` is *inside*; triangle normals point from
 //! `f > 0` towards `f < 0`, so the mesh has positive signed volume around the
@@ -68,24 +75,12 @@ fn even_pair(i: usize, j: usize) -> [usize; 4] {
     }
 }
 
-/// Extracts the zero set of `values` (one per grid point, in [`Grid::index`] order)
-/// as a closed, consistently oriented, 2-manifold mesh with normals pointing from
-/// `f > 0` to `f < 0`. Samples on the grid's boundary are treated as negative, so
-/// the result is closed even where the positive region touches the boundary.
-/// Non-finite samples are treated as negative. Returns an empty mesh when the field
-/// is negative everywhere (or positive nowhere inside the boundary).
-/// Errors: `InvalidArgument` unless there is one sample per grid point.
-pub fn marching_tetrahedra(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
-    if values.len() != grid.len() || grid.n.iter().any(|&n| n < 2) {
-        return Err(crate::KeelError::InvalidArgument(format!(
-            "{} samples for a grid of {:?} points (need one per point, at least 2 along each axis)",
-            values.len(),
-            grid.n
-        )));
-    }
+/// The samples as the extractors use them: on the grid's boundary and where not finite
+/// negative, and pushed off zero by `ZERO_SNAP·h`.
+fn prepared(grid: &Grid, values: &[f64]) -> Vec<f64> {
     let [nx, ny, nz] = grid.n;
     let snap = ZERO_SNAP * grid.h;
-    let f: Vec<f64> = (0..grid.len())
+    (0..grid.len())
         .map(|idx| {
             let i = idx % nx;
             let j = (idx / nx) % ny;
@@ -104,7 +99,26 @@ pub fn marching_tetrahedra(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh
                 v
             }
         })
-        .collect();
+        .collect()
+}
+
+/// Extracts the zero set of `values` (one per grid point, in [`Grid::index`] order)
+/// as a closed, consistently oriented, 2-manifold mesh with normals pointing from
+/// `f > 0` to `f < 0`. Samples on the grid's boundary are treated as negative, so
+/// the result is closed even where the positive region touches the boundary.
+/// Non-finite samples are treated as negative. Returns an empty mesh when the field
+/// is negative everywhere (or positive nowhere inside the boundary).
+/// Errors: `InvalidArgument` unless there is one sample per grid point.
+pub fn marching_tetrahedra(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
+    if values.len() != grid.len() || grid.n.iter().any(|&n| n < 2) {
+        return Err(crate::KeelError::InvalidArgument(format!(
+            "{} samples for a grid of {:?} points (need one per point, at least 2 along each axis)",
+            values.len(),
+            grid.n
+        )));
+    }
+    let [nx, ny, nz] = grid.n;
+    let f = prepared(grid, values);
 
     let mut mesh = TriMesh::default();
     let mut edge_vertex: FastMap<u64, u32> = fast_map(1024);
@@ -177,6 +191,164 @@ pub fn marching_tetrahedra(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh
         }
     }
     Ok(mesh)
+}
+
+/// The six faces of a grid cube (corner bits as in `TETS`), each counter-clockwise seen
+/// from outside the cube.
+const FACES: [[u8; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7, 3], [0, 2, 3, 1], [4, 5, 7, 6]];
+
+/// Extracts the zero set of `values` like [`marching_tetrahedra`] (same conventions, same
+/// vertices on the cube edges), with about a third of its vertices: cubes instead of
+/// tetrahedra (Lorensen & Cline 1987), so only the cube edges carry vertices. Within each
+/// cube the surface is the set of loops the cube's faces cut: a face with two crossings
+/// has one segment between them; a face with four (the ambiguous case) separates its two
+/// positive corners unless the mean of its four samples is positive, a rule that the cube
+/// on the other side of the face applies to the same samples, so neighbouring cubes agree
+/// and the loops close up into a 2-manifold. Each loop is triangulated as a fan from the
+/// vertex whose fan has the best worst triangle, with no diagonal along a cube face.
+///
+/// Unlike the tetrahedra's, a fan is not guaranteed free of self-intersections, so
+/// [`extract`] checks the result and falls back to [`marching_tetrahedra`].
+/// Errors: as [`marching_tetrahedra`].
+pub fn marching_cubes(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
+    if values.len() != grid.len() || grid.n.iter().any(|&n| n < 2) {
+        return Err(crate::KeelError::InvalidArgument(format!(
+            "{} samples for a grid of {:?} points (need one per point, at least 2 along each axis)",
+            values.len(),
+            grid.n
+        )));
+    }
+    let [nx, ny, nz] = grid.n;
+    let f = prepared(grid, values);
+    let mut mesh = TriMesh::default();
+    let mut edge_vertex: FastMap<u64, u32> = fast_map(1024);
+    let offsets: [usize; 8] = std::array::from_fn(|c| (c & 1) + nx * (((c >> 1) & 1) + ny * ((c >> 2) & 1)));
+    // The faces of the cube that contain each corner (bit mask over FACES).
+    let corner_faces: [u8; 8] =
+        std::array::from_fn(|c| (0..6).filter(|&q| FACES[q].contains(&(c as u8))).fold(0u8, |m, q| m | (1 << q)));
+    let mut vertex_on = |a: usize, b: usize, mesh: &mut TriMesh| -> u32 {
+        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+        let key = ((lo as u64) << 32) | hi as u64;
+        *edge_vertex.entry(key).or_insert_with(|| {
+            let (fl, fh) = (f[lo], f[hi]);
+            let t = fl / (fl - fh);
+            let (pl, ph) = (grid.point_of(lo), grid.point_of(hi));
+            mesh.positions.push(pl + (ph - pl) * t);
+            (mesh.positions.len() - 1) as u32
+        })
+    };
+    // Segments (from, to) as vertex ids with the faces of the cube their vertex lies on.
+    let mut segs: Vec<((u32, u8), (u32, u8))> = Vec::with_capacity(12);
+    let mut lp: Vec<(u32, u8)> = Vec::with_capacity(12);
+    for k in 0..nz - 1 {
+        for j in 0..ny - 1 {
+            for i in 0..nx - 1 {
+                let base = grid.index(i, j, k);
+                let cube: [usize; 8] = std::array::from_fn(|c| base + offsets[c]);
+                let inside: [bool; 8] = cube.map(|g| f[g] > 0.0);
+                let n_in = inside.iter().filter(|&&b| b).count();
+                if n_in == 0 || n_in == 8 {
+                    continue;
+                }
+                segs.clear();
+                for face in &FACES {
+                    let ins = face.map(|c| inside[c as usize]);
+                    let crossings = (0..4).filter(|&e| ins[e] != ins[(e + 1) % 4]).count();
+                    if crossings == 0 {
+                        continue;
+                    }
+                    let mut on_edge = |e: usize, mesh: &mut TriMesh| {
+                        let (a, b) = (face[e] as usize, face[(e + 1) % 4] as usize);
+                        (vertex_on(cube[a], cube[b], mesh), corner_faces[a] & corner_faces[b])
+                    };
+                    // Edge e runs from corner e to corner e + 1; entering edges go from − to +.
+                    let connected = crossings == 4 && face.iter().map(|&c| f[cube[c as usize]]).sum::<f64>() > 0.0;
+                    for e in (0..4).filter(|&e| !ins[e] && ins[(e + 1) % 4]) {
+                        // Around the positive run that follows (or, positives connected across
+                        // an ambiguous face, the negative corner that precedes).
+                        let out = if connected {
+                            (e + 3) % 4
+                        } else {
+                            (1..4).map(|d| (e + d) % 4).find(|&x| ins[x] && !ins[(x + 1) % 4]).unwrap_or(e)
+                        };
+                        segs.push((on_edge(e, &mut mesh), on_edge(out, &mut mesh)));
+                    }
+                }
+                // Chain the segments into loops and triangulate each.
+                while let Some(first) = segs.pop() {
+                    lp.clear();
+                    lp.push(first.0);
+                    let mut cur = first.1;
+                    while cur.0 != first.0 .0 {
+                        lp.push(cur);
+                        let Some(q) = segs.iter().position(|s| s.0 .0 == cur.0) else {
+                            return Err(crate::KeelError::Topology(
+                                "marching cubes: a cube's face segments do not close into loops".into(),
+                            ));
+                        };
+                        cur = segs.swap_remove(q).1;
+                    }
+                    fan(&lp, &mut mesh);
+                }
+            }
+        }
+    }
+    Ok(mesh)
+}
+
+/// Appends the best fan of the loop `lp` (vertex ids with the cube faces they lie on):
+/// the apex whose worst triangle (quality times its alignment with the loop's vector area)
+/// is best, among apexes whose diagonals do not join two vertices on the same cube face.
+fn fan(lp: &[(u32, u8)], mesh: &mut TriMesh) {
+    let n = lp.len();
+    if n < 3 {
+        return;
+    }
+    if n == 3 {
+        mesh.triangles.push([lp[0].0, lp[1].0, lp[2].0]);
+        return;
+    }
+    let p = |i: usize| mesh.positions[lp[i % n].0 as usize];
+    let c = (0..n).map(p).sum::<DVec3>() / n as f64;
+    let area = (0..n).map(|i| (p(i) - c).cross(p(i + 1) - c)).sum::<DVec3>().normalize_or_zero();
+    let mut best: Option<(f64, usize)> = None;
+    for a in 0..n {
+        // Diagonals from the apex to every vertex but its two neighbours.
+        let along_face = (2..n - 1).any(|d| lp[a].1 & lp[(a + d) % n].1 != 0);
+        if along_face {
+            continue;
+        }
+        let worst = (1..n - 1)
+            .map(|k| {
+                let (x, y, z) = (p(a), p(a + k), p(a + k + 1));
+                let nrm = (y - x).cross(z - x).normalize_or_zero();
+                crate::mesh::geom::triangle_quality(x, y, z) * nrm.dot(area).max(0.0)
+            })
+            .fold(f64::INFINITY, f64::min);
+        if best.is_none_or(|(w, _)| worst > w) {
+            best = Some((worst, a));
+        }
+    }
+    // Every apex has a diagonal along a face (a loop hugging the cube's faces): apex 0.
+    let a = best.map_or(0, |(_, a)| a);
+    for k in 1..n - 1 {
+        mesh.triangles.push([lp[a].0, lp[(a + k) % n].0, lp[(a + k + 1) % n].0]);
+    }
+}
+
+/// The zero set of `values` by [`marching_cubes`], checked: when it is not a closed,
+/// consistently oriented 2-manifold free of self-intersections, [`marching_tetrahedra`]'s
+/// (which always is) instead.
+pub fn extract(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
+    let mesh = marching_cubes(grid, values)?;
+    let valid = mesh.is_empty()
+        || (crate::mesh::check::check_topology(&mesh).is_ok()
+            && crate::mesh::intersect::self_intersections(&mesh).is_empty());
+    if valid {
+        Ok(mesh)
+    } else {
+        marching_tetrahedra(grid, values)
+    }
 }
 
 /// Samples `field` on a grid of spacing `h` (mm) covering `bbox` (plus two spacings) and
@@ -287,5 +459,114 @@ mod tests {
         let t = closed_components(&m).expect("valid closed mesh");
         assert_eq!(t.len(), 1);
         assert!(m.signed_volume() > 0.0);
+    }
+    /// The cube faces are listed counter-clockwise seen from outside: each lies in a plane
+    /// x, y or z = 0 or 1, and its winding's normal points away from the cube's centre.
+    #[test]
+    fn cube_faces_wind_outward() {
+        let p = |c: u8| DVec3::new((c & 1) as f64, ((c >> 1) & 1) as f64, ((c >> 2) & 1) as f64);
+        let mut seen = [0usize; 8];
+        for face in &FACES {
+            let q = face.map(p);
+            let centre = (q[0] + q[1] + q[2] + q[3]) / 4.0;
+            for k in 0..4 {
+                let n = (q[(k + 1) % 4] - q[k]).cross(q[(k + 2) % 4] - q[(k + 1) % 4]);
+                assert!(n.dot(centre - DVec3::splat(0.5)) > 0.0, "face {face:?} winds inward");
+                assert_eq!((q[(k + 1) % 4] - q[k]).length(), 1.0, "face {face:?} skips a cube edge");
+            }
+            for &c in face {
+                seen[c as usize] += 1;
+            }
+        }
+        assert!(seen.iter().all(|&n| n == 3), "every corner on three faces: {seen:?}");
+    }
+
+    /// White-noise fields on a small grid make nearly every cube and face ambiguous: the
+    /// cubes' loops must still close into a closed, consistently oriented 2-manifold, with the
+    /// same vertices as the tetrahedra's on the cube edges and about a third as many in all.
+    #[test]
+    fn marching_cubes_is_manifold_on_noise() {
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let grid = Grid { origin: DVec3::ZERO, h: 1.0, n: [7, 7, 7] };
+        let (mut cubes, mut tets, mut clean) = (0, 0, 0);
+        for _ in 0..200 {
+            let vals: Vec<f64> = (0..grid.len()).map(|_| rnd()).collect();
+            let m = marching_cubes(&grid, &vals).unwrap();
+            if m.is_empty() {
+                continue;
+            }
+            crate::mesh::check::check_topology(&m).expect("closed oriented manifold");
+            assert!(m.signed_volume() > 0.0);
+            let t = marching_tetrahedra(&grid, &vals).unwrap();
+            cubes += m.positions.len();
+            tets += t.positions.len();
+            // Every cube-edge vertex of the tetrahedra's surface is one of the cubes', exactly.
+            let on_axis = |p: DVec3| [p.x, p.y, p.z].iter().filter(|c| c.fract() == 0.0).count() >= 2;
+            let ours: std::collections::HashSet<[u64; 3]> =
+                m.positions.iter().map(|p| p.to_array().map(f64::to_bits)).collect();
+            let theirs: std::collections::HashSet<[u64; 3]> =
+                t.positions.iter().filter(|p| on_axis(**p)).map(|p| p.to_array().map(f64::to_bits)).collect();
+            assert_eq!(ours, theirs);
+            if crate::mesh::intersect::self_intersections(&m).is_empty() {
+                clean += 1;
+            }
+        }
+        let ratio = cubes as f64 / tets as f64;
+        eprintln!("noise: cubes/tetrahedra vertices {ratio:.3}, {clean} of 200 free of self-intersections");
+        assert!(ratio < 0.6, "{ratio}");
+    }
+
+    /// On a smooth field the cubes' surface is what the tetrahedra's is, with a third of
+    /// the vertices: a sphere is closed, of genus 0, free of self-intersections (so
+    /// [`extract`] keeps it), and its volume converges to 4/3 π r³ at second order.
+    #[test]
+    fn marching_cubes_sphere_converges_with_a_third_of_the_vertices() {
+        let r: f64 = 10.0;
+        let exact = 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+        let f = ball(DVec3::new(0.1, -0.2, 0.3), r);
+        let mut errs = Vec::new();
+        for h in [2.0, 1.0, 0.5] {
+            let grid = Grid::covering(aabb(-r, r), h, 2).unwrap();
+            let vals: Vec<f64> = (0..grid.len()).map(|i| f(grid.point_of(i))).collect();
+            let m = marching_cubes(&grid, &vals).unwrap();
+            let t = closed_components(&m).expect("valid closed mesh");
+            assert_eq!(t.len(), 1);
+            assert_eq!(t[0].euler, 2);
+            assert!(crate::mesh::intersect::self_intersections(&m).is_empty());
+            let e = extract(&grid, &vals).unwrap();
+            assert_eq!(e.positions.len(), m.positions.len(), "extract fell back");
+            let k = marching_tetrahedra(&grid, &vals).unwrap().positions.len() as f64;
+            let ratio = m.positions.len() as f64 / k;
+            assert!(ratio < 0.4, "h = {h}: {} cube vertices against {k}", m.positions.len());
+            errs.push(((m.signed_volume() - exact) / exact).abs());
+        }
+        assert!(errs[2] < 0.005, "relative volume error at h=0.5: {}", errs[2]);
+        assert!(errs[0] / errs[2] > 8.0, "not second order: {errs:?}");
+    }
+
+    /// The torus through the cubes: one component of genus 1, its volume within 1 %.
+    #[test]
+    fn marching_cubes_torus_has_genus_one() {
+        let (big, small) = (8.0, 3.0);
+        let grid =
+            Grid::covering(Aabb { min: DVec3::new(-11.0, -11.0, -3.0), max: DVec3::new(11.0, 11.0, 3.0) }, 0.6, 2)
+                .unwrap();
+        let vals: Vec<f64> = (0..grid.len())
+            .map(|i| {
+                let p = grid.point_of(i);
+                let q = (p.x * p.x + p.y * p.y).sqrt() - big;
+                small - (q * q + p.z * p.z).sqrt()
+            })
+            .collect();
+        let m = extract(&grid, &vals).unwrap();
+        let t = closed_components(&m).expect("valid closed mesh");
+        assert_eq!(t.len(), 1);
+        assert_eq!(t[0].euler, 0);
+        let exact = 2.0 * std::f64::consts::PI.powi(2) * big * small * small;
+        assert!((m.signed_volume() - exact).abs() / exact < 0.01);
     }
 }

@@ -75,7 +75,7 @@ impl Tracker {
         let mut f: Vec<f64> = self.phi.iter().map(|&p| p - m).collect();
         let t = Instant::now();
         grid::remove_thin(&self.grid, &mut f, self.thin_tau());
-        let iso = isosurface::marching_tetrahedra(&self.grid, &f)?;
+        let iso = isosurface::extract(&self.grid, &f)?;
         stats.reextract_ms += ms(t);
         let no_room = |what: &str| {
             let phi_max = self.max_inscribed_distance();

@@ -280,7 +280,7 @@ impl Tracker {
         let Some((sub, off)) = self.grid.sub_grid(void.bbox(), 4) else {
             return Ok(TriMesh::default()); // entirely outside the model
         };
-        isosurface::marching_tetrahedra(&sub, &self.implicit(&sub, off, void, forcing))
+        isosurface::extract(&sub, &self.implicit(&sub, off, void, forcing))
     }
 
     /// The implicit function of a re-extraction on `sub` (a sub-grid of the tracker's grid at

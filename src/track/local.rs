@@ -296,7 +296,7 @@ impl Tracker {
         // resolution.
         let mut raw = TriMesh::default();
         for ((sub, _), field) in regions.iter().zip(fields) {
-            raw.append(&isosurface::marching_tetrahedra(sub, field)?);
+            raw.append(&isosurface::extract(sub, field)?);
         }
         if raw.is_empty() {
             return Ok(None);

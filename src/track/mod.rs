@@ -23,7 +23,7 @@
 //!
 //! Parts: [`outer`] (φ and ∇φ, the distance to the outer surface), [`grid`]
 //! (winding numbers and narrow-band distances on a grid), [`isosurface`] (marching
-//! tetrahedra), [`mod@remesh`] (isotropic, volume-preserving remeshing), [`collide`]
+//! cubes, marching tetrahedra where those fail), [`mod@remesh`] (isotropic, volume-preserving remeshing), [`collide`]
 //! (proximity detection), [`topology`] (components and their volumes).
 
 mod advance;

@@ -1,31 +1,41 @@
 use super::*;
+use crate::mesh::grid::Grid;
+use crate::mesh::isosurface::{marching_cubes, marching_tetrahedra};
 use crate::mesh::Aabb;
 use std::time::Instant;
 
-/// Timing of the remesher on a raw marching-tetrahedra sphere of radius 48.5 at
-/// h = 1.24 (about 80 000 vertices) down to L = 2.47 (about 5 000), then of one
-/// more round on the result (what an advance costs).
+/// Timing of the remesher on a raw extraction of a sphere of radius 48.5 at h = 1.24
+/// (marching tetrahedra: about 80 000 vertices; marching cubes: about a third) down to
+/// L = 2.47 (about 5 000), then of one more round on the result (what an advance costs).
 #[test]
 #[ignore]
 fn remesh_speed() {
     let r = 48.5;
-    let iso = crate::mesh::isosurface::isosurface(Aabb { min: DVec3::splat(-r), max: DVec3::splat(r) }, 1.237, |p| {
-        r - p.length()
-    })
-    .unwrap();
+    let grid = Grid::covering(Aabb { min: DVec3::splat(-r), max: DVec3::splat(r) }, 1.237, 2).unwrap();
+    let vals: Vec<f64> = (0..grid.len()).map(|i| r - grid.point_of(i).length()).collect();
     let l = 2.474;
-    let t = Instant::now();
-    let (m, st) = remesh(&iso, &RemeshOptions { iterations: 6, ..RemeshOptions::new(l) }).unwrap();
-    eprintln!(
-        "full: {} -> {} vertices in {:.1} ms, {st:?}",
-        iso.positions.len(),
-        m.positions.len(),
-        t.elapsed().as_secs_f64() * 1e3
-    );
+    let mut last = TriMesh::default();
+    for (name, iso) in
+        [("tetrahedra", marching_tetrahedra(&grid, &vals).unwrap()), ("cubes", marching_cubes(&grid, &vals).unwrap())]
+    {
+        let t = Instant::now();
+        let (m, st) = remesh(&iso, &RemeshOptions { iterations: 6, ..RemeshOptions::new(l) }).unwrap();
+        eprintln!(
+            "full, from marching {name}: {} -> {} vertices in {:.1} ms, {st:?}",
+            iso.positions.len(),
+            m.positions.len(),
+            t.elapsed().as_secs_f64() * 1e3
+        );
+        last = m;
+    }
     let t = Instant::now();
     let reps = 20;
     for _ in 0..reps {
-        let _ = remesh(&m, &RemeshOptions { iterations: 1, ..RemeshOptions::new(l) }).unwrap();
+        let _ = remesh(&last, &RemeshOptions { iterations: 1, ..RemeshOptions::new(l) }).unwrap();
     }
-    eprintln!("one round at {} vertices: {:.2} ms", m.positions.len(), t.elapsed().as_secs_f64() * 1e3 / reps as f64);
+    eprintln!(
+        "one round at {} vertices: {:.2} ms",
+        last.positions.len(),
+        t.elapsed().as_secs_f64() * 1e3 / reps as f64
+    );
 }

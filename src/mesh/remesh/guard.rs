@@ -38,7 +38,7 @@ impl Remesher {
         self.thin = crate::mesh::collide::near_other_parts(mesh, &mesh.vertex_normals(), dist).into();
         self.guard = self.thin.iter().any(|&t| t);
         // Cells of the guard distance: the checked fans span a few such cells, and
-        // faces grown by collapses (a raw extraction shrinks ~15× in vertices) still
+        // faces grown by collapses (a raw extraction shrinks ~5× in vertices) still
         // fall into few of them, where cells an input edge long would make every
         // query visit hundreds.
         self.hash = SpatialGrid::new(DVec3::ZERO, dist.max(1e-9));
