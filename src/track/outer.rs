@@ -315,5 +315,23 @@ mod tests {
         eprintln!("wall query on a 6000-vertex torus: {us:.2} µs (random points), {us_near:.2} µs (1.5 mm inside)");
         assert!(s.iter().all(|w| w.phi.is_finite()));
         assert!(s2.iter().all(|w| (w.phi - 1.5).abs() < 0.05));
+        // Face queries as the wall pass makes them: every face of a void at the wall, bounded
+        // by its lowest vertex's distance.
+        let void = shapes::torus(40.0, 13.5, 120, 72);
+        let phi: Vec<f64> = outer.wall_all(&void.positions).iter().map(|w| w.phi).collect();
+        let t = Instant::now();
+        let reps = 5;
+        let mut found = 0;
+        for _ in 0..reps {
+            for (k, ids) in void.triangles.iter().enumerate() {
+                let lo = ids.iter().map(|&v| phi[v as usize]).fold(f64::INFINITY, f64::min);
+                found += outer.face_wall(void.corners(k), lo).is_some() as usize;
+            }
+        }
+        let us_face = t.elapsed().as_secs_f64() * 1e6 / (reps * void.triangles.len()) as f64;
+        eprintln!(
+            "face query (one core): {us_face:.2} µs, {found} of {} closer than their vertices",
+            reps * void.triangles.len()
+        );
     }
 }
