@@ -77,10 +77,18 @@ fn even_pair(i: usize, j: usize) -> [usize; 4] {
 
 /// The samples as the extractors use them: on the grid's boundary and where not finite
 /// negative, and pushed off zero by `ZERO_SNAP·h`.
-fn prepared(grid: &Grid, values: &[f64]) -> Vec<f64> {
+/// Errors: `InvalidArgument` unless there is one sample per grid point.
+fn checked_samples(grid: &Grid, values: &[f64]) -> crate::Result<Vec<f64>> {
+    if values.len() != grid.len() || grid.n.iter().any(|&n| n < 2) {
+        return Err(crate::KeelError::InvalidArgument(format!(
+            "{} samples for a grid of {:?} points (need one per point, at least 2 along each axis)",
+            values.len(),
+            grid.n
+        )));
+    }
     let [nx, ny, nz] = grid.n;
     let snap = ZERO_SNAP * grid.h;
-    (0..grid.len())
+    Ok((0..grid.len())
         .map(|idx| {
             let i = idx % nx;
             let j = (idx / nx) % ny;
@@ -99,7 +107,36 @@ fn prepared(grid: &Grid, values: &[f64]) -> Vec<f64> {
                 v
             }
         })
-        .collect()
+        .collect())
+}
+
+/// Index offsets of a cube's eight corners from its lowest (bit 0: +x, bit 1: +y, bit 2: +z).
+fn corner_offsets(grid: &Grid) -> [usize; 8] {
+    let [nx, ny, _] = grid.n;
+    std::array::from_fn(|c| (c & 1) + nx * (((c >> 1) & 1) + ny * ((c >> 2) & 1)))
+}
+
+/// The surface's vertices, one per grid edge it crosses (welded by the edge's two points).
+struct EdgeVertices(FastMap<u64, u32>);
+
+impl EdgeVertices {
+    fn new() -> Self {
+        EdgeVertices(fast_map(1024))
+    }
+
+    /// The vertex where the zero set of `f` crosses the edge between grid points `a` and `b`
+    /// (linear interpolation), added to `mesh` the first time.
+    fn get(&mut self, grid: &Grid, f: &[f64], a: usize, b: usize, mesh: &mut TriMesh) -> u32 {
+        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+        let key = ((lo as u64) << 32) | hi as u64;
+        *self.0.entry(key).or_insert_with(|| {
+            let (fl, fh) = (f[lo], f[hi]);
+            let t = fl / (fl - fh);
+            let (pl, ph) = (grid.point_of(lo), grid.point_of(hi));
+            mesh.positions.push(pl + (ph - pl) * t);
+            (mesh.positions.len() - 1) as u32
+        })
+    }
 }
 
 /// Extracts the zero set of `values` (one per grid point, in [`Grid::index`] order)
@@ -110,33 +147,12 @@ fn prepared(grid: &Grid, values: &[f64]) -> Vec<f64> {
 /// is negative everywhere (or positive nowhere inside the boundary).
 /// Errors: `InvalidArgument` unless there is one sample per grid point.
 pub fn marching_tetrahedra(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
-    if values.len() != grid.len() || grid.n.iter().any(|&n| n < 2) {
-        return Err(crate::KeelError::InvalidArgument(format!(
-            "{} samples for a grid of {:?} points (need one per point, at least 2 along each axis)",
-            values.len(),
-            grid.n
-        )));
-    }
+    let f = checked_samples(grid, values)?;
     let [nx, ny, nz] = grid.n;
-    let f = prepared(grid, values);
-
+    let offsets = corner_offsets(grid);
     let mut mesh = TriMesh::default();
-    let mut edge_vertex: FastMap<u64, u32> = fast_map(1024);
-    let corner_offset =
-        |c: u8| -> usize { (c & 1) as usize + nx * (((c >> 1) & 1) as usize + ny * ((c >> 2) & 1) as usize) };
-    let offsets: [usize; 8] = std::array::from_fn(|c| corner_offset(c as u8));
-
-    let mut vertex_on = |a: usize, b: usize, mesh: &mut TriMesh| -> u32 {
-        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-        let key = ((lo as u64) << 32) | hi as u64;
-        *edge_vertex.entry(key).or_insert_with(|| {
-            let (fl, fh) = (f[lo], f[hi]);
-            let t = fl / (fl - fh);
-            let (pl, ph) = (grid.point_of(lo), grid.point_of(hi));
-            mesh.positions.push(pl + (ph - pl) * t);
-            (mesh.positions.len() - 1) as u32
-        })
-    };
+    let mut edges = EdgeVertices::new();
+    let mut vertex_on = |a: usize, b: usize, mesh: &mut TriMesh| edges.get(grid, &f, a, b, mesh);
 
     for k in 0..nz - 1 {
         for j in 0..ny - 1 {
@@ -211,32 +227,15 @@ const FACES: [[u8; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7,
 /// [`extract`] checks the result and falls back to [`marching_tetrahedra`].
 /// Errors: as [`marching_tetrahedra`].
 pub fn marching_cubes(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
-    if values.len() != grid.len() || grid.n.iter().any(|&n| n < 2) {
-        return Err(crate::KeelError::InvalidArgument(format!(
-            "{} samples for a grid of {:?} points (need one per point, at least 2 along each axis)",
-            values.len(),
-            grid.n
-        )));
-    }
+    let f = checked_samples(grid, values)?;
     let [nx, ny, nz] = grid.n;
-    let f = prepared(grid, values);
+    let offsets = corner_offsets(grid);
     let mut mesh = TriMesh::default();
-    let mut edge_vertex: FastMap<u64, u32> = fast_map(1024);
-    let offsets: [usize; 8] = std::array::from_fn(|c| (c & 1) + nx * (((c >> 1) & 1) + ny * ((c >> 2) & 1)));
+    let mut edges = EdgeVertices::new();
     // The faces of the cube that contain each corner (bit mask over FACES).
     let corner_faces: [u8; 8] =
         std::array::from_fn(|c| (0..6).filter(|&q| FACES[q].contains(&(c as u8))).fold(0u8, |m, q| m | (1 << q)));
-    let mut vertex_on = |a: usize, b: usize, mesh: &mut TriMesh| -> u32 {
-        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-        let key = ((lo as u64) << 32) | hi as u64;
-        *edge_vertex.entry(key).or_insert_with(|| {
-            let (fl, fh) = (f[lo], f[hi]);
-            let t = fl / (fl - fh);
-            let (pl, ph) = (grid.point_of(lo), grid.point_of(hi));
-            mesh.positions.push(pl + (ph - pl) * t);
-            (mesh.positions.len() - 1) as u32
-        })
-    };
+    let mut vertex_on = |a: usize, b: usize, mesh: &mut TriMesh| edges.get(grid, &f, a, b, mesh);
     // Segments (from, to) as vertex ids with the faces of the cube their vertex lies on.
     let mut segs: Vec<((u32, u8), (u32, u8))> = Vec::with_capacity(12);
     let mut lp: Vec<(u32, u8)> = Vec::with_capacity(12);
