@@ -297,7 +297,8 @@ pub fn marching_cubes(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
 
 /// Appends the best fan of the loop `lp` (vertex ids with the cube faces they lie on):
 /// the apex whose worst triangle (quality times its alignment with the loop's vector area)
-/// is best, among apexes whose diagonals do not join two vertices on the same cube face.
+/// is best, among apexes whose diagonals do not join two vertices on the same cube face;
+/// a star around the loop's centroid when there is none.
 fn fan(lp: &[(u32, u8)], mesh: &mut TriMesh) {
     let n = lp.len();
     if n < 3 {
@@ -328,8 +329,16 @@ fn fan(lp: &[(u32, u8)], mesh: &mut TriMesh) {
             best = Some((worst, a));
         }
     }
-    // Every apex has a diagonal along a face (a loop hugging the cube's faces): apex 0.
-    let a = best.map_or(0, |(_, a)| a);
+    // Every apex has a diagonal along a cube face, which the neighbouring cube's surface may
+    // share: a star around the loop's centroid instead (no diagonals at all).
+    let Some((_, a)) = best else {
+        let centre = mesh.positions.len() as u32;
+        mesh.positions.push(c);
+        for k in 0..n {
+            mesh.triangles.push([centre, lp[k].0, lp[(k + 1) % n].0]);
+        }
+        return;
+    };
     for k in 1..n - 1 {
         mesh.triangles.push([lp[a].0, lp[(a + k) % n].0, lp[(a + k + 1) % n].0]);
     }
@@ -503,10 +512,11 @@ mod tests {
             let t = marching_tetrahedra(&grid, &vals).unwrap();
             cubes += m.positions.len();
             tets += t.positions.len();
-            // Every cube-edge vertex of the tetrahedra's surface is one of the cubes', exactly.
+            // The cube-edge vertices of both are the same, exactly (the cubes' others are the
+            // centres of stars).
             let on_axis = |p: DVec3| [p.x, p.y, p.z].iter().filter(|c| c.fract() == 0.0).count() >= 2;
             let ours: std::collections::HashSet<[u64; 3]> =
-                m.positions.iter().map(|p| p.to_array().map(f64::to_bits)).collect();
+                m.positions.iter().filter(|p| on_axis(**p)).map(|p| p.to_array().map(f64::to_bits)).collect();
             let theirs: std::collections::HashSet<[u64; 3]> =
                 t.positions.iter().filter(|p| on_axis(**p)).map(|p| p.to_array().map(f64::to_bits)).collect();
             assert_eq!(ours, theirs);
@@ -517,6 +527,37 @@ mod tests {
         let ratio = cubes as f64 / tets as f64;
         eprintln!("noise: cubes/tetrahedra vertices {ratio:.3}, {clean} of 200 free of self-intersections");
         assert!(ratio < 0.6, "{ratio}");
+    }
+
+    /// Heavy-tailed noise (random signs, magnitudes −ln u or its cube) puts crossings near
+    /// cube corners and makes loops that hug the cube's faces, where a fan from any apex would
+    /// run a diagonal along a face: those get a star around their centroid. All 2 000 fields
+    /// give closed, oriented 2-manifolds free of self-intersections (with fans from apex 0
+    /// instead of stars, 1 in 2 500 was not manifold and 1 in 1 200 intersected itself), and
+    /// [`extract`] keeps every one.
+    #[test]
+    fn marching_cubes_holds_on_heavy_tailed_noise() {
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let grid = Grid { origin: DVec3::ZERO, h: 1.0, n: [6, 6, 6] };
+        for it in 0..2000 {
+            let vals: Vec<f64> = (0..grid.len())
+                .map(|_| {
+                    let sign = if rnd() < 0.5 { -1.0 } else { 1.0 };
+                    sign * (-(rnd().max(1e-12)).ln()).powi(if it % 2 == 0 { 3 } else { 1 })
+                })
+                .collect();
+            let m = marching_cubes(&grid, &vals).unwrap();
+            if m.is_empty() {
+                continue;
+            }
+            crate::mesh::check::check_topology(&m).unwrap_or_else(|e| panic!("field {it}: {e:?}"));
+            assert!(crate::mesh::intersect::self_intersections(&m).is_empty(), "field {it} intersects itself");
+            assert_eq!(extract(&grid, &vals).unwrap().positions.len(), m.positions.len());
+        }
     }
 
     /// On a smooth field the cubes' surface is what the tetrahedra's is, with a third of
