@@ -13,9 +13,10 @@
 //! boundary (the extractor forces that). Its vertices lie on the cube edges and on
 //! the face and main diagonals: a raw extraction has about 15 times as many vertices as the
 //! void re-meshed at L = 2h, and the remesher's first round spends most of a topology
-//! change collapsing them. Marching cubes puts vertices on the cube edges only (the same
-//! ones), about a third as many, and the first round costs a third as much; its fans are
-//! checked for self-intersections, which the tetrahedra cannot have.
+//! change collapsing them. Marching cubes puts vertices on the cube edges (the same ones)
+//! and, for the rare loop that needs a star, at its centroid: about a third as many, and
+//! the first round costs a third as much. Its surface is checked for self-intersections,
+//! which the tetrahedra's cannot have.
 //!
 //! **Convention.** The region `{f > 0}` is *inside*; triangle normals point from
 //! `f > 0` towards `f < 0`, so the mesh has positive signed volume around the
@@ -221,7 +222,9 @@ const FACES: [[u8; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7,
 /// positive corners unless the mean of its four samples is positive, a rule that the cube
 /// on the other side of the face applies to the same samples, so neighbouring cubes agree
 /// and the loops close up into a 2-manifold. Each loop is triangulated as a fan from the
-/// vertex whose fan has the best worst triangle, with no diagonal along a cube face.
+/// vertex whose fan has the best worst triangle, with no diagonal along a cube face (the
+/// neighbouring cube's surface could share it), or, where every fan has one, as a star
+/// around a vertex added at the loop's centroid.
 ///
 /// Unlike the tetrahedra's, a fan is not guaranteed free of self-intersections, so
 /// [`extract`] checks the result and falls back to [`marching_tetrahedra`].
