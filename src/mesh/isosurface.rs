@@ -350,16 +350,18 @@ fn fan(lp: &[(u32, u8)], mesh: &mut TriMesh) {
 /// The zero set of `values` by [`marching_cubes`], checked: when it is not a closed,
 /// consistently oriented 2-manifold free of self-intersections, [`marching_tetrahedra`]'s
 /// (which always is) instead.
+/// Errors: as [`marching_tetrahedra`].
 pub fn extract(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
-    let mesh = marching_cubes(grid, values)?;
-    let valid = mesh.is_empty()
-        || (crate::mesh::check::check_topology(&mesh).is_ok()
-            && crate::mesh::intersect::self_intersections(&mesh).is_empty());
-    if valid {
-        Ok(mesh)
-    } else {
-        marching_tetrahedra(grid, values)
+    // Segments that do not close into loops (which the face rule excludes) fall back too.
+    if let Ok(mesh) = marching_cubes(grid, values) {
+        let valid = mesh.is_empty()
+            || (crate::mesh::check::check_topology(&mesh).is_ok()
+                && crate::mesh::intersect::self_intersections(&mesh).is_empty());
+        if valid {
+            return Ok(mesh);
+        }
     }
+    marching_tetrahedra(grid, values)
 }
 
 /// Samples `field` on a grid of spacing `h` (mm) covering `bbox` (plus two spacings) and
@@ -467,9 +469,14 @@ mod tests {
         let grid = Grid { origin: DVec3::ZERO, h: 1.0, n: [5, 5, 5] };
         let m = marching_tetrahedra(&grid, &vec![1.0; grid.len()]).unwrap();
         assert!(marching_tetrahedra(&grid, &[1.0; 3]).is_err());
+        assert!(marching_cubes(&grid, &[1.0; 3]).is_err());
+        assert!(extract(&grid, &[1.0; 3]).is_err());
         let t = closed_components(&m).expect("valid closed mesh");
         assert_eq!(t.len(), 1);
         assert!(m.signed_volume() > 0.0);
+        let c = extract(&grid, &vec![1.0; grid.len()]).unwrap();
+        assert_eq!(closed_components(&c).expect("valid closed mesh").len(), 1);
+        assert!(c.signed_volume() > 0.0);
     }
     /// The cube faces are listed counter-clockwise seen from outside: each lies in a plane
     /// x, y or z = 0 or 1, and its winding's normal points away from the cube's centre.
