@@ -111,10 +111,19 @@ fn checked_samples(grid: &Grid, values: &[f64]) -> crate::Result<Vec<f64>> {
         .collect())
 }
 
-/// Index offsets of a cube's eight corners from its lowest (bit 0: +x, bit 1: +y, bit 2: +z).
-fn corner_offsets(grid: &Grid) -> [usize; 8] {
-    let [nx, ny, _] = grid.n;
-    std::array::from_fn(|c| (c & 1) + nx * (((c >> 1) & 1) + ny * ((c >> 2) & 1)))
+/// The grid's cubes in index order, each as the indices of its eight corners (bit 0: +x,
+/// bit 1: +y, bit 2: +z).
+fn cubes(grid: &Grid) -> impl Iterator<Item = [usize; 8]> + '_ {
+    let [nx, ny, nz] = grid.n;
+    let offsets: [usize; 8] = std::array::from_fn(|c| (c & 1) + nx * (((c >> 1) & 1) + ny * ((c >> 2) & 1)));
+    (0..nz - 1).flat_map(move |k| {
+        (0..ny - 1).flat_map(move |j| {
+            (0..nx - 1).map(move |i| {
+                let base = grid.index(i, j, k);
+                std::array::from_fn(|c| base + offsets[c])
+            })
+        })
+    })
 }
 
 /// The surface's vertices, one per grid edge it crosses (welded by the edge's two points).
@@ -149,61 +158,53 @@ impl EdgeVertices {
 /// Errors: `InvalidArgument` unless there is one sample per grid point.
 pub fn marching_tetrahedra(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
     let f = checked_samples(grid, values)?;
-    let [nx, ny, nz] = grid.n;
-    let offsets = corner_offsets(grid);
     let mut mesh = TriMesh::default();
     let mut edges = EdgeVertices::new();
     let mut vertex_on = |a: usize, b: usize, mesh: &mut TriMesh| edges.get(grid, &f, a, b, mesh);
 
-    for k in 0..nz - 1 {
-        for j in 0..ny - 1 {
-            for i in 0..nx - 1 {
-                let base = grid.index(i, j, k);
-                let cube: [usize; 8] = std::array::from_fn(|c| base + offsets[c]);
-                let pos = cube.iter().filter(|&&g| f[g] > 0.0).count();
-                if pos == 0 || pos == 8 {
-                    continue;
-                }
-                for tet in &TETS {
-                    let g: [usize; 4] = tet.map(|c| cube[c as usize]);
-                    let inside: [bool; 4] = g.map(|v| f[v] > 0.0);
-                    let n_in = inside.iter().filter(|&&b| b).count();
-                    match n_in {
-                        1 | 3 => {
-                            let lone = (0..4).find(|&q| inside[q] == (n_in == 1)).unwrap_or(0);
-                            let [a, b, c, d] = EVEN_FROM[lone];
-                            let e_ab = vertex_on(g[a], g[b], &mut mesh);
-                            let e_ac = vertex_on(g[a], g[c], &mut mesh);
-                            let e_ad = vertex_on(g[a], g[d], &mut mesh);
-                            if n_in == 1 {
-                                mesh.triangles.push([e_ab, e_ac, e_ad]);
-                            } else {
-                                mesh.triangles.push([e_ab, e_ad, e_ac]);
-                            }
-                        }
-                        2 => {
-                            let mut pair = [0usize; 2];
-                            for (m, (q, _)) in inside.iter().enumerate().filter(|(_, &i)| i).enumerate() {
-                                pair[m] = q;
-                            }
-                            let [a, b, c, d] = even_pair(pair[0], pair[1]);
-                            // Quad (ac, ad, bd, bc), normal towards {c, d}.
-                            let q0 = vertex_on(g[a], g[c], &mut mesh);
-                            let q1 = vertex_on(g[a], g[d], &mut mesh);
-                            let q2 = vertex_on(g[b], g[d], &mut mesh);
-                            let q3 = vertex_on(g[b], g[c], &mut mesh);
-                            let p = |v: u32| mesh.positions[v as usize];
-                            if p(q0).distance_squared(p(q2)) <= p(q1).distance_squared(p(q3)) {
-                                mesh.triangles.push([q0, q1, q2]);
-                                mesh.triangles.push([q0, q2, q3]);
-                            } else {
-                                mesh.triangles.push([q0, q1, q3]);
-                                mesh.triangles.push([q1, q2, q3]);
-                            }
-                        }
-                        _ => {}
+    for cube in cubes(grid) {
+        let pos = cube.iter().filter(|&&g| f[g] > 0.0).count();
+        if pos == 0 || pos == 8 {
+            continue;
+        }
+        for tet in &TETS {
+            let g: [usize; 4] = tet.map(|c| cube[c as usize]);
+            let inside: [bool; 4] = g.map(|v| f[v] > 0.0);
+            let n_in = inside.iter().filter(|&&b| b).count();
+            match n_in {
+                1 | 3 => {
+                    let lone = (0..4).find(|&q| inside[q] == (n_in == 1)).unwrap_or(0);
+                    let [a, b, c, d] = EVEN_FROM[lone];
+                    let e_ab = vertex_on(g[a], g[b], &mut mesh);
+                    let e_ac = vertex_on(g[a], g[c], &mut mesh);
+                    let e_ad = vertex_on(g[a], g[d], &mut mesh);
+                    if n_in == 1 {
+                        mesh.triangles.push([e_ab, e_ac, e_ad]);
+                    } else {
+                        mesh.triangles.push([e_ab, e_ad, e_ac]);
                     }
                 }
+                2 => {
+                    let mut pair = [0usize; 2];
+                    for (m, (q, _)) in inside.iter().enumerate().filter(|(_, &i)| i).enumerate() {
+                        pair[m] = q;
+                    }
+                    let [a, b, c, d] = even_pair(pair[0], pair[1]);
+                    // Quad (ac, ad, bd, bc), normal towards {c, d}.
+                    let q0 = vertex_on(g[a], g[c], &mut mesh);
+                    let q1 = vertex_on(g[a], g[d], &mut mesh);
+                    let q2 = vertex_on(g[b], g[d], &mut mesh);
+                    let q3 = vertex_on(g[b], g[c], &mut mesh);
+                    let p = |v: u32| mesh.positions[v as usize];
+                    if p(q0).distance_squared(p(q2)) <= p(q1).distance_squared(p(q3)) {
+                        mesh.triangles.push([q0, q1, q2]);
+                        mesh.triangles.push([q0, q2, q3]);
+                    } else {
+                        mesh.triangles.push([q0, q1, q3]);
+                        mesh.triangles.push([q1, q2, q3]);
+                    }
+                }
+                _ => {}
             }
         }
     }
@@ -231,8 +232,6 @@ const FACES: [[u8; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7,
 /// Errors: as [`marching_tetrahedra`].
 pub fn marching_cubes(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
     let f = checked_samples(grid, values)?;
-    let [nx, ny, nz] = grid.n;
-    let offsets = corner_offsets(grid);
     let mut mesh = TriMesh::default();
     let mut edges = EdgeVertices::new();
     // The faces of the cube that contain each corner (bit mask over FACES).
@@ -242,57 +241,51 @@ pub fn marching_cubes(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
     // Segments (from, to) as vertex ids with the faces of the cube their vertex lies on.
     let mut segs: Vec<((u32, u8), (u32, u8))> = Vec::with_capacity(12);
     let mut lp: Vec<(u32, u8)> = Vec::with_capacity(12);
-    for k in 0..nz - 1 {
-        for j in 0..ny - 1 {
-            for i in 0..nx - 1 {
-                let base = grid.index(i, j, k);
-                let cube: [usize; 8] = std::array::from_fn(|c| base + offsets[c]);
-                let inside: [bool; 8] = cube.map(|g| f[g] > 0.0);
-                let n_in = inside.iter().filter(|&&b| b).count();
-                if n_in == 0 || n_in == 8 {
-                    continue;
-                }
-                segs.clear();
-                for face in &FACES {
-                    let ins = face.map(|c| inside[c as usize]);
-                    let crossings = (0..4).filter(|&e| ins[e] != ins[(e + 1) % 4]).count();
-                    if crossings == 0 {
-                        continue;
-                    }
-                    let mut on_edge = |e: usize, mesh: &mut TriMesh| {
-                        let (a, b) = (face[e] as usize, face[(e + 1) % 4] as usize);
-                        (vertex_on(cube[a], cube[b], mesh), corner_faces[a] & corner_faces[b])
-                    };
-                    // Edge e runs from corner e to corner e + 1; entering edges go from − to +.
-                    let connected = crossings == 4 && face.iter().map(|&c| f[cube[c as usize]]).sum::<f64>() > 0.0;
-                    for e in (0..4).filter(|&e| !ins[e] && ins[(e + 1) % 4]) {
-                        // Around the positive run that follows (or, positives connected across
-                        // an ambiguous face, the negative corner that precedes).
-                        let out = if connected {
-                            (e + 3) % 4
-                        } else {
-                            (1..4).map(|d| (e + d) % 4).find(|&x| ins[x] && !ins[(x + 1) % 4]).unwrap_or(e)
-                        };
-                        segs.push((on_edge(e, &mut mesh), on_edge(out, &mut mesh)));
-                    }
-                }
-                // Chain the segments into loops and triangulate each.
-                while let Some(first) = segs.pop() {
-                    lp.clear();
-                    lp.push(first.0);
-                    let mut cur = first.1;
-                    while cur.0 != first.0 .0 {
-                        lp.push(cur);
-                        let Some(q) = segs.iter().position(|s| s.0 .0 == cur.0) else {
-                            return Err(crate::KeelError::Topology(
-                                "marching cubes: a cube's face segments do not close into loops".into(),
-                            ));
-                        };
-                        cur = segs.swap_remove(q).1;
-                    }
-                    fan(&lp, &mut mesh);
-                }
+    for cube in cubes(grid) {
+        let inside: [bool; 8] = cube.map(|g| f[g] > 0.0);
+        let n_in = inside.iter().filter(|&&b| b).count();
+        if n_in == 0 || n_in == 8 {
+            continue;
+        }
+        segs.clear();
+        for face in &FACES {
+            let ins = face.map(|c| inside[c as usize]);
+            let crossings = (0..4).filter(|&e| ins[e] != ins[(e + 1) % 4]).count();
+            if crossings == 0 {
+                continue;
             }
+            let mut on_edge = |e: usize, mesh: &mut TriMesh| {
+                let (a, b) = (face[e] as usize, face[(e + 1) % 4] as usize);
+                (vertex_on(cube[a], cube[b], mesh), corner_faces[a] & corner_faces[b])
+            };
+            // Edge e runs from corner e to corner e + 1; entering edges go from − to +.
+            let connected = crossings == 4 && face.iter().map(|&c| f[cube[c as usize]]).sum::<f64>() > 0.0;
+            for e in (0..4).filter(|&e| !ins[e] && ins[(e + 1) % 4]) {
+                // Around the positive run that follows (or, positives connected across
+                // an ambiguous face, the negative corner that precedes).
+                let out = if connected {
+                    (e + 3) % 4
+                } else {
+                    (1..4).map(|d| (e + d) % 4).find(|&x| ins[x] && !ins[(x + 1) % 4]).unwrap_or(e)
+                };
+                segs.push((on_edge(e, &mut mesh), on_edge(out, &mut mesh)));
+            }
+        }
+        // Chain the segments into loops and triangulate each.
+        while let Some(first) = segs.pop() {
+            lp.clear();
+            lp.push(first.0);
+            let mut cur = first.1;
+            while cur.0 != first.0 .0 {
+                lp.push(cur);
+                let Some(q) = segs.iter().position(|s| s.0 .0 == cur.0) else {
+                    return Err(crate::KeelError::Topology(
+                        "marching cubes: a cube's face segments do not close into loops".into(),
+                    ));
+                };
+                cur = segs.swap_remove(q).1;
+            }
+            fan(&lp, &mut mesh);
         }
     }
     Ok(mesh)
@@ -500,8 +493,9 @@ mod tests {
     }
 
     /// White-noise fields on a small grid make nearly every cube and face ambiguous: the
-    /// cubes' loops must still close into a closed, consistently oriented 2-manifold, with the
-    /// same vertices as the tetrahedra's on the cube edges and about a third as many in all.
+    /// cubes' loops must still close into a closed, consistently oriented 2-manifold free of
+    /// self-intersections, with the same vertices as the tetrahedra's on the cube edges and
+    /// well under two thirds as many in all (0.397 measured).
     #[test]
     fn marching_cubes_is_manifold_on_noise() {
         let mut seed = 7u64;
@@ -510,7 +504,7 @@ mod tests {
             (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
         let grid = Grid { origin: DVec3::ZERO, h: 1.0, n: [7, 7, 7] };
-        let (mut cubes, mut tets, mut clean) = (0, 0, 0);
+        let (mut cubes, mut tets) = (0, 0);
         for _ in 0..200 {
             let vals: Vec<f64> = (0..grid.len()).map(|_| rnd()).collect();
             let m = marching_cubes(&grid, &vals).unwrap();
@@ -530,12 +524,10 @@ mod tests {
             let theirs: std::collections::HashSet<[u64; 3]> =
                 t.positions.iter().filter(|p| on_axis(**p)).map(|p| p.to_array().map(f64::to_bits)).collect();
             assert_eq!(ours, theirs);
-            if crate::mesh::intersect::self_intersections(&m).is_empty() {
-                clean += 1;
-            }
+            assert!(crate::mesh::intersect::self_intersections(&m).is_empty());
         }
         let ratio = cubes as f64 / tets as f64;
-        eprintln!("noise: cubes/tetrahedra vertices {ratio:.3}, {clean} of 200 free of self-intersections");
+        eprintln!("noise: cubes/tetrahedra vertices {ratio:.3}");
         assert!(ratio < 0.6, "{ratio}");
     }
 
