@@ -30,6 +30,12 @@ pub struct OptimizerOptions {
     /// §3.4 only halves: one iteration a topology change spoils then slows, or ends, the
     /// rest of the step.
     pub step_recovery: bool,
+    /// With `step_recovery`, the limit also grows past u0 after such an iteration, up to this
+    /// multiple of u0 (default 2) but not past half the void's target edge length, and never
+    /// below u0. 1 keeps the paper's cap at u0. Where a step crawls at its limit (a void's
+    /// floor rising through the whole height of the model, a tilt turned a little at a time)
+    /// it takes half the iterations.
+    pub max_step_growth: f64,
     /// Where an attempt's topology change raised J, hold the void back (no outward motion
     /// within three edge lengths of where the change was called for) for the rest of the
     /// step, and try the same step limit again (default on). Otherwise a change the
@@ -74,6 +80,7 @@ impl Default for OptimizerOptions {
             initial_step: None,
             min_step_fraction: 1.0 / 8.0,
             step_recovery: true,
+            max_step_growth: 2.0,
             hold_changes: true,
             rel_tolerance: 1e-5,
             max_iterations: 300,
@@ -379,7 +386,7 @@ impl Carver {
                     // The linear model held (J fell by at least half what the LP predicted):
                     // a step limit halved earlier in this step grows back toward u0.
                     if self.opts.step_recovery && !relaxed {
-                        u = recovered_step(u, self.u0, predicted, j_next - j);
+                        u = recovered_step(u, self.max_step(), predicted, j_next - j);
                     }
                     if self.opts.check_invariants {
                         self.tracker.check_invariants(&next).map_err(|e| {
@@ -524,10 +531,16 @@ impl Carver {
         Ok(Frame { cost, gradient, rows, wall, distance_seconds })
     }
 
-    /// How near the wall a vertex must come for its faces' sags to count: m and two initial
-    /// step limits; faces farther than that get none.
+    /// How near the wall a vertex must come for its faces' sags to count: m and two of the
+    /// largest step limits; faces farther than that get none.
     fn sag_reach(&self) -> f64 {
-        self.tracker.params().min_wall + 2.0 * self.u0
+        self.tracker.params().min_wall + 2.0 * self.max_step()
+    }
+
+    /// The largest step limit a step may grow to ([`OptimizerOptions::max_step_growth`]).
+    fn max_step(&self) -> f64 {
+        let grown = self.opts.max_step_growth * self.u0;
+        self.u0.max(grown.min(0.5 * self.tracker.params().target_edge))
     }
 
     /// Seconds since this carver was created.
@@ -537,11 +550,11 @@ impl Carver {
 }
 
 /// The step limit after an accepted iteration at limit `u` that changed J by `change` where
-/// its LP predicted `predicted`: doubled, up to `u0`, when J fell by at least half the
+/// its LP predicted `predicted`: doubled, up to `u_max`, when J fell by at least half the
 /// predicted decrease; unchanged otherwise.
-fn recovered_step(u: f64, u0: f64, predicted: f64, change: f64) -> f64 {
+fn recovered_step(u: f64, u_max: f64, predicted: f64, change: f64) -> f64 {
     if predicted < 0.0 && change <= 0.5 * predicted {
-        (2.0 * u).min(u0)
+        (2.0 * u).min(u_max)
     } else {
         u
     }
@@ -606,7 +619,7 @@ impl Frame {
 mod tests {
     use super::*;
 
-    /// A halved limit grows back only when the linear model held, and never past u0.
+    /// A halved limit grows back only when the linear model held, and never past its cap.
     #[test]
     fn step_limit_recovers_only_where_the_lp_predicted_well() {
         let u0 = 0.4;
