@@ -443,6 +443,10 @@ impl Carver {
             if before < 1e-14 {
                 break;
             }
+            // The wall at this void, kept for the rounds that retry it with a smaller box.
+            if self.wall.is_none() {
+                self.wall = Some(self.tracker.wall_state(&self.void, self.sag_reach()));
+            }
             let frame = self.linearise(step)?;
             let (lo, hi) = frame.bounds(cap, &vec![false; self.void.vertex_count()]);
             let sol = lp::solve(&frame.cost, &lo, &hi, &frame.rows, self.opts.backend, hint.as_deref())?;
@@ -454,12 +458,13 @@ impl Carver {
             }
             // The wall on faces, as after every advance. A round that cannot keep it, or that
             // does not shrink the residuals, is dropped and retried with half the box.
-            if !self.tracker.settle_wall(&mut next)? {
+            let (settled, wall) = self.tracker.settle_wall(&mut next, self.sag_reach())?;
+            if !settled {
                 cap *= 0.5;
                 continue;
             }
             let previous = std::mem::replace(&mut self.void, next);
-            let previous_wall = self.wall.take();
+            let previous_wall = std::mem::replace(&mut self.wall, wall);
             if residual(self) >= before || self.tracker.check_invariants(&self.void).is_err() {
                 self.void = previous;
                 self.wall = previous_wall;

@@ -271,10 +271,13 @@ impl Tracker {
     /// Puts the vertices of `mesh` that came closer than m back on the wall and lifts the
     /// faces that did ([`Tracker::advance`]'s wall passes, without re-meshing or topology
     /// changes). Returns false when some could not be moved (a topology change would be
-    /// needed); `mesh` is then partly moved and should be discarded.
-    pub fn settle_wall(&self, mesh: &mut TriMesh) -> Result<bool> {
+    /// needed); `mesh` is then partly moved and should be discarded. With it, the
+    /// [`WallState`] of the mesh left for `sag_reach`, when its face pass found it (what
+    /// [`Tracker::wall_state`] would measure afresh).
+    pub fn settle_wall(&self, mesh: &mut TriMesh, sag_reach: f64) -> Result<(bool, Option<WallState>)> {
         let mut stats = AdvanceStats::default();
-        Ok(self.enforce_wall(mesh, &mut stats)?.is_empty())
+        let (stuck, state) = self.enforce_wall_state(mesh, &mut stats, Some(sag_reach))?;
+        Ok((stuck.is_empty(), state))
     }
 
     /// A lower bound of φ at `p` from the nearest grid sample (−∞ off the grid).

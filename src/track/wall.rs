@@ -12,7 +12,7 @@
 //!   area closer than the promised wall (report.json's `min_wall_mm`, `min_wall_at_mm`,
 //!   `thin_wall_area_mm2`).
 
-use super::outer::OuterSurface;
+use super::outer::{FaceWall, OuterSurface};
 use crate::mesh::TriMesh;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -76,13 +76,22 @@ pub fn measure_wall(outer: &OuterSurface, void: &TriMesh, m: f64) -> WallMeasure
         .collect();
     order.sort_by(|a, b| a.0.total_cmp(&b.0));
     let thin = m * (1.0 - WALL_TOLERANCE);
-    for &(lb, t) in &order {
+    // The faces the walk below can visit (those with a bound under the vertices' best or the
+    // promise), measured in parallel up to that: the search finds a face's exact distance
+    // whatever its bound above it, so the walk keeps what a bound of `best.max(thin)` keeps.
+    let reach0 = best.max(thin);
+    let visited = order.partition_point(|&(lb, _)| lb < reach0);
+    let measured: Vec<Option<FaceWall>> = {
+        use rayon::prelude::*;
+        order[..visited].par_iter().map(|&(_, t)| outer.face_wall(void.corners(t), reach0)).collect()
+    };
+    for (&(lb, t), fw) in order.iter().zip(measured) {
         if lb >= best && lb >= thin {
             break;
         }
         let c = void.corners(t);
         let reach = best.max(thin);
-        if let Some(fw) = outer.face_wall(c, reach) {
+        if let Some(fw) = fw.filter(|f| f.dist < reach) {
             if fw.dist < best {
                 (best, at) = (fw.dist, fw.on_face);
             }
