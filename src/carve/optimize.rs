@@ -43,6 +43,13 @@ pub struct OptimizerOptions {
     pub hold_changes: bool,
     /// Stop when the relative change of J falls below this (default 1e-5, §5).
     pub rel_tolerance: f64,
+    /// End a step whose J has not gone below its best for this many iterations, on the void
+    /// of that best (default 20; 0 = never). Only iterations whose LP met the kept
+    /// equalities set a best. Near a step's optimum the kept equalities' drift can make J
+    /// cycle: a run at full step limit lowers J and lets the kept quantities drift, the
+    /// step limit halves to where the LP cannot correct the drift, and the relaxed LP's
+    /// correction raises J again. Neither the change test nor the step limit ends that.
+    pub stall_iterations: usize,
     /// Iteration cap per step (default 300).
     pub max_iterations: usize,
     /// Weight of the smoothness energy of Eqs. 23-24, relative to the objective: the gradient
@@ -83,6 +90,7 @@ impl Default for OptimizerOptions {
             max_step_growth: 2.0,
             hold_changes: true,
             rel_tolerance: 1e-5,
+            stall_iterations: 20,
             max_iterations: 300,
             smooth_weight: 0.0,
             backend: LpBackend::default(),
@@ -159,6 +167,9 @@ pub enum StopReason {
     StepTooSmall,
     GoalReached,
     IterationCap,
+    /// J did not go below its best for [`OptimizerOptions::stall_iterations`] iterations;
+    /// the step ended on the void of that best.
+    Stalled,
 }
 
 /// What a step did (report.json's `steps` entries).
@@ -280,6 +291,11 @@ impl Carver {
         // Where a topology change raised J in this step: the void does not advance there.
         let mut blocked: Vec<DVec3> = Vec::new();
         let hold_radius = 3.0 * self.tracker.params().target_edge;
+        // The lowest J of an iteration whose LP met the kept equalities, the iterations since,
+        // and that void when the step has moved on from it.
+        let mut best_j = f64::INFINITY;
+        let mut stalled = 0;
+        let mut best: Option<(TriMesh, Option<WallState>, f64)> = None;
         let stop = loop {
             if let Some(goal) = step.goal {
                 if j <= goal {
@@ -393,6 +409,15 @@ impl Carver {
                             KeelError::Topology(format!("after iteration {iterations} of {}: {e}", step.name))
                         })?;
                     }
+                    if !relaxed && j_next < best_j {
+                        (best_j, stalled, best) = (j_next, 0, None);
+                    } else if best_j.is_finite() {
+                        // Leaving the best void: kept, to end on if J does not beat it.
+                        if best.is_none() {
+                            best = Some((self.void.clone(), self.wall.clone(), j));
+                        }
+                        stalled += 1;
+                    }
                     self.void = next;
                     self.wall = wall;
                     let rel = (j - j_next).abs() / j.abs().max(step.scale).max(1e-300);
@@ -404,6 +429,12 @@ impl Carver {
                     // closer it brings them, not by J: a still J then is no convergence.
                     if rel < self.opts.rel_tolerance && !relaxed {
                         break StopReason::Converged;
+                    }
+                    if self.opts.stall_iterations > 0 && stalled >= self.opts.stall_iterations {
+                        if let Some((void, wall, jb)) = best.take() {
+                            (self.void, self.wall, j) = (void, wall, jb);
+                        }
+                        break StopReason::Stalled;
                     }
                 }
             }
