@@ -291,11 +291,7 @@ impl Carver {
         // Where a topology change raised J in this step: the void does not advance there.
         let mut blocked: Vec<DVec3> = Vec::new();
         let hold_radius = 3.0 * self.tracker.params().target_edge;
-        // The lowest J of an iteration whose LP met the kept equalities, the iterations since,
-        // and that void when the step has moved on from it.
-        let mut best_j = f64::INFINITY;
-        let mut stalled = 0;
-        let mut best: Option<(TriMesh, Option<WallState>, f64)> = None;
+        let mut best: BestSoFar<(TriMesh, Option<WallState>)> = BestSoFar::new();
         let stop = loop {
             if let Some(goal) = step.goal {
                 if j <= goal {
@@ -409,15 +405,7 @@ impl Carver {
                             KeelError::Topology(format!("after iteration {iterations} of {}: {e}", step.name))
                         })?;
                     }
-                    if !relaxed && j_next < best_j {
-                        (best_j, stalled, best) = (j_next, 0, None);
-                    } else if best_j.is_finite() {
-                        // Leaving the best void: kept, to end on if J does not beat it.
-                        if best.is_none() {
-                            best = Some((self.void.clone(), self.wall.clone(), j));
-                        }
-                        stalled += 1;
-                    }
+                    best.step(!relaxed, j, j_next, || (self.void.clone(), self.wall.clone()));
                     self.void = next;
                     self.wall = wall;
                     let rel = (j - j_next).abs() / j.abs().max(step.scale).max(1e-300);
@@ -430,8 +418,8 @@ impl Carver {
                     if rel < self.opts.rel_tolerance && !relaxed {
                         break StopReason::Converged;
                     }
-                    if self.opts.stall_iterations > 0 && stalled >= self.opts.stall_iterations {
-                        if let Some((void, wall, jb)) = best.take() {
+                    if self.opts.stall_iterations > 0 && best.since >= self.opts.stall_iterations {
+                        if let Some(((void, wall), jb)) = best.take() {
                             (self.void, self.wall, j) = (void, wall, jb);
                         }
                         break StopReason::Stalled;
@@ -596,6 +584,41 @@ fn recovered_step(u: f64, u_max: f64, predicted: f64, change: f64) -> f64 {
     }
 }
 
+/// The lowest J of a step's iterations whose LP met the kept equalities, how many accepted
+/// iterations have gone by since, and the state of that best once the step has left it.
+struct BestSoFar<T> {
+    j: f64,
+    since: usize,
+    left: Option<T>,
+}
+
+impl<T> BestSoFar<T> {
+    fn new() -> Self {
+        BestSoFar { j: f64::INFINITY, since: 0, left: None }
+    }
+
+    /// An accepted iteration from the current state (objective `j`) to one with `j_next`;
+    /// `met`: its LP met the kept equalities. `current` gives the current state, called only
+    /// when the step leaves a best state.
+    fn step(&mut self, met: bool, j: f64, j_next: f64, current: impl FnOnce() -> T) {
+        if met && j_next < self.j {
+            (self.j, self.since, self.left) = (j_next, 0, None);
+        } else if self.j.is_finite() {
+            // With no best left behind yet, the current state is the best one.
+            if self.left.is_none() {
+                debug_assert!(j >= self.j);
+                self.left = Some(current());
+            }
+            self.since += 1;
+        }
+    }
+
+    /// The best state and its J, when the step has left it.
+    fn take(&mut self) -> Option<(T, f64)> {
+        self.left.take().map(|s| (s, self.j))
+    }
+}
+
 /// Which vertices of `void` lie within `radius` of a site in `sites`.
 fn held_vertices(void: &TriMesh, sites: &[DVec3], radius: f64) -> Vec<bool> {
     if sites.is_empty() {
@@ -666,6 +689,34 @@ mod tests {
         assert_eq!(recovered_step(0.05, u0, -1.0, -0.4), 0.05);
         assert_eq!(recovered_step(0.05, u0, 0.2, -0.4), 0.05);
         assert_eq!(recovered_step(0.05, u0, 0.0, 0.0), 0.05);
+    }
+
+    /// The best is set only by iterations that met the kept equalities and lowered J below
+    /// every earlier one; leaving it keeps it, and the iterations since are counted.
+    #[test]
+    fn best_so_far_keeps_the_state_it_left() {
+        let mut b: BestSoFar<&str> = BestSoFar::new();
+        // A relaxed iteration sets no best, and nothing counts before a best.
+        b.step(false, 5.0, 4.0, || "start");
+        assert_eq!((b.j, b.since), (f64::INFINITY, 0));
+        assert!(b.take().is_none());
+        b.step(true, 4.0, 3.0, || unreachable!());
+        b.step(true, 3.0, 2.0, || unreachable!());
+        assert_eq!((b.j, b.since), (2.0, 0));
+        // A relaxed correction that raises J leaves the best: its state is kept once.
+        b.step(false, 2.0, 2.5, || "best");
+        b.step(true, 2.5, 2.1, || "later");
+        // A relaxed iteration below the best does not replace it.
+        b.step(false, 2.1, 1.9, || "relaxed");
+        assert_eq!(b.since, 3);
+        assert_eq!(b.take(), Some(("best", 2.0)));
+        // A new best resets the count and drops the state left.
+        let mut c: BestSoFar<&str> = BestSoFar::new();
+        c.step(true, 3.0, 2.0, || unreachable!());
+        c.step(false, 2.0, 2.5, || "best");
+        c.step(true, 2.5, 1.5, || unreachable!());
+        assert_eq!((c.j, c.since), (1.5, 0));
+        assert!(c.take().is_none());
     }
 
     /// A held vertex keeps its retreat but loses its advance; where the wall forces it
