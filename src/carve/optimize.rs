@@ -18,6 +18,14 @@ use std::time::Instant;
 /// an ordinary iteration.
 const LP_WALL_MARGIN: f64 = 5e-3;
 
+/// Where the polish stops: every kept quantity within this of its target, relative to
+/// `max(|target|, u0)` (a centre of mass within 3e-8 mm of the axis at u0 = 0.3 mm, some
+/// 10⁵ times inside the goals' limits). Closer than that, each round's wall pass moves the
+/// vertices by as much as the round corrects, and the rounds fail while the LP, relaxed
+/// with so small a box, takes longest: at 16 000 void vertices the teapot's last five
+/// rounds took 3.4 s to go from 8.5e-8 to 1.7e-8.
+pub const POLISH_TOLERANCE: f64 = 1e-7;
+
 /// Options of the optimizer loop; the CLI fills these, it does not redefine them.
 #[derive(Clone, Debug)]
 pub struct OptimizerOptions {
@@ -448,6 +456,7 @@ impl Carver {
     /// length, moves the vertices without re-meshing and lifts the faces that came closer
     /// than m ([`Tracker::settle_wall`]). A round is kept only if it shrinks the residuals
     /// and leaves the tracker's invariants intact; otherwise it is retried with half the box.
+    /// It ends when every residual is below [`POLISH_TOLERANCE`] or after `rounds` rounds.
     /// Returns the number of rounds kept.
     pub fn polish(&mut self, step: &Step, rounds: usize) -> Result<usize> {
         if step.keep.is_empty() {
@@ -459,7 +468,7 @@ impl Carver {
         let mut hint: Option<Vec<f64>> = self.multipliers.take();
         for _ in 0..rounds {
             let before = residual(self);
-            if before < 1e-14 {
+            if before < POLISH_TOLERANCE {
                 break;
             }
             // The wall at this void, kept for the rounds that retry it with a smaller box.
