@@ -403,8 +403,8 @@ impl Carver {
             match accepted {
                 None => break StopReason::StepTooSmall,
                 Some(((next, wall), j_next, relaxed, predicted)) => {
-                    // The linear model held (J fell by at least half what the LP predicted):
-                    // a step limit halved earlier in this step grows back toward u0.
+                    // Where the linear model held (J fell by at least half what the LP
+                    // predicted), the step limit doubles, up to its cap (`max_step`).
                     if self.opts.step_recovery && !relaxed {
                         u = recovered_step(u, self.max_step(), predicted, j_next - j);
                     }
