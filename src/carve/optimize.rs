@@ -572,8 +572,7 @@ impl Carver {
 
     /// The largest step limit a step may grow to ([`OptimizerOptions::max_step_growth`]).
     fn max_step(&self) -> f64 {
-        let grown = self.opts.max_step_growth * self.u0;
-        self.u0.max(grown.min(0.5 * self.tracker.params().target_edge))
+        step_cap(self.u0, self.opts.max_step_growth, self.tracker.params().target_edge)
     }
 
     /// Seconds since this carver was created.
@@ -591,6 +590,12 @@ fn recovered_step(u: f64, u_max: f64, predicted: f64, change: f64) -> f64 {
     } else {
         u
     }
+}
+
+/// The cap of the step limit: `growth·u0`, but not past half the target edge length `l`,
+/// and never below `u0`.
+fn step_cap(u0: f64, growth: f64, l: f64) -> f64 {
+    u0.max((growth * u0).min(0.5 * l))
 }
 
 /// The lowest J of a step's iterations whose LP met the kept equalities, how many accepted
@@ -698,6 +703,16 @@ mod tests {
         assert_eq!(recovered_step(0.05, u0, -1.0, -0.4), 0.05);
         assert_eq!(recovered_step(0.05, u0, 0.2, -0.4), 0.05);
         assert_eq!(recovered_step(0.05, u0, 0.0, 0.0), 0.05);
+    }
+
+    /// The cap is `growth·u0` where half an edge allows it, half an edge where that is less,
+    /// and u0 at the least.
+    #[test]
+    fn step_cap_grows_to_twice_u0_within_half_an_edge() {
+        assert_eq!(step_cap(0.3, 2.0, 2.0), 0.6);
+        assert_eq!(step_cap(0.3, 2.0, 1.0), 0.5);
+        assert_eq!(step_cap(0.3, 2.0, 0.4), 0.3);
+        assert_eq!(step_cap(0.3, 1.0, 2.0), 0.3);
     }
 
     /// The best is set only by iterations that met the kept equalities and lowered J below

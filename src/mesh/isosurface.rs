@@ -471,6 +471,7 @@ mod tests {
         assert_eq!(closed_components(&c).expect("valid closed mesh").len(), 1);
         assert!(c.signed_volume() > 0.0);
     }
+
     /// The cube faces are listed counter-clockwise seen from outside: each lies in a plane
     /// x, y or z = 0 or 1, and its winding's normal points away from the cube's centre.
     #[test]
