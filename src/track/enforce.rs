@@ -69,15 +69,14 @@ impl Tracker {
                 }
                 // With 0 ≤ lb ≤ φ, φ < lim needs the wall within lim: a bounded search
                 // (the same sample when it finds one).
-                let mut s =
-                    if lb >= 0.0 { self.outer.wall_within(*p, lim * (1.0 + 1e-9))? } else { self.outer.wall(*p) };
+                let mut s = if lb >= 0.0 { self.outer.wall_within(*p, lim * (1.0 + 1e-9))? } else { self.wall_at(*p) };
                 if s.phi >= lim {
                     return None;
                 }
                 let mut x = *p;
                 for _ in 0..6 {
                     x += s.grad * (m - s.phi);
-                    s = self.outer.wall(x);
+                    s = self.wall_at(x);
                     if s.phi >= m * (1.0 - 0.25 * self.params.wall_tolerance) {
                         break;
                     }
@@ -130,9 +129,9 @@ impl Tracker {
         // made exact where a face could be close: no point of a face is farther than ℓ/√3 from
         // its vertices, and edges stay below EDGE_BAND.1·L.
         let longest = EDGE_BAND.1 * self.params.target_edge / 3f64.sqrt();
-        let exact = |p: DVec3, lb: f64| if lb < trigger + longest { self.outer.wall(p).phi } else { lb };
+        let exact = |p: DVec3, lb: f64| if lb < trigger + longest { self.wall_at(p).phi } else { lb };
         // With a sag reach, the exact sample at every vertex (the state's).
-        let mut samples = if sag_reach.is_some() { self.outer.wall_all(&mesh.positions) } else { Vec::new() };
+        let mut samples = if sag_reach.is_some() { self.wall_all(&mesh.positions) } else { Vec::new() };
         let mut phi: Vec<f64> = if sag_reach.is_some() {
             samples.iter().map(|s| s.phi).collect()
         } else {
@@ -185,7 +184,7 @@ impl Tracker {
                 worst = worst.min(fw.dist);
                 let beta = geom::barycentric(fw.on_face, c[0], c[1], c[2]);
                 let b2: f64 = beta.iter().map(|b| b * b).sum();
-                let g = self.outer.wall(fw.on_face).grad;
+                let g = self.wall_at(fw.on_face).grad;
                 for (k, &v) in ids.iter().enumerate() {
                     if beta[k] <= 1e-6 {
                         continue;
@@ -235,7 +234,7 @@ impl Tracker {
             }
             for (v, t) in targets.iter().enumerate() {
                 if t.is_some() {
-                    let s = self.outer.wall(mesh.positions[v]);
+                    let s = self.wall_at(mesh.positions[v]);
                     phi[v] = s.phi;
                     if let Some(slot) = samples.get_mut(v) {
                         *slot = s;
@@ -250,7 +249,7 @@ impl Tracker {
     /// of every face whose lowest vertex is within `sag_reach` (less
     /// [`wall::reach_of_vertices`]) of the wall.
     pub fn wall_state(&self, mesh: &TriMesh, sag_reach: f64) -> WallState {
-        let samples = self.outer.wall_all(&mesh.positions);
+        let samples = self.wall_all(&mesh.positions);
         // The faces' distances in parallel (one exact query each), gathered in face order.
         let dist: Vec<Option<f64>> = (0..mesh.triangles.len())
             .into_par_iter()
@@ -278,6 +277,31 @@ impl Tracker {
         let mut stats = AdvanceStats::default();
         let (stuck, state) = self.enforce_wall_state(mesh, &mut stats, Some(sag_reach))?;
         Ok((stuck.is_empty(), state))
+    }
+
+    /// [`OuterSurface::wall`] at `p`, its search bounded by the nearest grid sample: φ is
+    /// 1-Lipschitz, so the outer surface is within |φ(g)| + |p − g| of `p` wherever φ(g) is
+    /// exact (the same sample, found without visiting the farther parts of the surface).
+    pub(super) fn wall_at(&self, p: DVec3) -> WallSample {
+        let g = &self.grid;
+        let f = (p - g.origin) / g.h;
+        let r = f.round();
+        let on_grid = r.cmpge(DVec3::ZERO).all() && r.x < g.n[0] as f64 && r.y < g.n[1] as f64 && r.z < g.n[2] as f64;
+        if on_grid {
+            let v = self.phi[g.index(r.x as usize, r.y as usize, r.z as usize)].abs();
+            if v < self.phi_band {
+                let reach = (v + (f - r).length() * g.h) * (1.0 + 1e-9) + 1e-9 * (1.0 + p.abs().max_element());
+                if let Some(s) = self.outer.wall_within(p, reach) {
+                    return s;
+                }
+            }
+        }
+        self.outer.wall(p)
+    }
+
+    /// [`Self::wall_at`] at every point, in parallel.
+    pub(super) fn wall_all(&self, points: &[DVec3]) -> Vec<WallSample> {
+        points.par_iter().map(|&p| self.wall_at(p)).collect()
     }
 
     /// A lower bound of φ at `p` from the nearest grid sample (−∞ off the grid).

@@ -67,6 +67,8 @@ pub struct Tracker {
     grid: Grid,
     /// φ at the grid points, exact within `band` of the surface, clamped beyond.
     phi: Vec<f64>,
+    /// The band of `phi` (mm): values below it are exact.
+    phi_band: f64,
 }
 
 impl Tracker {
@@ -88,7 +90,7 @@ impl Tracker {
         let grid = Grid::covering(outer.bbox(), h, 3)?;
         let band = params.min_wall + 3.0 * h;
         let phi = grid::clamped_signed_distance(&grid, outer, band);
-        Ok(Tracker { outer: surface, params, grid, phi })
+        Ok(Tracker { outer: surface, params, grid, phi, phi_band: band })
     }
 
     pub fn params(&self) -> &TrackParams {
