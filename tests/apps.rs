@@ -239,8 +239,9 @@ fn stand_reaches_a_reachable_target() {
     assert!((up - mp.com.z) * (down - mp.com.z) < 0.0 && (up - down).abs() < 1.0, "{up} {down} {}", mp.com.z);
 }
 
-/// The steps before the last carved coarse (--coarse-vertices 400), the last at
-/// --void-vertices 1500: the trace shows the switch, the target reached by the first step is
+/// Every step carved coarse first (--coarse-vertices 400), then the last again at
+/// --void-vertices 1500: the trace shows the switch (the last step's coarse pass, named
+/// "lower com, coarse", at the coarse resolution), the target reached by the first step is
 /// still kept to 0.001 mm at the fine resolution (recomputed from interior.obj), and the
 /// centre of mass ends within 0.05 mm of the height the same carving reaches with every step
 /// at 1500 vertices (--coarse-vertices 0). A void of 100 vertices cannot bring the centre of
@@ -268,11 +269,15 @@ fn stand_carved_coarse_first_keeps_its_target_at_the_fine_resolution() {
         let first_max = first.iter().copied().fold(0.0, f64::max);
         let last_min = last.iter().copied().fold(f64::INFINITY, f64::min);
         eprintln!("coarse {coarse}: first step ≤ {first_max} vertices, last ≥ {last_min}, c_z {:.3} mm", mp.com.z);
+        let pass = sizes("lower com, coarse");
         if coarse == "400" {
             assert!(first_max < 0.5 * last_min, "the last step at the finer resolution: {first_max} vs {last_min}");
+            let pass_max = pass.iter().copied().fold(0.0, f64::max);
+            assert!(!pass.is_empty() && pass_max < 0.5 * last_min, "the coarse pass: {pass_max} vs {last_min}");
             assert!(f(&rep["void"]["initial_vertices"]) < 0.5 * f(&rep["void"]["final_vertices"]));
         } else {
             assert!(first_max > 0.6 * last_min, "one resolution throughout: {first_max} vs {last_min}");
+            assert!(pass.is_empty(), "no coarse pass at one resolution");
         }
         com.insert(coarse, mp.com);
     }

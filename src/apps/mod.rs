@@ -34,15 +34,15 @@ pub struct CarveOptions {
     pub density: f64,
     /// Target number of void vertices; sets the tracker's edge length (default 4000).
     pub void_vertices: usize,
-    /// The steps before the last run at no more than this many void vertices (default
+    /// The steps run at no more than this many void vertices first (default
     /// [`COARSE_VERTICES`]; 0 = every step at `void_vertices`): a finer void is carved coarse
-    /// first, then re-meshed to its own resolution for the last step, which keeps what the
-    /// earlier ones reached.
+    /// first, the last step included, then re-meshed to its own resolution, where the last
+    /// step runs again and keeps what the earlier ones reached.
     pub coarse_vertices: usize,
     pub optimizer: OptimizerOptions,
 }
 
-/// The void resolution of the steps before the last ([`CarveOptions::coarse_vertices`]).
+/// The void resolution of the coarse steps ([`CarveOptions::coarse_vertices`]).
 pub const COARSE_VERTICES: usize = 4000;
 
 impl Default for CarveOptions {
@@ -117,6 +117,28 @@ fn to_last_step_resolution(carver: &mut Carver, outer: &TriMesh, opts: &CarveOpt
     }
     Ok(())
 }
+
+/// The last step, run to convergence at the coarse resolution first when the carver started
+/// coarse (as its own step, [`COARSE_SUFFIX`] to its name), then at the one asked for: the
+/// fine void starts where the coarse one converged, so fewer of its (dearer) iterations are
+/// spent crawling there.
+fn run_last_step(
+    carver: &mut Carver,
+    outer: &TriMesh,
+    opts: &CarveOptions,
+    last: &Step,
+    steps: &mut Vec<StepSummary>,
+) -> Result<()> {
+    if opts.starts_coarse(outer) {
+        steps.push(carver.run_step(&Step { name: format!("{}{COARSE_SUFFIX}", last.name), ..last.clone() })?);
+    }
+    to_last_step_resolution(carver, outer, opts)?;
+    steps.push(carver.run_step(last)?);
+    Ok(())
+}
+
+/// Appended to the name of the last step's coarse pass ([`CarveOptions::coarse_vertices`]).
+pub const COARSE_SUFFIX: &str = ", coarse";
 
 /// Sets up a carver for `outer` translated by `-origin`, at the resolution of the first
 /// steps ([`CarveOptions::first_steps_vertices`]).
@@ -208,8 +230,7 @@ fn finish_lowering(
         goal: None,
         scale: 0.01 * outer.bbox().diagonal(),
     };
-    to_last_step_resolution(&mut carver, outer, opts)?;
-    steps.push(carver.run_step(&last)?);
+    run_last_step(&mut carver, outer, opts, &last, &mut steps)?;
     carver.polish(&last, 16)?;
     finish(carver, outer, origin, steps, initial_void_vertices, opts)
 }
@@ -231,10 +252,10 @@ pub fn carve_to_point(outer: &TriMesh, target: DVec3, opts: &CarveOptions) -> Re
         goal: Some(1e-12),
         scale: 0.0,
     };
-    // Its one step is the last: carved at the resolution asked for (started coarse, which
-    // sets up faster than a fine initial void).
-    to_last_step_resolution(&mut carver, outer, opts)?;
-    let s = carver.run_step(&step)?;
+    // Its one step is the last: coarse first when the carver started coarse (which also sets
+    // up faster than a fine initial void), then at the resolution asked for.
+    let mut steps = Vec::new();
+    run_last_step(&mut carver, outer, opts, &step, &mut steps)?;
     // Close the last gap when the target was reachable: the polish moves at most u0/8 per round.
     let keeps: Vec<Keep> = ["com x", "com y", "com z"]
         .iter()
@@ -242,7 +263,7 @@ pub fn carve_to_point(outer: &TriMesh, target: DVec3, opts: &CarveOptions) -> Re
         .map(|(a, name)| keep(name, objectives::com_component(a), [p.x, p.y, p.z][a]))
         .collect();
     carver.polish(&Step { keep: keeps, ..step }, 16)?;
-    finish(carver, outer, origin, vec![s], n0, opts)
+    finish(carver, outer, origin, steps, n0, opts)
 }
 
 /// Inputs of the float application (§4.2).
@@ -368,8 +389,7 @@ pub fn spin(outer: &TriMesh, contact: DVec3, opts: &CarveOptions) -> Result<Carv
     keeps.push(keep("tilt y", objectives::axis_tilt_component(1), 0.0));
     let last =
         Step { name: "spin energy".into(), objective: objectives::spin_energy(), keep: keeps, goal: None, scale: 0.0 };
-    to_last_step_resolution(&mut carver, outer, opts)?;
-    steps.push(carver.run_step(&last)?);
+    run_last_step(&mut carver, outer, opts, &last, &mut steps)?;
     carver.polish(&last, 16)?;
     finish(carver, outer, origin, steps, n0, opts)
 }

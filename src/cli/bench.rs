@@ -150,8 +150,8 @@ fn cases(dir: Option<&Path>) -> Result<Vec<Case>> {
 }
 
 /// The same application runs as the commands (with their checks and report), files dropped;
-/// the steps before the last at no more than `coarse_vertices` void vertices (0: every step at
-/// `void_vertices`, the paper's schedule).
+/// every step at no more than `coarse_vertices` void vertices first, then the last at
+/// `void_vertices` (0: every step at `void_vertices`, the paper's schedule).
 fn run_case(case: &Case, void_vertices: usize, coarse_vertices: usize) -> Result<run::AppOutcome> {
     let opts = CarveOptions { thickness: case.thickness, void_vertices, coarse_vertices, ..Default::default() };
     let input = keel::apps::report::Input { model: case.name.clone(), ..Default::default() };
@@ -255,7 +255,7 @@ fn measure(app: &str, rep: &Report, out: &CarveOutcome) -> Measured {
         void_start: out.initial_void_vertices,
         void_end: out.void.vertex_count(),
         setup: out.setup_seconds,
-        steps: out.steps.iter().map(|s| (s.iterations, s.seconds)).collect(),
+        steps: step_cells(&out.steps),
         total: out.seconds,
         tracking: pct(tr),
         lp: pct(lp),
@@ -361,8 +361,26 @@ result with `contact_radius_over_com_height` missed is balanced, but rests on a 
 than its centre of mass is high: it rolls rather than spins). Paper columns are from the closest model of \
 its Tables 1-3 (blub float ~ Fish, elephant spin ~ Elephant, teapot spin ~ Teapot, bunny stand \
 ~ Dinosaur; spot has none); speed-up = paper total / our total. Rows marked *paper* run at the \
-paper's initial interior vertex count of that model, *default* at the commands' default. Times \
+paper's initial interior vertex count of that model, *default* at the commands' default, \
+*coarse start* as the commands carve a fine void: every step coarse first, then the last again at \
+the resolution asked for, its two passes counted together in its column. Times \
 are wall-clock seconds of one run on this machine, which may be shared with other work.";
+
+/// Each step's iterations and seconds, the last step's coarse pass
+/// ([`keel::apps::COARSE_SUFFIX`]) counted in the step it precedes.
+fn step_cells(steps: &[keel::carve::StepSummary]) -> Vec<(usize, f64)> {
+    let mut out: Vec<(usize, f64)> = Vec::new();
+    let mut carried = (0, 0.0);
+    for s in steps {
+        if s.name.ends_with(keel::apps::COARSE_SUFFIX) {
+            carried = (carried.0 + s.iterations, carried.1 + s.seconds);
+        } else {
+            out.push((s.iterations + carried.0, s.seconds + carried.1));
+            carried = (0, 0.0);
+        }
+    }
+    out
+}
 
 fn it_s(step: Option<&(usize, f64)>) -> String {
     step.map_or("-".into(), |(i, s)| format!("{i}/{s:.1}"))
@@ -625,11 +643,10 @@ pub fn bench(a: &BenchArgs) -> Result<u8> {
             }
         }
     }
-    // The largest scaling target once more as the commands carve it: the steps before the last
-    // coarse.
+    // The largest scaling target once more as the commands carve it: coarse first.
     let coarse_row = scaled.filter(|_| !a.quick).map(|case| {
         let mut r = bench_row(case, COARSE_START, SCALING_TARGETS[SCALING_TARGETS.len() - 1]);
-        r.model = format!("{} (steps before the last at ≤ {})", r.model, keel::apps::COARSE_VERTICES);
+        r.model = format!("{} (coarse first, at ≤ {})", r.model, keel::apps::COARSE_VERTICES);
         r
     });
     let mut staged = Staged::new(&a.out)?;

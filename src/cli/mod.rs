@@ -140,9 +140,9 @@ pub struct CommonArgs {
     /// Target number of vertices of the void's mesh.
     #[arg(long, default_value_t = 4000)]
     pub void_vertices: usize,
-    /// The steps before the last are carved at no more than this many void vertices, the
-    /// last (which keeps what they reached) at --void-vertices; 0 carves every step at
-    /// --void-vertices (the paper's schedule).
+    /// Every step is carved at no more than this many void vertices first; then the void is
+    /// re-meshed to --void-vertices and the last step (which keeps what the others reached)
+    /// runs again there; 0 carves every step at --void-vertices (the paper's schedule).
     #[arg(long, default_value_t = keel::apps::COARSE_VERTICES)]
     pub coarse_vertices: usize,
     /// Iteration cap per optimization step.
