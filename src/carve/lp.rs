@@ -198,7 +198,15 @@ fn working_set(
     loop {
         let set: Vec<usize> = (0..n).filter(|&i| in_set[i]).collect();
         let mut v: Vec<f64> = (0..n).map(|i| bang_bang(reduced(&lambda, i), lower[i], upper[i])).collect();
-        let (vs, slack) = elastic(c, lower, upper, rows, &set, &v, backend)?;
+        let (vs, slack) = elastic(
+            c,
+            lower,
+            upper,
+            rows,
+            &set,
+            Held { fixed: &v, prices: if set.len() >= SHIFT_FROM { &lambda } else { &[] } },
+            backend,
+        )?;
         for (&i, &x) in set.iter().zip(&vs) {
             v[i] = x;
         }
@@ -316,21 +324,47 @@ fn smoothed_multipliers(c: &[f64], lower: &[f64], upper: &[f64], rows: &[Row], s
     (last <= 1e-6 * scale).then_some(lambda)
 }
 
+/// The smallest set whose elastic LP is solved with its objective shifted by the current
+/// multipliers ([`Held::prices`]). The simplex then starts near the optimum; on smaller sets
+/// it is fast anyway, and the plain objective is kept (the shift changes which of the
+/// optima tied within the solver's tolerances it lands on).
+const SHIFT_FROM: usize = 1000;
+
 /// Variables the working set starts with, plus this many per row.
 const WORKING_SET_BASE: usize = 50;
 const WORKING_SET_PER_ROW: usize = 25;
 
-/// Solves the elastic LP over the variables `set`, the others held at `fixed`. Returns the
-/// set's values and each row's slacks (excess, deficit).
+/// The variables an elastic LP leaves out and the prices its objective is shifted by
+/// ([`elastic`]).
+struct Held<'a> {
+    /// Every variable's value; those outside the set stay there.
+    fixed: &'a [f64],
+    /// Row multipliers near the optimum's (empty: none).
+    prices: &'a [f64],
+}
+
+/// Solves the elastic LP over the variables `set`, the others held at `held.fixed`. Returns
+/// the set's values and each row's slacks (excess, deficit).
 fn elastic(
     c: &[f64],
     lower: &[f64],
     upper: &[f64],
     rows: &[Row],
     set: &[usize],
-    fixed: &[f64],
+    held: Held<'_>,
     backend: LpBackend,
 ) -> Result<(Vec<f64>, Bounds)> {
+    let Held { fixed, prices } = held;
+    // The objective less prices·(rows − rhs), which is constant where the rows hold: the same
+    // LP, whose costs are then the reduced costs at those prices. The simplex starts every
+    // variable at the bound its cost points to, so with prices near the optimum's it starts
+    // near the optimum and needs few pivots. Only equalities are shifted, at prices below the
+    // penalty (an inequality's term is not constant on its feasible side).
+    let price = |j: usize| match prices.get(j) {
+        Some(&l) if rows[j].kind == RowKind::Equal && l.abs() < 0.5 * PENALTY => l,
+        _ => 0.0,
+    };
+    let shifted = |i: usize| c[i] - (0..rows.len()).map(|j| price(j) * rows[j].coeffs[i]).sum::<f64>();
     let mut member = vec![false; c.len()];
     for &i in set {
         member[i] = true;
@@ -341,11 +375,12 @@ fn elastic(
     let mut constraints = Vec::with_capacity(rows.len());
     let mut objective = Expression::with_capacity(set.len() + 2 * rows.len());
     for (x, &i) in v.iter().zip(set) {
-        if c[i] != 0.0 {
-            objective.add_mul(c[i], *x);
+        let ci = shifted(i);
+        if ci != 0.0 {
+            objective.add_mul(ci, *x);
         }
     }
-    for r in rows {
+    for (j, r) in rows.iter().enumerate() {
         let rest: f64 = (0..c.len()).filter(|&i| !member[i]).map(|i| r.coeffs[i] * fixed[i]).sum();
         let mut e = Expression::with_capacity(set.len() + 2);
         for (x, &i) in v.iter().zip(set) {
@@ -358,8 +393,8 @@ fn elastic(
         let m = vars.add(variable().min(0.0).max(if r.kind == RowKind::Equal { f64::INFINITY } else { 0.0 }));
         e.add_mul(-1.0, p);
         e.add_mul(1.0, m);
-        objective.add_mul(PENALTY, p);
-        objective.add_mul(PENALTY, m);
+        objective.add_mul(PENALTY + price(j), p);
+        objective.add_mul(PENALTY - price(j), m);
         slacks.push(p);
         slacks.push(m);
         constraints.push(match r.kind {
@@ -516,7 +551,9 @@ mod tests {
             for (c, s) in [(&c0, &first), (&c1, &ws)] {
                 let (cn, rn) = normalised(c, &rows);
                 let all: Vec<usize> = (0..n).collect();
-                let (full, slack) = elastic(&cn, &lo, &hi, &rn, &all, &vec![0.0; n], LpBackend::MicroLp).unwrap();
+                let (full, slack) =
+                    elastic(&cn, &lo, &hi, &rn, &all, Held { fixed: &vec![0.0; n], prices: &[] }, LpBackend::MicroLp)
+                        .unwrap();
                 let obj = |v: &[f64], viol: f64| v.iter().zip(&cn).map(|(a, b)| a * b).sum::<f64>() + PENALTY * viol;
                 let full_viol: f64 = slack.iter().map(|(p, m)| p + m).sum();
                 let (a, b) = (obj(&s.v, s.violation), obj(&full, full_viol));
@@ -525,6 +562,47 @@ mod tests {
                 for i in 0..n {
                     assert!(s.v[i] >= lo[i] - 1e-12 && s.v[i] <= hi[i] + 1e-12);
                 }
+            }
+        }
+    }
+
+    /// The objective shifted by row prices is the same LP: over random problems of the
+    /// optimizer's shape, feasible and not (rhs 2000, with costs near the penalty), with an inequality among the rows, priced
+    /// at the optimum's multipliers, at prices 30 % off them, at a third of the penalty (which
+    /// prices the slacks of rows that cannot be met) and beyond half of it (not applied), the unshifted objective and the violation come out
+    /// as without prices, and the values stay in their ranges.
+    #[test]
+    fn shifted_objective_is_the_same_lp() {
+        let mut rnd = lcg(5);
+        for (n, k, rhs_scale, weight) in
+            [(2000usize, 2usize, 0.1, 1.0), (2000, 4, 1.0, 1.0), (1500, 3, 2000.0, 1e5), (1500, 5, -2000.0, 1e5)]
+        {
+            let (c, lo, hi, mut rows) = random_lp(n, k, rhs_scale, &mut rnd);
+            rows[k - 1].kind = RowKind::LessEqual;
+            let (cn, rn) = normalised(&c, &rows);
+            // Costs near the penalty make the rows that cannot be met trade violation for cost.
+            let cn: Vec<f64> = cn.iter().map(|x| x * weight).collect();
+            let all: Vec<usize> = (0..n).collect();
+            let zero = vec![0.0; n];
+            let exact = solve(&c, &lo, &hi, &rows, LpBackend::MicroLp, None).unwrap().multipliers;
+            let objective = |prices: &[f64]| {
+                let held = Held { fixed: &zero, prices };
+                let (v, slack) = elastic(&cn, &lo, &hi, &rn, &all, held, LpBackend::MicroLp).unwrap();
+                for i in 0..n {
+                    assert!(v[i] >= lo[i] - 1e-12 && v[i] <= hi[i] + 1e-12);
+                }
+                let viol: f64 = slack.iter().map(|(p, m)| p + m).sum();
+                (v.iter().zip(&cn).map(|(a, b)| a * b).sum::<f64>(), viol)
+            };
+            let (plain, plain_viol) = objective(&[]);
+            let off: Vec<f64> = exact.iter().map(|l| 1.3 * l + 0.01).collect();
+            let strong: Vec<f64> = (0..k).map(|j| if j % 2 == 0 { 0.3 * PENALTY } else { -0.4 * PENALTY }).collect();
+            let huge: Vec<f64> = (0..k).map(|j| if j % 2 == 0 { 2.0 * PENALTY } else { -0.7 * PENALTY }).collect();
+            for prices in [&exact, &off, &strong, &huge] {
+                let (obj, viol) = objective(prices);
+                let (a, b) = (obj + PENALTY * viol, plain + PENALTY * plain_viol);
+                assert!((a - b).abs() <= 1e-8 * b.abs().max(1.0), "n={n} k={k}: shifted {a} vs plain {b}");
+                assert!((viol - plain_viol).abs() <= 1e-8 * plain_viol.max(1.0), "n={n} k={k}: {viol} vs {plain_viol}");
             }
         }
     }
@@ -540,7 +618,9 @@ mod tests {
             let (c, lo, hi, rows) = random_lp(n, k, 1.0, &mut rnd);
             let (cn, rn) = normalised(&c, &rows);
             let all: Vec<usize> = (0..n).collect();
-            let (opt, slack) = elastic(&cn, &lo, &hi, &rn, &all, &vec![0.0; n], LpBackend::MicroLp).unwrap();
+            let (opt, slack) =
+                elastic(&cn, &lo, &hi, &rn, &all, Held { fixed: &vec![0.0; n], prices: &[] }, LpBackend::MicroLp)
+                    .unwrap();
             assert!(slack.iter().all(|&(p, m)| p + m < 1e-9), "n={n} k={k}: the test LP should be feasible");
             let wrong = |lambda: &[f64]| {
                 (0..n)
