@@ -564,10 +564,13 @@ impl Carver {
         Ok(Frame { cost, gradient, rows, wall, distance_seconds })
     }
 
-    /// How near the wall a vertex must come for its faces' sags to count: m and two of the
-    /// largest step limits; faces farther than that get none.
+    /// How near the wall a face must come for its sag to count: the LP's wall and the largest
+    /// step limit. A face is measured when its lowest vertex, less the face's reach
+    /// ([`crate::track::wall::reach_of_vertices`], which bounds its sag), is nearer than this;
+    /// the vertices of a face farther away are above the LP's wall by more than a step plus
+    /// the face's sag, so no step of the LP (|∇φ·n| ≤ 1) brings them to where the sag matters.
     fn sag_reach(&self) -> f64 {
-        self.tracker.params().min_wall + 2.0 * self.max_step()
+        self.tracker.params().min_wall * (1.0 + LP_WALL_MARGIN) + self.max_step()
     }
 
     /// The largest step limit a step may grow to ([`OptimizerOptions::max_step_growth`]).
