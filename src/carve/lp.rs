@@ -198,6 +198,13 @@ fn working_set(
     loop {
         let set: Vec<usize> = (0..n).filter(|&i| in_set[i]).collect();
         let mut v: Vec<f64> = (0..n).map(|i| bang_bang(reduced(&lambda, i), lower[i], upper[i])).collect();
+        if set.len() < n && out_of_reach(rows, lower, upper, &in_set, &v) {
+            // The set cannot meet some row even on its own: the LP would only relax it (its
+            // solution is not used then), so the set grows at once, as after a relaxed solve.
+            size = (2 * set.len()).min(n);
+            pick(&lambda, size, &mut in_set);
+            continue;
+        }
         let (vs, slack) = elastic(
             c,
             lower,
@@ -243,6 +250,35 @@ fn working_set(
         }
     }
 }
+
+/// Whether some row lies beyond what the variables in `in_set` can reach within their ranges,
+/// the others held at `fixed`, by more than [`REACH_MARGIN`] (rows normalised to a largest
+/// coefficient of 1): the elastic LP over that set would then certainly relax it. A row
+/// alone is checked, so a set that passes may still be unable to meet the rows together.
+fn out_of_reach(rows: &[Row], lower: &[f64], upper: &[f64], in_set: &[bool], fixed: &[f64]) -> bool {
+    rows.iter().any(|r| {
+        let (mut lo, mut hi) = (0.0, 0.0);
+        for (i, &a) in r.coeffs.iter().enumerate() {
+            if in_set[i] {
+                let (x, y) = (a * lower[i], a * upper[i]);
+                lo += x.min(y);
+                hi += x.max(y);
+            } else {
+                lo += a * fixed[i];
+                hi += a * fixed[i];
+            }
+        }
+        let gap = match r.kind {
+            RowKind::Equal => (lo - r.rhs).max(r.rhs - hi),
+            RowKind::LessEqual => lo - r.rhs,
+        };
+        gap > REACH_MARGIN
+    })
+}
+
+/// How far beyond its reach a row must lie for [`out_of_reach`]: far above the solvers'
+/// feasibility tolerance, so that the LP skipped would have relaxed it.
+const REACH_MARGIN: f64 = 1e-6;
 
 /// Row multipliers of the LP with a small quadratic term added (`κ/2·|v − mid|²`, `mid` the
 /// middle of each range), found by Newton's method on its smooth dual: each variable is
@@ -564,6 +600,32 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A row is out of reach of a set when the set's ranges, the rest held, cannot meet it by
+    /// more than the margin: x0 + x1 + x2 = rhs with every x ∈ [−1, 1] and x2 held at 0.5 meets
+    /// rhs ∈ [−1.5, 2.5] with x0 and x1 free, only [0, 2] with x1 held at 0.5 too; a ≤
+    /// row is out of reach only from below.
+    #[test]
+    fn rows_out_of_reach_of_a_set() {
+        let (lo, hi) = (vec![-1.0; 3], vec![1.0; 3]);
+        let fixed = vec![0.0, 0.5, 0.5];
+        let row = |rhs: f64, kind: RowKind| vec![Row { coeffs: vec![1.0, 1.0, 1.0], rhs, kind }];
+        let both = [true, true, false];
+        let one = [true, false, false];
+        for (rhs, set, out) in [
+            (2.5, &both, false),
+            (2.5 + 1e-3, &both, true),
+            (-1.5 - 1e-3, &both, true),
+            (2.0, &one, false),
+            (2.1, &one, true),
+            (-0.1, &one, true),
+        ] {
+            assert_eq!(out_of_reach(&row(rhs, RowKind::Equal), &lo, &hi, set, &fixed), out, "rhs {rhs}");
+        }
+        assert!(!out_of_reach(&row(5.0, RowKind::LessEqual), &lo, &hi, &both, &fixed));
+        assert!(out_of_reach(&row(-1.6, RowKind::LessEqual), &lo, &hi, &both, &fixed));
+        assert!(!out_of_reach(&row(2.5 + 1e-7, RowKind::Equal), &lo, &hi, &both, &fixed), "within the margin");
     }
 
     /// The objective shifted by row prices is the same LP: over random problems of the
