@@ -89,7 +89,8 @@ pub fn edge_length_for(area: f64, n: usize) -> f64 {
 }
 
 impl CarveOptions {
-    /// The number of void vertices the steps before the last aim at.
+    /// The number of void vertices the coarse steps aim at (every step first, when below
+    /// `void_vertices`).
     pub fn first_steps_vertices(&self) -> usize {
         match self.coarse_vertices {
             0 => self.void_vertices,
@@ -97,13 +98,13 @@ impl CarveOptions {
         }
     }
 
-    /// The tracker's edge length for `outer` (mm): of the steps before the last (`first`) or
-    /// of the last.
+    /// The tracker's edge length for `outer` (mm): of the coarse steps (`first`) or of the last
+    /// step's final pass.
     fn edge_length(&self, outer: &TriMesh, first: bool) -> f64 {
         edge_length_for(outer.area(), if first { self.first_steps_vertices() } else { self.void_vertices })
     }
 
-    /// Whether the steps before the last run at a coarser edge length than the last.
+    /// Whether the coarse steps run at a coarser edge length than the last step's final pass.
     fn starts_coarse(&self, outer: &TriMesh) -> bool {
         self.edge_length(outer, true) != self.edge_length(outer, false)
     }
