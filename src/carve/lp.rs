@@ -629,10 +629,11 @@ mod tests {
     }
 
     /// The objective shifted by row prices is the same LP: over random problems of the
-    /// optimizer's shape, feasible and not (rhs 2000, with costs near the penalty), with an inequality among the rows, priced
-    /// at the optimum's multipliers, at prices 30 % off them, at a third of the penalty (which
-    /// prices the slacks of rows that cannot be met) and beyond half of it (not applied), the unshifted objective and the violation come out
-    /// as without prices, and the values stay in their ranges.
+    /// optimizer's shape, feasible and not (rhs 2000, with costs near the penalty), with an
+    /// inequality among the rows, priced at the optimum's multipliers, at prices 30 % off
+    /// them, at a third of the penalty (which prices the slacks of rows that cannot be met)
+    /// and beyond half of it (not applied), the unshifted objective and the violation come
+    /// out as without prices, and the values stay in their ranges.
     #[test]
     fn shifted_objective_is_the_same_lp() {
         let mut rnd = lcg(5);
