@@ -66,6 +66,17 @@ impl Grid {
         i + self.n[0] * (j + self.n[1] * k)
     }
 
+    /// The grid point nearest `p`: its linear index and its distance from `p` (mm); `None`
+    /// when `p` rounds to a point off the grid.
+    pub fn nearest(&self, p: DVec3) -> Option<(usize, f64)> {
+        let f = (p - self.origin) / self.h;
+        let r = f.round();
+        if r.cmplt(DVec3::ZERO).any() || (0..3).any(|a| r[a] >= self.n[a] as f64) {
+            return None;
+        }
+        Some((self.index(r.x as usize, r.y as usize, r.z as usize), (f - r).length() * self.h))
+    }
+
     /// `values` (one per point) interpolated trilinearly at `p`; `None` outside the grid's
     /// cells.
     pub fn interpolate(&self, values: &[f64], p: DVec3) -> Option<f64> {
@@ -339,6 +350,21 @@ pub fn remove_thin(grid: &Grid, f: &mut [f64], tau: f64) {
 mod tests {
     use super::*;
     use crate::mesh::shapes;
+
+    /// The nearest grid point of a point a little off one is that point, at that little
+    /// distance; points rounding off the grid have none.
+    #[test]
+    fn nearest_point_and_its_distance() {
+        let g = Grid::covering(Aabb { min: DVec3::ZERO, max: DVec3::new(10.0, 6.0, 4.0) }, 0.5, 1).unwrap();
+        let off = DVec3::new(0.1, -0.2, 0.05);
+        let (idx, d) = g.nearest(g.point(3, 4, 2) + off).unwrap();
+        assert_eq!(idx, g.index(3, 4, 2));
+        assert!((d - off.length()).abs() < 1e-12, "{d}");
+        let last = g.point(g.n[0] - 1, 0, 0);
+        assert!(g.nearest(last + DVec3::new(0.2, 0.0, 0.0)).is_some());
+        assert!(g.nearest(last + DVec3::new(0.3, 0.0, 0.0)).is_none());
+        assert!(g.nearest(g.origin - DVec3::new(0.0, 0.3, 0.0)).is_none());
+    }
 
     /// Trilinear interpolation reproduces trilinear functions (2x − 3y + z/2 + 1 and x·y·z,
     /// their closed forms) to rounding anywhere in the grid's cells, and gives nothing outside.

@@ -283,14 +283,10 @@ impl Tracker {
     /// 1-Lipschitz, so the outer surface is within |φ(g)| + |p − g| of `p` wherever φ(g) is
     /// exact (the same sample, found without visiting the farther parts of the surface).
     pub(super) fn wall_at(&self, p: DVec3) -> WallSample {
-        let g = &self.grid;
-        let f = (p - g.origin) / g.h;
-        let r = f.round();
-        let on_grid = r.cmpge(DVec3::ZERO).all() && r.x < g.n[0] as f64 && r.y < g.n[1] as f64 && r.z < g.n[2] as f64;
-        if on_grid {
-            let v = self.phi[g.index(r.x as usize, r.y as usize, r.z as usize)].abs();
+        if let Some((idx, d)) = self.grid.nearest(p) {
+            let v = self.phi[idx].abs();
             if v < self.phi_band {
-                let reach = (v + (f - r).length() * g.h) * (1.0 + 1e-9) + 1e-9 * (1.0 + p.abs().max_element());
+                let reach = (v + d) * (1.0 + 1e-9) + 1e-9 * (1.0 + p.abs().max_element());
                 if let Some(s) = self.outer.wall_within(p, reach) {
                     return s;
                 }
@@ -306,13 +302,9 @@ impl Tracker {
 
     /// A lower bound of φ at `p` from the nearest grid sample (−∞ off the grid).
     pub(super) fn phi_lower_bound(&self, p: DVec3) -> f64 {
-        let g = &self.grid;
-        let f = (p - g.origin) / g.h;
-        let r = f.round();
-        if r.cmplt(DVec3::ZERO).any() || r.x >= g.n[0] as f64 || r.y >= g.n[1] as f64 || r.z >= g.n[2] as f64 {
-            return f64::NEG_INFINITY;
+        match self.grid.nearest(p) {
+            Some((idx, d)) => self.phi[idx] - d * (1.0 + 1e-9),
+            None => f64::NEG_INFINITY,
         }
-        let idx = g.index(r.x as usize, r.y as usize, r.z as usize);
-        self.phi[idx] - (f - r).length() * g.h * (1.0 + 1e-9)
     }
 }
