@@ -470,6 +470,45 @@ mod tests {
         }
     }
 
+    /// The narrow band against the brute-force distance (every point against every triangle,
+    /// no box and no plane test): a cube (normals along the axes), a bumpy sphere (every
+    /// direction) and a cube with a degenerate triangle (no plane), on grids not aligned
+    /// with them. Within the band every value agrees to rounding; beyond it, each is `band`.
+    #[test]
+    fn narrow_band_matches_brute_force() {
+        let mut bumpy = shapes::icosphere(4.0, 3);
+        for p in &mut bumpy.positions {
+            *p *= 1.0 + 0.08 * (3.0 * p.x).sin() * (2.0 * p.y).cos();
+        }
+        let mut degenerate = shapes::cuboid(DVec3::ZERO, DVec3::splat(3.0));
+        let (a, b) = (degenerate.triangles[0][0], degenerate.triangles[0][1]);
+        degenerate.triangles.push([a, b, a]);
+        let cube = shapes::cuboid(DVec3::new(-2.0, -1.0, 0.5), DVec3::new(3.0, 2.0, 4.0));
+        for (mesh, h, band) in [(cube, 0.37, 1.1), (bumpy, 0.29, 0.9), (degenerate, 0.41, 1.3)] {
+            let grid = Grid::covering(mesh.bbox(), h, 4).unwrap();
+            let d = narrow_band_distance(&grid, &mesh, band);
+            let mut inside = 0;
+            for (idx, &got) in d.iter().enumerate() {
+                let p = grid.point_of(idx);
+                let brute = mesh
+                    .triangles
+                    .iter()
+                    .map(|t| {
+                        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+                        closest_point_triangle(p, a, b, c).distance(p)
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                if brute < band {
+                    inside += 1;
+                    assert!((got - brute).abs() < 1e-12, "point {idx}: {got} against {brute}");
+                } else {
+                    assert_eq!(got, band, "point {idx}: {got}, brute force {brute}");
+                }
+            }
+            assert!(inside > 100, "only {inside} points in the band");
+        }
+    }
+
     /// The narrow-band distance equals |r − R| for a finely tessellated sphere up to
     /// the tessellation error, and is clamped outside the band.
     #[test]
