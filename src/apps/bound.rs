@@ -277,6 +277,9 @@ pub fn default_resolution(outer: &TriMesh) -> f64 {
 /// A cube as its centre and side (mm).
 type Cube = (DVec3, f64);
 
+/// A partial cell and the signed distance at its centre (mm, exact).
+type Partial = (Cube, f64);
+
 /// The cells of F' (all that may hold a point at least `m` inside) and how many are certainly free,
 /// in the frame with `origin` at 0. The certainly free cells come first.
 /// Partial cells are split into eight `levels` times (their children classified by the exact
@@ -287,13 +290,14 @@ fn cells_of(outer: &TriMesh, m: f64, h: f64, origin: DVec3, levels: usize) -> Re
     let r = half_diag * h;
     let w = winding_numbers(&grid, outer);
     let d = narrow_band_distance(&grid, outer, m + r);
-    let (mut free, mut partial) = (Vec::new(), Vec::new());
+    // Partial cells with the signed distance at their centres (exact: below m + r).
+    let (mut free, mut partial): (Vec<Cube>, Vec<Partial>) = (Vec::new(), Vec::new());
     for idx in 0..grid.len() {
         let phi = if w[idx] > 0 { d[idx] } else { -d[idx] };
         if phi - r >= m {
             free.push((grid.point_of(idx), h));
         } else if phi + r >= m {
-            partial.push((grid.point_of(idx), h));
+            partial.push(((grid.point_of(idx), h), phi));
         }
     }
     if levels > 0 && !partial.is_empty() {
@@ -301,9 +305,9 @@ fn cells_of(outer: &TriMesh, m: f64, h: f64, origin: DVec3, levels: usize) -> Re
         use rayon::prelude::*;
         for _ in 0..levels {
             // Each partial cell's eight children on their own (in parallel), gathered in order.
-            let split: Vec<(Vec<Cube>, Vec<Cube>)> = partial
+            let split: Vec<(Vec<Cube>, Vec<Partial>)> = partial
                 .par_iter()
-                .map(|&(c, s)| {
+                .map(|&((c, s), parent_phi)| {
                     let (q, hs) = (0.25 * s, 0.5 * s);
                     let rc = half_diag * hs;
                     let mut kids_free = Vec::with_capacity(8);
@@ -316,14 +320,18 @@ fn cells_of(outer: &TriMesh, m: f64, h: f64, origin: DVec3, levels: usize) -> Re
                         );
                         let p = c + o;
                         // The bounded search is faster; beyond m + rc only the sign matters.
+                        // The child's centre is rc from the parent's, so φ ≥ φ_parent − rc
+                        // (φ is 1-Lipschitz): with φ_parent > −m that excludes φ ≤ −(m + rc),
+                        // and the child is inside, free, without the unbounded query.
                         let phi = match surface.wall_within(p, m + rc) {
                             Some(ws) => ws.phi,
+                            None if parent_phi > -m => f64::INFINITY,
                             None => surface.wall(p).phi,
                         };
                         if phi - rc >= m {
                             kids_free.push((p, hs));
                         } else if phi + rc >= m {
-                            kids_partial.push((p, hs));
+                            kids_partial.push(((p, hs), phi));
                         }
                     }
                     // All eight certainly free: the parent is, as one cell (fewer cells to sum over).
@@ -343,7 +351,7 @@ fn cells_of(outer: &TriMesh, m: f64, h: f64, origin: DVec3, levels: usize) -> Re
         }
     }
     let n_free = free.len();
-    free.extend(partial);
+    free.extend(partial.into_iter().map(|(c, _)| c));
     let (pts, sizes) = free.into_iter().map(|(p, s)| (p - origin, s)).unzip();
     Ok((Cells { pts, sizes, h }, n_free))
 }
@@ -568,6 +576,33 @@ mod tests {
             t = (v * hgt / 2.0 - a * (top - t) * (top + t) / 2.0) / (v - a * (top - t));
         }
         t
+    }
+
+    /// The cells of a cube whose wall is thin against the cells (m = 0.3 mm, cells of 2 mm,
+    /// so some partial cells have centres outside the model and children both sides of it):
+    /// every cell counted free lies wholly in the inner cube [m, L − m]³, the closed form of
+    /// F', the free and partial cells together cover it, and the free ones cover it but for a
+    /// layer of one finest cell.
+    #[test]
+    fn free_cells_lie_in_the_inner_cube_when_the_wall_is_thin() {
+        let (l, m) = (20.0, 0.3);
+        let outer = shapes::cuboid(DVec3::ZERO, DVec3::splat(l));
+        let (cells, n_free) = cells_of(&outer, m, 2.0, DVec3::ZERO, REFINE_LEVELS).unwrap();
+        for (c, s) in cells.first(n_free).iter() {
+            for a in 0..3 {
+                let (lo, hi) = (c[a] - 0.5 * s, c[a] + 0.5 * s);
+                assert!(lo >= m - 1e-9 && hi <= l - m + 1e-9, "free cell at {c} (side {s}) leaves the inner cube");
+            }
+        }
+        let inner = (l - 2.0 * m).powi(3);
+        assert!(cells.total_volume() >= inner - 1e-6, "cells {} do not cover {inner}", cells.total_volume());
+        // A finest cell (side s) whose centre is m + rc inside is free, so the free cells cover
+        // the cube shrunk by m + rc + s/2.
+        let s = 2.0 / 2f64.powi(REFINE_LEVELS as i32);
+        let rc = 0.5 * 3f64.sqrt() * s;
+        let least = (l - 2.0 * (m + rc + 0.5 * s)).powi(3);
+        let free = cells.first(n_free).total_volume();
+        assert!(free >= least - 1e-6, "free {free} below {least} (inner cube {inner})");
     }
 
     #[test]
