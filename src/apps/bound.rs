@@ -283,7 +283,8 @@ type Partial = (Cube, f64);
 /// The cells of F' (all that may hold a point at least `m` inside) and how many are certainly free,
 /// in the frame with `origin` at 0. The certainly free cells come first.
 /// Partial cells are split into eight `levels` times (their children classified by the exact
-/// signed distance at their centres); what is still partial then is counted whole.
+/// signed distance at their centres, or, beyond the wall's reach, by its sign, which the
+/// parent's distance gives where it can); what is still partial then is counted whole.
 fn cells_of(outer: &TriMesh, m: f64, h: f64, origin: DVec3, levels: usize) -> Result<(Cells, usize)> {
     let grid = Grid::covering(outer.bbox(), h, 1)?;
     let half_diag = 0.5 * 3f64.sqrt();
