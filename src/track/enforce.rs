@@ -6,13 +6,16 @@ use crate::track::outer::{FaceWall, WallSample};
 use rayon::prelude::*;
 
 /// The wall at a void's vertices and on its faces, what each linearisation needs (Eq. 22 and
-/// DESIGN.md §4): the exact sample at every vertex, and per vertex the largest sag of its
+/// DESIGN.md §4): the exact sample at every vertex within reach, and per vertex the largest sag of its
 /// faces, `σ_T = min_v φ(v) − d_T` (d_T the face's exact distance to the outer surface),
 /// about L²/(8R) where the offset surface is concave seen from the void; the LP keeps each
 /// vertex that much above m, so that its faces stay at the wall rather than pass it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WallState {
-    /// φ and ∇φ at each vertex, exact.
+    /// φ and ∇φ at each vertex: exact within the state's reach (at every vertex of a face
+    /// that may be measured, and wherever φ may be below the reach); elsewhere
+    /// [`WallSample::below`] the grid's lower bound of φ, which leaves the LP's bound of that
+    /// vertex's motion inactive, as the exact sample would for a step within the reach.
     pub samples: Vec<WallSample>,
     /// Each vertex's sag margin (mm, ≥ 0).
     pub sags: Vec<f64>,
@@ -109,7 +112,8 @@ impl Tracker {
     /// (`m (1 − WALL_TOLERANCE/2)`) are returned for a topology change: the void is too thin
     /// there to keep its wall on both sides.
     ///
-    /// With `sag_reach` given, φ is exact at every vertex, the faces whose lowest vertex is
+    /// With `sag_reach` given, φ is exact at every vertex within that reach
+    /// ([`Self::vertices_within`]), the faces whose lowest vertex is
     /// within `sag_reach` (less [`wall::reach_of_vertices`]) of the wall are measured up to
     /// that vertex's φ, and the [`WallState`] of the mesh left is returned with it when no
     /// face is left too close: the next linearisation's samples and sags, without a second pass.
@@ -130,8 +134,10 @@ impl Tracker {
         // its vertices, and edges stay below EDGE_BAND.1·L.
         let longest = EDGE_BAND.1 * self.params.target_edge / 3f64.sqrt();
         let exact = |p: DVec3, lb: f64| if lb < trigger + longest { self.wall_at(p).phi } else { lb };
-        // With a sag reach, the exact sample at every vertex (the state's).
-        let mut samples = if sag_reach.is_some() { self.wall_all(&mesh.positions) } else { Vec::new() };
+        let skip_above = sag_reach.map_or(trigger, |r| r.max(trigger));
+        // With a sag reach, the state's samples: exact wherever a face may be measured.
+        let (mut samples, mut sampled) =
+            if sag_reach.is_some() { self.wall_samples_within(mesh, skip_above) } else { (Vec::new(), Vec::new()) };
         let mut phi: Vec<f64> = if sag_reach.is_some() {
             samples.iter().map(|s| s.phi).collect()
         } else {
@@ -139,11 +145,30 @@ impl Tracker {
         };
         // Each face's distance to the wall below its bound, as last measured (with a sag reach).
         let mut dist: Vec<Option<f64>> = vec![None; if sag_reach.is_some() { mesh.triangles.len() } else { 0 }];
-        let skip_above = sag_reach.map_or(trigger, |r| r.max(trigger));
         // Faces to test: all at first, then those with a moved vertex.
         let mut active: Vec<bool> = vec![true; mesh.triangles.len()];
         let mut previous_worst = 0.0;
         for round in 0..=ROUNDS {
+            // A face measured again has its vertices' exact samples, as the first round's did.
+            if sag_reach.is_some() && round > 0 {
+                let mut want: Vec<u32> = Vec::new();
+                for (t, ids) in mesh.triangles.iter().enumerate() {
+                    if active[t] {
+                        for &v in ids {
+                            if !sampled[v as usize] {
+                                sampled[v as usize] = true;
+                                want.push(v);
+                            }
+                        }
+                    }
+                }
+                let fresh: Vec<WallSample> =
+                    want.par_iter().map(|&v| self.wall_at(mesh.positions[v as usize])).collect();
+                for (&v, s) in want.iter().zip(fresh) {
+                    phi[v as usize] = s.phi;
+                    samples[v as usize] = s;
+                }
+            }
             let mut worst = f64::INFINITY;
             let normals = mesh.vertex_normals();
             let mut push: Vec<Option<(f64, DVec3)>> = vec![None; mesh.positions.len()];
@@ -198,7 +223,17 @@ impl Tracker {
                 }
             }
             if close.is_empty() {
-                let state = sag_reach.map(|_| WallState::from_faces(mesh, samples, &dist));
+                let state = sag_reach.map(|_| {
+                    // As a fresh measure would sample the mesh left: bounds where it needs no more.
+                    let (need, bounds) = self.vertices_within(mesh, skip_above);
+                    for (v, (need, lb)) in need.into_iter().zip(bounds).enumerate() {
+                        debug_assert!(!need || sampled[v], "vertex {v} of a measured face not sampled exactly");
+                        if !need {
+                            samples[v] = WallSample::below(lb);
+                        }
+                    }
+                    WallState::from_faces(mesh, samples, &dist)
+                });
                 return Ok((Vec::new(), state));
             }
             // A face pushed off one part of the wall onto another (the void is too thin
@@ -238,6 +273,7 @@ impl Tracker {
                     phi[v] = s.phi;
                     if let Some(slot) = samples.get_mut(v) {
                         *slot = s;
+                        sampled[v] = true;
                     }
                 }
             }
@@ -245,11 +281,12 @@ impl Tracker {
         Ok((Vec::new(), None))
     }
 
-    /// The [`WallState`] of `mesh`, measured afresh: φ exact at every vertex, and the sag
+    /// The [`WallState`] of `mesh`, measured afresh: φ exact at every vertex within the reach
+    /// ([`Self::vertices_within`]; a bound elsewhere), and the sag
     /// of every face whose lowest vertex is within `sag_reach` (less
     /// [`wall::reach_of_vertices`]) of the wall.
     pub fn wall_state(&self, mesh: &TriMesh, sag_reach: f64) -> WallState {
-        let samples = self.wall_all(&mesh.positions);
+        let (samples, _) = self.wall_samples_within(mesh, sag_reach);
         // The faces' distances in parallel (one exact query each), gathered in face order.
         let dist: Vec<Option<f64>> = (0..mesh.triangles.len())
             .into_par_iter()
@@ -295,9 +332,41 @@ impl Tracker {
         self.outer.wall(p)
     }
 
-    /// [`Self::wall_at`] at every point, in parallel.
-    pub(super) fn wall_all(&self, points: &[DVec3]) -> Vec<WallSample> {
-        points.par_iter().map(|&p| self.wall_at(p)).collect()
+    /// Which vertices of `mesh` need their exact sample for a wall state of reach `reach`
+    /// (mm), and every vertex's lower bound of φ from the grid. A vertex needs it when one
+    /// of its faces may be measured (its lowest bound, less the face's reach
+    /// [`wall::reach_of_vertices`], is below `reach`: only then can the exact test measure
+    /// it), or when its own bound is below `reach` (plus a micrometre, against rounding).
+    /// Any other vertex is more than `reach` above the wall, with no sag: no LP step within
+    /// the reach's step limit can bring it to the wall, and the LP's bound of its motion is
+    /// inactive whatever its exact φ and ∇φ.
+    fn vertices_within(&self, mesh: &TriMesh, reach: f64) -> (Vec<bool>, Vec<f64>) {
+        let bounds: Vec<f64> = mesh.positions.par_iter().map(|&p| self.phi_lower_bound(p)).collect();
+        let mut need: Vec<bool> = bounds.iter().map(|&b| !(b >= reach + 1e-3)).collect();
+        for (t, ids) in mesh.triangles.iter().enumerate() {
+            let lo = ids.iter().map(|&v| bounds[v as usize]).fold(f64::INFINITY, f64::min);
+            if !(lo - wall::reach_of_vertices(&mesh.corners(t)) >= reach) {
+                for &v in ids {
+                    need[v as usize] = true;
+                }
+            }
+        }
+        (need, bounds)
+    }
+
+    /// The samples of a wall state of reach `reach` (mm) at the vertices of `mesh`, and which
+    /// are exact: [`Self::wall_at`] where [`Self::vertices_within`] needs it,
+    /// [`WallSample::below`] the grid's bound elsewhere.
+    fn wall_samples_within(&self, mesh: &TriMesh, reach: f64) -> (Vec<WallSample>, Vec<bool>) {
+        let (need, bounds) = self.vertices_within(mesh, reach);
+        let samples = mesh
+            .positions
+            .par_iter()
+            .zip(&need)
+            .zip(&bounds)
+            .map(|((&p, &need), &lb)| if need { self.wall_at(p) } else { WallSample::below(lb) })
+            .collect();
+        (samples, need)
     }
 
     /// A lower bound of φ at `p` from the nearest grid sample (−∞ off the grid).

@@ -19,6 +19,14 @@ pub struct WallSample {
     pub closest: DVec3,
 }
 
+impl WallSample {
+    /// A sample that only bounds φ from below by `phi` (mm): no gradient (zero) and no
+    /// closest point (infinitely far).
+    pub fn below(phi: f64) -> WallSample {
+        WallSample { phi, grad: DVec3::ZERO, closest: DVec3::INFINITY }
+    }
+}
+
 /// Where a face of the void comes closest to the outer surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FaceWall {

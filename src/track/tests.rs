@@ -212,10 +212,14 @@ fn neck_pinches_off() {
 }
 
 /// The wall state an advance hands back (found in its wall pass, for the next linearisation)
-/// is the one measured afresh on the void it returns: the same exact samples at every vertex
-/// and the same sags, also after the face pass lifted faces. In a torus the void's faces on
-/// the inner side sag towards the wall (the offset surface is concave there seen from the
-/// void), and inflation pushes vertices and faces into it.
+/// is the one measured afresh on the void it returns: the same samples at every vertex and
+/// the same sags, also after the face pass lifted faces. In a torus the void's faces on the
+/// inner side sag towards the wall (the offset surface is concave there seen from the void),
+/// and inflation (on the side x > 0) pushes vertices and faces into it. Deflation on the
+/// other side takes vertices beyond the state's reach, where it keeps only the grid's bound
+/// of φ: checked against the exact φ, which must be above the reach there, with every face
+/// of such a vertex one the exact test would not measure (so no sag), and the exact sample
+/// everywhere else.
 #[test]
 fn advance_hands_back_the_wall_state_a_fresh_measure_finds() {
     let outer = shapes::torus(20.0, 8.0, 64, 24);
@@ -223,20 +227,45 @@ fn advance_hands_back_the_wall_state_a_fresh_measure_finds() {
     let tr = Tracker::new(&outer, TrackParams { min_wall: m, target_edge: 1.5, ..Default::default() }).unwrap();
     let mut void = tr.initial_void().unwrap();
     let reach = m + 0.6;
-    let (mut handed, mut sagging, mut lifted) = (0, 0, 0);
+    let (mut handed, mut sagging, mut lifted, mut bounded) = (0, 0, 0, 0);
     for step in 0..4 {
-        let v = vec![0.3; void.positions.len()];
+        let v: Vec<f64> = void.positions.iter().map(|p| -0.25 + 0.55 * (p.x / 4.0).tanh()).collect();
         let (next, st, state) = tr.advance_with_wall(&void, &v, Some(reach)).unwrap();
         if let Some(state) = state {
             let fresh = tr.wall_state(&next, reach);
             assert_eq!(state.samples, fresh.samples, "step {step}: samples");
             assert_eq!(state.sags, fresh.sags, "step {step}: sags");
+            let exact = tr.outer().wall_all(&next.positions);
+            let screened: Vec<bool> = state.samples.iter().map(|s| s.grad == DVec3::ZERO).collect();
+            for (i, (s, e)) in state.samples.iter().zip(&exact).enumerate() {
+                if screened[i] {
+                    assert!(
+                        s.phi <= e.phi && e.phi >= reach + 1e-3,
+                        "step {step}, vertex {i}: bound {} exact {}",
+                        s.phi,
+                        e.phi
+                    );
+                    assert_eq!(state.sags[i], 0.0);
+                } else {
+                    assert!((s.phi - e.phi).abs() < 1e-12 && s.grad.distance(e.grad) < 1e-9, "step {step}, vertex {i}");
+                }
+            }
+            for (t, ids) in next.triangles.iter().enumerate() {
+                if ids.iter().any(|&i| screened[i as usize]) {
+                    let lo = ids.iter().map(|&i| exact[i as usize].phi).fold(f64::INFINITY, f64::min);
+                    assert!(lo - wall::reach_of_vertices(&next.corners(t)) >= reach, "step {step}, face {t}");
+                }
+            }
             handed += 1;
             sagging += state.sags.iter().filter(|&&s| s > 1e-6).count();
+            bounded += screened.iter().filter(|&&b| b).count();
             lifted += st.face_projections;
         }
         void = next;
     }
-    eprintln!("wall state: handed back {handed} of 4, {sagging} sagging vertices, {lifted} faces lifted");
-    assert!(handed >= 3 && sagging > 0 && lifted > 0, "{handed} {sagging} {lifted}");
+    eprintln!(
+        "wall state: handed back {handed} of 4, {sagging} sagging vertices, {lifted} faces lifted, {bounded} vertices \
+         beyond the reach"
+    );
+    assert!(handed >= 3 && sagging > 0 && lifted > 0 && bounded > 0, "{handed} {sagging} {lifted} {bounded}");
 }
