@@ -351,3 +351,109 @@ fn trimesh_reads_hollow_3mf_with_the_carved_volume() {
     assert!(res.status.success(), "{}{}", text(&res.stdout), text(&res.stderr));
     assert!(text(&res.stdout).contains("agrees"));
 }
+
+/// Exit 2 before any work, with nothing written, for options out of their range: the
+/// smoothness weight, the void's resolution, the bound's contact tolerance and resolution,
+/// the simulated duration, and `--out`s that `shapes` and `demo` cannot write to.
+#[test]
+fn exit_2_for_options_out_of_range_and_nothing_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = stand_box(dir.path());
+    let out = dir.path().join("out");
+    let cases: [(&[&str], &str); 4] = [
+        (&["--smooth", "NaN"], "--smooth must be a finite weight ≥ 0, got NaN"),
+        (&["--smooth=-5"], "--smooth must be a finite weight ≥ 0, got -5"),
+        (&["--void-vertices", "1"], "--void-vertices 1 is out of range"),
+        (&["--coarse-vertices", "10000000"], "--coarse-vertices 10000000 is out of range"),
+    ];
+    for (args, says) in cases {
+        let res = keel().arg("stand").arg(&model).args(args).args(["--quiet", "--out"]).arg(&out).output().unwrap();
+        assert_eq!(res.status.code(), Some(2), "{args:?}: {}", text(&res.stderr));
+        assert!(text(&res.stderr).contains(says), "{args:?}: {}", text(&res.stderr));
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+    let bound = |args: &[&str]| keel().arg("bound").arg(&model).args(args).output().unwrap();
+    let res = bound(&["--app", "stand", "--contact-tolerance=-1"]);
+    assert_eq!(res.status.code(), Some(2), "{}", text(&res.stderr));
+    assert!(text(&res.stderr).contains("--contact-tolerance must be ≥ 0, got -1"));
+    let res = bound(&["--app", "float", "--draft", "6", "--resolution", "1e6"]);
+    assert_eq!(res.status.code(), Some(2), "{}", text(&res.stderr));
+    assert!(text(&res.stderr).contains("too coarse for a model 30.00 mm across"), "{}", text(&res.stderr));
+    let res = keel().arg("validate").arg(&out).args(["--seconds", "1e9"]).output().unwrap();
+    assert_eq!(res.status.code(), Some(2));
+    assert!(text(&res.stderr).contains("--seconds 1000000000 is out of range"), "{}", text(&res.stderr));
+    let shape =
+        |args: &[&str], to: &Path| keel().args(["shapes", "box"]).args(args).arg("--out").arg(to).output().unwrap();
+    let res = shape(&[], &dir.path().join("missing").join("x.obj"));
+    assert_eq!(res.status.code(), Some(2));
+    assert!(text(&res.stderr).contains("is not an existing directory"), "{}", text(&res.stderr));
+    let big = dir.path().join("big.obj");
+    let res = shape(&["--size", "2e6"], &big);
+    assert_eq!(res.status.code(), Some(2));
+    assert!(text(&res.stderr).contains("absurd coordinates") && !big.exists(), "{}", text(&res.stderr));
+    let res = keel().arg("demo").arg("--out").arg(&model).output().unwrap();
+    assert_eq!(res.status.code(), Some(2), "{}", text(&res.stderr));
+    assert!(text(&res.stderr).contains("is an existing file, not a directory"));
+}
+
+/// A direction given with huge components is the same direction: the box on its corner
+/// (`--up 1,1,1`) has no base to stand on (exit 3), at any scale of the vector.
+#[test]
+fn up_of_any_finite_size_is_a_direction() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = stand_box(dir.path());
+    for up in ["1,1,1", "1e308,1e308,1e308"] {
+        let out = dir.path().join("out");
+        let res = run("stand", &model, &["--up", up, "--quiet", "--out"], &out);
+        assert_eq!(res.status.code(), Some(3), "--up {up}: {}", text(&res.stderr));
+        assert!(text(&res.stderr).contains("no support polygon"), "--up {up}: {}", text(&res.stderr));
+    }
+}
+
+/// A model that writing the result would replace (`--out d` for `d/hollow.stl`) is refused
+/// before carving, and left as it was.
+#[test]
+fn a_model_among_the_result_files_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("same");
+    std::fs::create_dir(&out).unwrap();
+    let model = write(&out, "hollow.stl", &shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(60.0, 40.0, 30.0), 8));
+    let before = std::fs::read(&model).unwrap();
+    let res = run("stand", &model, &["--quiet", "--out"], &out);
+    assert_eq!(res.status.code(), Some(2), "{}", text(&res.stderr));
+    assert!(text(&res.stderr).contains("writing the result would replace it"), "{}", text(&res.stderr));
+    assert_eq!(std::fs::read(&model).unwrap(), before);
+    assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);
+}
+
+/// A model large against its wall, whose optimality bound the default grid cannot give (its
+/// cells hold more than the model), is carved all the same, with the missing bound noted.
+#[test]
+fn a_large_model_stands_without_its_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let model =
+        write(dir.path(), "big.obj", &shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(1000.0, 500.0, 400.0), 8));
+    let out = dir.path().join("out");
+    let res = run("stand", &model, &["--max-iterations", "2", "--void-vertices", "800", "--quiet", "--out"], &out);
+    assert!(matches!(res.status.code(), Some(0 | 5)), "{}", text(&res.stderr));
+    assert!(text(&res.stderr).contains("no optimality bound") && text(&res.stderr).contains("finer grid"));
+    assert!(report(&out)["bound"]["note"].as_str().unwrap().contains("finer grid"));
+}
+
+/// validate checks hollow.stl, what will be printed, against the body it simulates (outer.obj
+/// less interior.obj): a hollow.stl from elsewhere is bad input (exit 2), not a pass.
+#[test]
+fn validate_refuses_a_hollow_stl_that_is_not_the_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = stand_box(dir.path());
+    let out = dir.path().join("out");
+    let res = run("stand", &model, &["--void-vertices", "800", "--quiet", "--out"], &out);
+    assert!(matches!(res.status.code(), Some(0 | 5)), "{}", text(&res.stderr));
+    let res = keel().arg("validate").arg(&out).args(["--scenario", "stand", "--seconds", "1"]).output().unwrap();
+    assert!(matches!(res.status.code(), Some(0 | 4)), "{}", text(&res.stderr));
+    io::write_mesh(&out.join("hollow.stl"), &shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(60.0, 40.0, 30.0), 8))
+        .unwrap();
+    let res = keel().arg("validate").arg(&out).args(["--scenario", "stand", "--seconds", "1"]).output().unwrap();
+    assert_eq!(res.status.code(), Some(2), "{}", text(&res.stderr));
+    assert!(text(&res.stderr).contains("hollow.stl (what will be printed) is not the body"), "{}", text(&res.stderr));
+}

@@ -269,6 +269,9 @@ fn solve(m: &[[f64; 3]; 3], b: &[f64; 3], n: usize) -> [f64; 3] {
 
 /// The cell size for `outer`: `resolution` if given, else the spacing of about
 /// [`DEFAULT_GRID_POINTS`] points over its bounding box.
+/// The fewest cells of the bound's grid across the model's narrowest extent.
+const MIN_CELLS_ACROSS: f64 = 4.0;
+
 pub fn default_resolution(outer: &TriMesh) -> f64 {
     let e = outer.bbox().extent();
     (e.x * e.y * e.z / DEFAULT_GRID_POINTS).cbrt()
@@ -422,7 +425,9 @@ fn solve_stand(cells: &Cells, s: &Moments) -> Result<(f64, [f64; 3])> {
     let free_vol = cells.total_volume();
     if free_vol >= vs {
         return Err(KeelError::InvalidArgument(format!(
-            "the optimality bound needs a finer grid: its cells ({free_vol:.0} mm³) hold more than the model ({vs:.0} mm³)"
+            "the optimality bound needs a finer grid: its cells of {:.3} mm ({free_vol:.0} mm³) hold more than the \
+             model ({vs:.0} mm³); with `keel bound`, give a finer --resolution",
+            cells.h
         )));
     }
     let a = [0.0, s.0[1], s.0[2]];
@@ -489,6 +494,15 @@ pub fn lower_bound(outer: &TriMesh, problem: BoundProblem, thickness: f64, resol
     let h = resolution.unwrap_or_else(|| default_resolution(outer));
     if !(h > 0.0 && h.is_finite()) {
         return Err(KeelError::InvalidArgument(format!("the bound's resolution must be positive, got {h} mm")));
+    }
+    let smallest = outer.bbox().extent().min_element();
+    if h > smallest / MIN_CELLS_ACROSS {
+        return Err(KeelError::InvalidArgument(format!(
+            "the bound's resolution {h} mm is too coarse for a model {smallest:.2} mm across at its narrowest: give \
+             at most {:.3} mm ({MIN_CELLS_ACROSS} cells across), or leave --resolution out for the default {:.3} mm",
+            smallest / MIN_CELLS_ACROSS,
+            default_resolution(outer)
+        )));
     }
     let origin = match problem {
         BoundProblem::Float { cob, .. } => cob,

@@ -45,6 +45,11 @@ pub struct CarveOptions {
 /// The void resolution of the coarse steps ([`CarveOptions::coarse_vertices`]).
 pub const COARSE_VERTICES: usize = 4000;
 
+/// The range of void vertex counts a carving may ask for: below it the void is too coarse to
+/// carve anything (a few dozen vertices), above it the tracker's grid outgrows memory.
+pub const MIN_VOID_VERTICES: usize = 200;
+pub const MAX_VOID_VERTICES: usize = 200_000;
+
 impl Default for CarveOptions {
     fn default() -> Self {
         CarveOptions {
@@ -152,6 +157,24 @@ fn start(outer: &TriMesh, origin: DVec3, opts: &CarveOptions) -> Result<Carver> 
     }
     if !(opts.density > 0.0 && opts.density.is_finite()) {
         return Err(KeelError::InvalidArgument(format!("the density must be positive, got {} kg/m³", opts.density)));
+    }
+    let w = opts.optimizer.smooth_weight;
+    if !(w >= 0.0 && w.is_finite()) {
+        return Err(KeelError::InvalidArgument(format!("--smooth must be a finite weight ≥ 0, got {w}")));
+    }
+    let range = MIN_VOID_VERTICES..=MAX_VOID_VERTICES;
+    if !range.contains(&opts.void_vertices) {
+        return Err(KeelError::InvalidArgument(format!(
+            "--void-vertices {} is out of range: give {MIN_VOID_VERTICES} to {MAX_VOID_VERTICES}",
+            opts.void_vertices
+        )));
+    }
+    if opts.coarse_vertices != 0 && !range.contains(&opts.coarse_vertices) {
+        return Err(KeelError::InvalidArgument(format!(
+            "--coarse-vertices {} is out of range: give {MIN_VOID_VERTICES} to {MAX_VOID_VERTICES}, or 0 to carve \
+             every step at --void-vertices",
+            opts.coarse_vertices
+        )));
     }
     let mut framed = outer.clone();
     framed.translate(-origin);

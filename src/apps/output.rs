@@ -84,6 +84,16 @@ fn io_err(path: &Path, source: std::io::Error) -> KeelError {
     KeelError::Output { path: path.to_path_buf(), reason: source.to_string() }
 }
 
+/// The files a carving result is made of ([`Staged`] writes them; `keel float` and the
+/// others replace them in their --out).
+pub const RESULT_FILES: [&str; 6] =
+    ["interior.obj", "hollow.stl", "hollow.3mf", "outer.obj", "report.json", "trace.json"];
+
+/// Whether writing a result into a directory replaces or removes a file of this name there.
+pub fn replaced_by_a_result(name: &str) -> bool {
+    RESULT_FILES.contains(&name) || is_derived(name)
+}
+
 /// Files derived from a result (validation, figures) that a new result makes stale.
 fn is_derived(name: &str) -> bool {
     matches!(name, "validation.json" | "scene.json" | "mujoco_check.json")

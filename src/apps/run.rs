@@ -157,6 +157,12 @@ pub fn plan_stand(outer: &TriMesh, tolerance: f64, target: Option<DVec2>, opts: 
     // The bound (the target's reach is the carving's own business: Step 2 keeps the closest
     // position reached, so a target no carving reaches is noted, not refused).
     let mut notes = Vec::new();
+    if !(opts.thickness > 0.0 && opts.thickness.is_finite()) {
+        return Err(KeelError::InvalidArgument(format!(
+            "the wall thickness must be positive, got {} mm",
+            opts.thickness
+        )));
+    }
     let bound = match bound::lower_bound(outer, BoundProblem::Stand { target }, opts.thickness, None) {
         Ok(b) => Ok(b),
         Err(e @ KeelError::Infeasible(_)) => {
@@ -166,7 +172,9 @@ pub fn plan_stand(outer: &TriMesh, tolerance: f64, target: Option<DVec2>, opts: 
             ));
             Err(e.to_string())
         }
-        Err(e @ KeelError::Solver(_)) => {
+        // With a valid thickness and the default grid, an invalid argument is the grid's:
+        // too coarse for the bound (a large model with a thin wall); the carving is unaffected.
+        Err(e @ (KeelError::Solver(_) | KeelError::InvalidArgument(_))) => {
             notes.push(format!("no optimality bound: {e}"));
             Err(e.to_string())
         }

@@ -152,6 +152,7 @@ fn goal_suffix(rep: &Report) -> String {
 }
 
 pub fn demo(out: &Path, validate: bool) -> Result<u8> {
+    super::check_out_dir(out)?;
     let mut rows = Vec::new();
     let mut all_passed = true;
     {

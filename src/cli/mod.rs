@@ -95,6 +95,22 @@ pub fn check_out_dir(out: &Path) -> Result<()> {
         .map_err(|e| bad(format!("cannot write in {}: {e}; give a writable directory", base.display())))
 }
 
+/// Refuses a model that writing the result into `out` would replace (say `--out d` for the
+/// model `d/hollow.stl`), before any work is done.
+pub fn check_model_outside_result(model: &Path, out: &Path) -> Result<()> {
+    let (Ok(m), Ok(o)) = (model.canonicalize(), out.canonicalize()) else { return Ok(()) };
+    let name = m.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    if m.parent() == Some(o.as_path()) && apps::output::replaced_by_a_result(&name) {
+        return Err(KeelError::InvalidArgument(format!(
+            "the model {} is a result file of --out {}: writing the result would replace it; give another \
+             --out, or copy the model elsewhere first",
+            model.display(),
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Parses a comma-triple or pair given as an option value that may start with '-'.
 fn numbers(s: &str) -> std::result::Result<Vec<f64>, std::num::ParseFloatError> {
     s.split(',').map(|t| t.trim().parse::<f64>()).collect()
@@ -120,10 +136,12 @@ pub fn parse_vec2(s: &str) -> std::result::Result<DVec2, String> {
 
 /// The model turned so that the direction `up` of its file points along +z (`--up`).
 pub fn turn_up(mesh: &TriMesh, up: DVec3) -> Result<TriMesh> {
-    if !(up.length() > 0.0) {
-        return Err(KeelError::InvalidArgument("--up must be a non-zero direction".into()));
+    // Scaled by its largest component first, so that a direction of any finite size has a length.
+    let big = up.abs().max_element();
+    if !(big > 0.0 && big.is_finite()) {
+        return Err(KeelError::InvalidArgument(format!("--up must be a non-zero finite direction, got {up}")));
     }
-    let r = glam::DQuat::from_rotation_arc(up.normalize(), DVec3::Z);
+    let r = glam::DQuat::from_rotation_arc((up / big).normalize(), DVec3::Z);
     Ok(mesh.transformed(glam::DMat3::from_quat(r), DVec3::ZERO))
 }
 
@@ -164,6 +182,7 @@ impl CommonArgs {
     /// Reads and validates the model, turned so that `--up` points along +z.
     fn load(&self, path: &Path) -> Result<TriMesh> {
         check_out_dir(&self.out)?;
+        check_model_outside_result(path, &self.out)?;
         self.material.density()?;
         let mesh = load_model_as(path, &self.units, Purpose::Carve)?;
         match self.up {
@@ -355,6 +374,10 @@ pub fn bound_cmd(a: &BoundArgs) -> Result<u8> {
             )
         }
         "stand" => {
+            let tol = a.contact_tolerance;
+            if !(tol >= 0.0 && tol.is_finite()) {
+                return Err(KeelError::InvalidArgument(format!("--contact-tolerance must be ≥ 0, got {tol}")));
+            }
             let poly = support::support_polygon(&outer, a.contact_tolerance);
             let (area, centroid) = support::polygon_area_centroid(&poly);
             if poly.len() < 3 || area < 1e-6 {
@@ -391,6 +414,11 @@ pub fn bound_cmd(a: &BoundArgs) -> Result<u8> {
     }
     Ok(exit::OK)
 }
+
+/// The simulated time `keel validate --seconds` may ask for (s): long enough for a body to
+/// settle after its drop, short enough to finish (the scenarios step at 1 ms or less).
+const MIN_SIM_SECONDS: f64 = 0.5;
+const MAX_SIM_SECONDS: f64 = 600.0;
 
 #[derive(Args, Debug)]
 pub struct ValidateArgs {
@@ -481,9 +509,40 @@ fn wall_text(out: &CarveOutcome) -> String {
     format!("walls ≥ {:.2} mm on every face (exact), {:.0} s", out.wall.min_wall_mm, out.seconds)
 }
 
+/// Writes `mesh` to `path` through a file beside it, renamed into place when complete: an
+/// error (a full disk, a size limit) leaves no partial file. A path that is a link or a
+/// device is written through, as given.
+fn write_whole(path: &Path, mesh: &TriMesh) -> Result<()> {
+    if std::fs::symlink_metadata(path).is_ok_and(|m| !m.is_file()) {
+        return io::write_mesh(path, mesh);
+    }
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.keel-{}", std::process::id()));
+    // The temporary keeps the extension, which says the format.
+    let tmp = tmp.with_extension(path.extension().unwrap_or_default());
+    let result = io::write_mesh(&tmp, mesh).and_then(|()| {
+        std::fs::rename(&tmp, path).map_err(|e| KeelError::Output { path: path.to_path_buf(), reason: e.to_string() })
+    });
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
 pub fn shapes(name: &str, size: f64, resolution: u32, out: &Path) -> Result<u8> {
     if !(size > 0.0 && size.is_finite()) {
         return Err(KeelError::InvalidArgument(format!("--size must be positive, got {size}")));
+    }
+    if out.is_dir() {
+        return Err(KeelError::InvalidArgument(format!("--out {} is a directory; give a file name", out.display())));
+    }
+    let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !parent.is_dir() {
+        return Err(KeelError::InvalidArgument(format!(
+            "--out {}: {} is not an existing directory; make it first",
+            out.display(),
+            parent.display()
+        )));
     }
     // Spheres and ellipsoids subdivide an icosahedron `resolution` times (20·4^n triangles).
     let max = if matches!(name, "sphere" | "ellipsoid") { 7 } else { 4096 };
@@ -504,7 +563,12 @@ pub fn shapes(name: &str, size: f64, resolution: u32, out: &Path) -> Result<u8> 
             ))
         })?,
     };
-    io::write_mesh(out, &mesh)?;
+    check::validate_model(mesh.clone()).map_err(|defect| {
+        KeelError::InvalidArgument(format!(
+            "--size {size} mm gives no valid model ({defect}); give a size a printer can make"
+        ))
+    })?;
+    write_whole(out, &mesh)?;
     println!("wrote {} ({} vertices, {} triangles)", out.display(), mesh.vertex_count(), mesh.triangle_count());
     Ok(0)
 }
@@ -661,6 +725,18 @@ pub(crate) fn stand_summary(rep: &Report, out: &CarveOutcome) -> String {
 }
 
 pub fn validate(a: &ValidateArgs) -> Result<u8> {
+    if let Some(s) = a.seconds {
+        if !(MIN_SIM_SECONDS..=MAX_SIM_SECONDS).contains(&s) {
+            return Err(KeelError::InvalidArgument(format!(
+                "--seconds {s} is out of range: give {MIN_SIM_SECONDS} to {MAX_SIM_SECONDS} s of simulated time"
+            )));
+        }
+    }
+    if let Some(r) = a.rate {
+        if !(r > 0.0 && r.is_finite()) {
+            return Err(KeelError::InvalidArgument(format!("--rate must be a positive spin rate (rad/s), got {r}")));
+        }
+    }
     let mut opts = keel::sim::ValidateOptions { seconds: a.seconds, spin_rate_rad_s: a.rate, ..Default::default() };
     if let Some(name) = &a.scenario {
         opts.scenarios = vec![name.parse::<keel::sim::Scenario>()?];

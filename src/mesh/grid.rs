@@ -42,7 +42,8 @@ impl Grid {
         if total > MAX_GRID_POINTS {
             return Err(KeelError::InvalidArgument(format!(
                 "a sampling grid of spacing {h:.4} mm over a {:.1}×{:.1}×{:.1} mm box needs {total} points \
-                 (limit {MAX_GRID_POINTS}); choose a larger target edge length",
+                 (limit {MAX_GRID_POINTS}); ask for a coarser one (fewer --void-vertices when carving, a larger \
+                 --resolution for `keel bound`)",
                 bbox.extent().x,
                 bbox.extent().y,
                 bbox.extent().z

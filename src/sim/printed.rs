@@ -74,6 +74,31 @@ pub fn printed_bodies(dir: &Path, report: &Report) -> Result<PrintedBodies> {
             if report.interior_mesh.is_empty() { "interior.obj" } else { &report.interior_mesh }
         )));
     };
+    // What is printed is hollow.stl: where it sits beside the void mesh, it must be the same body.
+    let hollow = dir.join("hollow.stl");
+    if source != "hollow.stl" && hollow.exists() {
+        let printed = MassProperties::from_moments(&Moments::of_mesh(&crate::mesh::io::read_mesh(&hollow)?), density);
+        let carved = MassProperties::from_moments(&carved_m, density);
+        let diag = outer.bbox().diagonal().max(f64::MIN_POSITIVE);
+        let di = (printed.inertia_com - carved.inertia_com).to_cols_array().iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        let wrong: Vec<String> = [
+            ("mass", (printed.mass - carved.mass).abs() / carved.mass.abs()),
+            ("centre of mass", (printed.com - carved.com).length() / diag),
+            ("inertia", di / carved.principal().0.max_element().abs().max(f64::MIN_POSITIVE)),
+        ]
+        .into_iter()
+        .filter(|(_, rel)| !(*rel <= REPORT_TOLERANCE))
+        .map(|(quantity, rel)| format!("its {quantity} differs by {rel:.3e} (relative)"))
+        .collect();
+        if !wrong.is_empty() {
+            return Err(KeelError::InvalidArgument(format!(
+                "{}: hollow.stl (what will be printed) is not the body {source}: {}; carve again, or restore the \
+                 files of one result",
+                dir.display(),
+                wrong.join("; ")
+            )));
+        }
+    }
     for (m, what) in [(&solid_m, "outer surface"), (&carved_m, "carved body")] {
         if !(m.volume().is_finite() && m.volume() > 0.0) {
             return Err(KeelError::InvalidArgument(format!(
