@@ -457,3 +457,29 @@ fn validate_refuses_a_hollow_stl_that_is_not_the_result() {
     assert_eq!(res.status.code(), Some(2), "{}", text(&res.stderr));
     assert!(text(&res.stderr).contains("hollow.stl (what will be printed) is not the body"), "{}", text(&res.stderr));
 }
+
+/// A top rests on its contact: a `--contact` off the surface (the ball's centre, a point far
+/// away) or above the bottom (on the ball's equator) is refused with exit 2 and the lowest
+/// point named; the lowest point itself is taken.
+#[test]
+fn spin_contact_must_be_at_the_bottom_of_the_surface() {
+    let dir = tempfile::tempdir().unwrap();
+    let ball = shapes::icosphere(10.0, 3);
+    let model = write(dir.path(), "ball.obj", &ball);
+    let low = ball.bbox().min.z;
+    let out = dir.path().join("out");
+    for (c, says) in [
+        ("0,0,0", "from the model's surface"),
+        ("0,0,1e9", "from the model's surface"),
+        ("10,0,0", "above the model's lowest point"),
+    ] {
+        let res = run("spin", &model, &["--contact", c, "--quiet", "--out"], &out);
+        assert_eq!(res.status.code(), Some(2), "--contact {c}: {}", text(&res.stderr));
+        let err = text(&res.stderr);
+        assert!(err.contains(says) && err.contains(&format!("(0.00, 0.00, {low:.2}) mm")), "--contact {c}: {err}");
+        assert!(!out.exists());
+    }
+    let res =
+        run("spin", &model, &["--contact", &format!("0,0,{low}"), "--max-iterations", "1", "--quiet", "--out"], &out);
+    assert!(matches!(res.status.code(), Some(0 | 5)), "{}", text(&res.stderr));
+}

@@ -89,6 +89,9 @@ pub fn run_float(outer: &TriMesh, draft: f64, fluid: f64, opts: &CarveOptions, m
 /// carving, the top's figures before and after, the tip's radius of curvature, the
 /// printing-tolerance table and the goal.
 pub fn run_spin(outer: &TriMesh, given: Option<DVec3>, opts: &CarveOptions, mut input: Input) -> Result<AppOutcome> {
+    if let Some(c) = given {
+        check_contact(outer, c)?;
+    }
     let contact = given.unwrap_or_else(|| lowest_point(outer));
     let out = super::spin(outer, contact, opts)?;
     input.contact_mm = Some([contact.x, contact.y, contact.z]);
@@ -111,6 +114,36 @@ pub fn run_spin(outer: &TriMesh, given: Option<DVec3>, opts: &CarveOptions, mut 
     rep.tolerance = Some(tolerance::spin_report(&tolerance::spin_table(&out.outer, &out.void, opts.density, contact)));
     goal::spin(&rep).record(&mut rep);
     Ok(AppOutcome { report: rep, carve: out })
+}
+
+/// A top rests on its contact point: `c` must lie on the model's surface and at its bottom
+/// (no part of the model lower), each to 1 % of the bounding box's diagonal; otherwise an
+/// invalid argument with the numbers and the lowest point.
+pub fn check_contact(outer: &TriMesh, c: DVec3) -> Result<()> {
+    let tol = (0.01 * outer.bbox().diagonal()).max(1e-3);
+    let off = (0..outer.triangle_count())
+        .map(|t| crate::mesh::distance::closest_point_on_triangle(c, outer.corners(t)).distance(c))
+        .fold(f64::INFINITY, f64::min);
+    let low = lowest_point(outer);
+    let at = |p: DVec3| format!("({:.2}, {:.2}, {:.2}) mm", p.x, p.y, p.z);
+    if !(off <= tol) {
+        return Err(KeelError::InvalidArgument(format!(
+            "--contact {} lies {off:.2} mm from the model's surface (at most {tol:.2} mm): give a point on it, \
+             or leave --contact out for the lowest point {}",
+            at(c),
+            at(low)
+        )));
+    }
+    if !(c.z - low.z <= tol) {
+        return Err(KeelError::InvalidArgument(format!(
+            "--contact {} is {:.2} mm above the model's lowest point {} (at most {tol:.2} mm): the top would rest \
+             there, not on the contact; turn the model with --up so that the contact is at the bottom",
+            at(c),
+            c.z - low.z,
+            at(low)
+        )));
+    }
+    Ok(())
 }
 
 /// What the stand application settles before carving: the support, the target over it and

@@ -302,7 +302,8 @@ pub struct SpinArgs {
     pub model: PathBuf,
     #[arg(long, default_value_t = 1.0)]
     pub thickness: f64,
-    /// Contact point with the ground (mm); default: the lowest point.
+    /// Contact point with the ground (mm), on the surface at the bottom (within 1 % of the
+    /// bounding box's diagonal); default: the lowest point.
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     pub contact: Option<DVec3>,
     #[command(flatten)]
