@@ -441,7 +441,8 @@ fn a_large_model_stands_without_its_bound() {
 }
 
 /// validate checks hollow.stl, what will be printed, against the body it simulates (outer.obj
-/// less interior.obj): a hollow.stl from elsewhere is bad input (exit 2), not a pass.
+/// less interior.obj): a hollow.stl from elsewhere is bad input (exit 2), not a pass. And plot
+/// on a copy of the result with a corrupt validation.json exits 2 without drawing anything.
 #[test]
 fn validate_refuses_a_hollow_stl_that_is_not_the_result() {
     let dir = tempfile::tempdir().unwrap();
@@ -451,6 +452,21 @@ fn validate_refuses_a_hollow_stl_that_is_not_the_result() {
     assert!(matches!(res.status.code(), Some(0 | 5)), "{}", text(&res.stderr));
     let res = keel().arg("validate").arg(&out).args(["--scenario", "stand", "--seconds", "1"]).output().unwrap();
     assert!(matches!(res.status.code(), Some(0 | 4)), "{}", text(&res.stderr));
+    // plot reads every input before it draws: a corrupt validation.json leaves no figure.
+    let figures = |d: &Path| {
+        std::fs::read_dir(d).unwrap().flatten().filter(|e| e.path().extension().is_some_and(|x| x == "png")).count()
+    };
+    let broken = dir.path().join("broken");
+    std::fs::create_dir(&broken).unwrap();
+    for e in std::fs::read_dir(&out).unwrap().flatten() {
+        if e.path().extension().is_none_or(|x| x != "png" && x != "svg") {
+            std::fs::copy(e.path(), broken.join(e.file_name())).unwrap();
+        }
+    }
+    std::fs::write(broken.join("validation.json"), "garbage").unwrap();
+    let res = keel().arg("plot").arg(&broken).output().unwrap();
+    assert_eq!(res.status.code(), Some(2), "{}", text(&res.stderr));
+    assert_eq!(figures(&broken), 0);
     io::write_mesh(&out.join("hollow.stl"), &shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(60.0, 40.0, 30.0), 8))
         .unwrap();
     let res = keel().arg("validate").arg(&out).args(["--scenario", "stand", "--seconds", "1"]).output().unwrap();

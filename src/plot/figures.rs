@@ -81,6 +81,9 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
     let outer: TriMesh = io::read_mesh(&dir.join(name(&report.outer_mesh, "outer.obj")))?;
     let void: TriMesh = io::read_mesh(&dir.join(name(&report.interior_mesh, "interior.obj")))?;
     let app = report.app.name();
+    // Every input is read before the first figure is written: a bad one leaves no figures.
+    let validation = dir.join("validation.json");
+    let val: Option<ValidationReport> = if validation.exists() { Some(read_json(&validation)?) } else { None };
     let mut written = Vec::new();
 
     // Cross-section through the carved centre of mass.
@@ -158,13 +161,11 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
     }
 
     // Simulated traces.
-    let validation = dir.join("validation.json");
-    if !validation.exists() {
+    let Some(val) = val else {
         let svgs: Vec<PathBuf> = written.iter().map(|p| p.with_extension("svg")).collect();
         written.extend(svgs);
         return Ok(written);
-    }
-    let val: ValidationReport = read_json(&validation)?;
+    };
     let mj: Option<Value> = read_json(&dir.join("mujoco_check.json")).ok();
     for sc in &val.scenarios {
         let scenario = sc.name.name();
