@@ -45,9 +45,10 @@ pub struct CarveOptions {
 /// The void resolution of the coarse steps ([`CarveOptions::coarse_vertices`]).
 pub const COARSE_VERTICES: usize = 4000;
 
-/// The range of void vertex counts a carving may ask for: below it the void is too coarse to
-/// carve anything (a few dozen vertices), above it the tracker's grid outgrows memory.
-pub const MIN_VOID_VERTICES: usize = 200;
+/// The range of void vertex counts a carving may ask for: below it the void is a few dozen
+/// vertices whatever is asked (too coarse to carve anything), above it the tracker's grid
+/// outgrows memory.
+pub const MIN_VOID_VERTICES: usize = 50;
 pub const MAX_VOID_VERTICES: usize = 200_000;
 
 impl Default for CarveOptions {

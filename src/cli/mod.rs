@@ -416,9 +416,9 @@ pub fn bound_cmd(a: &BoundArgs) -> Result<u8> {
     Ok(exit::OK)
 }
 
-/// The simulated time `keel validate --seconds` may ask for (s): long enough for a body to
-/// settle after its drop, short enough to finish (the scenarios step at 1 ms or less).
-const MIN_SIM_SECONDS: f64 = 0.5;
+/// The simulated time `keel validate --seconds` may ask for (s): a hundred steps at least
+/// (the scenarios step at 1 ms or less), and short enough to finish.
+const MIN_SIM_SECONDS: f64 = 0.1;
 const MAX_SIM_SECONDS: f64 = 600.0;
 
 #[derive(Args, Debug)]

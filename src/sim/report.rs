@@ -27,6 +27,21 @@ pub fn parse(text: &str) -> Result<Report> {
     if r.input.fluid_density_kg_m3.is_some() {
         pos(r.input.fluid_density_kg_m3, "input.fluid_density_kg_m3")?;
     }
+    if r.input.thickness_mm.is_some() {
+        pos(r.input.thickness_mm, "input.thickness_mm")?;
+    }
+    if let Some(t) = r.input.contact_tolerance_mm {
+        if !(t >= 0.0 && t.is_finite()) {
+            return Err(KeelError::InvalidArgument(format!(
+                "report.json: input.contact_tolerance_mm must be ≥ 0, got {t}"
+            )));
+        }
+    }
+    if let Some(c) = r.input.contact_mm {
+        if !c.iter().all(|x| x.is_finite()) {
+            return Err(KeelError::InvalidArgument(format!("report.json: input.contact_mm must be finite, got {c:?}")));
+        }
+    }
     Ok(r)
 }
 
@@ -72,7 +87,12 @@ mod tests {
             app: App::Stand,
             outer_mesh: "outer.obj".into(),
             interior_mesh: "interior.obj".into(),
-            input: Input { density_kg_m3: Some(1200.0), fluid_density_kg_m3: Some(1000.0), ..Default::default() },
+            input: Input {
+                density_kg_m3: Some(1200.0),
+                fluid_density_kg_m3: Some(1000.0),
+                contact_tolerance_mm: Some(0.5),
+                ..Default::default()
+            },
             before: body(3.0, 12.5),
             after: body(2.0, 20.0),
             ..Default::default()
@@ -101,6 +121,10 @@ mod tests {
         assert_ne!(bad_density, text);
         let e = parse(&bad_density).unwrap_err();
         assert!(e.to_string().contains("density_kg_m3"), "{e}");
+        let bad_tolerance = text.replace("\"contact_tolerance_mm\": 0.5", "\"contact_tolerance_mm\": -1.0");
+        assert_ne!(bad_tolerance, text);
+        let e = parse(&bad_tolerance).unwrap_err();
+        assert!(matches!(e, KeelError::InvalidArgument(_)) && e.to_string().contains("contact_tolerance_mm"), "{e}");
         let missing = text.replacen("\"mass_kg\": 0.1,", "", 1);
         assert_ne!(missing, text);
         assert!(matches!(parse(&missing), Err(KeelError::Parse { .. })));
