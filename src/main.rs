@@ -34,8 +34,10 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Mass properties and hydrostatics of a model (optionally with a void), before printing.
+    #[command(allow_negative_numbers = true)]
     Inspect(cli::InspectArgs),
     /// Write a built-in procedural shape to a mesh file.
+    #[command(allow_negative_numbers = true)]
     Shapes {
         /// One of: box, sphere, ellipsoid, cylinder, cone, capsule, torus, hull, dumbbell; or a
         /// physics cross-check model of fixed size: top-rounded, top-sharp, keel-boat, narrow-figure.
@@ -51,16 +53,22 @@ enum Command {
         out: PathBuf,
     },
     /// Move the centre of mass toward a point (Eq. 2 of the paper).
+    #[command(allow_negative_numbers = true)]
     Carve(cli::CarveArgs),
     /// Carve so the print floats level at a waterline (paper §4.2).
+    #[command(allow_negative_numbers = true)]
     Float(cli::FloatArgs),
     /// Carve a spinning top (paper §4.3).
+    #[command(allow_negative_numbers = true)]
     Spin(cli::SpinArgs),
     /// Carve so the print stands on its base (paper §4.4).
+    #[command(allow_negative_numbers = true)]
     Stand(cli::StandArgs),
     /// The lowest centre of mass any carving can reach (float or stand), before carving.
+    #[command(allow_negative_numbers = true)]
     Bound(cli::BoundArgs),
     /// Run the physics scenarios on a result directory (rapier3d).
+    #[command(allow_negative_numbers = true)]
     Validate(cli::ValidateArgs),
     /// Draw the figures of a result directory (section, GZ curve, simulation traces; MuJoCo
     /// overlaid when validate/mujoco_check.py has run).
@@ -70,6 +78,7 @@ enum Command {
     },
     /// Time every optimization step beside the paper's Tables 1-3, and how the time per
     /// iteration scales with the void's vertex count; on ../shared/meshes or built-in shapes.
+    #[command(allow_negative_numbers = true)]
     Bench(cli::bench::BenchArgs),
     /// The whole pipeline on built-in models: carve, validate, plot.
     Demo {

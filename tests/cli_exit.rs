@@ -161,18 +161,22 @@ fn exit_4_when_validation_fails() {
     assert_eq!(res.status.code(), Some(4), "{}{}", text(&res.stdout), text(&res.stderr));
 }
 
-/// Exit 5: the centre of mass cannot reach a point outside the model; the results are
-/// written, report.json says by how much the goal was missed, the summary what to try.
+/// Exit 5: the centre of mass cannot reach a corner of the box (1 mm in from three faces);
+/// the results are written, report.json says by how much the goal was missed, the summary
+/// what to try. A point outside the box is infeasible before carving (exit 3, nothing written).
 #[test]
 fn exit_5_when_carved_but_the_goal_is_missed() {
     let dir = tempfile::tempdir().unwrap();
     let model = stand_box(dir.path());
     let out = dir.path().join("out");
-    let res = run("carve", &model, &["--target-com", "-5,0,30", "--void-vertices", "800", "--quiet", "--out"], &out);
+    let res = run("carve", &model, &["--target-com", "-5,0,30", "--quiet", "--out"], &out);
+    assert_eq!(res.status.code(), Some(3), "{}", text(&res.stderr));
+    assert!(text(&res.stderr).contains("lies outside the model's bounding box") && !out.exists());
+    let res = run("carve", &model, &["--target-com", "1,1,29", "--void-vertices", "800", "--quiet", "--out"], &out);
     assert_eq!(res.status.code(), Some(5), "{}", text(&res.stderr));
     let r = report(&out);
     assert_eq!(r["goal_met"], json!(false));
-    assert_eq!(r["input"]["target_com_mm"], json!([-5.0, 0.0, 30.0]));
+    assert_eq!(r["input"]["target_com_mm"], json!([1.0, 1.0, 29.0]));
     let c = &r["goal"]["criteria"][0];
     assert_eq!(c["quantity"], json!("distance_to_target_mm"));
     assert!(c["miss"].as_f64().unwrap() > 10.0, "{c}");
@@ -498,4 +502,21 @@ fn spin_contact_must_be_at_the_bottom_of_the_surface() {
     let res =
         run("spin", &model, &["--contact", &format!("0,0,{low}"), "--max-iterations", "1", "--quiet", "--out"], &out);
     assert!(matches!(res.status.code(), Some(0 | 5)), "{}", text(&res.stderr));
+}
+
+/// A box inside a box, both facing out, is two overlapping solids, not two separate parts:
+/// refused (exit 2) as shells out of place by inspect and by the carving commands alike.
+#[test]
+fn nested_solids_are_refused_as_shells_out_of_place() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut nested = shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(60.0, 40.0, 30.0), 4);
+    nested.append(&shapes::subdivided_cuboid(DVec3::splat(10.0), DVec3::new(50.0, 30.0, 20.0), 4));
+    let model = write(dir.path(), "nested.obj", &nested);
+    let res = keel().arg("inspect").arg(&model).output().unwrap();
+    assert_eq!(res.status.code(), Some(2), "{}", text(&res.stdout));
+    assert!(text(&res.stderr).contains("1 shell(s) out of place"), "{}", text(&res.stderr));
+    let out = dir.path().join("out");
+    let res = run("stand", &model, &["--quiet", "--out"], &out);
+    assert_eq!(res.status.code(), Some(2));
+    assert!(text(&res.stderr).contains("out of place") && !out.exists(), "{}", text(&res.stderr));
 }

@@ -32,6 +32,18 @@ pub fn run_carve(
     smooth: f64,
     mut input: Input,
 ) -> Result<AppOutcome> {
+    // The centre of mass of any carving lies in the model's convex hull, so within its box.
+    let bb = outer.bbox();
+    if !(target.cmpge(bb.min).all() && target.cmple(bb.max).all()) {
+        let f = |p: DVec3| format!("({:.2}, {:.2}, {:.2})", p.x, p.y, p.z);
+        return Err(KeelError::Infeasible(format!(
+            "the target {} mm lies outside the model's bounding box {} to {} mm: the centre of mass of any \
+             carving lies inside the model; give a target within it",
+            f(target),
+            f(bb.min),
+            f(bb.max)
+        )));
+    }
     let out = super::carve_to_point(outer, target, opts)?;
     input.target_com_mm = Some([target.x, target.y, target.z]);
     input.thickness_mm = Some(opts.thickness);

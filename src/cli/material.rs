@@ -62,12 +62,17 @@ pub struct MaterialArgs {
     pub material: Option<Material>,
 }
 
+/// The densest material `--density` takes (kg/m³): osmium, the densest element, is 22 590.
+pub const MAX_DENSITY: f64 = 30_000.0;
+
 impl MaterialArgs {
     /// The density in kg/m³, checked.
     pub fn density(&self) -> Result<f64> {
         let d = self.material.map(Material::density).or(self.density).unwrap_or(DEFAULT_DENSITY);
-        if !(d > 0.0 && d.is_finite()) {
-            return Err(KeelError::InvalidArgument(format!("--density must be positive, got {d} kg/m³")));
+        if !(d > 0.0 && d <= MAX_DENSITY) {
+            return Err(KeelError::InvalidArgument(format!(
+                "--density must be positive and at most {MAX_DENSITY} kg/m³ (denser than any solid), got {d} kg/m³"
+            )));
         }
         Ok(d)
     }

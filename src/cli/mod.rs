@@ -51,6 +51,9 @@ pub fn load_model_as(path: &Path, units: &UnitArgs, purpose: Purpose) -> Result<
         eprintln!("keel: note: {what} was inside-out (negative volume); its orientation was flipped");
     }
     let s = shells::shells(&mesh);
+    if s.misnested > 0 {
+        return Err(invalid(MeshDefect::MisnestedShells { count: s.misnested }));
+    }
     match purpose {
         Purpose::Carve if s.cavities() > 0 => return Err(invalid(MeshDefect::InternalCavity { count: s.cavities() })),
         Purpose::Carve if s.parts() > 1 => return Err(invalid(MeshDefect::SeparateParts { count: s.parts() })),
