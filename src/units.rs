@@ -26,3 +26,25 @@ pub const MM_TO_M: f64 = 1e-3;
 
 /// kg·mm² to kg·m².
 pub const KG_MM2_TO_KG_M2: f64 = 1e-6;
+
+/// `x` with three significant digits, and no fewer integer digits (a message's number that
+/// must not round to 0: "at most 0.00412 kg/m³", not "at most 0").
+pub fn sig3(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (2.0 - x.abs().log10().floor()).clamp(0.0, 15.0) as usize;
+    format!("{x:.decimals$}")
+}
+
+#[cfg(test)]
+mod sig3_tests {
+    #[test]
+    fn three_significant_digits_and_no_fewer_integer_digits() {
+        assert_eq!(super::sig3(1234.6), "1235");
+        assert_eq!(super::sig3(12.345), "12.3");
+        assert_eq!(super::sig3(0.0041234), "0.00412");
+        assert_eq!(super::sig3(-0.5), "-0.500");
+        assert_eq!(super::sig3(0.0), "0");
+    }
+}

@@ -377,11 +377,11 @@ fn solve_float(cells: &Cells, s: &Moments, vt: f64, density: f64, m: f64) -> Res
             "the model is too heavy to float at this draft even when hollowed to a {m} mm wall: at most \
              {free_vol:.0} mm³ of it lies farther than the wall from its surface, so no carving leaves less than \
              {:.0} mm³ ({:.1} g) of material, and the buoyancy carries {vt:.0} mm³ ({:.1} g). Try a deeper draft, \
-             a thinner wall, or a lighter material (at most {:.0} kg/m³)",
+             a thinner wall, or a lighter material (at most {} kg/m³)",
             s.volume() - free_vol,
             grams(s.volume() - free_vol),
             grams(vt),
-            density * vt / (s.volume() - free_vol)
+            crate::units::sig3(density * vt / (s.volume() - free_vol))
         )));
     }
     if a[0] == 0.0 {

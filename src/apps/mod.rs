@@ -317,7 +317,8 @@ pub fn float_target(outer: &TriMesh, draft: f64, density: f64, fluid_density: f6
     let height = bb.extent().z;
     if !(draft > 0.0 && draft < height) {
         return Err(KeelError::InvalidArgument(format!(
-            "the draft must lie between 0 and the model's height {height:.2} mm, got {draft} mm"
+            "the draft must lie between 0 and the model's height {} mm, got {draft} mm",
+            crate::units::sig3(height)
         )));
     }
     let waterline_z = bb.min.z + draft;
@@ -356,11 +357,11 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
             "the model is too heavy to float at this draft even when hollowed to a {m} mm wall: \
              the shell alone ({:.0} mm³: the model less the largest void whose every face keeps the \
              wall) weighs {:.1} g, the buoyancy carries {:.1} g. \
-             Try a deeper draft, a thinner wall, or a lighter material (at most {:.0} kg/m³).",
+             Try a deeper draft, a thinner wall, or a lighter material (at most {} kg/m³).",
             hollowed,
             shell_mass * KG_TO_G,
             opts.density * vt * KG_M3_TO_KG_MM3 * KG_TO_G,
-            opts.density * vt / hollowed,
+            crate::units::sig3(opts.density * vt / hollowed),
             m = opts.thickness
         )));
     }
