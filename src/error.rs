@@ -27,7 +27,7 @@ pub enum MeshDefect {
     SelfIntersections { count: usize },
     #[error("{count} separate solid parts (closed shells, none inside another): they print as separate objects and cannot float, stand or spin as one body; carve each part on its own, or join them in a mesh editor")]
     SeparateParts { count: usize },
-    #[error("{count} shell(s) out of place: a solid part inside another part (two solids overlap, and their volume would be counted twice), or an inward-facing shell outside all material; remove the inner part, or reverse it to make it a cavity")]
+    #[error("{count} shell(s) out of place: a solid part inside another part (two solids overlap, and their volume would be counted twice: remove the inner part, or reverse it to make it a cavity), or an inward-facing shell outside all material (reverse it to face outward, or remove it)")]
     MisnestedShells { count: usize },
     #[error("{count} internal cavity/cavities (inward-facing shells inside the model): keel carves its own void and cannot keep one that is already there; give the outer surface alone (for a keel result, outer.obj), or use `keel inspect`, which counts the cavity as empty")]
     InternalCavity { count: usize },

@@ -376,13 +376,33 @@ fn exit_2_for_options_out_of_range_and_nothing_written() {
         assert!(text(&res.stderr).contains(says), "{args:?}: {}", text(&res.stderr));
         assert!(!out.exists(), "{args:?} wrote {}", out.display());
     }
+    // A bad option is bad input even where the request is also infeasible (the box on its
+    // corner has no base): the options are checked first.
+    let res = run("stand", &model, &["--up", "1,1,1", "--thickness", "0", "--quiet", "--out"], &out);
+    assert_eq!(res.status.code(), Some(2), "{}", text(&res.stderr));
+    assert!(text(&res.stderr).contains("the wall thickness must be positive, got 0 mm"), "{}", text(&res.stderr));
+    let res = run("carve", &model, &["--target-com", "1e4,0,0", "--void-vertices", "1", "--out"], &out);
+    assert_eq!(res.status.code(), Some(2), "{}", text(&res.stderr));
+    let res = keel().args(["shapes", "box", "--out"]).arg(dir.path().join("box.ply")).output().unwrap();
+    assert_eq!(res.status.code(), Some(2));
+    assert!(text(&res.stderr).contains("box.ply: unsupported format") && !text(&res.stderr).contains(".box"));
     let bound = |args: &[&str]| keel().arg("bound").arg(&model).args(args).output().unwrap();
     let res = bound(&["--app", "stand", "--contact-tolerance=-1"]);
     assert_eq!(res.status.code(), Some(2), "{}", text(&res.stderr));
     assert!(text(&res.stderr).contains("--contact-tolerance must be ≥ 0, got -1"));
     let res = bound(&["--app", "float", "--draft", "6", "--resolution", "1e6"]);
     assert_eq!(res.status.code(), Some(2), "{}", text(&res.stderr));
-    assert!(text(&res.stderr).contains("too coarse for a model 30.00 mm across"), "{}", text(&res.stderr));
+    assert!(text(&res.stderr).contains("too coarse for a model 30.0 mm across"), "{}", text(&res.stderr));
+    // A flat plate, whose default cells are more than a quarter of its thickness, gets its bound.
+    let plate =
+        write(dir.path(), "plate.obj", &shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(200.0, 200.0, 3.5), 8));
+    let res = keel()
+        .arg("bound")
+        .arg(&plate)
+        .args(["--app", "float", "--draft", "1.5", "--thickness", "0.5"])
+        .output()
+        .unwrap();
+    assert_eq!(res.status.code(), Some(0), "{}", text(&res.stderr));
     let res = keel().arg("validate").arg(&out).args(["--seconds", "1e9"]).output().unwrap();
     assert_eq!(res.status.code(), Some(2));
     assert!(text(&res.stderr).contains("--seconds 1000000000 is out of range"), "{}", text(&res.stderr));

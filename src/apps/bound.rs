@@ -267,11 +267,12 @@ fn solve(m: &[[f64; 3]; 3], b: &[f64; 3], n: usize) -> [f64; 3] {
     x
 }
 
-/// The cell size for `outer`: `resolution` if given, else the spacing of about
-/// [`DEFAULT_GRID_POINTS`] points over its bounding box.
-/// The fewest cells of the bound's grid across the model's narrowest extent.
+/// The fewest cells of the bound's grid across the model's narrowest extent, for a resolution
+/// given explicitly.
 const MIN_CELLS_ACROSS: f64 = 4.0;
 
+/// The cell size for `outer`: `resolution` if given, else the spacing of about
+/// [`DEFAULT_GRID_POINTS`] points over its bounding box.
 pub fn default_resolution(outer: &TriMesh) -> f64 {
     let e = outer.bbox().extent();
     (e.x * e.y * e.z / DEFAULT_GRID_POINTS).cbrt()
@@ -495,13 +496,21 @@ pub fn lower_bound(outer: &TriMesh, problem: BoundProblem, thickness: f64, resol
     if !(h > 0.0 && h.is_finite()) {
         return Err(KeelError::InvalidArgument(format!("the bound's resolution must be positive, got {h} mm")));
     }
+    // An explicit resolution coarser than the model says nothing; the default is sized to the
+    // model's box (a flat model may get fewer cells across its thickness, and a bound all the same).
     let smallest = outer.bbox().extent().min_element();
-    if h > smallest / MIN_CELLS_ACROSS {
+    if resolution.is_some() && h > smallest / MIN_CELLS_ACROSS {
+        let default = default_resolution(outer);
         return Err(KeelError::InvalidArgument(format!(
-            "the bound's resolution {h} mm is too coarse for a model {smallest:.2} mm across at its narrowest: give \
-             at most {:.3} mm ({MIN_CELLS_ACROSS} cells across), or leave --resolution out for the default {:.3} mm",
-            smallest / MIN_CELLS_ACROSS,
-            default_resolution(outer)
+            "the bound's resolution {h} mm is too coarse for a model {} mm across at its narrowest: give at most {} \
+             mm ({MIN_CELLS_ACROSS} cells across){}",
+            crate::units::sig3(smallest),
+            crate::units::sig3(smallest / MIN_CELLS_ACROSS),
+            if default < h {
+                format!(", or leave --resolution out for the default {} mm", crate::units::sig3(default))
+            } else {
+                String::new()
+            }
         )));
     }
     let origin = match problem {

@@ -95,6 +95,43 @@ pub fn edge_length_for(area: f64, n: usize) -> f64 {
 }
 
 impl CarveOptions {
+    /// Checks the options alone (thickness, density, smoothness weight, vertex counts): each
+    /// application calls it before anything else, so that a bad option is bad input (exit 2)
+    /// even where the request would also be infeasible.
+    pub fn check(&self) -> Result<()> {
+        if !(self.thickness > 0.0 && self.thickness.is_finite()) {
+            return Err(KeelError::InvalidArgument(format!(
+                "the wall thickness must be positive, got {} mm",
+                self.thickness
+            )));
+        }
+        if !(self.density > 0.0 && self.density.is_finite()) {
+            return Err(KeelError::InvalidArgument(format!(
+                "the density must be positive, got {} kg/m³",
+                self.density
+            )));
+        }
+        let w = self.optimizer.smooth_weight;
+        if !(w >= 0.0 && w.is_finite()) {
+            return Err(KeelError::InvalidArgument(format!("--smooth must be a finite weight ≥ 0, got {w}")));
+        }
+        let range = MIN_VOID_VERTICES..=MAX_VOID_VERTICES;
+        if !range.contains(&self.void_vertices) {
+            return Err(KeelError::InvalidArgument(format!(
+                "--void-vertices {} is out of range: give {MIN_VOID_VERTICES} to {MAX_VOID_VERTICES}",
+                self.void_vertices
+            )));
+        }
+        if self.coarse_vertices != 0 && !range.contains(&self.coarse_vertices) {
+            return Err(KeelError::InvalidArgument(format!(
+                "--coarse-vertices {} is out of range: give {MIN_VOID_VERTICES} to {MAX_VOID_VERTICES}, or 0 to carve \
+             every step at --void-vertices",
+                self.coarse_vertices
+            )));
+        }
+        Ok(())
+    }
+
     /// The number of void vertices the coarse steps aim at (every step first, when below
     /// `void_vertices`).
     pub fn first_steps_vertices(&self) -> usize {
@@ -150,33 +187,7 @@ pub const COARSE_SUFFIX: &str = ", coarse";
 /// Sets up a carver for `outer` translated by `-origin`, at the resolution of the first
 /// steps ([`CarveOptions::first_steps_vertices`]).
 fn start(outer: &TriMesh, origin: DVec3, opts: &CarveOptions) -> Result<Carver> {
-    if !(opts.thickness > 0.0 && opts.thickness.is_finite()) {
-        return Err(KeelError::InvalidArgument(format!(
-            "the wall thickness must be positive, got {} mm",
-            opts.thickness
-        )));
-    }
-    if !(opts.density > 0.0 && opts.density.is_finite()) {
-        return Err(KeelError::InvalidArgument(format!("the density must be positive, got {} kg/m³", opts.density)));
-    }
-    let w = opts.optimizer.smooth_weight;
-    if !(w >= 0.0 && w.is_finite()) {
-        return Err(KeelError::InvalidArgument(format!("--smooth must be a finite weight ≥ 0, got {w}")));
-    }
-    let range = MIN_VOID_VERTICES..=MAX_VOID_VERTICES;
-    if !range.contains(&opts.void_vertices) {
-        return Err(KeelError::InvalidArgument(format!(
-            "--void-vertices {} is out of range: give {MIN_VOID_VERTICES} to {MAX_VOID_VERTICES}",
-            opts.void_vertices
-        )));
-    }
-    if opts.coarse_vertices != 0 && !range.contains(&opts.coarse_vertices) {
-        return Err(KeelError::InvalidArgument(format!(
-            "--coarse-vertices {} is out of range: give {MIN_VOID_VERTICES} to {MAX_VOID_VERTICES}, or 0 to carve \
-             every step at --void-vertices",
-            opts.coarse_vertices
-        )));
-    }
+    opts.check()?;
     let mut framed = outer.clone();
     framed.translate(-origin);
     // The void lies a wall inside the outer surface: size its edges from the offset area.

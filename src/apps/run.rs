@@ -32,6 +32,7 @@ pub fn run_carve(
     smooth: f64,
     mut input: Input,
 ) -> Result<AppOutcome> {
+    opts.check()?;
     // The centre of mass of any carving lies in the model's convex hull, so within its box.
     let bb = outer.bbox();
     if !(target.cmpge(bb.min).all() && target.cmple(bb.max).all()) {
@@ -64,6 +65,7 @@ pub fn run_carve(
 /// and the goal. `draft` (mm) from the lowest point, `fluid` (kg/m³); `input` is report.json's
 /// `input` section as the caller knows it (the model and how it was read).
 pub fn run_float(outer: &TriMesh, draft: f64, fluid: f64, opts: &CarveOptions, mut input: Input) -> Result<AppOutcome> {
+    opts.check()?;
     let target = super::float_target(outer, draft, opts.density, fluid)?;
     // The optimality bound doubles as the pre-check: no fractional void meeting the
     // equalities means no carving can (exit 3 before carving).
@@ -101,6 +103,7 @@ pub fn run_float(outer: &TriMesh, draft: f64, fluid: f64, opts: &CarveOptions, m
 /// carving, the top's figures before and after, the tip's radius of curvature, the
 /// printing-tolerance table and the goal.
 pub fn run_spin(outer: &TriMesh, given: Option<DVec3>, opts: &CarveOptions, mut input: Input) -> Result<AppOutcome> {
+    opts.check()?;
     if let Some(c) = given {
         check_contact(outer, c)?;
     }
@@ -178,6 +181,7 @@ pub struct StandPlan {
 /// support's centroid) inside it, and the optimality bound (a target out of its reach is
 /// noted, not refused).
 pub fn plan_stand(outer: &TriMesh, tolerance: f64, target: Option<DVec2>, opts: &CarveOptions) -> Result<StandPlan> {
+    opts.check()?;
     if !(tolerance >= 0.0 && tolerance.is_finite()) {
         return Err(KeelError::InvalidArgument(format!("--contact-tolerance must be ≥ 0, got {tolerance}")));
     }
@@ -202,12 +206,6 @@ pub fn plan_stand(outer: &TriMesh, tolerance: f64, target: Option<DVec2>, opts: 
     // The bound (the target's reach is the carving's own business: Step 2 keeps the closest
     // position reached, so a target no carving reaches is noted, not refused).
     let mut notes = Vec::new();
-    if !(opts.thickness > 0.0 && opts.thickness.is_finite()) {
-        return Err(KeelError::InvalidArgument(format!(
-            "the wall thickness must be positive, got {} mm",
-            opts.thickness
-        )));
-    }
     let bound = match bound::lower_bound(outer, BoundProblem::Stand { target }, opts.thickness, None) {
         Ok(b) => Ok(b),
         Err(e @ KeelError::Infeasible(_)) => {

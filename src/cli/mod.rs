@@ -102,7 +102,8 @@ pub fn check_out_dir(out: &Path) -> Result<()> {
 /// model `d/hollow.stl`), before any work is done.
 pub fn check_model_outside_result(model: &Path, out: &Path) -> Result<()> {
     let (Ok(m), Ok(o)) = (model.canonicalize(), out.canonicalize()) else { return Ok(()) };
-    let name = m.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    // Lower case: on a file system that ignores case, Hollow.STL is hollow.stl.
+    let name = m.file_name().map(|n| n.to_string_lossy().to_lowercase()).unwrap_or_default();
     if m.parent() == Some(o.as_path()) && apps::output::replaced_by_a_result(&name) {
         return Err(KeelError::InvalidArgument(format!(
             "the model {} is a result file of --out {}: writing the result would replace it; give another \
@@ -536,6 +537,10 @@ fn write_whole(path: &Path, mesh: &TriMesh) -> Result<()> {
 pub fn shapes(name: &str, size: f64, resolution: u32, out: &Path) -> Result<u8> {
     if !(size > 0.0 && size.is_finite()) {
         return Err(KeelError::InvalidArgument(format!("--size must be positive, got {size}")));
+    }
+    let ext = out.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    if !matches!(ext.as_str(), "obj" | "stl") {
+        return Err(KeelError::UnsupportedFormat { path: out.to_path_buf() });
     }
     if out.is_dir() {
         return Err(KeelError::InvalidArgument(format!("--out {} is a directory; give a file name", out.display())));

@@ -74,6 +74,15 @@ pub fn printed_bodies(dir: &Path, report: &Report) -> Result<PrintedBodies> {
             if report.interior_mesh.is_empty() { "interior.obj" } else { &report.interior_mesh }
         )));
     };
+    for (m, what) in [(&solid_m, "outer surface"), (&carved_m, "carved body")] {
+        if !(m.volume().is_finite() && m.volume() > 0.0) {
+            return Err(KeelError::InvalidArgument(format!(
+                "{}: the {what} has volume {} mm³ (the meshes are open, inside out, or the void is larger than the model)",
+                dir.display(),
+                m.volume()
+            )));
+        }
+    }
     // What is printed is hollow.stl: where it sits beside the void mesh, it must be the same body.
     let hollow = dir.join("hollow.stl");
     if source != "hollow.stl" && hollow.exists() {
@@ -96,15 +105,6 @@ pub fn printed_bodies(dir: &Path, report: &Report) -> Result<PrintedBodies> {
                  files of one result",
                 dir.display(),
                 wrong.join("; ")
-            )));
-        }
-    }
-    for (m, what) in [(&solid_m, "outer surface"), (&carved_m, "carved body")] {
-        if !(m.volume().is_finite() && m.volume() > 0.0) {
-            return Err(KeelError::InvalidArgument(format!(
-                "{}: the {what} has volume {} mm³ (the meshes are open, inside out, or the void is larger than the model)",
-                dir.display(),
-                m.volume()
             )));
         }
     }

@@ -37,11 +37,6 @@ pub fn parse(text: &str) -> Result<Report> {
             )));
         }
     }
-    if let Some(c) = r.input.contact_mm {
-        if !c.iter().all(|x| x.is_finite()) {
-            return Err(KeelError::InvalidArgument(format!("report.json: input.contact_mm must be finite, got {c:?}")));
-        }
-    }
     Ok(r)
 }
 
@@ -125,6 +120,10 @@ mod tests {
         assert_ne!(bad_tolerance, text);
         let e = parse(&bad_tolerance).unwrap_err();
         assert!(matches!(e, KeelError::InvalidArgument(_)) && e.to_string().contains("contact_tolerance_mm"), "{e}");
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        v["input"]["thickness_mm"] = serde_json::json!(0.0);
+        let e = parse(&v.to_string()).unwrap_err();
+        assert!(e.to_string().contains("input.thickness_mm must be positive"), "{e}");
         let missing = text.replacen("\"mass_kg\": 0.1,", "", 1);
         assert_ne!(missing, text);
         assert!(matches!(parse(&missing), Err(KeelError::Parse { .. })));

@@ -22,7 +22,7 @@ pub struct WallState {
 }
 
 impl WallState {
-    /// From the exact samples and each face's distance (`None`: not measured, or no closer
+    /// From the samples (exact at every vertex of a measured face) and each face's distance (`None`: not measured, or no closer
     /// than its lowest vertex).
     fn from_faces(mesh: &TriMesh, samples: Vec<WallSample>, dist: &[Option<f64>]) -> WallState {
         let mut sags = vec![0.0f64; samples.len()];
