@@ -38,12 +38,21 @@ pub fn shells(mesh: &TriMesh) -> Shells {
     let volumes: Vec<f64> = comps.iter().map(|c| c.volume).collect();
     let mut misnested = 0;
     if comps.len() > 1 && comps.len() <= MAX_NESTING_CHECK {
+        // A closed shell winds 0 times about a point outside its box: only shells whose box
+        // holds the point are summed.
+        let boxes: Vec<(glam::DVec3, glam::DVec3)> = comps
+            .iter()
+            .map(|c| {
+                let corners = c.triangles.iter().flat_map(|&t| mesh.corners(t as usize));
+                corners.fold((glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY), |(lo, hi), q| (lo.min(q), hi.max(q)))
+            })
+            .collect();
         for (i, c) in comps.iter().enumerate() {
             let p = mesh.positions[mesh.triangles[c.triangles[0] as usize][0] as usize];
             let w: f64 = comps
                 .iter()
                 .enumerate()
-                .filter(|&(j, _)| j != i)
+                .filter(|&(j, _)| j != i && p.cmpge(boxes[j].0).all() && p.cmple(boxes[j].1).all())
                 .flat_map(|(_, o)| &o.triangles)
                 .map(|&t| solid_angle(mesh.corners(t as usize), p))
                 .sum::<f64>()
