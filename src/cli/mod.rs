@@ -522,9 +522,9 @@ fn write_whole(path: &Path, mesh: &TriMesh) -> Result<()> {
         return io::write_mesh(path, mesh);
     }
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.keel-{}", std::process::id()));
+    let ext = path.extension().map(|e| e.to_string_lossy().into_owned()).unwrap_or_default();
     // The temporary keeps the extension, which says the format.
-    let tmp = tmp.with_extension(path.extension().unwrap_or_default());
+    let tmp = path.with_file_name(format!(".{name}.keel-{}.{ext}", std::process::id()));
     let result = io::write_mesh(&tmp, mesh).and_then(|()| {
         std::fs::rename(&tmp, path).map_err(|e| KeelError::Output { path: path.to_path_buf(), reason: e.to_string() })
     });
