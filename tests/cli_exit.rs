@@ -364,11 +364,12 @@ fn exit_2_for_options_out_of_range_and_nothing_written() {
     let dir = tempfile::tempdir().unwrap();
     let model = stand_box(dir.path());
     let out = dir.path().join("out");
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 5] = [
         (&["--smooth", "NaN"], "--smooth must be a finite weight ≥ 0, got NaN"),
         (&["--smooth=-5"], "--smooth must be a finite weight ≥ 0, got -5"),
         (&["--void-vertices", "1"], "--void-vertices 1 is out of range"),
         (&["--coarse-vertices", "10000000"], "--coarse-vertices 10000000 is out of range"),
+        (&["--thickness", "1e-9"], "thinner than any printer makes a wall: give at least 0.1 mm"),
     ];
     for (args, says) in cases {
         let res = keel().arg("stand").arg(&model).args(args).args(["--quiet", "--out"]).arg(&out).output().unwrap();

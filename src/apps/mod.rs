@@ -49,6 +49,9 @@ pub const COARSE_VERTICES: usize = 4000;
 /// vertices whatever is asked (too coarse to carve anything), above it the tracker's grid
 /// outgrows memory.
 pub const MIN_VOID_VERTICES: usize = 50;
+
+/// The thinnest wall a carving takes (mm): below what resin printers make.
+pub const MIN_WALL_MM: f64 = 0.1;
 pub const MAX_VOID_VERTICES: usize = 200_000;
 
 impl Default for CarveOptions {
@@ -102,6 +105,12 @@ impl CarveOptions {
         if !(self.thickness > 0.0 && self.thickness.is_finite()) {
             return Err(KeelError::InvalidArgument(format!(
                 "the wall thickness must be positive, got {} mm",
+                self.thickness
+            )));
+        }
+        if self.thickness < MIN_WALL_MM {
+            return Err(KeelError::InvalidArgument(format!(
+                "the wall thickness {} mm is thinner than any printer makes a wall: give at least {MIN_WALL_MM} mm",
                 self.thickness
             )));
         }
