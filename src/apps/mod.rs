@@ -49,10 +49,10 @@ pub const COARSE_VERTICES: usize = 4000;
 /// vertices whatever is asked (too coarse to carve anything), above it the tracker's grid
 /// outgrows memory.
 pub const MIN_VOID_VERTICES: usize = 50;
+pub const MAX_VOID_VERTICES: usize = 200_000;
 
 /// The thinnest wall a carving takes (mm): below what resin printers make.
 pub const MIN_WALL_MM: f64 = 0.1;
-pub const MAX_VOID_VERTICES: usize = 200_000;
 
 impl Default for CarveOptions {
     fn default() -> Self {

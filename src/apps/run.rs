@@ -35,7 +35,7 @@ pub fn run_carve(
     opts.check()?;
     // The centre of mass of any carving lies in the model's convex hull, so within its box.
     let bb = outer.bbox();
-    if !(target.cmpge(bb.min).all() && target.cmple(bb.max).all()) {
+    if !bb.contains(target) {
         let f = |p: DVec3| format!("({:.2}, {:.2}, {:.2})", p.x, p.y, p.z);
         return Err(KeelError::Infeasible(format!(
             "the target {} mm lies outside the model's bounding box {} to {} mm: the centre of mass of any \
@@ -182,9 +182,7 @@ pub struct StandPlan {
 /// noted, not refused).
 pub fn plan_stand(outer: &TriMesh, tolerance: f64, target: Option<DVec2>, opts: &CarveOptions) -> Result<StandPlan> {
     opts.check()?;
-    if !(tolerance >= 0.0 && tolerance.is_finite()) {
-        return Err(KeelError::InvalidArgument(format!("--contact-tolerance must be ≥ 0, got {tolerance}")));
-    }
+    support::check_contact_tolerance(tolerance)?;
     let poly = support::support_polygon(outer, tolerance);
     let (area, centroid) = support::polygon_area_centroid(&poly);
     if poly.len() < 3 || area < 1e-6 {

@@ -5,6 +5,16 @@ pub use crate::mesh::polygon::{convex_hull, inside_distance, polygon_area_centro
 use crate::mesh::TriMesh;
 use glam::{DVec2, DVec3};
 
+/// Refuses a contact tolerance (mm) that is negative or not finite.
+pub fn check_contact_tolerance(tolerance: f64) -> crate::error::Result<()> {
+    if !(tolerance >= 0.0 && tolerance.is_finite()) {
+        return Err(crate::error::KeelError::InvalidArgument(format!(
+            "--contact-tolerance must be ≥ 0, got {tolerance}"
+        )));
+    }
+    Ok(())
+}
+
 /// The support polygon of a mesh resting on z = z_min: the convex hull of the vertices
 /// within `tolerance` (mm) of the lowest point.
 pub fn support_polygon(mesh: &TriMesh, tolerance: f64) -> Vec<DVec2> {

@@ -379,10 +379,7 @@ pub fn bound_cmd(a: &BoundArgs) -> Result<u8> {
             )
         }
         "stand" => {
-            let tol = a.contact_tolerance;
-            if !(tol >= 0.0 && tol.is_finite()) {
-                return Err(KeelError::InvalidArgument(format!("--contact-tolerance must be ≥ 0, got {tol}")));
-            }
+            support::check_contact_tolerance(a.contact_tolerance)?;
             let poly = support::support_polygon(&outer, a.contact_tolerance);
             let (area, centroid) = support::polygon_area_centroid(&poly);
             if poly.len() < 3 || area < 1e-6 {
@@ -538,10 +535,7 @@ pub fn shapes(name: &str, size: f64, resolution: u32, out: &Path) -> Result<u8> 
     if !(size > 0.0 && size.is_finite()) {
         return Err(KeelError::InvalidArgument(format!("--size must be positive, got {size}")));
     }
-    let ext = out.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
-    if !matches!(ext.as_str(), "obj" | "stl") {
-        return Err(KeelError::UnsupportedFormat { path: out.to_path_buf() });
-    }
+    io::check_format(out)?;
     if out.is_dir() {
         return Err(KeelError::InvalidArgument(format!("--out {} is a directory; give a file name", out.display())));
     }

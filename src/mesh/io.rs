@@ -31,6 +31,12 @@ impl Format {
     }
 }
 
+/// Whether `path` names a format keel reads and writes (`.obj` or `.stl`, any case); else
+/// [`KeelError::UnsupportedFormat`] naming it.
+pub fn check_format(path: &Path) -> Result<()> {
+    Format::of(path).map(|_| ())
+}
+
 /// Reads a triangle mesh from an `.obj` or `.stl` file (chosen by extension, any
 /// case). Polygons are triangulated as fans; all objects and groups of an OBJ form
 /// one mesh; an STL may be ASCII or binary (a binary file may begin with "solid":

@@ -2,7 +2,7 @@
 //! outward-facing shell (positive volume) is a solid part; an inward-facing one (negative
 //! volume) is a cavity inside a part, as in keel's own `hollow.stl`.
 
-use super::TriMesh;
+use super::{Aabb, TriMesh};
 
 /// What the shells of a valid model are.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -40,11 +40,12 @@ pub fn shells(mesh: &TriMesh) -> Shells {
     if comps.len() > 1 && comps.len() <= MAX_NESTING_CHECK {
         // A closed shell winds 0 times about a point outside its box: only shells whose box
         // holds the point are summed.
-        let boxes: Vec<(glam::DVec3, glam::DVec3)> = comps
+        let boxes: Vec<Aabb> = comps
             .iter()
             .map(|c| {
-                let corners = c.triangles.iter().flat_map(|&t| mesh.corners(t as usize));
-                corners.fold((glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY), |(lo, hi), q| (lo.min(q), hi.max(q)))
+                let mut b = Aabb::empty();
+                c.triangles.iter().flat_map(|&t| mesh.corners(t as usize)).for_each(|q| b.grow(q));
+                b
             })
             .collect();
         for (i, c) in comps.iter().enumerate() {
@@ -52,7 +53,7 @@ pub fn shells(mesh: &TriMesh) -> Shells {
             let w: f64 = comps
                 .iter()
                 .enumerate()
-                .filter(|&(j, _)| j != i && p.cmpge(boxes[j].0).all() && p.cmple(boxes[j].1).all())
+                .filter(|&(j, _)| j != i && boxes[j].contains(p))
                 .flat_map(|(_, o)| &o.triangles)
                 .map(|&t| solid_angle(mesh.corners(t as usize), p))
                 .sum::<f64>()

@@ -89,16 +89,12 @@ pub fn printed_bodies(dir: &Path, report: &Report) -> Result<PrintedBodies> {
         let printed = MassProperties::from_moments(&Moments::of_mesh(&crate::mesh::io::read_mesh(&hollow)?), density);
         let carved = MassProperties::from_moments(&carved_m, density);
         let diag = outer.bbox().diagonal().max(f64::MIN_POSITIVE);
-        let di = (printed.inertia_com - carved.inertia_com).to_cols_array().iter().fold(0.0f64, |a, b| a.max(b.abs()));
-        let wrong: Vec<String> = [
-            ("mass", (printed.mass - carved.mass).abs() / carved.mass.abs()),
-            ("centre of mass", (printed.com - carved.com).length() / diag),
-            ("inertia", di / carved.principal().0.max_element().abs().max(f64::MIN_POSITIVE)),
-        ]
-        .into_iter()
-        .filter(|(_, rel)| !(*rel <= REPORT_TOLERANCE))
-        .map(|(quantity, rel)| format!("its {quantity} differs by {rel:.3e} (relative)"))
-        .collect();
+        let wrong: Vec<String> =
+            differences_from(&carved, (printed.mass, printed.com, printed.inertia_com), "hollow.stl", diag)
+                .into_iter()
+                .filter(|(_, rel, _)| !(*rel <= REPORT_TOLERANCE))
+                .map(|(quantity, rel, detail)| format!("{quantity}: {detail} (relative difference {rel:.3e})"))
+                .collect();
         if !wrong.is_empty() {
             return Err(KeelError::InvalidArgument(format!(
                 "{}: hollow.stl (what will be printed) is not the body {source}: {}; carve again, or restore the \
@@ -151,23 +147,30 @@ pub fn check_report(printed: &PrintedBodies, report: &Report) -> Result<MassChec
 
 /// (quantity, relative difference, what differs in words) for mass, centre and inertia.
 fn differences(mesh: &MassProperties, rep: &BodyReport, diag: f64) -> [(&'static str, f64, String); 3] {
-    let rel_mass = (rep.mass_kg - mesh.mass).abs() / mesh.mass.abs();
-    let com = glam::DVec3::from_array(rep.com_mm);
-    let rel_com = (com - mesh.com).length() / diag;
     let ri = glam::DMat3::from_cols_array_2d(&rep.inertia_com_kg_mm2).transpose();
-    let di = (ri - mesh.inertia_com).to_cols_array().iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    let other = (rep.mass_kg, glam::DVec3::from_array(rep.com_mm), ri);
+    differences_from(mesh, other, "report.json", diag)
+}
+
+/// [`differences`] between `mesh` (from the meshes) and the mass, centre of mass and inertia
+/// (about it) `other` that `source` gives.
+fn differences_from(
+    mesh: &MassProperties,
+    (mass, com, inertia): (f64, glam::DVec3, glam::DMat3),
+    source: &str,
+    diag: f64,
+) -> [(&'static str, f64, String); 3] {
+    let rel_mass = (mass - mesh.mass).abs() / mesh.mass.abs();
+    let rel_com = (com - mesh.com).length() / diag;
+    let di = (inertia - mesh.inertia_com).to_cols_array().iter().fold(0.0f64, |a, b| a.max(b.abs()));
     let scale = mesh.principal().0.max_element().abs().max(f64::MIN_POSITIVE);
     let nan_is_wrong = |r: f64| if r.is_nan() { f64::INFINITY } else { r };
     [
-        (
-            "mass_kg",
-            nan_is_wrong(rel_mass),
-            format!("{} kg in report.json, {} kg from the meshes", rep.mass_kg, mesh.mass),
-        ),
+        ("mass_kg", nan_is_wrong(rel_mass), format!("{mass} kg in {source}, {} kg from the meshes", mesh.mass)),
         (
             "com_mm",
             nan_is_wrong(rel_com),
-            format!("{:?} mm in report.json, {:?} mm from the meshes", rep.com_mm, mesh.com.to_array()),
+            format!("{:?} mm in {source}, {:?} mm from the meshes", com.to_array(), mesh.com.to_array()),
         ),
         (
             "inertia_com_kg_mm2",

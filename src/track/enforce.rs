@@ -6,8 +6,8 @@ use crate::track::outer::{FaceWall, WallSample};
 use rayon::prelude::*;
 
 /// The wall at a void's vertices and on its faces, what each linearisation needs (Eq. 22 and
-/// DESIGN.md §4): the exact sample at every vertex within reach, and per vertex the largest sag of its
-/// faces, `σ_T = min_v φ(v) − d_T` (d_T the face's exact distance to the outer surface),
+/// DESIGN.md §4): the exact sample at every vertex within reach, and per vertex the largest
+/// sag of its faces, `σ_T = min_v φ(v) − d_T` (d_T the face's exact distance to the outer surface),
 /// about L²/(8R) where the offset surface is concave seen from the void; the LP keeps each
 /// vertex that much above m, so that its faces stay at the wall rather than pass it.
 #[derive(Clone, Debug, PartialEq)]
@@ -22,8 +22,8 @@ pub struct WallState {
 }
 
 impl WallState {
-    /// From the samples (exact at every vertex of a measured face) and each face's distance (`None`: not measured, or no closer
-    /// than its lowest vertex).
+    /// From the samples (exact at every vertex of a measured face) and each face's distance
+    /// (`None`: not measured, or no closer than its lowest vertex).
     fn from_faces(mesh: &TriMesh, samples: Vec<WallSample>, dist: &[Option<f64>]) -> WallState {
         let mut sags = vec![0.0f64; samples.len()];
         for (ids, d) in mesh.triangles.iter().zip(dist) {
