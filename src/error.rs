@@ -2,29 +2,44 @@
 
 use std::path::PathBuf;
 
+/// Where a mesh defect is (the first one found), in the mesh's own coordinates (mm).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct At(pub [f64; 3]);
+
+impl std::fmt::Display for At {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let [x, y, z] = self.0;
+        write!(f, "({x:.3}, {y:.3}, {z:.3}) mm")
+    }
+}
+
+/// What to do about a defect a mesh editor repairs: where to look.
+const REPAIR: &str =
+    "a mesh editor repairs it (MeshLab: Filters > Cleaning and Repairing; Blender: the 3D-Print Toolbox's Clean Up)";
+
 /// A defect found in an input mesh.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MeshDefect {
-    #[error("the mesh is empty (no triangles)")]
+    #[error("the mesh is empty (no triangles): export the model as a surface of triangles (STL, or OBJ with faces)")]
     Empty,
-    #[error("the mesh is not closed: {count} boundary edge(s) (edges used by one triangle only); close the holes in a mesh editor")]
-    NotClosed { count: usize },
-    #[error("{count} non-manifold edge(s) (edges shared by more than two triangles)")]
-    NonManifoldEdges { count: usize },
-    #[error("{count} non-manifold vertex/vertices (a vertex whose triangles form more than one fan)")]
-    NonManifoldVertices { count: usize },
-    #[error("inconsistent orientation: {count} edge(s) traversed twice in the same direction; re-orient the faces consistently")]
-    InconsistentOrientation { count: usize },
-    #[error("{count} degenerate triangle(s) (zero area or repeated vertices)")]
-    DegenerateTriangles { count: usize },
-    #[error("{count} non-finite coordinate(s) (NaN or infinity)")]
+    #[error("the mesh is not closed: {count} boundary edge(s) (edges used by one triangle only), the first at {at}; close the holes in a mesh editor")]
+    NotClosed { count: usize, at: At },
+    #[error("{count} non-manifold edge(s) (edges shared by more than two triangles: duplicated faces, or parts touching along an edge), the first at {at}; remove duplicate faces, and join or separate the touching parts: {REPAIR}")]
+    NonManifoldEdges { count: usize, at: At },
+    #[error("{count} non-manifold vertex/vertices (a vertex whose triangles form more than one fan: parts touching at a point), the first at {at}; join or separate the parts there: {REPAIR}")]
+    NonManifoldVertices { count: usize, at: At },
+    #[error("inconsistent orientation: {count} edge(s) traversed twice in the same direction, the first at {at}; re-orient the faces consistently ({REPAIR})")]
+    InconsistentOrientation { count: usize, at: At },
+    #[error("{count} degenerate triangle(s) (zero area or repeated vertices), the first at {at}; merge close vertices and remove zero-area faces: {REPAIR}")]
+    DegenerateTriangles { count: usize, at: At },
+    #[error("{count} non-finite coordinate(s) (NaN or infinity): the file is damaged or was exported wrongly; export the model again")]
     NonFiniteCoordinates { count: usize },
     #[error("absurd coordinates: |{value:e}| mm exceeds the limit of {limit:e} mm; check the units")]
     AbsurdCoordinates { value: f64, limit: f64 },
-    #[error("{count} out-of-range vertex index/indices (largest {max_index}, but only {vertices} vertices)")]
+    #[error("{count} out-of-range vertex index/indices (largest {max_index}, but only {vertices} vertices): the file is truncated or damaged; export the model again")]
     IndexOutOfRange { count: usize, max_index: u64, vertices: usize },
-    #[error("{count} pair(s) of triangles intersect each other; the surface crosses itself")]
-    SelfIntersections { count: usize },
+    #[error("{count} pair(s) of triangles intersect each other (the surface crosses itself), the first at {at}; make it one surface that does not cross itself (a boolean union of overlapping parts, or a remesh): {REPAIR}")]
+    SelfIntersections { count: usize, at: At },
     #[error("{count} separate solid parts (closed shells, none inside another): they print as separate objects and cannot float, stand or spin as one body; carve each part on its own, or join them in a mesh editor")]
     SeparateParts { count: usize },
     #[error("{count} shell(s) out of place: a solid part inside another part (two solids overlap, and their volume would be counted twice: remove the inner part, or reverse it to make it a cavity), or an inward-facing shell outside all material (reverse it to face outward, or remove it)")]

@@ -29,17 +29,23 @@ fn missing_model_exits_2() {
     assert!(stderr_of(&out).contains("/nonexistent/model.obj"));
 }
 
-/// A mesh with a hole is refused with the number of boundary edges.
+/// A mesh with a hole is refused with the number of boundary edges, where the first is
+/// (the middle of an edge of the missing triangle) and what to do.
 #[test]
 fn open_mesh_is_refused_with_its_defect() {
     let dir = tempfile::tempdir().unwrap();
     let mut m = shapes::cuboid(DVec3::ZERO, DVec3::splat(10.0));
+    let [a, b, c] = m.corners(m.triangles.len() - 1);
     m.triangles.pop();
     let p = write(dir.path(), "open.obj", &m);
     let out = keel().arg("inspect").arg(&p).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = stderr_of(&out);
-    assert!(err.contains("not closed") && err.contains('3'), "{err}");
+    assert!(err.contains("not closed: 3 boundary edge(s)") && err.contains("close the holes"), "{err}");
+    let at = err.split("the first at (").nth(1).and_then(|r| r.split(") mm").next()).expect("a location");
+    let xyz: Vec<f64> = at.split(", ").map(|w| w.parse().unwrap()).collect();
+    let at = DVec3::new(xyz[0], xyz[1], xyz[2]);
+    assert!([(a, b), (b, c), (c, a)].iter().any(|&(p, q)| at.distance((p + q) * 0.5) < 1e-3), "{err}");
 }
 
 /// `keel inspect --json` on the box barge has the documented keys and the closed-form draft.

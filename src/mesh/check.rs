@@ -9,7 +9,7 @@
 
 use super::unionfind::UnionFind;
 use super::{intersect, TriMesh};
-use crate::error::MeshDefect;
+use crate::error::{At, MeshDefect};
 
 /// Largest accepted coordinate magnitude (mm): 1 km. Beyond it the file is almost
 /// certainly in other units (or garbage).
@@ -92,14 +92,14 @@ pub fn check_topology(mesh: &TriMesh) -> std::result::Result<MeshInfo, MeshDefec
     }
     let diagonal = bbox.diagonal();
     let area_limit = DEGENERATE_AREA_TOLERANCE * diagonal * diagonal;
-    let degenerate = (0..mesh.triangles.len())
+    let degenerate: Vec<usize> = (0..mesh.triangles.len())
         .filter(|&t| {
             let [a, b, c] = mesh.triangles[t];
             a == b || b == c || c == a || mesh.triangle_area(t) <= area_limit
         })
-        .count();
-    if degenerate > 0 {
-        return Err(MeshDefect::DegenerateTriangles { count: degenerate });
+        .collect();
+    if let Some(&first) = degenerate.first() {
+        return Err(MeshDefect::DegenerateTriangles { count: degenerate.len(), at: centroid(mesh, first) });
     }
 
     let Connectivity { mut triangle_sets, .. } = connectivity(mesh)?;
@@ -174,9 +174,9 @@ pub fn validate_model(mut mesh: TriMesh) -> std::result::Result<(TriMesh, MeshIn
         info.flipped = true;
         info.volume_mm3 = mesh.signed_volume();
     }
-    let crossings = self_intersecting_pairs(&mesh);
-    if crossings > 0 {
-        return Err(MeshDefect::SelfIntersections { count: crossings });
+    let crossings = intersect::self_intersections(&mesh);
+    if let Some(&(a, _)) = crossings.first() {
+        return Err(MeshDefect::SelfIntersections { count: crossings.len(), at: centroid(&mesh, a as usize) });
     }
     Ok((mesh, info))
 }
@@ -205,34 +205,46 @@ impl Connectivity {
 pub(crate) fn connectivity(mesh: &TriMesh) -> std::result::Result<Connectivity, MeshDefect> {
     let edges = sorted_edge_uses(mesh);
     let (mut boundary, mut non_manifold, mut misoriented) = (0, 0, 0);
+    // The first edge of each kind of defect, for the message.
+    let (mut first_boundary, mut first_non_manifold, mut first_misoriented) = (None, None, None);
     let mut triangle_sets = UnionFind::new(mesh.triangles.len());
     let mut corner_sets = UnionFind::new(3 * mesh.triangles.len());
     for run in edges.chunk_by(|x, y| (x.lo, x.hi) == (y.lo, y.hi)) {
         match run {
-            [_] => boundary += 1,
+            [e] => {
+                boundary += 1;
+                first_boundary.get_or_insert((e.lo, e.hi));
+            }
             [e, f] => {
                 if e.forward == f.forward {
                     misoriented += 1;
+                    first_misoriented.get_or_insert((e.lo, e.hi));
                 }
                 triangle_sets.union(e.corner_lo / 3, f.corner_lo / 3);
                 corner_sets.union(e.corner_lo, f.corner_lo);
                 corner_sets.union(e.corner_hi, f.corner_hi);
             }
-            _ => non_manifold += 1,
+            [e, ..] => {
+                non_manifold += 1;
+                first_non_manifold.get_or_insert((e.lo, e.hi));
+            }
+            [] => {}
         }
     }
-    if boundary > 0 {
-        return Err(MeshDefect::NotClosed { count: boundary });
+    let midpoint =
+        |(a, b): (u32, u32)| At(((mesh.positions[a as usize] + mesh.positions[b as usize]) * 0.5).to_array());
+    if let Some(e) = first_boundary {
+        return Err(MeshDefect::NotClosed { count: boundary, at: midpoint(e) });
     }
-    if non_manifold > 0 {
-        return Err(MeshDefect::NonManifoldEdges { count: non_manifold });
+    if let Some(e) = first_non_manifold {
+        return Err(MeshDefect::NonManifoldEdges { count: non_manifold, at: midpoint(e) });
     }
-    let pinched = non_manifold_vertex_count(mesh, &mut corner_sets);
-    if pinched > 0 {
-        return Err(MeshDefect::NonManifoldVertices { count: pinched });
+    let pinched = non_manifold_vertices(mesh, &mut corner_sets);
+    if let Some(&v) = pinched.first() {
+        return Err(MeshDefect::NonManifoldVertices { count: pinched.len(), at: At(mesh.positions[v].to_array()) });
     }
-    if misoriented > 0 {
-        return Err(MeshDefect::InconsistentOrientation { count: misoriented });
+    if let Some(e) = first_misoriented {
+        return Err(MeshDefect::InconsistentOrientation { count: misoriented, at: midpoint(e) });
     }
     Ok(Connectivity { edges, triangle_sets })
 }
@@ -310,7 +322,13 @@ fn sorted_edge_uses(mesh: &TriMesh) -> Vec<EdgeUse> {
 
 /// Vertices whose corners fall into more than one fan (corner set glued across
 /// the manifold edges at that vertex).
-fn non_manifold_vertex_count(mesh: &TriMesh, corner_sets: &mut UnionFind) -> usize {
+/// The centroid of triangle `t`, where a defect of it is reported.
+fn centroid(mesh: &TriMesh, t: usize) -> At {
+    let [a, b, c] = mesh.corners(t);
+    At(((a + b + c) / 3.0).to_array())
+}
+
+fn non_manifold_vertices(mesh: &TriMesh, corner_sets: &mut UnionFind) -> Vec<usize> {
     let mut fan = vec![u32::MAX; mesh.positions.len()];
     let mut pinched = vec![false; mesh.positions.len()];
     for c in 0..3 * mesh.triangles.len() as u32 {
@@ -322,7 +340,7 @@ fn non_manifold_vertex_count(mesh: &TriMesh, corner_sets: &mut UnionFind) -> usi
             pinched[v] = true;
         }
     }
-    pinched.iter().filter(|&&p| p).count()
+    (0..pinched.len()).filter(|&v| pinched[v]).collect()
 }
 
 #[cfg(test)]
@@ -356,8 +374,12 @@ mod tests {
     #[test]
     fn box_with_a_missing_triangle_is_not_closed() {
         let mut m = unit_box();
+        let [a, b, c] = m.corners(5);
         m.triangles.remove(5);
-        assert_eq!(validate_model(m), Err(MeshDefect::NotClosed { count: 3 }));
+        // Reported at the middle of one of the hole's three edges.
+        let Err(MeshDefect::NotClosed { count: 3, at: At(at) }) = validate_model(m) else { panic!("not NotClosed") };
+        let at = DVec3::from_array(at);
+        assert!([(a, b), (b, c), (c, a)].iter().any(|&(p, q)| at.distance((p + q) * 0.5) < 1e-12), "{at}");
     }
 
     #[test]
@@ -378,8 +400,10 @@ mod tests {
             }
         }
         assert_eq!(m.positions[3], m.positions[8]);
-        assert_eq!(check_topology(&m).map(|_| ()), Err(MeshDefect::NonManifoldEdges { count: 1 }));
-        assert_eq!(validate_model(m), Err(MeshDefect::NonManifoldEdges { count: 1 }));
+        // Reported at the middle of the shared edge.
+        let defect = MeshDefect::NonManifoldEdges { count: 1, at: At([1.0, 2.0, 1.5]) };
+        assert_eq!(check_topology(&m).map(|_| ()), Err(defect.clone()));
+        assert_eq!(validate_model(m), Err(defect));
     }
 
     #[test]
@@ -396,14 +420,20 @@ mod tests {
                 }
             }
         }
-        assert_eq!(validate_model(m), Err(MeshDefect::NonManifoldVertices { count: 1 }));
+        assert_eq!(validate_model(m), Err(MeshDefect::NonManifoldVertices { count: 1, at: At([0.0; 3]) }));
     }
 
     #[test]
     fn one_flipped_triangle_is_inconsistent_orientation() {
         let mut m = unit_box();
         m.triangles[7].swap(0, 1);
-        assert_eq!(validate_model(m), Err(MeshDefect::InconsistentOrientation { count: 3 }));
+        let [a, b, c] = m.corners(7);
+        let Err(MeshDefect::InconsistentOrientation { count: 3, at: At(at) }) = validate_model(m) else {
+            panic!("not InconsistentOrientation")
+        };
+        // Reported at the middle of one of the flipped triangle's edges.
+        let at = DVec3::from_array(at);
+        assert!([(a, b), (b, c), (c, a)].iter().any(|&(p, q)| at.distance((p + q) * 0.5) < 1e-12), "{at}");
     }
 
     #[test]
@@ -461,11 +491,16 @@ mod tests {
     #[test]
     fn zero_area_and_repeated_index_triangles_are_degenerate() {
         // m exactly on edge 1–2: collinear corners, zero area.
-        assert_eq!(validate_model(box_with_needle(0.0)), Err(MeshDefect::DegenerateTriangles { count: 1 }));
+        // Reported at the centroid of the first: the needle (1, 2, m), m the middle of 1–2,
+        // has its centroid at the middle of edge 1–2.
+        let b = box_with_needle(0.0);
+        let mid = ((b.positions[1] + b.positions[2]) * 0.5).to_array();
+        assert_eq!(validate_model(b), Err(MeshDefect::DegenerateTriangles { count: 1, at: At(mid) }));
         let mut m = unit_box();
         m.triangles.push([0, 0, 1]);
         m.triangles.push([2, 3, 2]);
-        assert_eq!(check_topology(&m).map(|_| ()), Err(MeshDefect::DegenerateTriangles { count: 2 }));
+        let first = ((m.positions[0] * 2.0 + m.positions[1]) / 3.0).to_array();
+        assert_eq!(check_topology(&m).map(|_| ()), Err(MeshDefect::DegenerateTriangles { count: 2, at: At(first) }));
     }
 
     #[test]
@@ -509,7 +544,25 @@ mod tests {
         m.append(&shapes::cuboid(DVec3::new(0.5, 0.7, 1.1), DVec3::new(1.7, 2.9, 4.3)));
         let expected = intersect::self_intersections(&m).len();
         assert!(expected > 0);
-        assert_eq!(validate_model(m), Err(MeshDefect::SelfIntersections { count: expected }));
+        let centroids: Vec<DVec3> = (0..m.triangles.len()).map(|t| m.corners(t).iter().sum::<DVec3>() / 3.0).collect();
+        let Err(MeshDefect::SelfIntersections { count, at: At(at) }) = validate_model(m) else {
+            panic!("not SelfIntersections")
+        };
+        assert_eq!(count, expected);
+        // Reported at the centroid of a triangle of one box that reaches into the other: its
+        // centroid is a face centre of one box, on a face that crosses the overlap
+        // [0.5, 1] × [0.7, 2] × [1.1, 3].
+        let at = DVec3::from_array(at);
+        assert!(centroids.iter().any(|c| c.distance(at) < 1e-12), "{at}");
+        let on_face = |lo: DVec3, hi: DVec3| {
+            (0..3).any(|k| (at[k] - lo[k]).abs() < 1e-12 || (at[k] - hi[k]).abs() < 1e-12)
+                && (0..3).all(|k| at[k] >= lo[k] - 1e-12 && at[k] <= hi[k] + 1e-12)
+        };
+        assert!(
+            on_face(DVec3::ZERO, DVec3::new(1.0, 2.0, 3.0))
+                || on_face(DVec3::new(0.5, 0.7, 1.1), DVec3::new(1.7, 2.9, 4.3)),
+            "{at}"
+        );
     }
 
     #[test]

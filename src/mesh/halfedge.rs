@@ -151,9 +151,12 @@ impl HalfEdgeMesh {
             return Err(bad(MeshDefect::NonFiniteCoordinates { count: nonfinite }));
         }
         check::check_indices(mesh).map_err(bad)?;
-        let degenerate = mesh.triangles.iter().filter(|&&[a, b, c]| a == b || b == c || c == a).count();
-        if degenerate > 0 {
-            return Err(bad(MeshDefect::DegenerateTriangles { count: degenerate }));
+        let repeats = |&[a, b, c]: &[u32; 3]| a == b || b == c || c == a;
+        if let Some(first) = mesh.triangles.iter().position(repeats) {
+            let count = mesh.triangles.iter().filter(|t| repeats(t)).count();
+            let [a, b, c] = mesh.corners(first);
+            let at = crate::error::At(((a + b + c) / 3.0).to_array());
+            return Err(bad(MeshDefect::DegenerateTriangles { count, at }));
         }
         let connectivity = check::connectivity(mesh).map_err(bad)?;
         let nt = mesh.triangles.len();

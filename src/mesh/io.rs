@@ -185,6 +185,14 @@ fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
         Ok((models, _materials)) => models,
         Err(e) => return Err(diagnose_obj(path, bytes).unwrap_or_else(|| parse_error(path, e.to_string()))),
     };
+    // tobj drops a face of one or two vertices without a word; the surface would then have
+    // a hole or a sliver where the file meant something else.
+    if let Some((n, line)) = std::str::from_utf8(bytes).ok().and_then(short_face) {
+        return Err(parse_error(
+            path,
+            format!("line {n}: a face needs at least three vertices: `{line}`; export the model as a surface of triangles or polygons"),
+        ));
+    }
     let mut positions = Vec::new();
     let mut triangles = Vec::new();
     for model in &models {
@@ -194,6 +202,15 @@ fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
         triangles.extend(m.indices.chunks_exact(3).map(|c| [c[0] + offset, c[1] + offset, c[2] + offset]));
     }
     Ok(welded(&positions, &triangles))
+}
+
+/// The first face (`f` line) of `text` with fewer than three vertices: its line number
+/// (1-based) and text.
+fn short_face(text: &str) -> Option<(usize, &str)> {
+    text.lines().enumerate().find_map(|(i, line)| {
+        let mut words = line.split_whitespace();
+        (words.next() == Some("f") && words.count() < 3).then(|| (i + 1, line.trim()))
+    })
 }
 
 fn parse_error(path: &Path, reason: String) -> KeelError {

@@ -172,6 +172,25 @@ fn obj_syntax_errors_name_the_line() {
     assert!(parse_reason(read_mesh(&path)).starts_with("line 2:"));
 }
 
+/// A closed tetrahedron with one more face of two vertices (or of one): refused at that
+/// line, where tobj alone drops it and reads a closed mesh.
+#[test]
+fn obj_faces_of_fewer_than_three_vertices_name_the_line() {
+    let dir = temp();
+    let path = dir.path().join("short.obj");
+    let tetra = "v 0 0 0\nv 10 0 0\nv 0 10 0\nv 0 0 10\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+    std::fs::write(&path, format!("{tetra}f 1 2\n")).unwrap();
+    let reason = parse_reason(read_mesh(&path));
+    assert!(
+        reason.starts_with("line 9:") && reason.contains("three vertices") && reason.contains("`f 1 2`"),
+        "{reason}"
+    );
+    std::fs::write(&path, format!("f 3\n{tetra}")).unwrap();
+    assert!(parse_reason(read_mesh(&path)).starts_with("line 1:"));
+    std::fs::write(&path, tetra).unwrap();
+    assert_eq!(read_mesh(&path).unwrap().triangles.len(), 4);
+}
+
 #[test]
 fn ascii_stl_syntax_errors_name_the_line() {
     let dir = temp();
