@@ -213,23 +213,31 @@ impl Tracker {
         if void.is_empty() || sites.is_empty() {
             return Ok(None);
         }
-        // The regions of a change at `sites` and the new implicit function on each.
-        let sample = |sites: &[DVec3]| {
-            self.change_regions(void, sites, forcing, scale).map(|regions| {
-                let fields: Vec<Vec<f64>> =
-                    regions.iter().map(|(sub, off)| self.implicit(sub, *off, void, forcing)).collect();
-                (regions, fields)
-            })
+        // The regions of a change at `sites` and the new implicit function on each. The
+        // function depends on the region alone (not on the sites): a region sampled before is
+        // taken as it was.
+        type Sampled = (Vec<(Grid, [usize; 3])>, Vec<Vec<f64>>);
+        let sample = |sites: &[DVec3], before: Option<Sampled>| -> Option<Sampled> {
+            let regions = self.change_regions(void, sites, forcing, scale)?;
+            let (old_regions, old_fields) = before.unwrap_or_default();
+            let fields = regions
+                .iter()
+                .map(|(sub, off)| match old_regions.iter().position(|r| r.0 == *sub && r.1 == *off) {
+                    Some(k) => old_fields[k].clone(),
+                    None => self.implicit(sub, *off, void, forcing),
+                })
+                .collect();
+            Some((regions, fields))
         };
         let mut sites = sites.to_vec();
-        let Some((mut regions, mut fields)) = sample(&sites) else { return Ok(None) };
+        let Some((mut regions, mut fields)) = sample(&sites, None) else { return Ok(None) };
         let changed = changed_surface(void, &regions, &fields, 0.5 * self.h(), 2.0 * self.params.target_edge);
         let near = NearSites::new(&sites, self.patch_radius(forcing, scale));
         let mut buf = Vec::new();
         let extra: Vec<DVec3> = changed.into_iter().filter(|&p| !near.contains(p, &mut buf)).collect();
         if !extra.is_empty() {
             sites.extend(extra);
-            let Some(again) = sample(&sites) else { return Ok(None) };
+            let Some(again) = sample(&sites, Some((regions, fields))) else { return Ok(None) };
             (regions, fields) = again;
         }
         Ok(self.stitch(void, &sites, forcing, scale, &regions, &fields)?.map(|m| (m, sites)))
