@@ -185,13 +185,8 @@ fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
         Ok((models, _materials)) => models,
         Err(e) => return Err(diagnose_obj(path, bytes).unwrap_or_else(|| parse_error(path, e.to_string()))),
     };
-    // tobj drops a face of one or two vertices without a word; the surface would then have
-    // a hole or a sliver where the file meant something else.
-    if let Some((n, line)) = std::str::from_utf8(bytes).ok().and_then(short_face) {
-        return Err(parse_error(
-            path,
-            format!("line {n}: a face needs at least three vertices: `{line}`; export the model as a surface of triangles or polygons"),
-        ));
+    if let Some((n, line, what)) = std::str::from_utf8(bytes).ok().and_then(ambiguous_obj_line) {
+        return Err(parse_error(path, format!("line {n}: {what}: `{line}`")));
     }
     let mut positions = Vec::new();
     let mut triangles = Vec::new();
@@ -204,12 +199,30 @@ fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
     Ok(welded(&positions, &triangles))
 }
 
-/// The first face (`f` line) of `text` with fewer than three vertices: its line number
-/// (1-based) and text.
-fn short_face(text: &str) -> Option<(usize, &str)> {
+/// The first line of `text` that tobj reads without a word but whose meaning is not the
+/// file's surface: its number (1-based), text and what is wrong. A face of one or two
+/// vertices is dropped (the surface then has a hole or loses a sliver the file meant); a
+/// vertex weight w ≠ 1 (`v x y z w`) divides the coordinates, as homogeneous ones, where
+/// the OBJ format gives w to rational curves and surfaces only and other readers ignore it.
+fn ambiguous_obj_line(text: &str) -> Option<(usize, &str, &'static str)> {
     text.lines().enumerate().find_map(|(i, line)| {
         let mut words = line.split_whitespace();
-        (words.next() == Some("f") && words.count() < 3).then(|| (i + 1, line.trim()))
+        let what = match words.next() {
+            Some("f") if words.clone().count() < 3 => {
+                "a face needs at least three vertices; export the model as a surface of triangles or polygons"
+            }
+            Some("v") => {
+                let w = (words.clone().count() == 4).then(|| words.nth(3)?.parse::<f64>().ok()).flatten();
+                if w.is_none_or(|w| w == 1.0) {
+                    return None;
+                }
+                "a vertex weight w other than 1, which readers take either to divide the coordinates or \
+                 to mean nothing; remove the fourth number (or divide x, y and z by it first, if the \
+                 file means homogeneous coordinates)"
+            }
+            _ => return None,
+        };
+        Some((i + 1, line.trim(), what))
     })
 }
 

@@ -191,6 +191,21 @@ fn obj_faces_of_fewer_than_three_vertices_name_the_line() {
     assert_eq!(read_mesh(&path).unwrap().triangles.len(), 4);
 }
 
+/// A vertex weight w ≠ 1 is refused at its line (tobj would halve that vertex for w = 2);
+/// w = 1 reads as if absent.
+#[test]
+fn obj_vertex_weights_other_than_one_name_the_line() {
+    let dir = temp();
+    let path = dir.path().join("w.obj");
+    let tetra = |w: &str| format!("v 0 0 0\nv 10 0 0 {w}\nv 0 10 0\nv 0 0 10\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n");
+    std::fs::write(&path, tetra("2")).unwrap();
+    let reason = parse_reason(read_mesh(&path));
+    assert!(reason.starts_with("line 2:") && reason.contains("weight") && reason.contains("`v 10 0 0 2`"), "{reason}");
+    std::fs::write(&path, tetra("1.0")).unwrap();
+    let m = read_mesh(&path).unwrap();
+    assert!(m.positions.contains(&DVec3::new(10.0, 0.0, 0.0)));
+}
+
 #[test]
 fn ascii_stl_syntax_errors_name_the_line() {
     let dir = temp();
