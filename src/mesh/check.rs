@@ -145,12 +145,6 @@ pub fn check_topology(mesh: &TriMesh) -> std::result::Result<MeshInfo, MeshDefec
     })
 }
 
-/// Number of pairs of triangles that intersect other than by the contact of mesh
-/// neighbours (see [`intersect::self_intersections`]).
-pub fn self_intersecting_pairs(mesh: &TriMesh) -> usize {
-    intersect::self_intersections(mesh).len()
-}
-
 /// Runs every check on an input model and returns it ready for use, with what was
 /// found. Order: coordinates, indices, degenerate triangles, closedness, manifold
 /// edges and vertices, orientation ([`check_topology`]); then unused vertices are
@@ -228,7 +222,7 @@ pub(crate) fn connectivity(mesh: &TriMesh) -> std::result::Result<Connectivity, 
                 non_manifold += 1;
                 first_non_manifold.get_or_insert((e.lo, e.hi));
             }
-            [] => {}
+            [] => {} // chunk_by gives no empty runs
         }
     }
     let midpoint =
@@ -320,14 +314,14 @@ fn sorted_edge_uses(mesh: &TriMesh) -> Vec<EdgeUse> {
     edges
 }
 
-/// Vertices whose corners fall into more than one fan (corner set glued across
-/// the manifold edges at that vertex).
 /// The centroid of triangle `t`, where a defect of it is reported.
 fn centroid(mesh: &TriMesh, t: usize) -> At {
     let [a, b, c] = mesh.corners(t);
     At(((a + b + c) / 3.0).to_array())
 }
 
+/// Vertices whose corners fall into more than one fan (corner set glued across
+/// the manifold edges at that vertex), in index order.
 fn non_manifold_vertices(mesh: &TriMesh, corner_sets: &mut UnionFind) -> Vec<usize> {
     let mut fan = vec![u32::MAX; mesh.positions.len()];
     let mut pinched = vec![false; mesh.positions.len()];
