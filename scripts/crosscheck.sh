@@ -11,8 +11,9 @@
 #   top-rounded    both engines find the carved top's threshold rate near 110 rad/s where the
 #                  Lagrange top (and keel spin's ω_min) say 64: on a rounded tip the fixed-point
 #                  top does not describe the motion; the carved top falls at the default rate.
-#   narrow-figure  the solid's recoverable tilt about its weakest edge: rapier 0.8°, MuJoCo
-#                  30°; other edges disagree with their static angles in rapier.
+#   narrow-figure  the solid's recoverable tilt about its weakest edge (static 3.3°): rapier
+#                  0°, MuJoCo 2.0°; in rapier the solid's edge at (0.97, 0.23) recovers to 8.2°
+#                  (static 5.7°) and the carved figure's at (0.05, 1.00) to 7.9° (static 10.0°).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"

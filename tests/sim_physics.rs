@@ -291,6 +291,56 @@ fn hull_contact_is_faithful_where_the_convex_polyhedron_is_not() {
     }
 }
 
+/// Tipped over one edge of a rounded base, a body rolls on along the rim towards its weakest
+/// edge; that is a fall over the edge tipped (`FALL_SIDE_DEG`), not a recovery. A 64-sided
+/// cylinder (radius 20, height 30 mm) with a dense insert that puts its centre of mass at
+/// (10, 0, 15) mm, searched about the edge whose normal is 19.7° round the rim from +x
+/// (three edges from the weakest, at ±2.81°). With d(φ) the distance of the centre of mass to
+/// the line of the edge whose normal is at φ (the apothem 20 cos(π/64) less 10 cos φ), the
+/// body released at rest at tilt θ about this edge has its centre of mass at
+/// h(θ) = d sin θ + c_z cos θ, and to fall over any edge it must reach the lowest pass,
+/// √(d_w² + c_z²) over the weakest edge: below the tilt where h reaches it (24.4°) no fall is
+/// possible (contacts only take energy), and beyond this edge's static angle atan(d / c_z)
+/// (35.1°) it falls over it at once. Judged by its tilt about the edge alone, the body
+/// rolling off towards +x looked recovered from 50°.
+#[test]
+fn tipped_over_a_rounded_rim_it_falls_as_the_edge_says() {
+    let outer = shapes::cylinder(20.0, 30.0, 64);
+    let mut p = props(&outer, &[], PLA);
+    p.com = DVec3::new(10.0, 0.0, 15.0);
+    let b = SimBody::new(&outer, RigidMass::from_properties(&p).unwrap()).unwrap();
+    let opts = StandOptions::default();
+    let params = SimParams::default();
+    let sup = body_support(&b, &opts);
+    // The 64-gon's vertices lie at multiples of 5.625°, its edges' normals halfway between.
+    let normal_deg = 3.5 * 5.625;
+    let axis = *sup
+        .axes
+        .iter()
+        .find(|a| {
+            let n = a.direction.cross(DVec3::Z);
+            (n.y.atan2(n.x).to_degrees() - normal_deg).abs() < 0.5
+        })
+        .expect("the edge 19.7° round the rim");
+    let apothem = 20.0 * (std::f64::consts::PI / 64.0).cos();
+    let tip = |normal: f64| ((apothem - 10.0 * normal.to_radians().cos()) / 15.0).atan().to_degrees();
+    let (weakest, want) = (tip(0.5 * 5.625), tip(normal_deg));
+    assert!((sup.axes[0].tip_angle.to_degrees() - weakest).abs() < 1e-6, "{}", sup.axes[0].tip_angle.to_degrees());
+    assert!((axis.tip_angle.to_degrees() - want).abs() < 1e-6, "{} vs {want}", axis.tip_angle.to_degrees());
+    // Lowest tilt that can reach the pass: d sin θ + c_z cos θ = R cos(θ − α) = √(d_w² + c_z²).
+    let (d, d_w) =
+        (apothem - 10.0 * normal_deg.to_radians().cos(), apothem - 10.0 * (0.5f64 * 5.625).to_radians().cos());
+    let (r_h, alpha) = (d.hypot(15.0), d.atan2(15.0));
+    let energy = (alpha - (d_w.hypot(15.0) / r_h).acos()).to_degrees();
+    let s = keel::sim::stand::search_axis(&b, &axis, &opts, &params).unwrap();
+    let r = s.recoverable_tilt_deg;
+    eprintln!(
+        "rim edge {normal_deg}° round: recoverable {r:.3}°; energy bound {energy:.3}°, static {want:.3}°, weakest edge's {weakest:.3}°"
+    );
+    let res = opts.search_resolution_deg;
+    assert!(r >= energy - res && r <= want + res, "{r} outside [{energy}, {want}]");
+}
+
 /// The simulated body carries exactly the explicit mass properties.
 #[test]
 fn world_body_has_the_explicit_mass_properties() {

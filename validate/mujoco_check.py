@@ -377,13 +377,14 @@ def recovers(sim, par, axis, deg, verts):
         if tilt > fall and axis["static_tip_angle_deg"] < 0.0:
             return False  # beyond an edge already: any fall counts (keel's rule)
         if tilt > fall:
-            # Fallen: over this edge (the tilt about its current direction), or over another.
+            # Fallen: over this edge (leaning within fall_side_deg of its outward normal, the
+            # normal to its current direction), or over another (keel's rule).
             r = sim.rotation()
             e = r @ np.asarray(axis["direction"], dtype=float)
             e = np.array([e[0], e[1], 0.0]) / max(math.hypot(e[0], e[1]), 1e-300)
             a = r[:, 2]
-            about = math.atan2(a @ np.cross(e, [0.0, 0.0, 1.0]), a[2])
-            return about <= fall
+            lean = np.array([a[0], a[1], 0.0]) / max(math.hypot(a[0], a[1]), 1e-300)
+            return lean @ np.cross(e, [0.0, 0.0, 1.0]) < math.cos(math.radians(s["fall_side_deg"]))
         came_back |= tilt < limit
         if deg > par["tilt_limit_deg"] and tilt < limit and np.linalg.norm(sim.angvel()) < s["rest_angular_speed_rad_s"]:
             calm += sim.dt

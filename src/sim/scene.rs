@@ -21,7 +21,7 @@
 //! - stand: `release_height_m`, `initial_tilt_deg`, `tilt_limit_deg`, `settle_window_s`,
 //!   `sample_hz`, `tip_axis.{solid,carved}.{point_m, direction, static_tip_angle_deg}` (the
 //!   weakest support edge: a positive rotation about it tips the body over it), `search.
-//!   {resolution_deg, trial_seconds, fall_margin_deg, rest_angular_speed_rad_s, rest_time_s}`
+//!   {resolution_deg, trial_seconds, fall_margin_deg, fall_side_deg, rest_angular_speed_rad_s, rest_time_s}`
 //!   (the recoverable-tilt bisection of [`super::stand::search_axis`]);
 //! - spin: `rate_rad_s`, `initial_tilt_deg`, `tilt_limit_deg`, `contact_point_m`, `sample_hz`;
 //! - float: `fluid.{density, waterline_z, linear_damping, angular_damping}` (kg/m³, m,
@@ -225,6 +225,7 @@ pub struct StandParameters {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StandSearch {
     pub fall_margin_deg: f64,
+    pub fall_side_deg: f64,
     pub resolution_deg: f64,
     pub rest_angular_speed_rad_s: f64,
     pub rest_time_s: f64,

@@ -312,6 +312,12 @@ pub fn run_stand(
 /// The search's fall criterion (°): a trial has fallen once its tilt exceeds the initial
 /// tilt by this much (scene.json `search.fall_margin_deg`).
 pub const FALL_MARGIN_DEG: f64 = 10.0;
+/// A fall leaning within this angle (°) of a searched edge's outward normal is a fall over
+/// that edge (scene.json `search.fall_side_deg`): on a rounded base the edges next to it, a
+/// few degrees round the rim, are as weak, and a body tipped over one rolls on over them,
+/// while a weaker edge elsewhere (across a corner of a polygon, or on the far side) lies
+/// farther round.
+pub const FALL_SIDE_DEG: f64 = 45.0;
 /// A body turning slower than this (rad/s) is still (scene.json `search.rest_angular_speed_rad_s`).
 pub const REST_ANGULAR_SPEED_RAD_S: f64 = 0.05;
 /// A body still for this long (s) is at rest (scene.json `search.rest_time_s`).
@@ -391,7 +397,10 @@ pub fn recovers(body: &SimBody, axis: &TipAxis, deg: f64, opts: &StandOptions, p
 /// [`recovers`], or with `over_axis_only`, whether the body does not tip over `axis` itself:
 /// a body that rocks back and falls over another edge (one weaker than `axis`) has not
 /// tipped over `axis`, which is what the static tip-over angle about `axis` predicts. The
-/// tilt about `axis` is the rotation of the body's z axis about the axis's current direction.
+/// fall is over `axis` when it leans, as it passes the fall tilt, within [`FALL_SIDE_DEG`] of
+/// the edge's outward normal (the horizontal direction of the body's z axis against the
+/// normal to the axis's current direction): tipped over one edge of a rounded base, a body
+/// rolls on along the rim over its neighbours, and that is a fall over `axis` too.
 pub fn recovers_about(
     body: &SimBody,
     axis: &TipAxis,
@@ -419,9 +428,9 @@ pub fn recovers_about(
             }
             let r = world.pose().rotation;
             let e = (r * axis.direction).truncate().extend(0.0).normalize_or_zero();
-            let a = r * DVec3::Z;
-            let about = a.dot(e.cross(DVec3::Z)).atan2(a.z);
-            return Ok(about <= fall);
+            // A positive rotation about e leans the body's z axis towards e × z.
+            let lean = (r * DVec3::Z).truncate().extend(0.0).normalize_or_zero();
+            return Ok(lean.dot(e.cross(DVec3::Z)) < FALL_SIDE_DEG.to_radians().cos());
         }
         came_back |= tilt < limit;
         // Back upright from a tilt above the limit and still for 0.1 s: it has recovered.

@@ -43,7 +43,9 @@ use super::printed::{check_report, printed_bodies, MassCheck, PrintedBodies};
 use super::report::{self, App, Report};
 use super::scene::*;
 use super::spin::{check_theory, contact_point, run_spin, top_figures, SpinMetrics, SpinOptions};
-use super::stand::{run_stand, StandMetrics, StandOptions, FALL_MARGIN_DEG, REST_ANGULAR_SPEED_RAD_S, REST_TIME_S};
+use super::stand::{
+    run_stand, StandMetrics, StandOptions, FALL_MARGIN_DEG, FALL_SIDE_DEG, REST_ANGULAR_SPEED_RAD_S, REST_TIME_S,
+};
 use super::theory::TheoryCheck;
 use super::trace::{round_to, Trace};
 use super::world::SimParams;
@@ -292,6 +294,7 @@ pub fn validate(
                     sample_hz: o.sample_hz,
                     search: StandSearch {
                         fall_margin_deg: FALL_MARGIN_DEG,
+                        fall_side_deg: FALL_SIDE_DEG,
                         resolution_deg: o.search_resolution_deg,
                         rest_angular_speed_rad_s: REST_ANGULAR_SPEED_RAD_S,
                         rest_time_s: REST_TIME_S,
