@@ -38,11 +38,14 @@ fn demo_models_fail_solid_and_pass_carved() {
     assert!(f(&r["before"]["com_axis_offset_mm"]) > 0.3 && f(&r["before"]["axis_tilt_deg"]) > 1.0);
     assert!(f(&r["after"]["com_axis_offset_mm"]) < 1e-3 && f(&r["after"]["axis_tilt_deg"]) < 0.01);
 
-    // Stand: the solid's centre of mass is outside its support polygon, the carved one's inside.
+    // Stand: the solid's centre of mass is outside its support polygon, the carved one's inside,
+    // over its target.
     let r = read("stand-figure");
     assert!(f(&r["before"]["tip_over_angle_deg"]) < 0.0, "the solid falls over");
     assert!(f(&r["after"]["tip_over_angle_deg"]) > 10.0, "the carved figure stands with margin");
+    assert!(f(&r["after"]["com_offset_mm"]) < 1e-3, "{}", r["after"]["com_offset_mm"]);
     for d in ["float-boat", "spin-top", "stand-figure"] {
+        assert_eq!(read(d)["goal_met"], Value::Bool(true), "{d} meets its carving goal");
         for file in ["interior.obj", "hollow.stl", "trace.json", "convergence.png", "section.png"] {
             assert!(dir.path().join(d).join(file).exists(), "{d}/{file}");
         }

@@ -2,7 +2,7 @@
 //! the GZ curve (float), the simulated tilt or heel against time (solid against carved,
 //! and rapier against MuJoCo when `mujoco_check.json` is there).
 
-use super::{line_chart, section, Series, CARVED, OTHER, REFERENCE, SOLID};
+use super::{dot_chart, line_chart, section, Series, CARVED, OTHER, REFERENCE, SOLID};
 use crate::error::{KeelError, Result};
 use crate::mesh::{io, TriMesh};
 use crate::report::{GzPointReport, Report};
@@ -231,7 +231,7 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
         rows.retain(|s| !s.points.is_empty());
         if !rows.is_empty() {
             let p = dir.join(format!("theory-{scenario}.png"));
-            line_chart(
+            dot_chart(
                 &p,
                 &format!("{scenario}: simulation against theory (rows of validation.json, clamped to ±5)"),
                 "theory row",

@@ -80,7 +80,21 @@ pub fn line_chart(
     series: &[Series],
     hlines: &[(f64, &str)],
 ) -> Result<()> {
-    png_and_svg!(path, SIZE, line_chart_on(title, x_label, y_label, series, hlines))
+    png_and_svg!(path, SIZE, line_chart_on(title, x_label, y_label, series, hlines, false))
+}
+
+/// [`line_chart`] with each point a marker and no line between them, for points that are
+/// separate items (rows of a table) rather than samples of a curve: filled for a solid
+/// series, hollow for a dashed one. The x range is widened by half a unit each side.
+pub fn dot_chart(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    hlines: &[(f64, &str)],
+) -> Result<()> {
+    png_and_svg!(path, SIZE, line_chart_on(title, x_label, y_label, series, hlines, true))
 }
 
 fn line_chart_on<DB: DrawingBackend>(
@@ -91,11 +105,13 @@ fn line_chart_on<DB: DrawingBackend>(
     y_label: &str,
     series: &[Series],
     hlines: &[(f64, &str)],
+    markers: bool,
 ) -> Result<()> {
     let e = plot_err(path);
     root.fill(&WHITE).map_err(plot_err(path))?;
     let hy: Vec<f64> = hlines.iter().map(|h| h.0).collect();
     let (x0, x1, y0, y1) = bounds(series, &hy);
+    let (x0, x1) = if markers { (x0.floor() - 0.5, x1.ceil() + 0.5) } else { (x0, x1) };
     let mut chart = ChartBuilder::on(&root)
         .caption(title, (FONT, 34))
         .margin(20)
@@ -103,15 +119,18 @@ fn line_chart_on<DB: DrawingBackend>(
         .y_label_area_size(100)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(plot_err(path))?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
+    // Separate items are numbered: only whole numbers on the x axis.
+    let whole = |x: &f64| if (x - x.round()).abs() < 1e-6 { format!("{x:.0}") } else { String::new() };
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(x_label)
         .y_desc(y_label)
         .label_style((FONT, 22))
         .axis_desc_style((FONT, 26))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(plot_err(path))?;
+        .light_line_style(RGBColor(235, 235, 235));
+    if markers {
+        mesh.x_label_formatter(&whole);
+    }
+    mesh.draw().map_err(plot_err(path))?;
     for &(y, label) in hlines {
         let anno = chart
             .draw_series(LineSeries::new(vec![(x0, y), (x1, y)], REFERENCE.stroke_width(1)))
@@ -122,6 +141,16 @@ fn line_chart_on<DB: DrawingBackend>(
     }
     for s in series {
         let style = s.color.stroke_width(3);
+        if markers {
+            let (c, filled) = (s.color, !s.dashed);
+            let dot = move |p: (f64, f64)| Circle::new(p, 7, if filled { c.filled() } else { c.stroke_width(2) });
+            chart
+                .draw_series(s.points.iter().map(|&p| dot(p)))
+                .map_err(plot_err(path))?
+                .label(s.name)
+                .legend(move |(x, y)| Circle::new((x + 15, y), 7, if filled { c.filled() } else { c.stroke_width(2) }));
+            continue;
+        }
         let anno = if s.dashed {
             chart.draw_series(DashedLineSeries::new(s.points.iter().copied(), 12, 8, style)).map_err(plot_err(path))?
         } else {
