@@ -80,7 +80,7 @@ pub fn line_chart(
     series: &[Series],
     hlines: &[(f64, &str)],
 ) -> Result<()> {
-    png_and_svg!(path, SIZE, line_chart_on(title, x_label, y_label, series, hlines, false))
+    png_and_svg!(path, SIZE, line_chart_on([title, x_label, y_label], series, hlines, false))
 }
 
 /// [`line_chart`] with each point a marker and no line between them, for points that are
@@ -94,15 +94,13 @@ pub fn dot_chart(
     series: &[Series],
     hlines: &[(f64, &str)],
 ) -> Result<()> {
-    png_and_svg!(path, SIZE, line_chart_on(title, x_label, y_label, series, hlines, true))
+    png_and_svg!(path, SIZE, line_chart_on([title, x_label, y_label], series, hlines, true))
 }
 
 fn line_chart_on<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     path: &Path,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
+    [title, x_label, y_label]: [&str; 3],
     series: &[Series],
     hlines: &[(f64, &str)],
     markers: bool,
