@@ -341,6 +341,62 @@ fn tipped_over_a_rounded_rim_it_falls_as_the_edge_says() {
     assert!(r >= energy - res && r <= want + res, "{r} outside [{energy}, {want}]");
 }
 
+/// On a rounded rim the body rolls on the fillet and tips later than its support polygon
+/// says. A cylinder of radius 20 and height 30 mm (64 sides) whose bottom edge is rounded
+/// to a quarter circle of radius 8 mm (128 segments), its centre of mass put at (5, 0, 20)
+/// mm: tilted about its weakest support edge (normal 2.81° round from +x, where the hull's
+/// rings reach ρ cos 2.81°), it tips once the centre of mass stands above the fillet's
+/// contact, the point of the profile x(t) = (12 + 8 sin t) cos 2.81°, z(t) = 8 (1 − cos t)
+/// whose tangent is normal to the line to the centre of mass (solved here by bisection):
+/// 30.2°. The support polygon's edge (the points within 0.5 mm of the ground, out to
+/// ρ = 14.8 mm) says 26.0°.
+#[test]
+fn on_a_rounded_rim_it_tips_where_the_fillet_says() {
+    let (fillet, n) = (8.0, 128);
+    let mut profile = vec![(0.0, 0.0)];
+    for i in 0..=n {
+        let t = std::f64::consts::FRAC_PI_2 * i as f64 / n as f64;
+        profile.push((12.0 + fillet * t.sin(), fillet * (1.0 - t.cos())));
+    }
+    profile.extend([(20.0, 30.0), (0.0, 30.0)]);
+    let outer = shapes::revolve(&profile, 64);
+    let mut p = props(&outer, &[], PLA);
+    p.com = DVec3::new(5.0, 0.0, 20.0);
+    let b = SimBody::new(&outer, RigidMass::from_properties(&p).unwrap()).unwrap();
+    let (opts, params) = (StandOptions::default(), SimParams::default());
+    let sup = body_support(&b, &opts);
+    let axis = sup.axes[0];
+    let n_out = axis.direction.cross(DVec3::Z);
+    let alpha = n_out.y.atan2(n_out.x).abs();
+    assert!((alpha.to_degrees() - 2.8125).abs() < 1e-6, "{}", alpha.to_degrees());
+    // The contact: tangent (cos α cos t, sin t) normal to P(t) − C, C = (5 cos α, 20).
+    let pt = |t: f64| (alpha.cos() * (12.0 + fillet * t.sin()), fillet * (1.0 - t.cos()));
+    let f = |t: f64| {
+        let (x, z) = pt(t);
+        alpha.cos() * t.cos() * (x - 5.0 * alpha.cos()) + t.sin() * (z - 20.0)
+    };
+    let (mut lo, mut hi) = (0.0, std::f64::consts::FRAC_PI_2);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let (x, z) = pt(lo);
+    let want = (x - 5.0 * alpha.cos()).atan2(20.0 - z).to_degrees();
+    let polygon = ((14.79 * alpha.cos() - 5.0 * alpha.cos()) / 20.0).atan().to_degrees();
+    let predicted = axis.tip_angle.to_degrees();
+    // The profile is a polygon: its contact vertex is within half a segment (0.1 mm) of the
+    // smooth curve's, 0.3° seen from the centre of mass 19 mm away.
+    assert!((predicted - want).abs() < 0.3, "rolling tip angle {predicted} vs closed form {want}");
+    let s = keel::sim::stand::search_axis(&b, &axis, &opts, &params).unwrap();
+    let r = s.recoverable_tilt_deg;
+    eprintln!("rounded rim: recoverable {r:.3}°; fillet {want:.3}°, keel's rolling {predicted:.3}°, support polygon {polygon:.2}°");
+    assert!((r - want).abs() <= opts.tip_angle_tolerance_deg, "{r} vs {want}");
+}
+
 /// The simulated body carries exactly the explicit mass properties.
 #[test]
 fn world_body_has_the_explicit_mass_properties() {

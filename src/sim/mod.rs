@@ -40,6 +40,16 @@
 //! with a mesh's convex hull) finds the same, also on a tall body rocking on a rounded,
 //! finely faceted rim (9.60° against 9.91°).
 //!
+//! **Stand theory: the hull rolled about each support edge** ([`support::rolling_tip_angle`]).
+//! The support polygon (the points within 0.5 mm of the lowest) gives the edges; the
+//! predicted tip-over angle about an edge's direction is the first barrier of the centre of
+//! mass's height as the convex hull rolls on the plane, past any rest within the tilt limit.
+//! On a sharp edge it is atan(d / h); on a rounded rim the contact moves outwards and the
+//! polygon's edge, inside the rim, says too little: a cylinder with an 8 mm fillet recovers
+//! from 30.06° where the fillet's closed form says 30.19° and the polygon 26.05° (test
+//! `on_a_rounded_rim_it_tips_where_the_fillet_says`); the demo's leaning figure 33.83°
+//! against 33.71° (the polygon: 34.22°).
+//!
 //! **Time step: 1/1000 s with contact, 1/500 s afloat.** Convergence (test
 //! `default_step_is_converged`): a top at 1.5 × its minimal rate reaches a largest tilt of
 //! 4.74°, 3.33°, 2.82°, 2.68° at steps of 4, 2, 1, 0.5 ms (first order; 1 ms is within

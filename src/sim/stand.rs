@@ -4,7 +4,7 @@
 //! of §5.
 
 use super::body::{SimBody, MM};
-use super::support::{support, Support, TipAxis};
+use super::support::{rolling_tip_angle, support, Support, TipAxis};
 use super::theory::{Margin, TheoryCheck};
 use super::trace::{stride, Trace};
 use super::world::{BodyPose, InitialState, SimParams, World};
@@ -141,11 +141,21 @@ pub struct StandRun {
     pub trace: Trace,
 }
 
-/// The support of `body` in its file pose.
+/// The support of `body` in its file pose, each axis's tip-over angle the rolling one of the
+/// body's convex hull about the axis's direction ([`rolling_tip_angle`], at rest within the
+/// tilt limit): on a sharp edge it is the support polygon's atan(d_edge / (c_z − z_min)), on
+/// a rounded rim the contact moves outwards as the body tilts and the angle is larger.
 pub fn body_support(body: &SimBody, opts: &StandOptions) -> Support {
-    // All surface vertices, as the stand application does: a vertex within the tolerance
-    // of the lowest point touches the ground even when it is not a vertex of the hull.
-    support(&body.surface.positions, body.mass.com, opts.support_tolerance_mm * MM, 8)
+    // The edges of the support polygon of all surface vertices, as the stand application
+    // does (a vertex within the tolerance of the lowest point touches the ground even when
+    // it is not a vertex of the hull), give the directions.
+    let mut sup = support(&body.surface.positions, body.mass.com, opts.support_tolerance_mm * MM, 8);
+    let rest = opts.tilt_limit_deg.to_radians();
+    for a in &mut sup.axes {
+        a.tip_angle = rolling_tip_angle(&body.hull.positions, body.mass.com, a.direction, rest);
+    }
+    sup.axes.sort_by(|a, b| a.tip_angle.total_cmp(&b.tip_angle));
+    sup
 }
 
 /// The pose that rests the body on z = 0 tilted by `angle` (rad) about `axis`
@@ -254,7 +264,8 @@ pub fn run_stand(
                 s.recoverable_tilt_deg,
                 tolerance,
                 format!(
-                    "static tip-over angle atan(d_edge / (c_z − z_min)) about this support edge (0 when the centre of mass is outside), \
+                    "static tip-over angle of the convex hull rolled about this support edge's direction, the first barrier of the \
+                     centre of mass's height (atan(d_edge / (c_z − z_min)) on a sharp edge; 0 when it falls from upright), \
                      tolerance {} ° plus the base's height spread {:.3} mm over the distance to the centre of mass; \
                      simulated: bisection on the tilt released at rest",
                     opts.tip_angle_tolerance_deg,
