@@ -11,9 +11,9 @@
 #   top-rounded    both engines find the carved top's threshold rate near 110 rad/s where the
 #                  Lagrange top (and keel spin's ω_min) say 64: on a rounded tip the fixed-point
 #                  top does not describe the motion; the carved top falls at the default rate.
-#   narrow-figure  the solid's recoverable tilt about its weakest edge (static 3.3°): rapier
-#                  0°, MuJoCo 2.0°; in rapier the solid's edge at (0.97, 0.23) recovers to 8.2°
-#                  (static 5.7°) and the carved figure's at (0.05, 1.00) to 7.9° (static 10.0°).
+#   narrow-figure  in rapier the carved figure, which rests tilted 2.3° on its uneven base,
+#                  recovers to 7.9° about its edge at (0.05, 1.00) where its hull rolled about
+#                  that edge tips at 5.7° (the engines agree with each other on every row).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
