@@ -152,7 +152,11 @@ pub fn body_support(body: &SimBody, opts: &StandOptions) -> Support {
     let mut sup = support(&body.surface.positions, body.mass.com, opts.support_tolerance_mm * MM, 8);
     let rest = opts.tilt_limit_deg.to_radians();
     for a in &mut sup.axes {
-        a.tip_angle = rolling_tip_angle(&body.hull.positions, body.mass.com, a.direction, rest);
+        // (A hull flat in the plane normal to the axis has no profile: the polygon's angle.)
+        let rolled = rolling_tip_angle(&body.hull.positions, body.mass.com, a.direction, rest);
+        if rolled.is_finite() {
+            a.tip_angle = rolled;
+        }
     }
     sup.axes.sort_by(|a, b| a.tip_angle.total_cmp(&b.tip_angle));
     sup
