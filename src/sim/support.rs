@@ -266,6 +266,65 @@ mod tests {
         assert!((a - 0.1f64.atan2(30.3)).abs() < 1e-12, "{}", a.to_degrees());
     }
 
+    /// Against the height sampled every 1e-4 rad (its local maxima and minima read off the
+    /// samples, the same rule applied): random bodies, random directions, rest limits 1-6°.
+    #[test]
+    fn rolling_tip_angle_matches_the_sampled_height() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (step, mut checked) = (1e-4, 0);
+        for _ in 0..200 {
+            // A base w wide, uneven by up to 0.5 mm, under a body that overhangs it.
+            let w = 2.0 + 18.0 * rnd();
+            let mut pts: Vec<DVec3> =
+                (0..30).map(|_| DVec3::new(w * (2.0 * rnd() - 1.0), w * (2.0 * rnd() - 1.0), -0.5 * rnd())).collect();
+            pts.extend((0..30).map(|_| DVec3::new(50.0 * rnd() - 25.0, 50.0 * rnd() - 25.0, 2.0 + 48.0 * rnd())));
+            let com = DVec3::new(1.2 * w * (2.0 * rnd() - 1.0), 1.2 * w * (2.0 * rnd() - 1.0), 5.0 + 35.0 * rnd());
+            let phi = std::f64::consts::TAU * rnd();
+            let dir = DVec3::new(phi.cos(), phi.sin(), 0.0);
+            let limit = (1.0 + 5.0 * rnd()).to_radians();
+            let got = rolling_tip_angle(&pts, com, dir, limit);
+            let out = dir.cross(DVec3::Z);
+            let h = |t: f64| {
+                let u = DVec3::Z * t.cos() - out * t.sin();
+                pts.iter().map(|&v| (com - v).dot(u)).fold(f64::NEG_INFINITY, f64::max)
+            };
+            let n = (std::f64::consts::FRAC_PI_2 / step) as usize;
+            let hs: Vec<f64> = (0..=n + 1).map(|i| h(i as f64 * step)).collect();
+            let (mut barrier, mut rested, mut want) = (None, hs[1] > hs[0], None);
+            for i in 1..n {
+                let t = i as f64 * step;
+                if hs[i] > hs[i - 1] && hs[i] >= hs[i + 1] {
+                    barrier = Some(t);
+                } else if hs[i] < hs[i - 1] && hs[i] <= hs[i + 1] {
+                    if t > limit {
+                        want = Some(barrier.unwrap_or(f64::NAN));
+                        break;
+                    }
+                    (barrier, rested) = (None, true);
+                }
+            }
+            let want = want.unwrap_or(barrier.unwrap_or(if rested { std::f64::consts::FRAC_PI_2 } else { f64::NAN }));
+            // Falling from upright: the lowest point's angle, ≤ 0 (not sampled).
+            if want.is_nan() {
+                assert!(got <= 0.0, "{got}");
+                continue;
+            }
+            // Rests and barriers within a sample of the limit are ambiguous to the samples.
+            if (want - limit).abs() < 2.0 * step {
+                continue;
+            }
+            assert!((got - want).abs() <= 2.0 * step, "{} vs sampled {}", got.to_degrees(), want.to_degrees());
+            checked += 1;
+        }
+        assert!(checked >= 100, "{checked} of 200 checked");
+    }
+
     #[test]
     fn hull_2d_is_ccw() {
         let pts = [
