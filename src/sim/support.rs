@@ -101,9 +101,10 @@ pub fn support(positions: &[DVec3], com: DVec3, tolerance: f64, directions: usiz
 }
 
 /// Static tip-over angle (rad) of a rigid body on a plane turned about the horizontal
-/// `direction` (a positive angle leans it towards `direction × z`): the first local maximum at
-/// a positive angle of the height of its centre of mass `com` above the lowest of its
-/// `points` (body frame), h(θ) = max over points v of (c − v) · R(θ)ᵀ z. Turned by less, the
+/// `direction` (a positive angle leans it towards `direction × z`): the first barrier (a local
+/// maximum at a positive angle that no rest within `rest_limit` follows) of the height of its
+/// centre of mass `com` above the lowest of its `points` (body frame),
+/// h(θ) = max over points v of (c − v) · R(θ)ᵀ z. Turned by less, the
 /// body released at rest rolls back; by more, it rolls on. Rolling on its convex hull, the
 /// body pivots on whichever point is lowest: on a rounded rim that point moves outwards as it
 /// tilts, which the support polygon (the points within a tolerance of the lowest, upright)
