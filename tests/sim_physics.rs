@@ -45,6 +45,9 @@ fn tall_box_falls_beyond_its_tip_over_angle() {
     assert!(recovers(&b, &sup.axes[0], tip - 1.0, &opts, &params).unwrap());
     assert!(!recovers(&b, &sup.axes[0], tip + 1.0, &opts, &params).unwrap());
     let r = run_stand(&b, &opts, &params, Some(tip)).unwrap();
+    // Sharp edges, corners between them: each edge's own barrier is its lowest pass, so the
+    // theory is one value, not a range.
+    assert!(r.metrics.theory.iter().all(|t| t.lower_bound.is_none()), "{:?}", r.metrics.theory);
     let err = r.metrics.recoverable_tilt_deg - tip;
     eprintln!(
         "tall box: recoverable {:.3}°, static {tip:.3}° ({err:+.3}°), wall {:.2} s",
@@ -339,6 +342,23 @@ fn tipped_over_a_rounded_rim_it_falls_as_the_edge_says() {
     );
     let res = opts.search_resolution_deg;
     assert!(r >= energy - res && r <= want + res, "{r} outside [{energy}, {want}]");
+    // The scenario's theory row for this edge is that range, its lower end found from the
+    // barrier heights sampled every degree round the rim (the weakest edge's normal lies 0.19°
+    // from a sample, whose pass is a few µm higher), and the row agrees.
+    let run = run_stand(&b, &opts, &params, None).unwrap();
+    let row = run
+        .metrics
+        .theory
+        .iter()
+        .find(|t| {
+            t.quantity
+                .starts_with(&format!("recoverable_tilt_deg about ({:.3}, {:.3}", axis.direction.x, axis.direction.y))
+        })
+        .expect("a theory row for the edge");
+    let lower = row.lower_bound.expect("a range");
+    eprintln!("theory row: {lower:.3}° to {:.3}°, measured {:.3}°", row.predicted, row.measured);
+    assert!((lower - energy).abs() < 0.1, "energy floor {lower} vs closed form {energy}");
+    assert!((row.predicted - want).abs() < 1e-6 && row.agrees);
 }
 
 /// On a rounded rim the body rolls on the fillet and tips later than its support polygon

@@ -678,11 +678,19 @@ def natural_period(sim, scenario, run, verts, tris):
     return 2.0 * (crossings[n] - crossings[0]) / n
 
 
+def within_theory(measured, lower, predicted, tol):
+    """Whether a measured value agrees with a theory row: within tol of predicted, or of the
+    range [lower, predicted] when the row gives a lower end (keel's TheoryCheck::within)."""
+    if lower is None:
+        return abs(measured - predicted) <= tol
+    return lower - tol <= measured <= predicted + tol
+
+
 def theory_rows(name, sim, scenario, which, mj, verts, tris, make_sim=None):
     """MuJoCo's measurement of each prediction rapier's metrics state (`theory` rows:
     predicted, tolerance, rapier's measured value), with the same method: rows of
-    (quantity, predicted, rapier, mujoco or None when not measured here, tolerance,
-    outside-the-theory reason or None)."""
+    (quantity, lower end of the range or None, predicted, rapier, mujoco or None when not
+    measured here, tolerance, outside-the-theory reason or None)."""
     rapier = scenario["rapier"][which]
     out = []
     for row in rapier.get("theory", []):
@@ -717,7 +725,7 @@ def theory_rows(name, sim, scenario, which, mj, verts, tris, make_sim=None):
             if rel:
                 key = {"heel_deg": "final_heel_deg", "trim_deg": "final_trim_deg", "draft_mm": "final_draft_mm"}
                 m = mj["weakest"].get(key[q[len("rest_after_weakest_axis_release_"):]])
-        out.append((q, row["predicted"], row["measured"], m, row["tolerance"], row.get("not_applicable")))
+        out.append((q, row.get("lower_bound"), row["predicted"], row["measured"], m, row["tolerance"], row.get("not_applicable")))
     return out
 
 
@@ -822,11 +830,12 @@ def main(argv=None):
                 checks = compare(name, rapier, mj, scenario["parameters"])
                 make_sim = lambda dt: Sim(scene, args.dir, which, False, names[args.integrator], dt)  # noqa: E731
                 theory = theory_rows(name, sim, scenario, which, mj, verts, tris, make_sim)
-                for q, pred, r, m, tol, outside in theory:
+                for q, lower, pred, r, m, tol, outside in theory:
                     if m is None:
                         continue
-                    ok = outside is not None or abs(m - pred) <= tol
-                    checks.append((f"theory {q} (predicted {pred:.6g})", r, m, f"±{tol:.3g} of theory" + (" (outside)" if outside else ""), bool(ok)))
+                    ok = outside is not None or within_theory(m, lower, pred, tol)
+                    span = f"predicted {pred:.6g}" if lower is None else f"predicted {lower:.6g} to {pred:.6g}"
+                    checks.append((f"theory {q} ({span})", r, m, f"±{tol:.3g} of theory" + (" (outside)" if outside else ""), bool(ok)))
                 margin = rapier.get("margin")
                 if which == "solid" and margin is not None and not margin["passed"]:
                     # Theory says this solid fails: it must fail here too.
@@ -839,10 +848,10 @@ def main(argv=None):
                     "mujoco": mj,
                     "rapier_verdict": rapier.get("verdict"),
                     "checks": [{"metric": c[0], "rapier": c[1], "mujoco": c[2], "tolerance": c[3], "ok": c[4]} for c in checks],
-                    "theory": [{"quantity": q, "predicted": p, "rapier": r, "mujoco": m, "tolerance": t,
-                                "rapier_agrees": bool(o is not None or abs(r - p) <= t),
-                                "mujoco_agrees": None if m is None else bool(o is not None or abs(m - p) <= t),
-                                "not_applicable": o} for q, p, r, m, t, o in theory],
+                    "theory": [{"quantity": q, "lower_bound": lo, "predicted": p, "rapier": r, "mujoco": m, "tolerance": t,
+                                "rapier_agrees": bool(o is not None or within_theory(r, lo, p, t)),
+                                "mujoco_agrees": None if m is None else bool(o is not None or within_theory(m, lo, p, t)),
+                                "not_applicable": o} for q, lo, p, r, m, t, o in theory],
                     "agree": ok,
                 }
                 for c in checks:

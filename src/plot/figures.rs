@@ -47,28 +47,37 @@ fn mujoco_xy(points: &Value, x: &str, y: &str) -> Vec<(f64, f64)> {
     xs.iter().zip(ys).filter_map(|(a, b)| Some((a.as_f64()?, b.as_f64()?))).collect()
 }
 
-/// A theory row as (measured − predicted) / tolerance, clamped to ±5; none outside the theory.
+/// A theory row as its miss (measured − predicted, or the distance outside its range) over
+/// its tolerance, clamped to ±5; none outside the theory.
 fn scaled_row(
     not_applicable: bool,
     measured: Option<f64>,
+    lower: Option<f64>,
     predicted: Option<f64>,
     tolerance: Option<f64>,
 ) -> Option<f64> {
     if not_applicable {
         return None;
     }
-    let v = (measured? - predicted?) / tolerance?.max(f64::MIN_POSITIVE);
+    let v = crate::sim::theory::miss(measured?, lower, predicted?) / tolerance?.max(f64::MIN_POSITIVE);
     Some(v.clamp(-5.0, 5.0))
 }
 
 fn scaled(row: &TheoryCheck) -> Option<f64> {
-    scaled_row(row.not_applicable.is_some(), finite(row.measured), finite(row.predicted), finite(row.tolerance))
+    scaled_row(
+        row.not_applicable.is_some(),
+        finite(row.measured),
+        row.lower_bound,
+        finite(row.predicted),
+        finite(row.tolerance),
+    )
 }
 
 fn scaled_mujoco(row: &Value) -> Option<f64> {
     scaled_row(
         !row["not_applicable"].is_null(),
         row["mujoco"].as_f64(),
+        row["lower_bound"].as_f64(),
         row["predicted"].as_f64(),
         row["tolerance"].as_f64(),
     )
@@ -235,7 +244,7 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
                 &p,
                 &format!("{scenario}: simulation against theory (rows of validation.json, clamped to ±5)"),
                 "theory row",
-                "(measured − predicted) / tolerance",
+                "(measured − predicted) / tolerance (0 within a range)",
                 &rows,
                 &[(1.0, "agrees within ±1"), (-1.0, "")],
             )?;

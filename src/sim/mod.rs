@@ -48,7 +48,17 @@
 //! polygon's edge, inside the rim, says too little: a cylinder with an 8 mm fillet recovers
 //! from 30.06° where the fillet's closed form says 30.19° and the polygon 26.05° (test
 //! `on_a_rounded_rim_it_tips_where_the_fillet_says`); the demo's leaning figure 33.83°
-//! against 33.71° (the polygon: 34.22°).
+//! against 33.71° (the polygon: 34.22°). The barrier is planar: tilted about one edge of a
+//! rounded base, a body can roll round the rim to a weaker direction and fall there first
+//! (a fall leaning within `stand::FALL_SIDE_DEG` = 45° of the edge's normal counts as over
+//! it). Where such a direction has a lower pass, the row is the range from the energy floor
+//! (released at rest below the tilt that puts the centre of mass as high as the lowest pass
+//! within 45°, sampled every degree, it cannot fall) to the barrier: a 64-gon whose weakest
+//! edge is three edges round recovers from 33.49° in [24.42°, 35.15°] (the floor's closed
+//! form 24.37°; test `tipped_over_a_rounded_rim_it_falls_as_the_edge_says`). On a sharp
+//! polygon the neighbours' passes, over corners, are higher and the row is one value. The
+//! range is wide on rounded bases (bunny: 12.5° to 64.7° about its strongest edge); its upper
+//! end keeps the check as tight as the barrier.
 //!
 //! **Time step: 1/1000 s with contact, 1/500 s afloat.** Convergence (test
 //! `default_step_is_converged`): a top at 1.5 × its minimal rate reaches a largest tilt of

@@ -4,7 +4,7 @@
 //! of §5.
 
 use super::body::{SimBody, MM};
-use super::support::{rolling_tip_angle, support, Support, TipAxis};
+use super::support::{com_height, energy_floor, rolling_tip_angle, support, Support, TipAxis};
 use super::theory::{Margin, TheoryCheck};
 use super::trace::{stride, Trace};
 use super::world::{BodyPose, InitialState, SimParams, World};
@@ -252,24 +252,29 @@ pub fn run_stand(
     // it falls from upright over its weakest edge (predicted 0), and tilted about another edge
     // it pivots on a corner, which no single-edge angle describes.
     let outside = weakest.tip_angle < 0.0;
+    let floors = energy_floors(body, &axes, opts);
     let theory: Vec<TheoryCheck> = search
         .iter()
         .zip(&axes)
         .take(if outside { 1 } else { usize::MAX })
-        .map(|(s, axis)| {
+        .zip(&floors)
+        .map(|((s, axis), floor)| {
             let d = s.direction;
             // A base flat only to the support tolerance pivots up to that spread higher or
             // lower than the polygon says: the angle moves by about spread / distance.
             let reach = (axis.inner_distance.powi(2) + (body.mass.com.z - sup.z_min).powi(2)).sqrt();
             let tolerance = opts.tip_angle_tolerance_deg + (sup.height_spread / reach).to_degrees();
-            TheoryCheck::new(
+            TheoryCheck::within(
                 &format!("recoverable_tilt_deg about ({:.3}, {:.3}, {:.3}) through ({:.2}, {:.2}) mm", d[0], d[1], d[2], s.point_mm[0], s.point_mm[1]),
+                floor.to_degrees(),
                 s.static_tip_angle_deg.max(0.0),
                 s.recoverable_tilt_deg,
                 tolerance,
                 format!(
                     "static tip-over angle of the convex hull rolled about this support edge's direction, the first barrier of the \
-                     centre of mass's height (atan(d_edge / (c_z − z_min)) on a sharp edge; 0 when it falls from upright), \
+                     centre of mass's height (atan(d_edge / (c_z − z_min)) on a sharp edge; 0 when it falls from upright); \
+                     from its energy floor when a direction within {FALL_SIDE_DEG}° of the edge's normal has a lower pass (released \
+                     at rest lower than that pass, it cannot fall, and it may roll round to it before this barrier), \
                      tolerance {} ° plus the base's height spread {:.3} mm over the distance to the centre of mass; \
                      simulated: bisection on the tilt released at rest",
                     opts.tip_angle_tolerance_deg,
@@ -322,6 +327,35 @@ pub fn run_stand(
         wall_time_s: start.elapsed().as_secs_f64(),
     };
     Ok(StandRun { metrics, initial, weakest_axis: weakest, trace })
+}
+
+/// Each axis's energy floor (rad, [`energy_floor`]): the pass it must cross to fall over
+/// that edge is the lowest barrier height over the directions within [`FALL_SIDE_DEG`] of its
+/// outward normal (a fall leaning that way counts as over this edge), sampled every degree
+/// round the body and including the edge's own; on a sharp polygon the neighbours' barriers,
+/// over corners, are higher and the floor is the barrier itself.
+fn energy_floors(body: &SimBody, axes: &[TipAxis], opts: &StandOptions) -> Vec<f64> {
+    let (hull, com) = (&body.hull.positions, body.mass.com);
+    let rest = opts.tilt_limit_deg.to_radians();
+    let pass = |dir: DVec3, barrier: f64| com_height(hull, com, dir, barrier.max(0.0));
+    // (outward normal, barrier height) every degree.
+    let round: Vec<(DVec3, f64)> = (0..360)
+        .map(|k| {
+            let phi = (k as f64).to_radians();
+            let normal = DVec3::new(phi.cos(), phi.sin(), 0.0);
+            let dir = DVec3::Z.cross(normal);
+            (normal, pass(dir, rolling_tip_angle(hull, com, dir, rest)))
+        })
+        .collect();
+    let cone = FALL_SIDE_DEG.to_radians().cos();
+    axes.iter()
+        .map(|a| {
+            let normal = a.direction.cross(DVec3::Z);
+            let own = pass(a.direction, a.tip_angle);
+            let lowest = round.iter().filter(|(n, _)| n.dot(normal) >= cone).map(|&(_, h)| h).fold(own, f64::min);
+            energy_floor(hull, com, a.direction, a.tip_angle, lowest)
+        })
+        .collect()
 }
 
 /// The search's fall criterion (°): a trial has fallen once its tilt exceeds the initial

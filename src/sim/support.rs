@@ -173,6 +173,38 @@ pub fn rolling_tip_angle(points: &[DVec3], com: DVec3, direction: DVec3, rest_li
     barrier.unwrap_or(if rested { FRAC_PI_2 } else { first })
 }
 
+/// Height of the centre of mass `com` above the plane the body rests on, turned by `theta`
+/// (rad) about the horizontal `direction` as in [`rolling_tip_angle`] (units of `points`).
+pub fn com_height(points: &[DVec3], com: DVec3, direction: DVec3, theta: f64) -> f64 {
+    let out = direction.cross(DVec3::Z).normalize_or_zero();
+    let up = DVec3::Z * theta.cos() - out * theta.sin();
+    points.iter().map(|&v| (com - v).dot(up)).fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The energy floor of a tip-over about `direction`: the smallest tilt (rad, at most
+/// `barrier`) at which the centre of mass, released at rest, is as high as `pass` (the
+/// lowest height it must cross to fall; contacts only take energy away, so released lower
+/// it cannot fall that way). `barrier` when the pass is this direction's own barrier.
+pub fn energy_floor(points: &[DVec3], com: DVec3, direction: DVec3, barrier: f64, pass: f64) -> f64 {
+    let h = |t: f64| com_height(points, com, direction, t);
+    if barrier <= 0.0 || h(barrier) <= pass {
+        return barrier.max(0.0);
+    }
+    if h(0.0) >= pass {
+        return 0.0;
+    }
+    let (mut lo, mut hi) = (0.0, barrier);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if h(mid) >= pass {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -19,6 +19,10 @@ pub struct TheoryCheck {
     #[serde(deserialize_with = "crate::report::nan::f64")]
     pub tolerance: f64,
     pub agrees: bool,
+    /// When the theory gives a range rather than a value: its lower end (the upper is
+    /// `predicted`), and the row agrees when `measured` lies within `tolerance` of the range.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lower_bound: Option<f64>,
     /// The theory, and why the tolerance is what it is, in words.
     pub theory: String,
     /// Why the theory does not describe this body, when it does not (then the row is
@@ -43,9 +47,33 @@ impl TheoryCheck {
             measured,
             tolerance,
             agrees,
+            lower_bound: None,
             theory: theory.into(),
             not_applicable: None,
         }
+    }
+
+    /// A check against the range [`lower`, `predicted`] with an absolute tolerance; a range
+    /// that is one value (`lower` ≥ `predicted`) is [`TheoryCheck::new`]'s check.
+    pub fn within(
+        quantity: &str,
+        lower: f64,
+        predicted: f64,
+        measured: f64,
+        tolerance: f64,
+        theory: impl Into<String>,
+    ) -> TheoryCheck {
+        let mut c = Self::new(quantity, predicted, measured, tolerance, theory);
+        if lower < predicted {
+            c.lower_bound = Some(lower);
+            c.agrees = measured >= lower - tolerance && measured <= predicted + tolerance;
+        }
+        c
+    }
+
+    /// How far `measured` lies outside the theory's value or range (see [`miss`]).
+    pub fn miss(&self) -> f64 {
+        miss(self.measured, self.lower_bound, self.predicted)
     }
 
     /// Marks the row as outside the theory's assumptions, for the reason given.
@@ -68,6 +96,16 @@ impl TheoryCheck {
         theory: impl Into<String>,
     ) -> TheoryCheck {
         Self::new(quantity, predicted, measured, relative * predicted.abs(), theory)
+    }
+}
+
+/// How far `measured` lies outside [`lower`, `predicted`] (signed: negative below; 0 inside),
+/// or from `predicted` when there is no lower end.
+pub fn miss(measured: f64, lower: Option<f64>, predicted: f64) -> f64 {
+    match lower {
+        Some(l) if measured < l => measured - l,
+        Some(_) => (measured - predicted).max(0.0),
+        None => measured - predicted,
     }
 }
 

@@ -24,8 +24,9 @@
 //! gz{points[{heel_deg, gz_sim_mm, gz_hydro_mm}], max_relative_error, tolerance, passed},
 //! wall_time_s). Trace columns: stand `tilt_deg`, `com_height_mm`; spin `tilt_deg`,
 //! `precession_deg`, `com_height_mm`, `spin_rad_s`; float `heel_deg`, `trim_deg`, `draft_mm`.
-//! Every kind also carries `theory` (rows `{quantity, predicted, measured, tolerance, agrees,
-//! theory, not_applicable?}`: [`TheoryCheck`]) and `margin` (`{name, value, required,
+//! Every kind also carries `theory` (rows `{quantity, predicted, lower_bound?, measured,
+//! tolerance, agrees, theory, not_applicable?}`: [`TheoryCheck`]; with `lower_bound` the theory
+//! is the range from it to `predicted`) and `margin` (`{name, value, required,
 //! passed}`): spin `threshold_rate_rad_s` (bisection at half the step against the Lagrange
 //! top) and `mean_precession_rad_s`, margin `rate_over_min_spin_rate`; stand one
 //! `recoverable_tilt_deg about ...` row per support edge, `edges_not_searched`, margin
@@ -200,8 +201,9 @@ impl ValidationReport {
             for (which, o) in [("solid", &s.solid), ("carved", &s.carved)] {
                 out += &format!("{}: {which} {}\n", s.name.name(), o.verdict());
                 for c in o.theory() {
+                    let range = c.lower_bound.map_or(String::new(), |l| format!(" (range from {l:.4})"));
                     out += &format!(
-                        "  {}: predicted {:.4}, measured {:.4}, tolerance {:.4}: {}\n",
+                        "  {}: predicted {:.4}{range}, measured {:.4}, tolerance {:.4}: {}\n",
                         c.quantity,
                         c.predicted,
                         c.measured,
