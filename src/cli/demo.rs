@@ -52,15 +52,15 @@ pub fn asymmetric_top() -> Result<TriMesh> {
     Ok(m)
 }
 
+/// The leaning figure's stand target (mm): 10 mm from the base's centre towards the lean,
+/// half way to its rim, where a carving can bring the centre of mass.
+pub const FIGURE_TARGET_MM: glam::DVec2 = glam::DVec2::new(10.0, 0.0);
+
 /// A figure on a round base leaning 50° out over its edge, its head beyond the base: the
 /// solid falls over.
 ///
 /// Its stand target is [`FIGURE_TARGET_MM`]: the base's centre, the default target, is out of
 /// reach (no carving brings the centre of mass nearer than 6.9 mm to it with a 1 mm wall).
-/// The leaning figure's stand target (mm): 10 mm from the base's centre towards the lean,
-/// half way to its rim, where a carving can bring the centre of mass.
-pub const FIGURE_TARGET_MM: glam::DVec2 = glam::DVec2::new(10.0, 0.0);
-
 pub fn leaning_figure() -> Result<TriMesh> {
     let base = implicit::cylinder(0.0, 0.0, 20.0, 0.0, 12.0);
     let tilt = DMat3::from_rotation_y(50f64.to_radians());

@@ -140,13 +140,12 @@ fn line_chart_on<DB: DrawingBackend>(
     for s in series {
         let style = s.color.stroke_width(3);
         if markers {
-            let (c, filled) = (s.color, !s.dashed);
-            let dot = move |p: (f64, f64)| Circle::new(p, 7, if filled { c.filled() } else { c.stroke_width(2) });
+            let dot = if s.dashed { s.color.stroke_width(2) } else { s.color.filled() };
             chart
-                .draw_series(s.points.iter().map(|&p| dot(p)))
+                .draw_series(s.points.iter().map(|&p| Circle::new(p, 7, dot)))
                 .map_err(plot_err(path))?
                 .label(s.name)
-                .legend(move |(x, y)| Circle::new((x + 15, y), 7, if filled { c.filled() } else { c.stroke_width(2) }));
+                .legend(move |(x, y)| Circle::new((x + 15, y), 7, dot));
             continue;
         }
         let anno = if s.dashed {

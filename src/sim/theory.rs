@@ -40,7 +40,7 @@ impl TheoryCheck {
         tolerance: f64,
         theory: impl Into<String>,
     ) -> TheoryCheck {
-        let agrees = (measured - predicted).abs() <= tolerance;
+        let agrees = miss(measured, None, predicted).abs() <= tolerance;
         TheoryCheck {
             quantity: quantity.into(),
             predicted,
@@ -66,14 +66,9 @@ impl TheoryCheck {
         let mut c = Self::new(quantity, predicted, measured, tolerance, theory);
         if lower < predicted {
             c.lower_bound = Some(lower);
-            c.agrees = measured >= lower - tolerance && measured <= predicted + tolerance;
+            c.agrees = miss(measured, c.lower_bound, predicted).abs() <= tolerance;
         }
         c
-    }
-
-    /// How far `measured` lies outside the theory's value or range (see [`miss`]).
-    pub fn miss(&self) -> f64 {
-        miss(self.measured, self.lower_bound, self.predicted)
     }
 
     /// Marks the row as outside the theory's assumptions, for the reason given.
