@@ -38,6 +38,12 @@ pub struct FaceWall {
     pub on_outer: DVec3,
 }
 
+impl parry3d_f64::partitioning::BvhLeafCost for FaceWall {
+    fn cost(&self) -> f64 {
+        self.dist
+    }
+}
+
 /// The model's outer surface with a bounding-volume hierarchy for distance queries.
 /// φ is the exact distance to the triangle mesh; its sign comes from the angle-
 /// weighted pseudo-normals (Bærentzen & Aanæs), robust on edges and vertices.
@@ -144,27 +150,28 @@ impl OuterSurface {
     /// ([`crate::mesh::distance::triangle_triangle`]). `None` when the whole face is at least
     /// `max_dist` from the surface.
     pub fn face_wall(&self, t: [DVec3; 3], max_dist: f64) -> Option<FaceWall> {
-        let lo = t[0].min(t[1]).min(t[2]) - DVec3::splat(max_dist);
-        let hi = t[0].max(t[1]).max(t[2]) + DVec3::splat(max_dist);
-        let query = parry3d_f64::bounding_volume::Aabb::new(lo, hi);
+        let lo = t[0].min(t[1]).min(t[2]);
+        let hi = t[0].max(t[1]).max(t[2]);
         let nt = crate::mesh::distance::unit_normal(&t);
-        let mut best: Option<FaceWall> = None;
-        let mut bound = max_dist;
-        for i in self.mesh.bvh().intersect_aabb(&query) {
-            let f = &self.faces[i as usize];
-            let (o, olo, ohi) = (f.corners, f.lo, f.hi);
-            // Boxes farther apart than the best distance so far cannot hold a closer pair.
-            let gap = (olo - (hi - DVec3::splat(max_dist))).max((lo + DVec3::splat(max_dist)) - ohi).max(DVec3::ZERO);
-            if gap.length() >= bound {
-                continue;
-            }
-            if let Some((d, p, q)) = crate::mesh::distance::triangle_triangle_within_normals(t, nt, o, f.normal, bound)
-            {
-                bound = d;
-                best = Some(FaceWall { dist: d, on_face: p, on_outer: q });
-            }
-        }
-        best
+        // The distance between the face's box and another bounds the distance of anything in
+        // them from below: the search visits the nearer subtree first and skips every box no
+        // closer than the best distance found so far.
+        let gap = |blo: DVec3, bhi: DVec3| (blo - hi).max(lo - bhi).max(DVec3::ZERO).length();
+        self.mesh
+            .bvh()
+            .find_best(
+                max_dist,
+                |node, _| gap(node.mins(), node.maxs()),
+                |i, bound| {
+                    let f = &self.faces[i as usize];
+                    if gap(f.lo, f.hi) >= bound {
+                        return None;
+                    }
+                    crate::mesh::distance::triangle_triangle_within_normals(t, nt, f.corners, f.normal, bound)
+                        .map(|(dist, on_face, on_outer)| FaceWall { dist, on_face, on_outer })
+                },
+            )
+            .map(|(_, fw)| fw)
     }
 
     /// [`Self::wall`] at every point.
@@ -296,6 +303,48 @@ mod tests {
         let s = outer.wall(DVec3::new(2.0, 0.5, 0.7));
         assert!(s.phi.abs() < 1e-12);
         assert!((s.grad - DVec3::new(-1.0, 0.0, 0.0)).length() < 1e-9);
+    }
+
+    /// The best-first face search finds the distance a scan of every outer triangle with the
+    /// plain triangle–triangle distance finds, below the bound and only there: faces of an
+    /// offset torus (concave and convex seen from the void), and faces placed at random.
+    #[test]
+    fn face_wall_is_the_smallest_distance_to_any_outer_triangle() {
+        let torus = shapes::torus(40.0, 15.0, 48, 24);
+        let outer = OuterSurface::new(&torus).unwrap();
+        let brute = |t: [DVec3; 3]| {
+            (0..torus.triangles.len())
+                .map(|k| crate::mesh::distance::triangle_triangle(t, torus.corners(k)).0)
+                .fold(f64::INFINITY, f64::min)
+        };
+        let void = shapes::torus(40.0, 13.5, 60, 30);
+        let mut seed = 11u64;
+        let mut faces: Vec<[DVec3; 3]> = (0..void.triangles.len()).step_by(7).map(|k| void.corners(k)).collect();
+        for _ in 0..200 {
+            let c = (DVec3::new(lcg(&mut seed), lcg(&mut seed), lcg(&mut seed)) * 2.0 - DVec3::ONE)
+                * DVec3::new(56.0, 56.0, 16.0);
+            let mut corner = || c + (DVec3::new(lcg(&mut seed), lcg(&mut seed), lcg(&mut seed)) - 0.5) * 4.0;
+            faces.push([corner(), corner(), corner()]);
+        }
+        let (mut found, mut missed) = (0, 0);
+        for t in faces {
+            let d = brute(t);
+            for bound in [0.5 * d, d * (1.0 + 1e-9) + 1e-12, 2.0 * d + 0.1] {
+                match outer.face_wall(t, bound) {
+                    Some(fw) => {
+                        found += 1;
+                        assert!(d < bound, "found {} at or beyond the bound {bound}", fw.dist);
+                        assert!((fw.dist - d).abs() <= 1e-9 * (1.0 + d), "{} against the scan's {d}", fw.dist);
+                        assert!((fw.on_face.distance(fw.on_outer) - fw.dist).abs() < 1e-9);
+                    }
+                    None => {
+                        missed += 1;
+                        assert!(d >= bound * (1.0 - 1e-12), "nothing found below {bound}, the scan finds {d}");
+                    }
+                }
+            }
+        }
+        assert!(found > 300 && missed > 150, "found {found}, missed {missed}");
     }
 
     /// Timing: distance queries on a 6 000-vertex torus (printed; run with --nocapture).
