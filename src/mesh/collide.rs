@@ -174,28 +174,71 @@ pub fn near_other_parts(mesh: &TriMesh, normals: &[DVec3], dist: f64) -> Vec<boo
     // Each vertex on its own, in parallel.
     use rayon::prelude::*;
     out.par_iter_mut().enumerate().for_each(|(v, flag)| {
-        let p = mesh.positions[v];
         let nv = normals.get(v).copied().unwrap_or(DVec3::ZERO);
-        for &t in grid.at(p) {
-            if units[t as usize].dot(nv) >= 0.5 {
-                continue;
-            }
-            let (lo, hi) = boxes[t as usize];
-            if p.cmplt(lo).any() || p.cmpgt(hi).any() {
-                continue;
-            }
-            let tri = mesh.triangles[t as usize];
-            if tri.contains(&(v as u32)) {
-                continue;
-            }
-            let [a, b, cc] = mesh.corners(t as usize);
-            if closest_point_triangle(p, a, b, cc).distance_squared(p) < dist * dist {
-                *flag = true;
-                break;
-            }
-        }
+        *flag = faces_another_way(mesh, v as u32, nv, dist, grid.at(mesh.positions[v]), |t| units[t], |t| boxes[t]);
     });
     out
+}
+
+/// [`near_other_parts`] at the vertices `which` only (in that order), with its vertex
+/// normals given by `normal`: each vertex against the triangles near it, found through a
+/// grid of just those (`candidates` must hold every triangle within `dist` of each vertex,
+/// and may hold more). The same flags, at a cost that follows the vertices asked for.
+pub(crate) fn near_other_parts_of(
+    mesh: &TriMesh,
+    normal: impl Fn(u32) -> DVec3 + Sync,
+    dist: f64,
+    which: &[u32],
+    candidates: &[u32],
+) -> Vec<bool> {
+    if which.is_empty() || candidates.is_empty() || !(dist > 0.0) {
+        return vec![false; which.len()];
+    }
+    let grow = DVec3::splat(dist);
+    let grid = SpatialGrid::of_triangles_among(mesh, candidates, 2.0 * dist, dist);
+    let unit = |t: usize| mesh.triangle_cross(t).normalize_or_zero();
+    let grown = |t: usize| {
+        let [a, b, c] = mesh.corners(t);
+        (a.min(b).min(c) - grow, a.max(b).max(c) + grow)
+    };
+    use rayon::prelude::*;
+    which
+        .par_iter()
+        .map(|&v| faces_another_way(mesh, v, normal(v), dist, grid.at(mesh.positions[v as usize]), unit, grown))
+        .collect()
+}
+
+/// Whether one of the triangles `near` other than those of vertex `v` (normal `nv`) lies
+/// within `dist` of it facing another way (see [`near_other_parts`]); `unit` gives a
+/// triangle's unit normal and `grown` its box grown by `dist`.
+fn faces_another_way(
+    mesh: &TriMesh,
+    v: u32,
+    nv: DVec3,
+    dist: f64,
+    near: &[u32],
+    unit: impl Fn(usize) -> DVec3,
+    grown: impl Fn(usize) -> (DVec3, DVec3),
+) -> bool {
+    let p = mesh.positions[v as usize];
+    for &t in near {
+        let t = t as usize;
+        if unit(t).dot(nv) >= 0.5 {
+            continue;
+        }
+        let (lo, hi) = grown(t);
+        if p.cmplt(lo).any() || p.cmpgt(hi).any() {
+            continue;
+        }
+        if mesh.triangles[t].contains(&v) {
+            continue;
+        }
+        let [a, b, cc] = mesh.corners(t);
+        if closest_point_triangle(p, a, b, cc).distance_squared(p) < dist * dist {
+            return true;
+        }
+    }
+    false
 }
 
 #[cfg(test)]

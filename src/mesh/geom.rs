@@ -1,6 +1,46 @@
-//! Small geometric predicates on triangles (quality, angles, barycentric coordinates, Phong points).
+//! Small geometric predicates on triangles (quality, angles, barycentric coordinates, Phong
+//! points), and the rounding the grids' cell lookups use.
 
 use glam::DVec3;
+
+/// `x.floor()` for |x| < 2⁶³ (and 0 for NaN), without a call: the baseline x86-64 target
+/// has no rounding instruction, and `f64::floor` goes to libm, a large share of a cell
+/// lookup. Exact: the truncation and the difference are exact in f64.
+#[inline]
+pub(crate) fn floor(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if x < t {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+/// `x.round()` (halves away from zero) for |x| < 2⁶³, without a call (see [`floor`]).
+#[inline]
+pub(crate) fn round(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    let d = x - t;
+    if d >= 0.5 {
+        t + 1.0
+    } else if d <= -0.5 {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+/// [`floor`] of each coordinate.
+#[inline]
+pub(crate) fn floor3(v: DVec3) -> DVec3 {
+    DVec3::new(floor(v.x), floor(v.y), floor(v.z))
+}
+
+/// [`round`] of each coordinate.
+#[inline]
+pub(crate) fn round3(v: DVec3) -> DVec3 {
+    DVec3::new(round(v.x), round(v.y), round(v.z))
+}
 
 /// Barycentric coordinates of `p` (assumed in the plane) in triangle `(a, b, c)`;
 /// the centroid's for a degenerate triangle.
@@ -63,4 +103,42 @@ pub(crate) fn max_angle_cos(a: DVec3, b: DVec3, c: DVec3) -> f64 {
         }
     };
     cos(a, b, c).min(cos(b, c, a)).min(cos(c, a, b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The call-free rounding agrees with the library's on halves, integers, signed zeros,
+    /// the largest values below a half, and random values over many magnitudes.
+    #[test]
+    fn floor_and_round_are_the_librarys() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            1e15 + 0.5,
+            -3.0,
+            7.0,
+        ];
+        let mut s = 9u64;
+        for _ in 0..100_000 {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let u = (s >> 11) as f64 / (1u64 << 53) as f64;
+            let e = ((s >> 3) % 60) as i32 - 20;
+            let x = (u - 0.5) * 2f64.powi(e);
+            xs.extend([x, x.round() + 0.5, x.round() - 0.5]);
+        }
+        for x in xs {
+            assert_eq!(floor(x), x.floor(), "floor({x:e})");
+            assert_eq!(round(x), x.round(), "round({x:e})");
+        }
+    }
 }

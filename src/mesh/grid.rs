@@ -71,7 +71,7 @@ impl Grid {
     /// when `p` rounds to a point off the grid.
     pub fn nearest(&self, p: DVec3) -> Option<(usize, f64)> {
         let f = (p - self.origin) / self.h;
-        let r = f.round();
+        let r = super::geom::round3(f);
         if r.cmplt(DVec3::ZERO).any() || (0..3).any(|a| r[a] >= self.n[a] as f64) {
             return None;
         }
@@ -82,7 +82,7 @@ impl Grid {
     /// cells.
     pub fn interpolate(&self, values: &[f64], p: DVec3) -> Option<f64> {
         let f = (p - self.origin) / self.h;
-        let i = f.floor();
+        let i = super::geom::floor3(f);
         if i.cmplt(DVec3::ZERO).any() || (0..3).any(|a| i[a] as usize + 1 >= self.n[a]) {
             return None;
         }

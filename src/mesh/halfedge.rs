@@ -72,11 +72,6 @@ impl<I, T> IdVec<I, T> {
     pub(crate) fn iter(&self) -> std::slice::Iter<'_, T> {
         self.items.iter()
     }
-
-    /// The plain vector, indexed by `idx()`.
-    pub(crate) fn into_vec(self) -> Vec<T> {
-        self.items
-    }
 }
 
 impl<I, T: Clone> IdVec<I, T> {

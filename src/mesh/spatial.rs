@@ -4,6 +4,7 @@
 //! takes entries one by one. (Not to be
 //! confused with [`super::grid::Grid`], the sampling grid of scalar fields.)
 
+use super::geom::floor;
 use super::hash::{fast_map, FastMap};
 use super::TriMesh;
 use glam::DVec3;
@@ -73,14 +74,43 @@ impl SpatialGrid {
     /// enlarged until there are at most 32 per triangle. Takes no further entries.
     pub(crate) fn of_triangles(mesh: &TriMesh, cell: f64, grow: f64) -> SpatialGrid {
         let bb = mesh.bbox();
-        let origin = bb.min - DVec3::splat(grow + cell);
-        let ext = bb.max + DVec3::splat(grow + cell) - origin;
+        Self::packed(mesh, 0..mesh.triangles.len() as u32, (bb.min, bb.max), cell, grow)
+    }
+
+    /// [`Self::of_triangles`] for the triangles `ids` of `mesh` only (filed in that order),
+    /// packed over their box.
+    pub(crate) fn of_triangles_among(mesh: &TriMesh, ids: &[u32], cell: f64, grow: f64) -> SpatialGrid {
+        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+        for &t in ids {
+            for p in mesh.corners(t as usize) {
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+        }
+        if ids.is_empty() {
+            (lo, hi) = (DVec3::ZERO, DVec3::ZERO);
+        }
+        Self::packed(mesh, ids.iter().copied(), (lo, hi), cell, grow)
+    }
+
+    /// The triangles `ids` filed by their boxes grown by `grow`, packed over the box
+    /// `bounds` (holding them) grown by `grow` and a cell.
+    fn packed(
+        mesh: &TriMesh,
+        ids: impl Iterator<Item = u32> + Clone,
+        bounds: (DVec3, DVec3),
+        cell: f64,
+        grow: f64,
+    ) -> SpatialGrid {
+        let count = ids.clone().count();
+        let origin = bounds.0 - DVec3::splat(grow + cell);
+        let ext = bounds.1 + DVec3::splat(grow + cell) - origin;
         let mut cell = cell;
         if !(cell > 0.0 && cell.is_finite()) {
             cell = (ext.max_element() / 64.0).max(1e-9);
         }
         // Keep the cell count bounded (a few per triangle at most).
-        let budget = (32 * mesh.triangles.len()).max(64) as f64;
+        let budget = (32 * count).max(64) as f64;
         while (ext.x / cell).ceil() * (ext.y / cell).ceil() * (ext.z / cell).ceil() > budget {
             cell *= 1.25;
         }
@@ -95,9 +125,10 @@ impl SpatialGrid {
             storage: Storage::Packed { n, start: Vec::new(), items: Vec::new() },
             seen: Mutex::new((0, Vec::new())),
         };
-        let ranges: Vec<[usize; 6]> = (0..mesh.triangles.len())
+        let ranges: Vec<[usize; 6]> = ids
+            .clone()
             .map(|t| {
-                let [a, b, c] = mesh.corners(t);
+                let [a, b, c] = mesh.corners(t as usize);
                 g.packed_range(n, a.min(b).min(c) - DVec3::splat(grow), a.max(b).max(c) + DVec3::splat(grow))
             })
             .collect();
@@ -110,9 +141,9 @@ impl SpatialGrid {
         }
         let mut fill = start.clone();
         let mut items = vec![0; *start.last().unwrap_or(&0) as usize];
-        for (t, r) in ranges.iter().enumerate() {
+        for (t, r) in ids.zip(&ranges) {
             for_cells(n, r, |c| {
-                items[fill[c] as usize] = t as u32;
+                items[fill[c] as usize] = t;
                 fill[c] += 1;
             });
         }
@@ -123,13 +154,13 @@ impl SpatialGrid {
     /// The cell holding point `p` (mm).
     fn cell_of(&self, p: DVec3) -> Cell {
         let q = (p - self.origin) / self.cell;
-        (q.x.floor() as i32, q.y.floor() as i32, q.z.floor() as i32)
+        (floor(q.x) as i32, floor(q.y) as i32, floor(q.z) as i32)
     }
 
     /// The packed cells `[i0, i1, j0, j1, k0, k1]` (inclusive) overlapping the box
     /// `lo..hi` (mm), clamped to the grid.
     fn packed_range(&self, n: [usize; 3], lo: DVec3, hi: DVec3) -> [usize; 6] {
-        let f = |x: f64, a: usize| (((x - self.origin[a]) / self.cell).floor().max(0.0) as usize).min(n[a] - 1);
+        let f = |x: f64, a: usize| (((x - self.origin[a]) / self.cell).max(0.0) as usize).min(n[a] - 1);
         [f(lo.x, 0), f(hi.x, 0), f(lo.y, 1), f(hi.y, 1), f(lo.z, 2), f(hi.z, 2)]
     }
 
@@ -217,6 +248,74 @@ impl SpatialGrid {
 
 /// Calls `f` on the packed cells of the range `r` (as [`SpatialGrid::packed_range`]), in
 /// z, then y, then x order.
+/// A set of cubic cells over a box, one flag each: boxes marked, then boxes asked whether
+/// they may touch a marked one. A cheap broad phase where only a small part of a mesh is of
+/// interest: asking costs a flag or a few, without filing anything. A marked box also marks
+/// the cells one below it on each axis, so that a box spanning at most two cells per axis
+/// (a triangle smaller than a cell) is answered from its lowest cell alone; answers may
+/// therefore be true for a box up to a cell short of a marked one (never false for one that
+/// touches it).
+pub(crate) struct CellMask {
+    origin: DVec3,
+    inverse: f64,
+    n: [usize; 3],
+    flags: Vec<bool>,
+}
+
+impl CellMask {
+    /// An empty mask over the box `lo..hi` (mm) with cells of about `cell` (mm), enlarged
+    /// until there are at most `budget` of them. Boxes beyond the box are clamped to it.
+    pub(crate) fn new(lo: DVec3, hi: DVec3, cell: f64, budget: usize) -> CellMask {
+        let ext = (hi - lo).max(DVec3::splat(1e-9));
+        let mut cell = if cell > 0.0 && cell.is_finite() { cell } else { ext.max_element() / 64.0 };
+        while (ext.x / cell).ceil() * (ext.y / cell).ceil() * (ext.z / cell).ceil() > budget.max(1) as f64 {
+            cell *= 1.25;
+        }
+        let n = [
+            (ext.x / cell).ceil() as usize + 1,
+            (ext.y / cell).ceil() as usize + 1,
+            (ext.z / cell).ceil() as usize + 1,
+        ];
+        CellMask { origin: lo, inverse: 1.0 / cell, n, flags: vec![false; n[0] * n[1] * n[2]] }
+    }
+
+    /// The cell of `p` (mm), clamped to the mask. A box's cells run from its low corner's
+    /// to its high corner's, so a mesh's boxes can be asked from the cells of its vertices.
+    #[inline]
+    pub(crate) fn cell(&self, p: DVec3) -> [u32; 3] {
+        let q = ((p - self.origin) * self.inverse).max(DVec3::ZERO);
+        let c = |x: f64, n: usize| (x as usize).min(n - 1) as u32;
+        [c(q.x, self.n[0]), c(q.y, self.n[1]), c(q.z, self.n[2])]
+    }
+
+    /// Marks every cell the box `lo..hi` (mm) overlaps, and those one below on each axis.
+    pub(crate) fn mark(&mut self, lo: DVec3, hi: DVec3) {
+        let (a, b) = (self.cell(lo), self.cell(hi));
+        let r = [
+            (a[0] as usize).saturating_sub(1),
+            b[0] as usize,
+            (a[1] as usize).saturating_sub(1),
+            b[1] as usize,
+            (a[2] as usize).saturating_sub(1),
+            b[2] as usize,
+        ];
+        let flags = &mut self.flags;
+        for_cells(self.n, &r, |c| flags[c] = true);
+    }
+
+    /// Whether the box between the cells `lo` and `hi` (inclusive, from [`Self::cell`])
+    /// may touch a marked box (see the type).
+    #[inline]
+    pub(crate) fn touches(&self, lo: [u32; 3], hi: [u32; 3]) -> bool {
+        let [nx, ny, _] = self.n;
+        let at = |i: u32, j: u32, k: u32| self.flags[i as usize + nx * (j as usize + ny * k as usize)];
+        if hi[0] <= lo[0] + 1 && hi[1] <= lo[1] + 1 && hi[2] <= lo[2] + 1 {
+            return at(lo[0], lo[1], lo[2]);
+        }
+        (lo[2]..=hi[2]).any(|k| (lo[1]..=hi[1]).any(|j| (lo[0]..=hi[0]).any(|i| at(i, j, k))))
+    }
+}
+
 fn for_cells(n: [usize; 3], r: &[usize; 6], mut f: impl FnMut(usize)) {
     for k in r[4]..=r[5] {
         for j in r[2]..=r[3] {

@@ -31,6 +31,40 @@ pub(crate) fn triangles_cross(ia: [VertexId; 3], a: [DVec3; 3], ib: [VertexId; 3
     }
 }
 
+/// Whether one of `tris` (their box `bounds`) would cross one of the faces `cand` other
+/// than those in `skip`; `face` gives a face's vertex ids and current positions (`None`:
+/// removed).
+pub(crate) fn crosses_any(
+    tris: &[Tri],
+    bounds: (DVec3, DVec3),
+    cand: &[u32],
+    skip: &[FaceId],
+    face: impl Fn(FaceId) -> Option<([VertexId; 3], [DVec3; 3])>,
+) -> bool {
+    let (lo, hi) = bounds;
+    for &f in cand {
+        let f = FaceId(f);
+        if skip.contains(&f) {
+            continue;
+        }
+        let Some((fid, fp)) = face(f) else { continue };
+        let (flo, fhi) = (fp[0].min(fp[1]).min(fp[2]), fp[0].max(fp[1]).max(fp[2]));
+        if flo.cmpgt(hi).any() || fhi.cmplt(lo).any() {
+            continue;
+        }
+        for (ids, p) in tris {
+            let (tlo, thi) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
+            if flo.cmpgt(thi).any() || fhi.cmplt(tlo).any() {
+                continue;
+            }
+            if triangles_cross(*ids, *p, fid, fp) {
+                return true;
+            }
+        }
+    }
+    false
+}
+
 impl Remesher {
     /// Flags the vertices within `dist` of a part of the surface facing another way
     /// (see [`crate::mesh::collide::near_other_parts`]) and prepares the face hash.
@@ -113,29 +147,13 @@ impl Remesher {
             hi = hi.max(p[0]).max(p[1]).max(p[2]);
         }
         self.hash.query(lo, hi, cand);
-        for &f in cand.iter() {
-            let f = FaceId(f);
+        crosses_any(tris, (lo, hi), cand, skip, |f| {
             let h = self.mesh.fhe[f];
-            if h == HalfEdgeId::NONE || skip.contains(&f) {
-                continue;
-            }
-            let fid = self.mesh.face_vertices(h);
-            let fp = fid.map(|v| self.mesh.pos[v]);
-            let (flo, fhi) = (fp[0].min(fp[1]).min(fp[2]), fp[0].max(fp[1]).max(fp[2]));
-            if flo.cmpgt(hi).any() || fhi.cmplt(lo).any() {
-                continue;
-            }
-            for (ids, p) in tris {
-                let (tlo, thi) = (p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2]));
-                if flo.cmpgt(thi).any() || fhi.cmplt(tlo).any() {
-                    continue;
-                }
-                if triangles_cross(*ids, *p, fid, fp) {
-                    return true;
-                }
-            }
-        }
-        false
+            (h != HalfEdgeId::NONE).then(|| {
+                let fid = self.mesh.face_vertices(h);
+                (fid, fid.map(|v| self.mesh.pos[v]))
+            })
+        })
     }
 
     /// The faces around `v` as (ids, positions) with `v` moved to `x`, and their ids.

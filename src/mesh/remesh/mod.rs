@@ -24,6 +24,7 @@ mod collapse;
 mod components;
 mod flip;
 pub(crate) mod guard;
+mod moves;
 mod relax;
 mod split;
 
@@ -33,6 +34,7 @@ use crate::mesh::geom::{max_angle_cos, triangle_quality};
 use crate::mesh::halfedge::{Diamond, FaceId, HalfEdgeId, HalfEdgeMesh, IdVec, VertexId};
 use crate::mesh::TriMesh;
 use glam::DVec3;
+pub use moves::guarded_moves;
 /// Flips never create an angle above 155° (cosine below this).
 const COS_MAX_ANGLE: f64 = -0.906;
 /// Vertices closer than this many target lengths to a part of the surface facing
@@ -157,54 +159,6 @@ pub fn remesh(mesh: &TriMesh, opts: &RemeshOptions) -> Result<(TriMesh, RemeshSt
     let out = m.mesh.to_trimesh();
     stats.volume_after = out.signed_volume();
     Ok((out, stats))
-}
-
-/// Moves each vertex `v` of the closed manifold `mesh` with `targets[v] = Some(x)`
-/// to `x`, in order, unless that would flip one of its faces or, near another part
-/// of the surface, make one of its faces intersect another face. Returns the moved
-/// mesh (same connectivity) and the vertices left in place. `l` is the target edge
-/// length (mm), which sets what counts as near. A move that would shorten one of the
-/// vertex's edges below `min_edge` (mm; 0 = no limit) is not made either.
-pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge: f64) -> Result<(TriMesh, Vec<u32>)> {
-    let mut m = Remesher::new(HalfEdgeMesh::from_trimesh(mesh)?);
-    m.mark_thin(mesh, THIN_DISTANCE * l);
-    let mut left = Vec::new();
-    let mut buf = Vec::new();
-    let mut cand = Vec::new();
-    for (v, t) in targets.iter().enumerate() {
-        let Some(x) = *t else { continue };
-        if v >= m.mesh.out.len() {
-            continue;
-        }
-        let v = VertexId(v as u32);
-        if m.mesh.out[v] == HalfEdgeId::NONE {
-            continue;
-        }
-        m.mesh.ring(v, &mut buf);
-        let flips = buf.iter().any(|&o| {
-            let vs = m.mesh.face_vertices(o);
-            let old = vs.map(|w| m.mesh.pos[w]);
-            let new = vs.map(|w| if w == v { x } else { m.mesh.pos[w] });
-            let shortens = min_edge > 0.0
-                && vs.iter().filter(|&&w| w != v).any(|&w| {
-                    let p = m.mesh.pos[w];
-                    let d = x.distance(p);
-                    d < min_edge && d < m.mesh.pos[v].distance(p)
-                });
-            shortens || (new[1] - new[0]).cross(new[2] - new[0]).dot((old[1] - old[0]).cross(old[2] - old[0])) <= 0.0
-        });
-        let crosses = !flips && m.guarded(&[v]) && {
-            let (tris, faces) = m.fan_moved(v, x, &mut buf);
-            m.would_intersect(&tris, &faces, &mut cand)
-        };
-        if flips || crosses {
-            left.push(v.0);
-        } else {
-            m.mesh.pos[v] = x;
-            m.touch_vertex(v, &mut buf);
-        }
-    }
-    Ok((TriMesh { positions: m.mesh.pos.into_vec(), triangles: mesh.triangles.clone() }, left))
 }
 
 /// An edge shorter than wanted that remeshing could not remove, and which way a

@@ -118,6 +118,101 @@ fn thin_plate_stays_intersection_free() {
     assert_eq!(moved.positions[top].z, 0.15);
 }
 
+/// The moves as the remesher's guard over the whole mesh makes them (the half-edge mesh,
+/// every vertex flagged, every face near another part filed): a reference for
+/// [`guarded_moves`], which looks only where the moves are.
+fn moves_guarded_over_the_whole_mesh(
+    mesh: &TriMesh,
+    targets: &[Option<DVec3>],
+    l: f64,
+    min_edge: f64,
+) -> (TriMesh, Vec<u32>) {
+    let mut m = Remesher::new(HalfEdgeMesh::from_trimesh(mesh).unwrap());
+    m.mark_thin(mesh, THIN_DISTANCE * l);
+    let (mut left, mut buf, mut cand) = (Vec::new(), Vec::new(), Vec::new());
+    for (v, t) in targets.iter().enumerate() {
+        let Some(x) = *t else { continue };
+        let v = VertexId(v as u32);
+        m.mesh.ring(v, &mut buf);
+        let flips = buf.iter().any(|&o| {
+            let vs = m.mesh.face_vertices(o);
+            let old = vs.map(|w| m.mesh.pos[w]);
+            let new = vs.map(|w| if w == v { x } else { m.mesh.pos[w] });
+            let shortens = min_edge > 0.0
+                && vs.iter().filter(|&&w| w != v).any(|&w| {
+                    let p = m.mesh.pos[w];
+                    x.distance(p) < min_edge && x.distance(p) < m.mesh.pos[v].distance(p)
+                });
+            shortens || (new[1] - new[0]).cross(new[2] - new[0]).dot((old[1] - old[0]).cross(old[2] - old[0])) <= 0.0
+        });
+        let crosses = !flips && m.guarded(&[v]) && {
+            let (tris, faces) = m.fan_moved(v, x, &mut buf);
+            m.would_intersect(&tris, &faces, &mut cand)
+        };
+        if flips || crosses {
+            left.push(v.0);
+        } else {
+            m.mesh.pos[v] = x;
+            m.touch_vertex(v, &mut buf);
+        }
+    }
+    let positions = (0..mesh.positions.len()).map(|v| m.mesh.pos[VertexId(v as u32)]).collect();
+    (TriMesh { positions, triangles: mesh.triangles.clone() }, left)
+}
+
+/// Random moves of the vertices of thin shapes (a plate thinner than L, a lens with a
+/// knife-edge rim, a folded sheet) across their other side: [`guarded_moves`] moves and
+/// refuses exactly what the guard over the whole mesh does, bit for bit, and leaves no two
+/// faces intersecting (`intersect::self_intersections`, exact predicates) where there
+/// were none.
+#[test]
+fn guarded_moves_look_only_near_the_moves_and_refuse_what_the_whole_guard_refuses() {
+    let cases = [
+        shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(12.0, 12.0, 0.3), 24),
+        shapes::ellipsoid(DVec3::new(8.0, 6.0, 0.3), 4),
+        shapes::torus(6.0, 0.6, 40, 8),
+    ];
+    let mut seed = 5u64;
+    let mut rand = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (mut refused, mut made) = (0, 0);
+    for (k, mesh) in cases.iter().enumerate() {
+        assert!(crate::mesh::intersect::self_intersections(mesh).is_empty(), "case {k} starts crossed");
+        let normals = mesh.vertex_normals();
+        for (fraction, min_edge) in [(0.02, 0.0), (0.3, 0.0), (0.3, 0.2), (1.0, 0.0)] {
+            let targets: Vec<Option<DVec3>> = (0..mesh.positions.len())
+                .map(|v| {
+                    (rand() < fraction).then(|| {
+                        // Into the sheet by up to its thickness and more, and a little sideways.
+                        let side = DVec3::new(rand() - 0.5, rand() - 0.5, rand() - 0.5) * 0.6;
+                        mesh.positions[v] - normals[v] * (1.2 * rand()) + side
+                    })
+                })
+                .collect();
+            let (fast, fast_left) = guarded_moves(mesh, &targets, 1.0, min_edge).unwrap();
+            let (whole, whole_left) = moves_guarded_over_the_whole_mesh(mesh, &targets, 1.0, min_edge);
+            let differ =
+                |a: &[u32], b: &[u32]| a.iter().zip(b).position(|(x, y)| x != y).unwrap_or(a.len().min(b.len()));
+            assert!(
+                fast_left == whole_left,
+                "case {k}, {fraction} moved: {} refused against {} over the whole mesh, first difference at {}",
+                fast_left.len(),
+                whole_left.len(),
+                differ(&fast_left, &whole_left)
+            );
+            assert!(fast.positions == whole.positions, "case {k}, {fraction} moved: moved differently");
+            let crossed = crate::mesh::intersect::self_intersections(&fast);
+            assert!(crossed.is_empty(), "case {k}, {fraction} moved: {} pairs of faces cross", crossed.len());
+            refused += fast_left.len();
+            made += targets.iter().filter(|t| t.is_some()).count() - fast_left.len();
+        }
+    }
+    // Both outcomes occur often enough for the comparison to mean something.
+    assert!(refused > 100 && made > 100, "refused {refused}, made {made}");
+}
+
 /// Non-manifold or open input is refused with a typed error, never a panic.
 #[test]
 fn bad_input_is_an_error() {
