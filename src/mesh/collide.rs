@@ -33,7 +33,7 @@ pub struct Collision {
 /// [`crate::mesh::intersect::self_intersections`]). `normals` are the vertex
 /// normals (pointing out of the void). At most `limit` contacts are returned.
 pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, crossings: bool) -> Vec<Collision> {
-    let mut out = Vec::new();
+    let mut out: Vec<Collision> = Vec::new();
     if mesh.triangles.is_empty() {
         return out;
     }
@@ -62,35 +62,43 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
         .collect();
     let ring = one_rings(mesh);
     // Proximity: each vertex against the triangles of its cell, except those touching
-    // its one-ring (a sharp rim or crease brings those close by construction).
-    for (v, &p) in mesh.positions.iter().enumerate() {
-        for &t in grid.at(p) {
-            let tr = &tris[t as usize];
-            if (tr.n.dot(p) - tr.d).abs() >= delta
-                || p.cmplt(tr.lo - DVec3::splat(delta)).any()
-                || p.cmpgt(tr.hi + DVec3::splat(delta)).any()
-            {
-                continue;
-            }
-            let tri = mesh.triangles[t as usize];
-            let near = &ring[v];
-            if tri.iter().any(|&w| w == v as u32 || near.contains(&w)) {
-                continue;
-            }
-            let [a, b, cc] = mesh.corners(t as usize);
-            let q = closest_point_triangle(p, a, b, cc);
-            let d = q.distance(p);
-            if d < delta {
-                let through_material = (q - p).dot(normals.get(v).copied().unwrap_or(DVec3::ZERO)) > 0.0;
-                out.push(Collision {
-                    kind: CollisionKind::Proximity { vertex: v as u32, triangle: t, distance: d, through_material },
-                    point: 0.5 * (p + q),
-                });
-                if out.len() >= limit {
-                    return out;
+    // its one-ring (a sharp rim or crease brings those close by construction). Vertices
+    // in parallel, gathered in vertex order (the first `limit` are those a scan finds).
+    use rayon::prelude::*;
+    let tris_ref = &tris;
+    out = (0..mesh.positions.len())
+        .into_par_iter()
+        .flat_map_iter(|v| {
+            let p = mesh.positions[v];
+            let near = ring.at(v);
+            grid.at(p).iter().filter_map(move |&t| {
+                let tr = &tris_ref[t as usize];
+                if (tr.n.dot(p) - tr.d).abs() >= delta
+                    || p.cmplt(tr.lo - DVec3::splat(delta)).any()
+                    || p.cmpgt(tr.hi + DVec3::splat(delta)).any()
+                {
+                    return None;
                 }
-            }
-        }
+                let tri = mesh.triangles[t as usize];
+                if tri.iter().any(|&w| w == v as u32 || near.contains(&w)) {
+                    return None;
+                }
+                let [a, b, cc] = mesh.corners(t as usize);
+                let q = closest_point_triangle(p, a, b, cc);
+                let d = q.distance(p);
+                (d < delta).then(|| {
+                    let through_material = (q - p).dot(normals.get(v).copied().unwrap_or(DVec3::ZERO)) > 0.0;
+                    Collision {
+                        kind: CollisionKind::Proximity { vertex: v as u32, triangle: t, distance: d, through_material },
+                        point: 0.5 * (p + q),
+                    }
+                })
+            })
+        })
+        .collect();
+    if out.len() >= limit {
+        out.truncate(limit);
+        return out;
     }
     if !crossings {
         return out;
@@ -132,21 +140,57 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
     out
 }
 
-/// Neighbours of every vertex.
-fn one_rings(mesh: &TriMesh) -> Vec<Vec<u32>> {
-    let mut ring: Vec<Vec<u32>> = vec![Vec::new(); mesh.positions.len()];
+/// The neighbours of every vertex, packed.
+struct Rings {
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Rings {
+    fn at(&self, v: usize) -> &[u32] {
+        &self.items[self.start[v] as usize..self.start[v + 1] as usize]
+    }
+}
+
+/// Neighbours of every vertex (each once, in the order the triangles first meet them).
+fn one_rings(mesh: &TriMesh) -> Rings {
+    let nv = mesh.positions.len();
+    // Room for both directions of every edge of every triangle, then each list deduplicated
+    // in place.
+    let mut start = vec![0u32; nv + 1];
+    for t in &mesh.triangles {
+        for &v in t {
+            start[v as usize + 1] += 2;
+        }
+    }
+    for i in 0..nv {
+        start[i + 1] += start[i];
+    }
+    let mut len = vec![0u32; nv];
+    let mut items = vec![0u32; *start.last().unwrap_or(&0) as usize];
+    let mut add = |a: u32, b: u32| {
+        let (s, n) = (start[a as usize] as usize, len[a as usize] as usize);
+        if !items[s..s + n].contains(&b) {
+            items[s + n] = b;
+            len[a as usize] += 1;
+        }
+    };
     for t in &mesh.triangles {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
-            if !ring[a as usize].contains(&b) {
-                ring[a as usize].push(b);
-            }
-            if !ring[b as usize].contains(&a) {
-                ring[b as usize].push(a);
-            }
+            add(a, b);
+            add(b, a);
         }
     }
-    ring
+    // Compact.
+    let mut packed = Vec::with_capacity(items.len());
+    let mut begin = vec![0u32; nv + 1];
+    for v in 0..nv {
+        let s = start[v] as usize;
+        packed.extend_from_slice(&items[s..s + len[v] as usize]);
+        begin[v + 1] = packed.len() as u32;
+    }
+    Rings { start: begin, items: packed }
 }
 
 /// For every vertex, whether a triangle not containing it lies within `dist` (mm)
