@@ -61,10 +61,11 @@ fn from_vertex(t: [u32; 3], v: u32) -> [VertexId; 3] {
 ///
 /// Only what a move can meet is looked at. Whatever the order of the moves, a moved
 /// vertex's faces lie in the box of its fan at the old and new places of its vertices; a
-/// face whose box misses every such box never moves and never meets one. The faces that do
-/// not, the vertices near another part among theirs, and the faces near those are found
-/// through bit masks of cells, so the cost follows the moves rather than the mesh, and the
-/// result is the one a guard over the whole mesh gives. Errors: `InvalidMesh` for
+/// face whose box misses every such box never moves and never meets one. The faces whose
+/// boxes touch one, which of their vertices are near another part, and the faces near
+/// those vertices are found through masks of cells (`spatial::CellMask`), so the cost follows
+/// the moves rather than the mesh, and the result is the one a guard over the whole mesh
+/// gives. Errors: `InvalidMesh` for
 /// indices out of range; the mesh is otherwise taken as valid (closed, manifold, oriented).
 pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge: f64) -> Result<(TriMesh, Vec<u32>)> {
     crate::mesh::check::check_indices(mesh)
