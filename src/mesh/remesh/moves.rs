@@ -68,11 +68,15 @@ fn from_vertex(t: [u32; 3], v: u32) -> [VertexId; 3] {
 /// gives. Errors: `InvalidMesh` for
 /// indices out of range; the mesh is otherwise taken as valid (closed, manifold, oriented).
 pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge: f64) -> Result<(TriMesh, Vec<u32>)> {
-    crate::mesh::check::check_indices(mesh)
-        .map_err(|defect| KeelError::InvalidMesh { what: "mesh to move".into(), defect })?;
+    let bad = |defect| KeelError::InvalidMesh { what: "mesh to move".into(), defect };
     if mesh.triangles.is_empty() {
-        return Err(KeelError::InvalidMesh { what: "mesh to move".into(), defect: MeshDefect::Empty });
+        return Err(bad(MeshDefect::Empty));
     }
+    let nonfinite = mesh.positions.iter().chain(targets.iter().flatten()).filter(|p| !p.is_finite()).count();
+    if nonfinite > 0 {
+        return Err(bad(MeshDefect::NonFiniteCoordinates { count: nonfinite }));
+    }
+    crate::mesh::check::check_indices(mesh).map_err(bad)?;
     let fans = Fans::of(mesh);
     let moved: Vec<usize> = (0..targets.len().min(mesh.positions.len()))
         .filter(|&v| targets[v].is_some() && !fans.at(v).is_empty())

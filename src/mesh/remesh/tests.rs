@@ -227,6 +227,25 @@ fn bad_input_is_an_error() {
     assert!(remesh(&flipped, &RemeshOptions::new(0.3)).is_err());
     assert!(remesh(&TriMesh::default(), &RemeshOptions::new(0.3)).is_err());
     assert!(remesh(&shapes::icosphere(1.0, 1), &RemeshOptions::new(0.0)).is_err());
+    // Moves: an empty mesh, a non-finite target or vertex, an index out of range.
+    let s = shapes::icosphere(1.0, 1);
+    let mut targets = vec![None; s.positions.len()];
+    assert!(guarded_moves(&TriMesh::default(), &targets, 0.3, 0.0).is_err());
+    targets[0] = Some(DVec3::new(f64::NAN, 0.0, 0.0));
+    assert!(matches!(
+        guarded_moves(&s, &targets, 0.3, 0.0),
+        Err(KeelError::InvalidMesh { defect: MeshDefect::NonFiniteCoordinates { count: 1 }, .. })
+    ));
+    targets[0] = Some(DVec3::ZERO);
+    let mut far = s.clone();
+    far.positions[1].x = f64::INFINITY;
+    assert!(guarded_moves(&far, &targets, 0.3, 0.0).is_err());
+    let mut out_of_range = s.clone();
+    out_of_range.triangles[0][0] = 1000;
+    assert!(matches!(
+        guarded_moves(&out_of_range, &targets, 0.3, 0.0),
+        Err(KeelError::InvalidMesh { defect: MeshDefect::IndexOutOfRange { .. }, .. })
+    ));
 }
 
 /// Coarse and fine inputs of other shapes: a box (sharp edges), a torus (genus 1)
