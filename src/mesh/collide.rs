@@ -60,9 +60,10 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
             Tri { n, d: n.dot(a), lo: a.min(b).min(c), hi: a.max(b).max(c) }
         })
         .collect();
-    let ring = one_rings(mesh);
+    let fans = crate::mesh::topology::VertexFaces::of(mesh);
     // Proximity: each vertex against the triangles of its cell, except those touching
-    // its one-ring (a sharp rim or crease brings those close by construction). Vertices
+    // its one-ring, the vertices of its faces (a sharp rim or crease brings those close by
+    // construction). Vertices
     // in parallel, gathered in vertex order (the first `limit` are those a scan finds).
     use rayon::prelude::*;
     let tris_ref = &tris;
@@ -70,7 +71,8 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
         .into_par_iter()
         .flat_map_iter(|v| {
             let p = mesh.positions[v];
-            let near = ring.at(v);
+            let fan = fans.at(v);
+            let neighbour = move |w: u32| fan.iter().any(|&f| mesh.triangles[f as usize].contains(&w));
             grid.at(p).iter().filter_map(move |&t| {
                 let tr = &tris_ref[t as usize];
                 if (tr.n.dot(p) - tr.d).abs() >= delta
@@ -80,7 +82,7 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
                     return None;
                 }
                 let tri = mesh.triangles[t as usize];
-                if tri.iter().any(|&w| w == v as u32 || near.contains(&w)) {
+                if tri.iter().any(|&w| w == v as u32 || neighbour(w)) {
                     return None;
                 }
                 let [a, b, cc] = mesh.corners(t as usize);
@@ -138,59 +140,6 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
         }
     }
     out
-}
-
-/// The neighbours of every vertex, packed.
-struct Rings {
-    start: Vec<u32>,
-    items: Vec<u32>,
-}
-
-impl Rings {
-    fn at(&self, v: usize) -> &[u32] {
-        &self.items[self.start[v] as usize..self.start[v + 1] as usize]
-    }
-}
-
-/// Neighbours of every vertex (each once, in the order the triangles first meet them).
-fn one_rings(mesh: &TriMesh) -> Rings {
-    let nv = mesh.positions.len();
-    // Room for both directions of every edge of every triangle, then each list deduplicated
-    // in place.
-    let mut start = vec![0u32; nv + 1];
-    for t in &mesh.triangles {
-        for &v in t {
-            start[v as usize + 1] += 2;
-        }
-    }
-    for i in 0..nv {
-        start[i + 1] += start[i];
-    }
-    let mut len = vec![0u32; nv];
-    let mut items = vec![0u32; *start.last().unwrap_or(&0) as usize];
-    let mut add = |a: u32, b: u32| {
-        let (s, n) = (start[a as usize] as usize, len[a as usize] as usize);
-        if !items[s..s + n].contains(&b) {
-            items[s + n] = b;
-            len[a as usize] += 1;
-        }
-    };
-    for t in &mesh.triangles {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            add(a, b);
-            add(b, a);
-        }
-    }
-    // Compact.
-    let mut packed = Vec::with_capacity(items.len());
-    let mut begin = vec![0u32; nv + 1];
-    for v in 0..nv {
-        let s = start[v] as usize;
-        packed.extend_from_slice(&items[s..s + len[v] as usize]);
-        begin[v + 1] = packed.len() as u32;
-    }
-    Rings { start: begin, items: packed }
 }
 
 /// For every vertex, whether a triangle not containing it lies within `dist` (mm)

@@ -1,10 +1,45 @@
 //! Connected components of a closed mesh with their Euler characteristic and
-//! enclosed volume. Validity itself (closed, 2-manifold, oriented, no degenerate
+//! enclosed volume, and the faces around each vertex. Validity itself (closed, 2-manifold, oriented, no degenerate
 //! triangles) is [`crate::mesh::check::check_topology`]'s job.
 
 use crate::error::MeshDefect;
 use crate::mesh::unionfind::UnionFind;
 use crate::mesh::{check, TriMesh};
+
+/// The faces around each vertex of a mesh, in triangle order, packed (a triangle naming a
+/// vertex twice is listed twice).
+pub(crate) struct VertexFaces {
+    start: Vec<u32>,
+    faces: Vec<u32>,
+}
+
+impl VertexFaces {
+    pub(crate) fn of(mesh: &TriMesh) -> VertexFaces {
+        let mut start = vec![0u32; mesh.positions.len() + 1];
+        for t in &mesh.triangles {
+            for &v in t {
+                start[v as usize + 1] += 1;
+            }
+        }
+        for i in 0..start.len() - 1 {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut faces = vec![0u32; 3 * mesh.triangles.len()];
+        for (f, t) in mesh.triangles.iter().enumerate() {
+            for &v in t {
+                faces[fill[v as usize] as usize] = f as u32;
+                fill[v as usize] += 1;
+            }
+        }
+        VertexFaces { start, faces }
+    }
+
+    /// The faces around vertex `v`.
+    pub(crate) fn at(&self, v: usize) -> &[u32] {
+        &self.faces[self.start[v] as usize..self.start[v + 1] as usize]
+    }
+}
 
 /// A connected component (by shared vertices) of a mesh.
 #[derive(Clone, Debug, PartialEq)]

@@ -50,7 +50,7 @@ impl parry3d_f64::partitioning::BvhLeafCost for FaceWall {
 pub struct OuterSurface {
     mesh: ParryTriMesh,
     source: TriMesh,
-    /// Each triangle's corners, unit normal and bounding box, for the face-wall tests.
+    /// Each triangle's corners and unit normal, for the face-wall tests.
     faces: Vec<OuterFace>,
 }
 
@@ -58,8 +58,6 @@ pub struct OuterSurface {
 struct OuterFace {
     corners: [DVec3; 3],
     normal: DVec3,
-    lo: DVec3,
-    hi: DVec3,
 }
 
 impl OuterSurface {
@@ -88,12 +86,7 @@ impl OuterSurface {
         let faces = (0..outer.triangles.len())
             .map(|t| {
                 let c = outer.corners(t);
-                OuterFace {
-                    corners: c,
-                    normal: crate::mesh::distance::unit_normal(&c),
-                    lo: c[0].min(c[1]).min(c[2]),
-                    hi: c[0].max(c[1]).max(c[2]),
-                }
+                OuterFace { corners: c, normal: crate::mesh::distance::unit_normal(&c) }
             })
             .collect();
         Ok(OuterSurface { mesh, source: outer.clone(), faces })
@@ -164,9 +157,6 @@ impl OuterSurface {
                 |node, _| gap(node.mins(), node.maxs()),
                 |i, bound| {
                     let f = &self.faces[i as usize];
-                    if gap(f.lo, f.hi) >= bound {
-                        return None;
-                    }
                     crate::mesh::distance::triangle_triangle_within_normals(t, nt, f.corners, f.normal, bound)
                         .map(|(dist, on_face, on_outer)| FaceWall { dist, on_face, on_outer })
                 },

@@ -8,41 +8,9 @@ use crate::error::{KeelError, MeshDefect, Result};
 use crate::mesh::collide::near_other_parts_of;
 use crate::mesh::halfedge::{FaceId, VertexId};
 use crate::mesh::spatial::{CellMask, SpatialGrid};
+use crate::mesh::topology::VertexFaces;
 use crate::mesh::TriMesh;
 use glam::DVec3;
-
-/// The faces around each vertex, in triangle order.
-struct Fans {
-    start: Vec<u32>,
-    faces: Vec<u32>,
-}
-
-impl Fans {
-    fn of(mesh: &TriMesh) -> Fans {
-        let mut start = vec![0u32; mesh.positions.len() + 1];
-        for t in &mesh.triangles {
-            for &v in t {
-                start[v as usize + 1] += 1;
-            }
-        }
-        for i in 0..start.len() - 1 {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut faces = vec![0u32; 3 * mesh.triangles.len()];
-        for (f, t) in mesh.triangles.iter().enumerate() {
-            for &v in t {
-                faces[fill[v as usize] as usize] = f as u32;
-                fill[v as usize] += 1;
-            }
-        }
-        Fans { start, faces }
-    }
-
-    fn at(&self, v: usize) -> &[u32] {
-        &self.faces[self.start[v] as usize..self.start[v + 1] as usize]
-    }
-}
 
 /// Triangle `t`'s vertices from `v` round (the face as seen from `v`).
 fn from_vertex(t: [u32; 3], v: u32) -> [VertexId; 3] {
@@ -77,7 +45,7 @@ pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge
         return Err(bad(MeshDefect::NonFiniteCoordinates { count: nonfinite }));
     }
     crate::mesh::check::check_indices(mesh).map_err(bad)?;
-    let fans = Fans::of(mesh);
+    let fans = VertexFaces::of(mesh);
     let moved: Vec<usize> = (0..targets.len().min(mesh.positions.len()))
         .filter(|&v| targets[v].is_some() && !fans.at(v).is_empty())
         .collect();
@@ -89,7 +57,7 @@ pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge
     let dist = THIN_DISTANCE * l;
     let guard = Guard::near_moves(mesh, &fans, targets, &moved, dist);
     let mut hash = guard.hash;
-    let thin = |v: u32| guard.thin.get(&v).copied().unwrap_or(false);
+    let thin = |v: u32| guard.thin[v as usize];
     let mut cand = Vec::new();
     for v in moved {
         let Some(x) = targets[v] else { continue };
@@ -148,12 +116,13 @@ pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge
 /// The intersection guard of a pass of moves: which vertices that matter are near another
 /// part, and the faces a move can meet that touch one, filed by their boxes.
 struct Guard {
-    thin: crate::mesh::hash::FastMap<u32, bool>,
+    /// Near another part (false for the vertices the moves cannot involve).
+    thin: Vec<bool>,
     hash: SpatialGrid,
 }
 
 impl Guard {
-    fn near_moves(mesh: &TriMesh, fans: &Fans, targets: &[Option<DVec3>], moved: &[usize], dist: f64) -> Guard {
+    fn near_moves(mesh: &TriMesh, fans: &VertexFaces, targets: &[Option<DVec3>], moved: &[usize], dist: f64) -> Guard {
         let bb = mesh.bbox();
         let margin = DVec3::splat(2.0 * dist);
         let budget = (8 * mesh.triangles.len()).max(64);
@@ -211,16 +180,16 @@ impl Guard {
             n.normalize_or_zero()
         };
         let flags = near_other_parts_of(mesh, normal, dist, &which, &near);
-        let mut thin = crate::mesh::hash::fast_map(which.len());
+        let mut thin = vec![false; mesh.positions.len()];
         for (&w, &f) in which.iter().zip(&flags) {
-            thin.insert(w, f);
+            thin[w as usize] = f;
         }
         // The faces a move can meet that touch a vertex near another part (only those can
         // meet a checked move's faces: the relation holds on both sides of a thin gap).
         let mut hash = SpatialGrid::new(DVec3::ZERO, dist.max(1e-9));
         for &t in &met {
             let tri = mesh.triangles[t as usize];
-            if tri.iter().any(|w| thin.get(w).copied().unwrap_or(false)) {
+            if tri.iter().any(|&w| thin[w as usize]) {
                 let [a, b, c] = mesh.corners(t as usize);
                 hash.insert(t, a.min(b).min(c), a.max(b).max(c));
             }
