@@ -397,6 +397,8 @@ pub struct StandMetrics {
     /// Height of the centre of mass over the ground (mm).
     #[serde(deserialize_with = "nan::f64")]
     pub com_height_mm: f64,
+    /// The smallest static tip-over angle (°) of the convex hull rolled about a support edge's
+    /// direction (`apps::support::Base::tip_over_angle_deg`): ≤ 0 when the body cannot stand.
     #[serde(deserialize_with = "nan::f64")]
     pub tip_over_angle_deg: f64,
 }

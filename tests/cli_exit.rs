@@ -46,8 +46,15 @@ fn exit_0_when_the_goal_is_met() {
     assert_eq!(r["goal_met"], json!(true));
     assert_eq!(r["goal"]["met"], json!(true));
     let criteria = r["goal"]["criteria"].as_array().unwrap();
-    assert!(criteria.iter().all(|c| c["met"] == json!(true)) && criteria.len() == 2, "{criteria:?}");
+    assert!(criteria.iter().all(|c| c["met"] == json!(true)) && criteria.len() == 3, "{criteria:?}");
     assert!(criteria[0]["reached"].as_f64().unwrap() <= 1e-3);
+    // The box's sharp edges: the tip-over angle is atan(d_edge / c_z), the nearest edge (y = 40) 18 mm off.
+    let cz = r["after"]["com_mm"][2].as_f64().unwrap();
+    let tip = criteria[2]["reached"].as_f64().unwrap();
+    assert!(
+        criteria[2]["quantity"] == json!("tip_over_angle_deg") && (tip - 18f64.atan2(cz).to_degrees()).abs() < 1e-3,
+        "{tip}"
+    );
     assert!(text(&res.stdout).contains("stands: centre of mass over the target"));
     assert!(!text(&res.stdout).contains("GOAL NOT MET"));
     // The optimality bound is below what the carving reached, and the summary says so.

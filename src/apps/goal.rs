@@ -7,7 +7,8 @@
 //! - float: volume within [`FLOAT_VOLUME_REL`] of the target volume (weight = buoyancy), centre
 //!   of mass within [`FLOAT_COM_COB_MM`] of the vertical through the centre of buoyancy,
 //!   `GM_min > 0`, and the free-floating pose within [`FLOAT_LEVEL_DEG`] of level in heel and trim;
-//! - stand: the centre of mass within [`STAND_OFFSET_MM`] of the target, strictly inside the support;
+//! - stand: the centre of mass within [`STAND_OFFSET_MM`] of the target, strictly inside the support,
+//!   and a positive tip-over angle (the convex hull does not roll off its base from upright);
 //! - spin: the centre of mass within [`SPIN_AXIS_OFFSET_MM`] of the spin axis, the largest
 //!   principal axis within [`SPIN_TILT_DEG`] of z, and (for the default contact) a tip no flatter
 //!   than the centre of mass is high.
@@ -237,6 +238,14 @@ pub fn stand(rep: &Report) -> Goal {
                 inside,
                 "turn the model onto a broader base (--up) or raise --contact-tolerance",
             ),
+            Criterion::new(
+                "tip_over_angle_deg",
+                ">",
+                0.0,
+                num(a.map(|a| a.tip_over_angle_deg)),
+                "the body rolls off its base from upright (its convex hull is lowest beyond the centre of mass): \
+                 turn the model onto a flatter base (--up), or a target farther from the low side (--target)",
+            ),
         ],
     }
 }
@@ -318,6 +327,13 @@ mod tests {
         let mut rep = Report::default();
         rep.after.stand = Some(StandMetrics { com_offset_mm: 0.0, com_inside_support: true, ..Default::default() });
         let g = stand(&rep);
-        assert!(g.met());
+        assert!(!g.met(), "a tip-over angle of 0 is not standing");
+        rep.after.stand.as_mut().unwrap().tip_over_angle_deg = 4.0;
+        assert!(stand(&rep).met());
+        rep.after.stand.as_mut().unwrap().tip_over_angle_deg = f64::NAN;
+        assert!(!stand(&rep).met());
+        rep.after.stand.as_mut().unwrap().tip_over_angle_deg = -0.2;
+        let text = stand(&rep).not_met_text().unwrap();
+        assert!(text.contains("tip_over_angle_deg = -0.2") && text.contains("rolls off"), "{text}");
     }
 }

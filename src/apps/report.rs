@@ -112,7 +112,8 @@ pub fn min_spin_rate(mp: &MassProperties, contact: DVec3) -> f64 {
 }
 
 /// Standing quantities (§4.4) of a body on its support polygon.
-pub fn stand_metrics(mp: &MassProperties, poly: &[DVec2], target: DVec2, z_min: f64) -> StandMetrics {
+pub fn stand_metrics(mp: &MassProperties, base: &support::Base, target: DVec2) -> StandMetrics {
+    let (poly, z_min) = (&base.polygon, base.z_min);
     let c = DVec2::new(mp.com.x, mp.com.y);
     StandMetrics {
         support_polygon_mm: poly.iter().map(|p| [p.x, p.y]).collect(),
@@ -120,7 +121,7 @@ pub fn stand_metrics(mp: &MassProperties, poly: &[DVec2], target: DVec2, z_min: 
         com_offset_mm: (c - target).length(),
         com_inside_support: support::inside_distance(poly, c) > 0.0,
         com_height_mm: mp.com.z - z_min,
-        tip_over_angle_deg: support::tip_over_angle_deg(poly, mp.com, z_min),
+        tip_over_angle_deg: base.tip_over_angle_deg(mp.com),
     }
 }
 

@@ -228,14 +228,15 @@ pub fn plan_stand(outer: &TriMesh, tolerance: f64, target: Option<DVec2>, opts: 
 /// printing-tolerance table and the goal.
 pub fn run_stand(outer: &TriMesh, plan: &StandPlan, opts: &CarveOptions, mut input: Input) -> Result<AppOutcome> {
     let StandPlan { tolerance, ref poly, target, ref bound, .. } = *plan;
-    let z_min = outer.bbox().min.z;
     let out = super::stand(outer, target, opts)?;
     input.contact_tolerance_mm = Some(tolerance);
     input.thickness_mm = Some(opts.thickness);
     input.density_kg_m3 = Some(opts.density);
     let mut rep = report::base(report::App::Stand, input, &out);
+    // The hull and the base's height of the outer surface as printed.
+    let base = support::Base::new(&out.outer, poly.clone());
     for (body, mp) in [(&mut rep.before, &out.before), (&mut rep.after, &out.after)] {
-        body.stand = Some(report::stand_metrics(mp, poly, target, z_min));
+        body.stand = Some(report::stand_metrics(mp, &base, target));
     }
     let reached = rep.after.stand.as_ref().map_or(f64::NAN, |s| s.com_offset_mm) < 1e-3;
     rep.after.target_reached = Some(reached);
@@ -249,8 +250,7 @@ pub fn run_stand(outer: &TriMesh, plan: &StandPlan, opts: &CarveOptions, mut inp
         ),
         Err(e) => report::BoundReport { figures: None, note: Some(e.clone()) },
     });
-    rep.tolerance =
-        Some(tolerance::stand_report(&tolerance::stand_table(&out.outer, &out.void, opts.density, poly, z_min)));
+    rep.tolerance = Some(tolerance::stand_report(&tolerance::stand_table(&out.outer, &out.void, opts.density, &base)));
     goal::stand(&rep).record(&mut rep);
     Ok(AppOutcome { report: rep, carve: out })
 }

@@ -1,7 +1,8 @@
-//! The support polygon of a model resting on a plane, and the tip-over angle (§4.4).
+//! The support polygon of a model resting on a plane, and the tip-over angle (§4.4) of its
+//! convex hull rolled about each support edge.
 
-use crate::mesh::polygon::tip_over_angle;
 pub use crate::mesh::polygon::{convex_hull, inside_distance, polygon_area_centroid};
+use crate::mesh::polygon::{rolling_tip_angle, tip_over_angle, STAND_REST_LIMIT_DEG};
 use crate::mesh::TriMesh;
 use glam::{DVec2, DVec3};
 
@@ -24,17 +25,57 @@ pub fn support_polygon(mesh: &TriMesh, tolerance: f64) -> Vec<DVec2> {
     convex_hull(&pts)
 }
 
-/// Tip-over angle (degrees) of a body with centre of mass `com` standing on the support
-/// polygon at height `z_min`: the smallest tilt about a support edge that brings the centre
-/// of mass over that edge, `atan(d_edge / (c_z − z_min))` (DESIGN.md §5). Negative when the
-/// centre of mass is outside the polygon (it cannot stand).
-pub fn tip_over_angle_deg(poly: &[DVec2], com: DVec3, z_min: f64) -> f64 {
-    if poly.len() < 3 {
-        return f64::NAN;
+/// What a body stands on, for its tip-over angle: the support polygon, the height of the
+/// plane it rests on, and the vertices of the body's convex hull.
+#[derive(Clone, Debug)]
+pub struct Base {
+    pub polygon: Vec<DVec2>,
+    pub z_min: f64,
+    pub hull: Vec<DVec3>,
+}
+
+impl Base {
+    /// The base of `mesh` on the support polygon `polygon` (mm) (from [`support_polygon`]).
+    /// The hull is parry's; for a mesh it cannot take the hull of (flat), every vertex,
+    /// which gives the same angles, more slowly.
+    pub fn new(mesh: &TriMesh, polygon: Vec<DVec2>) -> Base {
+        let hull = parry3d_f64::transformation::try_convex_hull(&mesh.positions)
+            .map(|(points, _)| points)
+            .unwrap_or_else(|_| mesh.positions.clone());
+        Base { polygon, z_min: mesh.bbox().min.z, hull }
     }
-    let d = inside_distance(poly, DVec2::new(com.x, com.y));
-    let h = (com.z - z_min).max(1e-12);
-    tip_over_angle(d, h).to_degrees()
+
+    /// Tip-over angle (degrees) of the body with centre of mass `com` (mm): the smallest,
+    /// over the support polygon's edges, of the static tip-over angle of its convex hull
+    /// rolled about the edge's direction ([`rolling_tip_angle`]; a body that rolls from
+    /// upright onto a rest within [`STAND_REST_LIMIT_DEG`] stands there). On a sharp edge this
+    /// is DESIGN.md §5's `atan(d_edge / (c_z − z_min))`; on a rounded rim the contact moves
+    /// outwards as the body tilts and the angle is larger; on a base it rolls off from upright
+    /// it is ≤ 0. Negative when the centre of mass is outside the polygon (it cannot stand),
+    /// NaN for a polygon of fewer than three points.
+    pub fn tip_over_angle_deg(&self, com: DVec3) -> f64 {
+        let poly = &self.polygon;
+        if poly.len() < 3 {
+            return f64::NAN;
+        }
+        let h = (com.z - self.z_min).max(1e-12);
+        let c = DVec2::new(com.x, com.y);
+        let rest = STAND_REST_LIMIT_DEG.to_radians();
+        (0..poly.len())
+            .map(|i| {
+                let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+                let e = (b - a).normalize_or_zero();
+                let rolled = rolling_tip_angle(&self.hull, com, e.extend(0.0), rest);
+                // (A hull with no profile normal to the edge: the polygon's angle.)
+                if rolled.is_finite() {
+                    rolled
+                } else {
+                    tip_over_angle(e.perp_dot(c - a), h)
+                }
+            })
+            .fold(f64::INFINITY, f64::min)
+            .to_degrees()
+    }
 }
 
 #[cfg(test)]
@@ -52,8 +93,48 @@ mod tests {
         let (a, c) = polygon_area_centroid(&poly);
         assert!((a - 800.0).abs() < 1e-9);
         assert!((c - DVec2::new(20.0, 10.0)).length() < 1e-12);
-        let t = tip_over_angle_deg(&poly, DVec3::new(20.0, 10.0, 5.0), 0.0);
+        let base = Base::new(&b, poly);
+        assert_eq!(base.hull.len(), 8, "the box's hull is its corners");
+        let t = base.tip_over_angle_deg(DVec3::new(20.0, 10.0, 5.0));
         assert!((t - (10.0f64 / 5.0).atan().to_degrees()).abs() < 1e-9);
-        assert!(tip_over_angle_deg(&poly, DVec3::new(45.0, 10.0, 5.0), 0.0) < 0.0);
+        assert!(base.tip_over_angle_deg(DVec3::new(45.0, 10.0, 5.0)) < 0.0);
+    }
+
+    /// A puck of revolution (S segments round) whose flat base, out to a = 7 mm, turns into
+    /// its side by a fillet of r = 3 mm: its hull rolls on the fillet and tips when the centre
+    /// of mass (on the axis, 20 mm up) stands above the contact, on the line from the
+    /// fillet's centre through it: atan(a cos(π/S) / (20 − r)) about a rim edge. The support
+    /// polygon's formula says more on the points within 0.5 mm of the lowest (1.66 mm out onto
+    /// the fillet) and less on the flat alone. A sharp-edged cylinder keeps the polygon's
+    /// atan(10 cos(π/S) / 20).
+    #[test]
+    fn a_rounded_rim_tips_where_its_hull_rolls_not_where_its_support_polygon_says() {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        let (a, r, n, s) = (7.0, 3.0, 64usize, 48usize);
+        let mut profile = vec![(0.0, 0.0)];
+        for i in 0..=n {
+            let t = FRAC_PI_2 * i as f64 / n as f64;
+            profile.push((a + r * t.sin(), r - r * t.cos()));
+        }
+        profile.push((0.0, 30.0));
+        let puck = shapes::revolve(&profile, s);
+        let poly = support_polygon(&puck, 0.5);
+        let com = DVec3::new(0.0, 0.0, 20.0);
+        let got = Base::new(&puck, poly.clone()).tip_over_angle_deg(com);
+        let half = (PI / s as f64).cos();
+        let want = (a * half).atan2(20.0 - r).to_degrees();
+        // The contact is a vertex of the polygonal fillet (within one segment's angle seen from
+        // the centre of mass), and across a rim edge the fillet is r cos(π/S) wide, not r.
+        let tol = ((r * FRAC_PI_2 / n as f64 + r * (1.0 - half)) / 17.0).to_degrees();
+        assert!((got - want).abs() < tol, "{got}° vs {want}° ± {tol}°");
+        // The polygon's formula over-claims on the points 0.5 mm up the fillet, which are no
+        // pivot, and under-claims on the flat alone (the contact moves outwards as it rolls).
+        let on = |poly: &[DVec2]| tip_over_angle(inside_distance(poly, DVec2::ZERO), 20.0).to_degrees();
+        let (wide, flat) = (on(&poly), on(&support_polygon(&puck, 1e-9)));
+        assert!(wide - got > 0.5 && got - flat > 2.0, "rolled {got}° against the polygons' {wide}° and {flat}°");
+        let cylinder = shapes::cylinder(10.0, 30.0, s);
+        let got = Base::new(&cylinder, support_polygon(&cylinder, 0.5)).tip_over_angle_deg(com);
+        let want = (10.0 * half).atan2(20.0).to_degrees();
+        assert!((got - want).abs() < 1e-9, "{got}° vs {want}°");
     }
 }

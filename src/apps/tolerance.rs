@@ -227,7 +227,8 @@ impl StandRow {
 }
 
 /// The stand table on the support polygon `poly` at height `z_min`.
-pub fn stand_table(outer: &TriMesh, void: &TriMesh, density: f64, poly: &[DVec2], z_min: f64) -> Vec<StandRow> {
+pub fn stand_table(outer: &TriMesh, void: &TriMesh, density: f64, base: &support::Base) -> Vec<StandRow> {
+    let (poly, z_min) = (&base.polygon, base.z_min);
     let nominal = perturbed(outer, void, density, Case::Nominal, DVec3::ZERO);
     let c = DVec2::new(nominal.com.x, nominal.com.y);
     // The worst horizontal shift: toward the support edge that is nearest once shifted, i.e.
@@ -254,7 +255,7 @@ pub fn stand_table(outer: &TriMesh, void: &TriMesh, density: f64, poly: &[DVec2]
                 com: mp.com,
                 com_height_mm: mp.com.z - z_min,
                 edge_distance_mm: support::inside_distance(poly, DVec2::new(mp.com.x, mp.com.y)),
-                tip_over_deg: support::tip_over_angle_deg(poly, mp.com, z_min),
+                tip_over_deg: base.tip_over_angle_deg(mp.com),
             }
         })
         .collect()
@@ -601,7 +602,7 @@ mod tests {
         let (lo, hi) = (DVec3::splat(3.0), DVec3::new(30.0, 37.0, 27.0));
         let void = cuboid(lo.into(), hi.into());
         let poly = support::support_polygon(&outer, 0.5);
-        let rows = stand_table(&outer, &void, 1200.0, &poly, 0.0);
+        let rows = stand_table(&outer, &void, 1200.0, &support::Base::new(&outer, poly));
         let com = |d: f64| {
             let (vl, vh) = (lo - DVec3::splat(d), hi + DVec3::splat(d));
             let vv = (vh - vl).x * (vh - vl).y * (vh - vl).z;

@@ -52,7 +52,7 @@ impl Default for StandOptions {
         StandOptions {
             release_height_mm: 1.0,
             initial_tilt_deg: 1.0,
-            tilt_limit_deg: 5.0,
+            tilt_limit_deg: crate::mesh::polygon::STAND_REST_LIMIT_DEG,
             seconds: 3.0,
             settle_window_s: 0.5,
             support_tolerance_mm: 0.5,
