@@ -13,8 +13,11 @@
 //! The result is accepted only if it is a closed, consistently oriented 2-manifold
 //! (the same check as for a model); the caller then re-meshes, enforces the wall and
 //! looks for contacts, and falls back to the global re-extraction when anything is left
-//! that the invariants forbid. A change that cannot be stitched (loops that do not
-//! pair up, e.g. a part that vanishes beyond `R`) is left to the global one at once.
+//! that the invariants forbid. Where a loop finds no partner (a thin part of the old void or
+//! of the new crosses the band: a neck the new function no longer resolves, or one it
+//! makes), the loop's points join the sites and the change is tried again over the grown
+//! regions, up to [`UNPAIRED_ROUNDS`] times; a change that still cannot be stitched, or whose
+//! regions grow too large, is left to the global one.
 
 use super::*;
 use crate::mesh::halfedge::{HalfEdgeId, HalfEdgeMesh, VertexId};
@@ -28,6 +31,22 @@ const BAND_WIDTH: f64 = 1.25;
 /// Rounds of growing (patch) or shrinking (kept part) a face selection to make its
 /// boundary a set of simple loops.
 const CLEAN_ROUNDS: usize = 8;
+
+/// Rounds of growing a local change's sites by the boundary loops that did not pair (see
+/// [`Stitch::Unpaired`]) before it is left to the global change.
+const UNPAIRED_ROUNDS: usize = 2;
+
+/// What stitching the kept part to the patch came to.
+enum Stitch {
+    /// A closed, oriented 2-manifold.
+    Made(TriMesh),
+    /// Some boundary loops found no partner about δ away on the other side (a thin part of
+    /// the old void or of the new crosses the band): the points of those loops, to join the
+    /// sites so that the patch reaches past them.
+    Unpaired(Vec<DVec3>),
+    /// Anything else: the change is not made locally.
+    Failed,
+}
 
 /// Boundary half-edges `(from, to)` of the selected faces of `mesh` (their neighbour across
 /// the edge, by the half-edge structure `he` of `mesh`, is not selected), as oriented by the
@@ -240,7 +259,21 @@ impl Tracker {
             let Some(again) = sample(&sites, Some((regions, fields))) else { return Ok(None) };
             (regions, fields) = again;
         }
-        Ok(self.stitch(void, &sites, forcing, scale, &regions, &fields)?.map(|m| (m, sites)))
+        for round in 0..=UNPAIRED_ROUNDS {
+            match self.stitch(void, &sites, forcing, scale, &regions, &fields)? {
+                Stitch::Made(m) => return Ok(Some((m, sites))),
+                Stitch::Failed => return Ok(None),
+                Stitch::Unpaired(points) => {
+                    if round == UNPAIRED_ROUNDS {
+                        return Ok(None);
+                    }
+                    sites.extend(points);
+                    let Some(again) = sample(&sites, Some((regions, fields))) else { return Ok(None) };
+                    (regions, fields) = again;
+                }
+            }
+        }
+        Ok(None)
     }
 
     /// The sub-grids a local change at `sites` samples: one per cluster of sites, or `None`
@@ -295,7 +328,7 @@ impl Tracker {
         scale: f64,
         regions: &[(Grid, [usize; 3])],
         fields: &[Vec<f64>],
-    ) -> Result<Option<TriMesh>> {
+    ) -> Result<Stitch> {
         let l = self.params.target_edge;
         let r_patch = self.patch_radius(forcing, scale);
         let r_kept = r_patch + BAND_WIDTH * l;
@@ -307,7 +340,7 @@ impl Tracker {
             raw.append(&isosurface::extract(sub, field)?);
         }
         if raw.is_empty() {
-            return Ok(None);
+            return Ok(Stitch::Failed);
         }
         let opts = RemeshOptions {
             iterations: self.params.extraction_remesh_iterations,
@@ -330,9 +363,9 @@ impl Tracker {
             .iter()
             .map(|t| t.iter().all(|&v| inner.contains(iso.positions[v as usize], &mut buf)))
             .collect();
-        let Ok(he_iso) = HalfEdgeMesh::from_trimesh(&iso) else { return Ok(None) };
+        let Ok(he_iso) = HalfEdgeMesh::from_trimesh(&iso) else { return Ok(Stitch::Failed) };
         if !clean_selection(&iso, &he_iso, &mut in_patch, true) {
-            return Ok(None);
+            return Ok(Stitch::Failed);
         }
         // The kept part: old faces beyond r_kept, shrunk to simple loops.
         let outer = NearSites::new(sites, r_kept);
@@ -341,9 +374,9 @@ impl Tracker {
             .iter()
             .map(|t| t.iter().all(|&v| !outer.contains(void.positions[v as usize], &mut buf)))
             .collect();
-        let Ok(he_void) = HalfEdgeMesh::from_trimesh(void) else { return Ok(None) };
+        let Ok(he_void) = HalfEdgeMesh::from_trimesh(void) else { return Ok(Stitch::Failed) };
         if !clean_selection(void, &he_void, &mut kept, false) {
-            return Ok(None);
+            return Ok(Stitch::Failed);
         }
         // A patch face that reaches past the kept part's boundary would overlap it.
         let reach = NearSites::new(sites, r_patch + 0.75 * l);
@@ -353,20 +386,17 @@ impl Tracker {
             .zip(&in_patch)
             .any(|(t, &s)| s && t.iter().any(|&v| !reach.contains(iso.positions[v as usize], &mut buf)))
         {
-            return Ok(None);
+            return Ok(Stitch::Failed);
         }
 
         // One vertex array: the void's, then the isosurface's.
         let base = void.positions.len() as u32;
         let mut pos = void.positions.clone();
         pos.extend_from_slice(&iso.positions);
-        let Some(kept_loops) = loops(&boundary_edges(void, &he_void, &kept)) else { return Ok(None) };
-        let Some(patch_loops) = loops(&boundary_edges(&iso, &he_iso, &in_patch)) else { return Ok(None) };
+        let Some(kept_loops) = loops(&boundary_edges(void, &he_void, &kept)) else { return Ok(Stitch::Failed) };
+        let Some(patch_loops) = loops(&boundary_edges(&iso, &he_iso, &in_patch)) else { return Ok(Stitch::Failed) };
         let patch_loops: Vec<Vec<u32>> =
             patch_loops.into_iter().map(|lp| lp.into_iter().map(|v| v + base).collect()).collect();
-        if kept_loops.len() != patch_loops.len() {
-            return Ok(None);
-        }
         // Pair the loops, closest first; each must have its partner about δ away.
         let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
         // A kept loop and its patch loop turn the same way round the band (the patch's loop
@@ -385,19 +415,32 @@ impl Tracker {
         let mut band = Vec::new();
         let mut paired = 0;
         for (d, i, j) in pairs {
+            // (Sorted: every pair after one too far apart is too.)
+            if d > 2.5 * BAND_WIDTH * l {
+                break;
+            }
             if used_a[i] || used_b[j] {
                 continue;
-            }
-            if d > 2.5 * BAND_WIDTH * l {
-                return Ok(None);
             }
             used_a[i] = true;
             used_b[j] = true;
             paired += 1;
             band.extend(zip(&kept_loops[i], &patch_loops[j], &pos));
         }
-        if paired != kept_loops.len() {
-            return Ok(None);
+        if paired != kept_loops.len() || paired != patch_loops.len() {
+            // Where a thin part of the old void, or of the new, crosses the band, its loop has
+            // no partner on the other side: the patch must reach past it.
+            let lone = |loops: &[Vec<u32>], used: &[bool]| -> Vec<DVec3> {
+                loops
+                    .iter()
+                    .zip(used)
+                    .filter(|(_, &u)| !u)
+                    .flat_map(|(lp, _)| lp.iter().map(|&v| pos[v as usize]))
+                    .collect()
+            };
+            let mut points = lone(&kept_loops, &used_a);
+            points.extend(lone(&patch_loops, &used_b));
+            return Ok(Stitch::Unpaired(points));
         }
         let mut out = TriMesh { positions: pos, triangles: Vec::new() };
         out.triangles.extend(void.triangles.iter().zip(&kept).filter(|(_, &k)| k).map(|(t, _)| *t));
@@ -405,9 +448,9 @@ impl Tracker {
         out.triangles.extend(band);
         out.remove_unused_vertices();
         if out.is_empty() || check::check_topology(&out).is_err() {
-            return Ok(None);
+            return Ok(Stitch::Failed);
         }
-        Ok(Some(out))
+        Ok(Stitch::Made(out))
     }
 }
 
@@ -474,6 +517,37 @@ mod tests {
             })
             .collect();
         assert_eq!(found.len(), cells.len());
+    }
+
+    /// Two balls of void joined by a neck thinner than the grid resolves (radius 0.3 h), the
+    /// change made where the neck leaves the lower ball: the new function has no neck, so the
+    /// kept part's loop round the neck, where the neck crosses the band, has no partner in the
+    /// patch. The sites grow by that loop until the patch takes in the whole neck; the void
+    /// then comes apart into two closed balls, and everything beyond the patch is kept.
+    #[test]
+    fn a_thin_neck_across_the_band_grows_the_patch_past_it() {
+        let outer = shapes::icosphere(60.0, 4);
+        let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
+        let h = tr.h();
+        let mut void = shapes::dumbbell(14.0, 0.3 * h, 10.0, 64);
+        void.positions.iter_mut().for_each(|p| p.z -= 33.0);
+        let (void, _) = remesh(&void, &RemeshOptions { iterations: 6, ..RemeshOptions::new(1.5) }).unwrap();
+        check::check_topology(&void).unwrap();
+        let components = |m: &TriMesh| crate::mesh::topology::components(m).len();
+        assert_eq!(components(&void), 1);
+        // Where the neck leaves the lower ball.
+        let site = void.positions.iter().copied().filter(|p| p.z < 0.0).max_by(|a, b| a.z.total_cmp(&b.z)).unwrap();
+        let (stitched, grown) = tr.reextract_local(&void, &[site], &[], 1.0).unwrap().expect("a local change");
+        eprintln!(
+            "{} site(s) after growing, {} → {} vertices",
+            grown.len(),
+            void.vertex_count(),
+            stitched.vertex_count()
+        );
+        check::check_topology(&stitched).unwrap();
+        assert!(intersect::self_intersections(&stitched).is_empty());
+        assert!(grown.len() > 1, "the sites grew");
+        assert_eq!(components(&stitched), 2, "the neck is gone");
     }
 
     /// With no forcing, a local change at a point of a smooth void rebuilds the same void.
