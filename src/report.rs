@@ -345,6 +345,20 @@ pub struct StandCase {
     pub edge_distance_mm: f64,
     #[serde(deserialize_with = "nan::f64")]
     pub tip_over_angle_deg: f64,
+    /// The righting lever turned about the case's weakest support edge, 0° to 90°: zero at
+    /// the tip-over angle.
+    #[serde(default)]
+    pub lever_curve: Vec<LeverPointReport>,
+}
+
+/// A point of a stand case's righting-lever curve: the horizontal distance of the centre of
+/// mass inside the point the body pivots on, turned by `tilt_deg`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LeverPointReport {
+    #[serde(deserialize_with = "nan::f64")]
+    pub tilt_deg: f64,
+    #[serde(deserialize_with = "nan::f64")]
+    pub lever_mm: f64,
 }
 
 /// spin: the case's top figures.
@@ -655,7 +669,12 @@ mod tests {
             }),
             note: None,
         });
-        let stand_case = StandCase { com_height_mm: f64::NAN, edge_distance_mm: 1.0, tip_over_angle_deg: 2.0 };
+        let stand_case = StandCase {
+            com_height_mm: f64::NAN,
+            edge_distance_mm: 1.0,
+            tip_over_angle_deg: 2.0,
+            lever_curve: vec![LeverPointReport { tilt_deg: 0.0, lever_mm: 1.5 }],
+        };
         stand.tolerance = Some(ToleranceReport {
             cases: vec![CaseReport { case: "nominal".into(), stand: Some(stand_case), ..Default::default() }],
             ..Default::default()

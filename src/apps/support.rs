@@ -2,7 +2,7 @@
 //! convex hull rolled about each support edge.
 
 pub use crate::mesh::polygon::{convex_hull, inside_distance, polygon_area_centroid};
-use crate::mesh::polygon::{rolling_tip_angle, tip_over_angle, STAND_REST_LIMIT_DEG};
+use crate::mesh::polygon::{righting_lever, rolling_tip_angle, tip_over_angle, STAND_REST_LIMIT_DEG};
 use crate::mesh::TriMesh;
 use glam::{DVec2, DVec3};
 
@@ -54,9 +54,17 @@ impl Base {
     /// it is ≤ 0. Negative when the centre of mass is outside the polygon (it cannot stand),
     /// NaN for a polygon of fewer than three points.
     pub fn tip_over_angle_deg(&self, com: DVec3) -> f64 {
+        self.weakest(com).map_or(f64::NAN, |(angle, _)| angle.to_degrees())
+    }
+
+    /// The weakest way over for centre of mass `com`: the smallest tip-over angle (rad, as
+    /// [`Self::tip_over_angle_deg`]) and the support edge's unit direction it turns about
+    /// (a positive turn leans the body towards `direction × z`); `None` for a polygon of
+    /// fewer than three points.
+    pub fn weakest(&self, com: DVec3) -> Option<(f64, DVec3)> {
         let poly = &self.polygon;
         if poly.len() < 3 {
-            return f64::NAN;
+            return None;
         }
         let h = (com.z - self.z_min).max(1e-12);
         let c = DVec2::new(com.x, com.y);
@@ -64,17 +72,21 @@ impl Base {
         (0..poly.len())
             .map(|i| {
                 let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
-                let e = (b - a).normalize_or_zero();
-                let rolled = rolling_tip_angle(&self.hull, com, e.extend(0.0), rest);
+                let e = (b - a).normalize_or_zero().extend(0.0);
+                let rolled = rolling_tip_angle(&self.hull, com, e, rest);
                 // (A hull with no profile normal to the edge: the polygon's angle.)
-                if rolled.is_finite() {
-                    rolled
-                } else {
-                    tip_over_angle(e.perp_dot(c - a), h)
-                }
+                let angle = if rolled.is_finite() { rolled } else { tip_over_angle(e.truncate().perp_dot(c - a), h) };
+                (angle, e)
             })
-            .fold(f64::INFINITY, f64::min)
-            .to_degrees()
+            .min_by(|x, y| x.0.total_cmp(&y.0))
+    }
+
+    /// The righting lever (mm, [`righting_lever`]) of the body with centre of mass `com`
+    /// turned about its weakest edge ([`Self::weakest`]) by each of `tilts_deg`: zero at the
+    /// tip-over angle, negative beyond it.
+    pub fn lever_curve(&self, com: DVec3, tilts_deg: &[f64]) -> Vec<(f64, f64)> {
+        let Some((_, dir)) = self.weakest(com) else { return Vec::new() };
+        tilts_deg.iter().map(|&d| (d, righting_lever(&self.hull, com, dir, d.to_radians()))).collect()
     }
 }
 
@@ -98,6 +110,12 @@ mod tests {
         let t = base.tip_over_angle_deg(DVec3::new(20.0, 10.0, 5.0));
         assert!((t - (10.0f64 / 5.0).atan().to_degrees()).abs() < 1e-9);
         assert!(base.tip_over_angle_deg(DVec3::new(45.0, 10.0, 5.0)) < 0.0);
+        // Off centre toward +x, the weakest edge is x = 40, 8 mm off: e cos θ − h sin θ about it.
+        let com = DVec3::new(32.0, 10.0, 5.0);
+        for (deg, lever) in base.lever_curve(com, &[0.0, 20.0, 58.0, 70.0]) {
+            let t = f64::to_radians(deg);
+            assert!((lever - (8.0 * t.cos() - 5.0 * t.sin())).abs() < 1e-9, "{deg}°: {lever}");
+        }
     }
 
     /// A puck of revolution (S segments round) whose flat base, out to a = 7 mm, turns into

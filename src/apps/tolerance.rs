@@ -14,7 +14,9 @@
 //! sleeping-top rate and the axis tilt.
 
 use super::goal::{FLOAT_LEVEL_DEG, SPIN_TILT_DEG};
-use super::report::{self, CaseReport, FloatCase, FloatPoseReport, Ranges, SpinCase, StandCase, ToleranceReport};
+use super::report::{
+    self, CaseReport, FloatCase, FloatPoseReport, LeverPointReport, Ranges, SpinCase, StandCase, ToleranceReport,
+};
 use super::support;
 use crate::error::Result;
 use crate::hydro::{Body, EquilibriumOptions};
@@ -209,7 +211,7 @@ pub fn float_table(outer: &TriMesh, void: &TriMesh, density: f64, fluid_density:
 }
 
 /// One row of the stand table.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct StandRow {
     pub case: Case,
     pub com: DVec3,
@@ -218,6 +220,8 @@ pub struct StandRow {
     /// Distance of the centre of mass inside the support polygon (mm; negative outside).
     pub edge_distance_mm: f64,
     pub tip_over_deg: f64,
+    /// (tilt °, righting lever mm) about the weakest support edge, 0° to 90° every half degree.
+    pub lever: Vec<(f64, f64)>,
 }
 
 impl StandRow {
@@ -256,6 +260,7 @@ pub fn stand_table(outer: &TriMesh, void: &TriMesh, density: f64, base: &support
                 com_height_mm: mp.com.z - z_min,
                 edge_distance_mm: support::inside_distance(poly, DVec2::new(mp.com.x, mp.com.y)),
                 tip_over_deg: base.tip_over_angle_deg(mp.com),
+                lever: base.lever_curve(mp.com, &(0..=180).map(|k| 0.5 * k as f64).collect::<Vec<_>>()),
             }
         })
         .collect()
@@ -430,6 +435,11 @@ pub fn stand_report(rows: &[StandRow]) -> ToleranceReport {
                 com_height_mm: r.com_height_mm,
                 edge_distance_mm: r.edge_distance_mm,
                 tip_over_angle_deg: r.tip_over_deg,
+                lever_curve: r
+                    .lever
+                    .iter()
+                    .map(|&(tilt_deg, lever_mm)| LeverPointReport { tilt_deg, lever_mm })
+                    .collect(),
             };
             CaseReport { stand: Some(stand), ..case(r.case, r.com, r.holds()) }
         })
@@ -438,7 +448,13 @@ pub fn stand_report(rows: &[StandRow]) -> ToleranceReport {
         .iter()
         .skip(1)
         .filter(|r| !r.holds())
-        .map(|r| format!("{} puts the centre of mass outside the support: it falls over", r.case.words()))
+        .map(|r| {
+            format!(
+                "{} leaves no tip-over margin (tip-over angle {:.1}°): it falls over",
+                r.case.words(),
+                r.tip_over_deg
+            )
+        })
         .collect();
     ToleranceReport { ranges: ranges(), cases, warnings, summary: stand_text(rows) }
 }

@@ -156,6 +156,26 @@ pub fn com_height(points: &[DVec3], com: DVec3, direction: DVec3, theta: f64) ->
     points.iter().map(|&v| (com - v).dot(up)).fold(f64::NEG_INFINITY, f64::max)
 }
 
+/// The righting lever (units of `points`) of the body turned by `theta` (rad) about the
+/// horizontal `direction` as in [`rolling_tip_angle`]: how far inside the point it pivots on
+/// its centre of mass lies, horizontally, which is d[`com_height`]/dθ (the right derivative
+/// where the body rests on an edge). Positive while turning further raises the centre of
+/// mass (the body rights itself), zero at a barrier; on a sharp edge `e` inside and `h` below
+/// the centre of mass, `e cos θ − h sin θ`.
+pub fn righting_lever(points: &[DVec3], com: DVec3, direction: DVec3, theta: f64) -> f64 {
+    let out = direction.cross(DVec3::Z).normalize_or_zero();
+    let up = DVec3::Z * theta.cos() - out * theta.sin();
+    let rate = -DVec3::Z * theta.sin() - out * theta.cos();
+    let h = com_height(points, com, direction, theta);
+    let scale = points.iter().map(|&v| (com - v).length()).fold(0.0, f64::max);
+    // Of the points the body rests on (to rounding), the one it pivots on as it turns on.
+    points
+        .iter()
+        .filter(|&&v| (com - v).dot(up) >= h - 1e-12 * scale)
+        .map(|&v| (com - v).dot(rate))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -236,6 +256,40 @@ mod tests {
         assert!((a - (10.0f64 / 30.0).atan()).abs() < 1e-12, "{}", a.to_degrees());
         let a = rolling_tip_angle(&pts, c, DVec3::Y, 1f64.to_radians());
         assert!((a - 0.1f64.atan2(30.3)).abs() < 1e-12, "{}", a.to_degrees());
+    }
+
+    /// The righting lever against central differences of the centre of mass's height on the
+    /// rounded-rim profile (away from the fillet's vertices, where the height has kinks), and
+    /// e cos θ − h sin θ on a box's sharp edge; it changes sign at the rolled tip-over angle.
+    #[test]
+    fn righting_lever_is_the_derivative_of_the_height() {
+        let (r, n) = (3.0, 256);
+        let mut xz = vec![(-10.0, 60.0), (10.0, 60.0)];
+        for i in 0..=n {
+            let t = std::f64::consts::FRAC_PI_2 * i as f64 / n as f64;
+            xz.push((7.0 + r * t.sin(), r - r * t.cos()));
+            xz.push((-7.0 - r * t.sin(), r - r * t.cos()));
+        }
+        let pts = extruded(&xz);
+        let (c, y) = (DVec3::new(2.0, 0.0, 20.0), DVec3::Y);
+        let seg = std::f64::consts::FRAC_PI_2 / n as f64;
+        for k in 0..40 {
+            // Midway between the angles at which consecutive fillet segments lie flat (the
+            // chord from t to t + seg lies flat at t + seg/2).
+            let theta = (k as f64 * 7.0 + 1.0) * seg;
+            let d = 1e-3 * seg;
+            let fd = (com_height(&pts, c, y, theta + d) - com_height(&pts, c, y, theta - d)) / (2.0 * d);
+            let lever = righting_lever(&pts, c, y, theta);
+            assert!((lever - fd).abs() < 1e-6, "θ = {theta}: {lever} vs {fd}");
+        }
+        let tip = rolling_tip_angle(&pts, c, y, 0.1);
+        assert!(righting_lever(&pts, c, y, tip - 2.0 * seg) > 0.0 && righting_lever(&pts, c, y, tip + 2.0 * seg) < 0.0);
+        let boxed = extruded(&[(-10.0, 0.0), (10.0, 0.0), (10.0, 60.0), (-10.0, 60.0)]);
+        for theta in [0.0, 0.1, 0.3, 0.6] {
+            let want = 6.0 * f64::cos(theta) - 30.0 * f64::sin(theta);
+            let got = righting_lever(&boxed, DVec3::new(4.0, 0.0, 30.0), y, theta);
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
     }
 
     /// Against the height sampled every 1e-4 rad (its local maxima and minima read off the

@@ -283,25 +283,33 @@ fn tolerance_figure(dir: &Path, report: &Report) -> Result<Option<PathBuf>> {
         }
         ("Printing tolerance: GZ about the weakest-GM axis", "GZ (mm)")
     } else if cases.iter().any(|c| tip(c).is_some()) {
-        // Tilted by θ about the support edge nearest to it, the centre of mass (e inside the
-        // edge, h above the base) is e cos θ − h sin θ inside the edge: zero at the tip-over angle.
         // Up to 1.6 times the largest tip-over angle, so that the zero crossings stand apart.
         let top = cases.iter().filter_map(tip).fold(1.0, f64::max);
         let top = (1.6 * top).clamp(5.0, 90.0);
         for c in cases {
-            let Some((e, h)) =
-                c.stand.as_ref().and_then(|s| Some((finite(s.edge_distance_mm)?, finite(s.com_height_mm)?)))
-            else {
-                continue;
+            let Some(s) = c.stand.as_ref() else { continue };
+            let pts: Vec<(f64, f64)> = if !s.lever_curve.is_empty() {
+                // The convex hull turned about the case's weakest support edge, as report.json has it.
+                s.lever_curve.iter().filter(|p| p.tilt_deg <= top).map(|p| (p.tilt_deg, p.lever_mm)).collect()
+            } else {
+                // (A report without the curve: tilted by θ about the support edge nearest to it,
+                // the centre of mass e inside the edge and h above the base is e cos θ − h sin θ
+                // inside it.)
+                let (Some(e), Some(h)) = (finite(s.edge_distance_mm), finite(s.com_height_mm)) else { continue };
+                (0..=200)
+                    .map(|k| {
+                        let deg = top * k as f64 / 200.0;
+                        let t = deg.to_radians();
+                        (deg, e * t.cos() - h * t.sin())
+                    })
+                    .collect()
             };
-            let pts = (0..=200).map(|k| {
-                let deg = top * k as f64 / 200.0;
-                let t = deg.to_radians();
-                (deg, e * t.cos() - h * t.sin())
-            });
-            series.push((c.case.clone(), pts.collect()));
+            series.push((c.case.clone(), pts));
         }
-        ("Printing tolerance: lever about the nearest support edge", "e·cos θ − h·sin θ (mm; 0 at the tip-over angle)")
+        (
+            "Printing tolerance: righting lever about the weakest support edge",
+            "righting lever (mm; 0 at the tip-over angle)",
+        )
     } else {
         return Ok(None);
     };
