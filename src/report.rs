@@ -345,8 +345,10 @@ pub struct StandCase {
     pub edge_distance_mm: f64,
     #[serde(deserialize_with = "nan::f64")]
     pub tip_over_angle_deg: f64,
-    /// The righting lever turned about the case's weakest support edge, 0° to 90°: zero at
-    /// the tip-over angle.
+    /// The righting lever turned about the case's weakest support edge, 0° to 90° every half
+    /// degree: it falls through zero at the tip-over angle (the first barrier past any rest
+    /// within the stand's tilt limit; a bump of the base it rolls over onto such a rest makes
+    /// an earlier zero).
     #[serde(default)]
     pub lever_curve: Vec<LeverPointReport>,
 }

@@ -82,11 +82,11 @@ impl Base {
     }
 
     /// The righting lever (mm, [`righting_lever`]) of the body with centre of mass `com`
-    /// turned about its weakest edge ([`Self::weakest`]) by each of `tilts_deg`: zero at the
-    /// tip-over angle, negative beyond it.
-    pub fn lever_curve(&self, com: DVec3, tilts_deg: &[f64]) -> Vec<(f64, f64)> {
-        let Some((_, dir)) = self.weakest(com) else { return Vec::new() };
-        tilts_deg.iter().map(|&d| (d, righting_lever(&self.hull, com, dir, d.to_radians()))).collect()
+    /// turned about `direction` (its weakest edge's, [`Self::weakest`]) by each of `tilts_deg`: it falls
+    /// through zero at the tip-over angle (and earlier at a bump the body rolls over onto a
+    /// rest within [`STAND_REST_LIMIT_DEG`]).
+    pub fn lever_curve(&self, com: DVec3, direction: DVec3, tilts_deg: &[f64]) -> Vec<(f64, f64)> {
+        tilts_deg.iter().map(|&d| (d, righting_lever(&self.hull, com, direction, d.to_radians()))).collect()
     }
 }
 
@@ -112,10 +112,32 @@ mod tests {
         assert!(base.tip_over_angle_deg(DVec3::new(45.0, 10.0, 5.0)) < 0.0);
         // Off centre toward +x, the weakest edge is x = 40, 8 mm off: e cos θ − h sin θ about it.
         let com = DVec3::new(32.0, 10.0, 5.0);
-        for (deg, lever) in base.lever_curve(com, &[0.0, 20.0, 58.0, 70.0]) {
+        let (_, dir) = base.weakest(com).unwrap();
+        for (deg, lever) in base.lever_curve(com, dir, &[0.0, 20.0, 58.0, 70.0]) {
             let t = f64::to_radians(deg);
             assert!((lever - (8.0 * t.cos() - 5.0 * t.sin())).abs() < 1e-9, "{deg}°: {lever}");
         }
+    }
+
+    /// A prism on the triangle (0, 0), (30, 0), (0, 20), 10 mm high, its centre of mass at
+    /// (8, 5, 5): 5 mm inside the edge y = 0, 8 mm inside x = 0 and 8.04 mm inside the
+    /// hypotenuse, so the weakest way over is across y = 0, at atan(5 / 5), turned about +x (a
+    /// positive turn leans it towards −y). An edge taken the wrong way round would lean the
+    /// body towards the far side (the least such angle is 60°, over the corner at the origin).
+    #[test]
+    fn the_weakest_edge_of_an_uneven_base_and_its_direction() {
+        let poly = [DVec2::new(0.0, 0.0), DVec2::new(30.0, 0.0), DVec2::new(0.0, 20.0)];
+        let prism = shapes::prism(&poly, 0.0, 10.0);
+        let base = Base::new(&prism, support_polygon(&prism, 0.5));
+        let com = DVec3::new(8.0, 5.0, 5.0);
+        let (angle, dir) = base.weakest(com).unwrap();
+        assert!((angle - 1f64.atan()).abs() < 1e-12, "{}°", angle.to_degrees());
+        assert!((dir - DVec3::X).length() < 1e-12, "{dir}");
+        let lever = base.lever_curve(com, dir, &[0.0, 30.0]);
+        assert!(
+            (lever[0].1 - 5.0).abs() < 1e-12 && (lever[1].1 - (5.0 * 0.75f64.sqrt() - 2.5)).abs() < 1e-12,
+            "{lever:?}"
+        );
     }
 
     /// A puck of revolution (S segments round) whose flat base, out to a = 7 mm, turns into

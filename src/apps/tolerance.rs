@@ -250,17 +250,19 @@ pub fn stand_table(outer: &TriMesh, void: &TriMesh, density: f64, base: &support
             }
         }
     }
+    let tilts: Vec<f64> = (0..=180).map(|k| 0.5 * k as f64).collect();
     CASES
         .iter()
         .map(|&case| {
             let mp = perturbed(outer, void, density, case, worst);
+            let weakest = base.weakest(mp.com);
             StandRow {
                 case,
                 com: mp.com,
                 com_height_mm: mp.com.z - z_min,
                 edge_distance_mm: support::inside_distance(poly, DVec2::new(mp.com.x, mp.com.y)),
-                tip_over_deg: base.tip_over_angle_deg(mp.com),
-                lever: base.lever_curve(mp.com, &(0..=180).map(|k| 0.5 * k as f64).collect::<Vec<_>>()),
+                tip_over_deg: weakest.map_or(f64::NAN, |(angle, _)| angle.to_degrees()),
+                lever: weakest.map_or(Vec::new(), |(_, dir)| base.lever_curve(mp.com, dir, &tilts)),
             }
         })
         .collect()

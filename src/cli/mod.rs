@@ -712,12 +712,18 @@ pub(crate) fn stand_summary(rep: &Report, out: &CarveOutcome) -> String {
     let a = rep.after.stand.as_ref();
     let off = num(a.map(|s| s.com_offset_mm));
     let tip = num(a.map(|s| s.tip_over_angle_deg));
-    let head = if rep.after.target_reached == Some(true) {
-        "stands: centre of mass over the target".to_string()
-    } else if tip > 0.0 {
-        format!("stands, but the target was out of reach: centre of mass {off:.2} mm from it, inside the support")
-    } else {
+    let inside = a.is_some_and(|s| s.com_inside_support);
+    let head = if !inside {
         format!("will NOT stand: the centre of mass stays {off:.2} mm from the target, outside the support polygon")
+    } else if !(tip > 0.0) {
+        format!(
+            "will NOT stand: the centre of mass is {off:.2} mm from the target, inside the support polygon, but the \
+             base rolls it off from upright"
+        )
+    } else if rep.after.target_reached == Some(true) {
+        "stands: centre of mass over the target".to_string()
+    } else {
+        format!("stands, but the target was out of reach: centre of mass {off:.2} mm from it, inside the support")
     };
     format!(
         "{head}; tips over beyond {tip:.1}°, centre of mass {:.1} mm high; {}",

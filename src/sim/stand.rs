@@ -101,7 +101,7 @@ pub struct StandMetrics {
     pub time_over_limit_s: Option<f64>,
     /// Time the run stopped early, the body at rest beyond the limit (s), if it did.
     pub fallen_at_rest_s: Option<f64>,
-    /// Static tip-over angle from the support polygon and the centre of mass (°), weakest axis.
+    /// Static tip-over angle of the convex hull rolled about the weakest support edge (°).
     #[serde(deserialize_with = "crate::report::nan::f64")]
     pub static_tip_angle_deg: f64,
     /// The application's tip-over angle from report.json (°), if given.

@@ -1,5 +1,6 @@
 //! The support polygon of a body resting on a plane and the tip-over angle about each
-//! of its edges (DESIGN.md §5, stand: `atan(d_edge / (c_z − z_min))`).
+//! of its edges (`atan(d_edge / (c_z − z_min))`, DESIGN.md §5, which the stand scenario
+//! replaces by the convex hull rolled about the edge's direction, [`rolling_tip_angle`]).
 
 pub use crate::mesh::polygon::{com_height, rolling_tip_angle};
 use crate::mesh::polygon::{convex_hull, tip_over_angle};

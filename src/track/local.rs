@@ -33,7 +33,7 @@ const BAND_WIDTH: f64 = 1.25;
 const CLEAN_ROUNDS: usize = 8;
 
 /// Rounds of growing a local change's sites by the boundary loops that did not pair (see
-/// [`Stitch::Unpaired`]) before it is left to the global change.
+/// [`Stitch::Unpaired`]; one point per cell of 2L) before it is left to the global change.
 const UNPAIRED_ROUNDS: usize = 2;
 
 /// What stitching the kept part to the patch came to.
@@ -187,21 +187,24 @@ fn changed_surface(
     tolerance: f64,
     spacing: f64,
 ) -> Vec<DVec3> {
-    let mut cells: FastMap<[i64; 3], ()> = fast_map(64);
-    let mut out = Vec::new();
-    for &p in &void.positions {
-        let off_level = regions
+    let off_level = void.positions.iter().copied().filter(|&p| {
+        regions
             .iter()
             .zip(fields)
-            .any(|((sub, _), field)| sub.interpolate(field, p).is_some_and(|v| v.abs() > tolerance));
-        if off_level {
-            let c = (p / spacing).floor();
-            if cells.insert([c.x as i64, c.y as i64, c.z as i64], ()).is_none() {
-                out.push(p);
-            }
-        }
-    }
-    out
+            .any(|((sub, _), field)| sub.interpolate(field, p).is_some_and(|v| v.abs() > tolerance))
+    });
+    one_per_cell(off_level, spacing)
+}
+
+/// One of `points` per cell of size `spacing` (mm), the first in order.
+fn one_per_cell(points: impl Iterator<Item = DVec3>, spacing: f64) -> Vec<DVec3> {
+    let mut cells: FastMap<[i64; 3], ()> = fast_map(64);
+    points
+        .filter(|p| {
+            let c = (*p / spacing).floor();
+            cells.insert([c.x as i64, c.y as i64, c.z as i64], ()).is_none()
+        })
+        .collect()
 }
 
 impl Tracker {
@@ -220,8 +223,9 @@ impl Tracker {
     /// The sites grow first by the old surface the new function has moved off its zero level
     /// by more than h/2 ([`changed_surface`]: eroded, dilated or thinned away beyond the
     /// patch), which would otherwise be kept. (Surface engulfed by another part of the void,
-    /// where the function is small on both sides, is not found so: such a change goes global
-    /// when its loops do not pair.) Returns the mesh with the sites it was made for.
+    /// where the function is small on both sides, is not found so: its loops then do not pair,
+    /// and the sites grow by them, see [`Stitch::Unpaired`].) Returns the mesh with the sites
+    /// it was made for.
     pub(super) fn reextract_local(
         &self,
         void: &TriMesh,
@@ -248,30 +252,27 @@ impl Tracker {
                 .collect();
             Some((regions, fields))
         };
+        let cell = 2.0 * self.params.target_edge;
         let mut sites = sites.to_vec();
-        let Some((mut regions, mut fields)) = sample(&sites, None) else { return Ok(None) };
-        let changed = changed_surface(void, &regions, &fields, 0.5 * self.h(), 2.0 * self.params.target_edge);
-        let near = NearSites::new(&sites, self.patch_radius(forcing, scale));
+        let Some(mut sampled) = sample(&sites, None) else { return Ok(None) };
         let mut buf = Vec::new();
-        let extra: Vec<DVec3> = changed.into_iter().filter(|&p| !near.contains(p, &mut buf)).collect();
-        if !extra.is_empty() {
-            sites.extend(extra);
-            let Some(again) = sample(&sites, Some((regions, fields))) else { return Ok(None) };
-            (regions, fields) = again;
-        }
         for round in 0..=UNPAIRED_ROUNDS {
-            match self.stitch(void, &sites, forcing, scale, &regions, &fields)? {
-                Stitch::Made(m) => return Ok(Some((m, sites))),
-                Stitch::Failed => return Ok(None),
-                Stitch::Unpaired(points) => {
-                    if round == UNPAIRED_ROUNDS {
-                        return Ok(None);
-                    }
-                    sites.extend(points);
-                    let Some(again) = sample(&sites, Some((regions, fields))) else { return Ok(None) };
-                    (regions, fields) = again;
+            let (regions, fields) = &sampled;
+            let changed = changed_surface(void, regions, fields, 0.5 * self.h(), cell);
+            let near = NearSites::new(&sites, self.patch_radius(forcing, scale));
+            let mut extra: Vec<DVec3> = changed.into_iter().filter(|&p| !near.contains(p, &mut buf)).collect();
+            if extra.is_empty() {
+                match self.stitch(void, &sites, forcing, scale, regions, fields)? {
+                    Stitch::Made(m) => return Ok(Some((m, sites))),
+                    Stitch::Failed => return Ok(None),
+                    Stitch::Unpaired(_) if round == UNPAIRED_ROUNDS => return Ok(None),
+                    Stitch::Unpaired(points) => extra = one_per_cell(points.into_iter(), cell),
                 }
             }
+            // The regions grown by what joins the sites, sampled again (what they had is kept).
+            sites.extend(extra);
+            let Some(again) = sample(&sites, Some(sampled)) else { return Ok(None) };
+            sampled = again;
         }
         Ok(None)
     }
@@ -537,13 +538,12 @@ mod tests {
         assert_eq!(components(&void), 1);
         // Where the neck leaves the lower ball.
         let site = void.positions.iter().copied().filter(|p| p.z < 0.0).max_by(|a, b| a.z.total_cmp(&b.z)).unwrap();
+        // Over the site's own region, the kept loop round the neck has no partner.
+        let regions = tr.change_regions(&void, &[site], &[], 1.0).unwrap();
+        let fields: Vec<Vec<f64>> = regions.iter().map(|(sub, off)| tr.implicit(sub, *off, &void, &[])).collect();
+        let first = tr.stitch(&void, &[site], &[], 1.0, &regions, &fields).unwrap();
+        assert!(matches!(first, Stitch::Unpaired(_)), "the neck's loop should find no partner");
         let (stitched, grown) = tr.reextract_local(&void, &[site], &[], 1.0).unwrap().expect("a local change");
-        eprintln!(
-            "{} site(s) after growing, {} → {} vertices",
-            grown.len(),
-            void.vertex_count(),
-            stitched.vertex_count()
-        );
         check::check_topology(&stitched).unwrap();
         assert!(intersect::self_intersections(&stitched).is_empty());
         assert!(grown.len() > 1, "the sites grew");
