@@ -6,7 +6,7 @@
 //! - the walls [`VOID_OFFSET_MM`] thicker or thinner: the void surface offset uniformly inward
 //!   or outward ([`offset_void`]);
 //! - the centre of mass [`COM_SHIFT_MM`] off in the worst horizontal direction (infill or
-//!   density gradients): toward the weakest-GM heel for float, toward the nearest support edge
+//!   density gradients): toward the weakest-GM heel for float, over the weakest support edge
 //!   for stand, sideways for spin. The inertia about the centre of mass is kept.
 //!
 //! Each case is a direct re-evaluation, not a linearisation: float solves the free-floating
@@ -234,22 +234,9 @@ impl StandRow {
 pub fn stand_table(outer: &TriMesh, void: &TriMesh, density: f64, base: &support::Base) -> Vec<StandRow> {
     let (poly, z_min) = (&base.polygon, base.z_min);
     let nominal = perturbed(outer, void, density, Case::Nominal, DVec3::ZERO);
-    let c = DVec2::new(nominal.com.x, nominal.com.y);
-    // The worst horizontal shift: toward the support edge that is nearest once shifted, i.e.
-    // the outward normal of some edge; try them all.
-    let mut worst = DVec3::ZERO;
-    let mut worst_d = f64::INFINITY;
-    for k in 0..poly.len() {
-        let e = poly[(k + 1) % poly.len()] - poly[k];
-        let n = DVec2::new(e.y, -e.x).normalize_or_zero();
-        for s in [n, -n] {
-            let d = support::inside_distance(poly, c + s * COM_SHIFT_MM);
-            if d < worst_d {
-                worst_d = d;
-                worst = DVec3::new(s.x, s.y, 0.0) * COM_SHIFT_MM;
-            }
-        }
-    }
+    // The worst horizontal shift: over the weakest support edge (its outward normal, the way
+    // a positive turn about it leans the body), which it brings nearest to tipping.
+    let worst = base.weakest(nominal.com).map_or(DVec3::ZERO, |(_, dir)| dir.cross(DVec3::Z) * COM_SHIFT_MM);
     let tilts: Vec<f64> = (0..=180).map(|k| 0.5 * k as f64).collect();
     CASES
         .iter()
