@@ -207,6 +207,18 @@ mod tests {
         assert!((a + (2.0f64 / 30.0).atan()).abs() < 1e-12, "{a}");
     }
 
+    /// A body 20 × 60 mm (extruded 20 mm) whose bottom edges are rounded to radius `r` (quarter
+    /// circles of `n` segments, centres at x = ±7, z = r).
+    fn filleted(r: f64, n: usize) -> Vec<DVec3> {
+        let mut xz = vec![(-10.0, 60.0), (10.0, 60.0)];
+        for i in 0..=n {
+            let t = std::f64::consts::FRAC_PI_2 * i as f64 / n as f64;
+            xz.push((7.0 + r * t.sin(), r - r * t.cos()));
+            xz.push((-7.0 - r * t.sin(), r - r * t.cos()));
+        }
+        extruded(&xz)
+    }
+
     /// A base 20 mm wide whose bottom edges are rounded to r = 3 mm (a quarter circle of 256
     /// segments): the body rolls on the fillet and tips when its centre of mass (2, 20) mm
     /// stands above the fillet's contact, on the line from the fillet's centre (7, 3) through
@@ -215,13 +227,7 @@ mod tests {
     #[test]
     fn rolling_tip_angle_on_a_rounded_rim_is_the_fillet_s() {
         let (r, n) = (3.0, 256);
-        let mut xz = vec![(-10.0, 60.0), (10.0, 60.0)];
-        for i in 0..=n {
-            let t = std::f64::consts::FRAC_PI_2 * i as f64 / n as f64;
-            xz.push((7.0 + r * t.sin(), r - r * t.cos()));
-            xz.push((-7.0 - r * t.sin(), r - r * t.cos()));
-        }
-        let a = rolling_tip_angle(&extruded(&xz), DVec3::new(2.0, 0.0, 20.0), DVec3::Y, 0.1);
+        let a = rolling_tip_angle(&filleted(r, n), DVec3::new(2.0, 0.0, 20.0), DVec3::Y, 0.1);
         let want = (5.0f64 / 17.0).atan();
         // The contact is a vertex of the polygonal fillet: within the angle one segment of the
         // fillet subtends from the centre of mass.
@@ -264,13 +270,7 @@ mod tests {
     #[test]
     fn righting_lever_is_the_derivative_of_the_height() {
         let (r, n) = (3.0, 256);
-        let mut xz = vec![(-10.0, 60.0), (10.0, 60.0)];
-        for i in 0..=n {
-            let t = std::f64::consts::FRAC_PI_2 * i as f64 / n as f64;
-            xz.push((7.0 + r * t.sin(), r - r * t.cos()));
-            xz.push((-7.0 - r * t.sin(), r - r * t.cos()));
-        }
-        let pts = extruded(&xz);
+        let pts = filleted(r, n);
         let (c, y) = (DVec3::new(2.0, 0.0, 20.0), DVec3::Y);
         let seg = std::f64::consts::FRAC_PI_2 / n as f64;
         for k in 0..40 {
