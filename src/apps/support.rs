@@ -82,9 +82,9 @@ impl Base {
     }
 
     /// The righting lever (mm, [`righting_lever`]) of the body with centre of mass `com`
-    /// turned about `direction` (its weakest edge's, [`Self::weakest`]) by each of `tilts_deg`: it falls
-    /// through zero at the tip-over angle (and earlier at a bump the body rolls over onto a
-    /// rest within [`STAND_REST_LIMIT_DEG`]).
+    /// turned about `direction` (its weakest edge's, [`Self::weakest`]) by each of
+    /// `tilts_deg`: it falls through zero at the tip-over angle (and earlier at a bump the
+    /// body rolls over onto a rest within [`STAND_REST_LIMIT_DEG`]).
     pub fn lever_curve(&self, com: DVec3, direction: DVec3, tilts_deg: &[f64]) -> Vec<(f64, f64)> {
         tilts_deg.iter().map(|&d| (d, righting_lever(&self.hull, com, direction, d.to_radians()))).collect()
     }

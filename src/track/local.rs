@@ -256,25 +256,33 @@ impl Tracker {
         let mut sites = sites.to_vec();
         let Some(mut sampled) = sample(&sites, None) else { return Ok(None) };
         let mut buf = Vec::new();
-        for round in 0..=UNPAIRED_ROUNDS {
-            let (regions, fields) = &sampled;
-            let changed = changed_surface(void, regions, fields, 0.5 * self.h(), cell);
-            let near = NearSites::new(&sites, self.patch_radius(forcing, scale));
-            let mut extra: Vec<DVec3> = changed.into_iter().filter(|&p| !near.contains(p, &mut buf)).collect();
-            if extra.is_empty() {
-                match self.stitch(void, &sites, forcing, scale, regions, fields)? {
-                    Stitch::Made(m) => return Ok(Some((m, sites))),
-                    Stitch::Failed => return Ok(None),
-                    Stitch::Unpaired(_) if round == UNPAIRED_ROUNDS => return Ok(None),
-                    Stitch::Unpaired(points) => extra = one_per_cell(points.into_iter(), cell),
+        // Old surface off the new level beyond the patch joins the sites once per sampling of
+        // new regions: at first, and after each growth by loops that did not pair.
+        let (mut rounds, mut look) = (0, true);
+        loop {
+            if std::mem::take(&mut look) {
+                let changed = changed_surface(void, &sampled.0, &sampled.1, 0.5 * self.h(), cell);
+                let near = NearSites::new(&sites, self.patch_radius(forcing, scale));
+                let extra: Vec<DVec3> = changed.into_iter().filter(|&p| !near.contains(p, &mut buf)).collect();
+                if !extra.is_empty() {
+                    sites.extend(extra);
+                    let Some(again) = sample(&sites, Some(sampled)) else { return Ok(None) };
+                    sampled = again;
                 }
             }
-            // The regions grown by what joins the sites, sampled again (what they had is kept).
-            sites.extend(extra);
-            let Some(again) = sample(&sites, Some(sampled)) else { return Ok(None) };
-            sampled = again;
+            match self.stitch(void, &sites, forcing, scale, &sampled.0, &sampled.1)? {
+                Stitch::Made(m) => return Ok(Some((m, sites))),
+                Stitch::Failed => return Ok(None),
+                Stitch::Unpaired(_) if rounds == UNPAIRED_ROUNDS => return Ok(None),
+                Stitch::Unpaired(points) => {
+                    rounds += 1;
+                    look = true;
+                    sites.extend(one_per_cell(points.into_iter(), cell));
+                    let Some(again) = sample(&sites, Some(sampled)) else { return Ok(None) };
+                    sampled = again;
+                }
+            }
         }
-        Ok(None)
     }
 
     /// The sub-grids a local change at `sites` samples: one per cluster of sites, or `None`
