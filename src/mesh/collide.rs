@@ -63,8 +63,8 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
     let fans = crate::mesh::topology::VertexFaces::of(mesh);
     // Proximity: each vertex against the triangles of its cell, except those touching
     // its one-ring, the vertices of its faces (a sharp rim or crease brings those close by
-    // construction). Vertices
-    // in parallel, gathered in vertex order (the first `limit` are those a scan finds).
+    // construction). Vertices run in parallel, gathered in vertex order (the first `limit`
+    // are those a scan finds).
     use rayon::prelude::*;
     let tris_ref = &tris;
     out = (0..mesh.positions.len())
@@ -82,7 +82,7 @@ pub fn detect(mesh: &TriMesh, normals: &[DVec3], delta: f64, limit: usize, cross
                     return None;
                 }
                 let tri = mesh.triangles[t as usize];
-                if tri.iter().any(|&w| w == v as u32 || neighbour(w)) {
+                if tri.iter().any(|&w| neighbour(w)) {
                     return None;
                 }
                 let [a, b, cc] = mesh.corners(t as usize);

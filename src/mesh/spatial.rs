@@ -246,8 +246,6 @@ impl SpatialGrid {
     }
 }
 
-/// Calls `f` on the packed cells of the range `r` (as [`SpatialGrid::packed_range`]), in
-/// z, then y, then x order.
 /// A set of cubic cells over a box, one flag each: boxes marked, then boxes asked whether
 /// they may touch a marked one. A cheap broad phase where only a small part of a mesh is of
 /// interest: asking costs a flag or a few, without filing anything. A marked box also marks
@@ -255,6 +253,7 @@ impl SpatialGrid {
 /// (a triangle smaller than a cell) is answered from its lowest cell alone; answers may
 /// therefore be true for a box up to a cell short of a marked one (never false for one that
 /// touches it).
+#[derive(Clone)]
 pub(crate) struct CellMask {
     origin: DVec3,
     inverse: f64,
@@ -316,6 +315,8 @@ impl CellMask {
     }
 }
 
+/// Calls `f` on the packed cells of the range `r` (as [`SpatialGrid::packed_range`]), in
+/// z, then y, then x order.
 fn for_cells(n: [usize; 3], r: &[usize; 6], mut f: impl FnMut(usize)) {
     for k in r[4]..=r[5] {
         for j in r[2]..=r[3] {

@@ -40,7 +40,7 @@
 //! with a mesh's convex hull) finds the same, also on a tall body rocking on a rounded,
 //! finely faceted rim (9.60° against 9.91°).
 //!
-//! **Stand theory: the hull rolled about each support edge** ([`support::rolling_tip_angle`]).
+//! **Stand theory: the hull rolled about each support edge** ([`crate::mesh::polygon::rolling_tip_angle`]).
 //! The support polygon (the points within 0.5 mm of the lowest) gives the edges; the
 //! predicted tip-over angle about an edge's direction is the first barrier of the centre of
 //! mass's height as the convex hull rolls on the plane, past any rest within the tilt limit.

@@ -4,11 +4,12 @@
 //! of §5.
 
 use super::body::{SimBody, MM};
-use super::support::{com_height, energy_floor, rolling_tip_angle, support, Support, TipAxis};
+use super::support::{energy_floor, support, Support, TipAxis};
 use super::theory::{Margin, TheoryCheck};
 use super::trace::{stride, Trace};
 use super::world::{BodyPose, InitialState, SimParams, World};
 use crate::error::Result;
+use crate::mesh::polygon::{com_height, rolling_tip_angle};
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 

@@ -1,9 +1,9 @@
 //! The support polygon of a body resting on a plane and the tip-over angle about each
 //! of its edges (`atan(d_edge / (c_z − z_min))`, DESIGN.md §5, which the stand scenario
-//! replaces by the convex hull rolled about the edge's direction, [`rolling_tip_angle`]).
+//! replaces by the convex hull rolled about the edge's direction,
+//! [`crate::mesh::polygon::rolling_tip_angle`]).
 
-pub use crate::mesh::polygon::{com_height, rolling_tip_angle};
-use crate::mesh::polygon::{convex_hull, tip_over_angle};
+use crate::mesh::polygon::{com_height, convex_hull, tip_over_angle};
 use glam::{DVec2, DVec3};
 
 /// A line the body can tip about: a support edge, or a horizontal axis through a single

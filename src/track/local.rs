@@ -260,28 +260,27 @@ impl Tracker {
         // new regions: at first, and after each growth by loops that did not pair.
         let (mut rounds, mut look) = (0, true);
         loop {
+            let mut extra = Vec::new();
             if std::mem::take(&mut look) {
-                let changed = changed_surface(void, &sampled.0, &sampled.1, 0.5 * self.h(), cell);
                 let near = NearSites::new(&sites, self.patch_radius(forcing, scale));
-                let extra: Vec<DVec3> = changed.into_iter().filter(|&p| !near.contains(p, &mut buf)).collect();
-                if !extra.is_empty() {
-                    sites.extend(extra);
-                    let Some(again) = sample(&sites, Some(sampled)) else { return Ok(None) };
-                    sampled = again;
+                extra = changed_surface(void, &sampled.0, &sampled.1, 0.5 * self.h(), cell);
+                extra.retain(|&p| !near.contains(p, &mut buf));
+            }
+            if extra.is_empty() {
+                match self.stitch(void, &sites, forcing, scale, &sampled.0, &sampled.1)? {
+                    Stitch::Made(m) => return Ok(Some((m, sites))),
+                    Stitch::Failed => return Ok(None),
+                    Stitch::Unpaired(_) if rounds == UNPAIRED_ROUNDS => return Ok(None),
+                    Stitch::Unpaired(points) => {
+                        (rounds, look) = (rounds + 1, true);
+                        extra = one_per_cell(points.into_iter(), cell);
+                    }
                 }
             }
-            match self.stitch(void, &sites, forcing, scale, &sampled.0, &sampled.1)? {
-                Stitch::Made(m) => return Ok(Some((m, sites))),
-                Stitch::Failed => return Ok(None),
-                Stitch::Unpaired(_) if rounds == UNPAIRED_ROUNDS => return Ok(None),
-                Stitch::Unpaired(points) => {
-                    rounds += 1;
-                    look = true;
-                    sites.extend(one_per_cell(points.into_iter(), cell));
-                    let Some(again) = sample(&sites, Some(sampled)) else { return Ok(None) };
-                    sampled = again;
-                }
-            }
+            // The regions grown by what joins the sites, sampled again (what they had is kept).
+            sites.extend(extra);
+            let Some(again) = sample(&sites, Some(sampled)) else { return Ok(None) };
+            sampled = again;
         }
     }
 
@@ -556,6 +555,15 @@ mod tests {
         assert!(intersect::self_intersections(&stitched).is_empty());
         assert!(grown.len() > 1, "the sites grew");
         assert_eq!(components(&stitched), 2, "the neck is gone");
+        // Beyond the grown patch and its band (and the cleaning of the kept part's boundary, a
+        // ring of faces more), the old vertices are kept where they were.
+        let bits = |p: &DVec3| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+        let kept: std::collections::HashSet<[u64; 3]> = stitched.positions.iter().map(bits).collect();
+        let far = NearSites::new(&grown, tr.patch_radius(&[], 1.0) + BAND_WIDTH * 1.5 + 2.0 * 1.5);
+        let mut buf = Vec::new();
+        let beyond: Vec<&DVec3> = void.positions.iter().filter(|&&p| !far.contains(p, &mut buf)).collect();
+        assert!(beyond.len() > void.vertex_count() / 2, "{} of {} beyond", beyond.len(), void.vertex_count());
+        assert!(beyond.iter().all(|p| kept.contains(&bits(p))), "an old vertex beyond the patch moved");
     }
 
     /// With no forcing, a local change at a point of a smooth void rebuilds the same void.

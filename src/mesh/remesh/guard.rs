@@ -31,6 +31,13 @@ pub(crate) fn triangles_cross(ia: [VertexId; 3], a: [DVec3; 3], ib: [VertexId; 3
     }
 }
 
+/// The box of the triangles `tris` (their positions).
+pub(crate) fn tris_box(tris: &[Tri]) -> (DVec3, DVec3) {
+    tris.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), (_, p)| {
+        (lo.min(p[0]).min(p[1]).min(p[2]), hi.max(p[0]).max(p[1]).max(p[2]))
+    })
+}
+
 /// Whether one of `tris` (their box `bounds`) would cross one of the faces `cand` other
 /// than those in `skip`; `face` gives a face's vertex ids and current positions (`None`:
 /// removed).
@@ -141,11 +148,7 @@ impl Remesher {
         if tris.is_empty() {
             return false;
         }
-        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
-        for (_, p) in tris {
-            lo = lo.min(p[0]).min(p[1]).min(p[2]);
-            hi = hi.max(p[0]).max(p[1]).max(p[2]);
-        }
+        let (lo, hi) = tris_box(tris);
         self.hash.query(lo, hi, cand);
         crosses_any(tris, (lo, hi), cand, skip, |f| {
             let h = self.mesh.fhe[f];

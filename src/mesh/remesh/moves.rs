@@ -2,7 +2,7 @@
 //! shorten one of its edges too much or, near another part of the surface, make its faces
 //! intersect another: the tracker's wall passes, which move a few vertices of a large mesh.
 
-use super::guard::{crosses_any, Tri};
+use super::guard::{crosses_any, tris_box, Tri};
 use super::THIN_DISTANCE;
 use crate::error::{KeelError, MeshDefect, Result};
 use crate::mesh::collide::near_other_parts_of;
@@ -31,9 +31,9 @@ fn from_vertex(t: [u32; 3], v: u32) -> [VertexId; 3] {
 /// vertex's faces lie in the box of its fan at the old and new places of its vertices; a
 /// face whose box misses every such box never moves and never meets one. The faces whose
 /// boxes touch one, which of their vertices are near another part, and the faces near
-/// those vertices are found through masks of cells (`spatial::CellMask`), so the cost follows
-/// the moves rather than the mesh, and the result is the one a guard over the whole mesh
-/// gives. Errors: `InvalidMesh` for
+/// those vertices are found through masks of cells (`spatial::CellMask`), so the costly tests
+/// (nearness, intersection) follow the moves, the mesh itself being only scanned a few times
+/// in linear time, and the result is the one a guard over the whole mesh gives. Errors: `InvalidMesh` for
 /// indices out of range; the mesh is otherwise taken as valid (closed, manifold, oriented).
 pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge: f64) -> Result<(TriMesh, Vec<u32>)> {
     let bad = |defect| KeelError::InvalidMesh { what: "mesh to move".into(), defect };
@@ -46,21 +46,20 @@ pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge
     }
     crate::mesh::check::check_indices(mesh).map_err(bad)?;
     let fans = VertexFaces::of(mesh);
-    let moved: Vec<usize> = (0..targets.len().min(mesh.positions.len()))
-        .filter(|&v| targets[v].is_some() && !fans.at(v).is_empty())
+    let moved: Vec<(usize, DVec3)> = (0..targets.len().min(mesh.positions.len()))
+        .filter_map(|v| targets[v].filter(|_| !fans.at(v).is_empty()).map(|x| (v, x)))
         .collect();
+    if moved.is_empty() {
+        return Ok((mesh.clone(), Vec::new()));
+    }
     let mut pos = mesh.positions.clone();
     let mut left = Vec::new();
-    if moved.is_empty() {
-        return Ok((mesh.clone(), left));
-    }
     let dist = THIN_DISTANCE * l;
     let guard = Guard::near_moves(mesh, &fans, targets, &moved, dist);
     let mut hash = guard.hash;
     let thin = |v: u32| guard.thin[v as usize];
     let mut cand = Vec::new();
-    for v in moved {
-        let Some(x) = targets[v] else { continue };
+    for (v, x) in moved {
         let vid = v as u32;
         let fan = fans.at(v);
         let flips = fan.iter().any(|&f| {
@@ -84,11 +83,7 @@ pub fn guarded_moves(mesh: &TriMesh, targets: &[Option<DVec3>], l: f64, min_edge
                 })
                 .collect();
             let skip: Vec<FaceId> = fan.iter().map(|&f| FaceId(f)).collect();
-            let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
-            for (_, p) in &tris {
-                lo = lo.min(p[0]).min(p[1]).min(p[2]);
-                hi = hi.max(p[0]).max(p[1]).max(p[2]);
-            }
+            let (lo, hi) = tris_box(&tris);
             hash.query(lo, hi, &mut cand);
             crosses_any(&tris, (lo, hi), &cand, &skip, |f| {
                 let ids = mesh.triangles[f.0 as usize].map(VertexId);
@@ -122,14 +117,21 @@ struct Guard {
 }
 
 impl Guard {
-    fn near_moves(mesh: &TriMesh, fans: &VertexFaces, targets: &[Option<DVec3>], moved: &[usize], dist: f64) -> Guard {
+    fn near_moves(
+        mesh: &TriMesh,
+        fans: &VertexFaces,
+        targets: &[Option<DVec3>],
+        moved: &[(usize, DVec3)],
+        dist: f64,
+    ) -> Guard {
         let bb = mesh.bbox();
         let margin = DVec3::splat(2.0 * dist);
         let budget = (8 * mesh.triangles.len()).max(64);
         let here = |w: u32| mesh.positions[w as usize];
         // The box of each moved vertex's fan, its vertices at their old and new places.
-        let mut fan_mask = CellMask::new(bb.min - margin, bb.max + margin, 2.0 * dist, budget);
-        for &v in moved {
+        let empty = CellMask::new(bb.min - margin, bb.max + margin, 2.0 * dist, budget);
+        let mut fan_mask = empty.clone();
+        for &(v, _) in moved {
             let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
             for &f in fans.at(v) {
                 for &w in &mesh.triangles[f as usize] {
@@ -141,7 +143,7 @@ impl Guard {
             }
             fan_mask.mark(lo, hi);
         }
-        // A triangle's box's cells, from its vertices' (both masks have the same cells).
+        // A triangle's box's cells, from its vertices' (both masks are copies of one).
         let cell: Vec<[u32; 3]> = mesh.positions.iter().map(|&p| fan_mask.cell(p)).collect();
         let span = |t: &[u32; 3], cell: &[[u32; 3]]| {
             let (a, b, c) = (cell[t[0] as usize], cell[t[1] as usize], cell[t[2] as usize]);
@@ -161,7 +163,7 @@ impl Guard {
         which.dedup();
         // The faces within `dist` of those vertices, and whether each is near another part.
         let grow = DVec3::splat(dist);
-        let mut vertex_mask = CellMask::new(bb.min - margin, bb.max + margin, 2.0 * dist, budget);
+        let mut vertex_mask = empty;
         for &w in &which {
             vertex_mask.mark(here(w) - grow, here(w) + grow);
         }
