@@ -31,7 +31,12 @@ impl Tracker {
         // Two parts of the void about to touch across material merge. Thin void
         // (two sides of a sheet close together) is left alone: it is valid, and it
         // pinches by itself once its sides cross or its edges get too short.
-        let mut out: Vec<Contact> = collide::detect(mesh, &mesh.vertex_normals(), delta, 100_000, false)
+        // The proximity search and the crossing test read the same mesh: one on each core.
+        let (near, crossings) = rayon::join(
+            || collide::detect(mesh, &mesh.vertex_normals(), delta, 100_000, false),
+            || intersect::self_intersections(mesh),
+        );
+        let mut out: Vec<Contact> = near
             .into_iter()
             .filter_map(|c| match c.kind {
                 CollisionKind::Proximity { through_material: true, .. } => {
@@ -41,7 +46,7 @@ impl Tracker {
             })
             .collect();
         // Crossings, folds of neighbours included, with the exact test the invariants use.
-        for (a, _) in intersect::self_intersections(mesh) {
+        for (a, _) in crossings {
             let [p, q, r] = mesh.corners(a as usize);
             out.push(Contact { point: (p + q + r) / 3.0, dilate: None, required: true });
         }
