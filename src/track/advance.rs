@@ -64,7 +64,7 @@ impl Tracker {
     fn settle(&self, raw: &TriMesh, stats: &mut AdvanceStats) -> Result<TriMesh> {
         let mut mesh = self.remesh_full(raw, stats)?;
         let stuck = self.enforce_wall(&mut mesh, stats)?;
-        self.resolve_contacts(mesh, stuck, stats)
+        Ok(self.resolve_contacts(mesh, stuck, None, stats)?.0)
     }
 
     /// [`Tracker::initial_void`] with its counts and times.
@@ -159,8 +159,9 @@ impl Tracker {
     }
 
     /// [`Self::advance`], and with `sag_reach` given, the [`WallState`] of the void it returns
-    /// (with that reach) when the wall pass found it and nothing changed the void after it (no
-    /// topology change): what [`Self::wall_state`] would measure, without measuring again.
+    /// (with that reach), found by the last wall pass over it (the one after a topology change,
+    /// if any) when that pass left no vertex stuck: what [`Self::wall_state`] would measure,
+    /// without measuring again.
     pub fn advance_with_wall(
         &self,
         void: &TriMesh,
@@ -195,10 +196,10 @@ impl Tracker {
         };
         let mut mesh = self.remesh_rounds(&moved, self.params.advance_remesh_iterations, &mut stats)?;
         let (stuck, state) = self.enforce_wall_state(&mut mesh, &mut stats, sag_reach)?;
-        let mesh = self.resolve_contacts(mesh, stuck, &mut stats)?;
-        // The state holds only for the very mesh the wall pass left: the contacts change it
-        // only by re-extracting (locally or globally).
-        let state = state.filter(|_| stats.reextractions == 0);
+        let (mesh, after) = self.resolve_contacts(mesh, stuck, sag_reach, &mut stats)?;
+        // The state holds only for the very mesh a wall pass left: the contacts change it
+        // only by re-extracting (locally or globally), after which their own wall pass found it.
+        let state = if stats.reextractions == 0 { state } else { after };
         stats.total_ms = ms(t0);
         stats.vertices = mesh.positions.len();
         Ok((mesh, stats, state))

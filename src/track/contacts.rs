@@ -60,13 +60,24 @@ impl Tracker {
     /// Detects contacts; while there are any, re-extracts the void (forcing the
     /// topology change at contacts that do not resolve themselves), re-meshes, and
     /// puts the vertices away from every contact back onto the surface as it was
-    /// (so the change stays local up to resampling).
+    /// (so the change stays local up to resampling). With `sag_reach` given, the wall
+    /// passes after a change find the [`WallState`] of what they leave, and the one of the
+    /// mesh returned comes with it (`None` when no change was made: the caller's own wall
+    /// pass found it).
     pub(super) fn resolve_contacts(
         &self,
         mut mesh: TriMesh,
         mut stuck: Vec<DVec3>,
+        sag_reach: Option<f64>,
         stats: &mut AdvanceStats,
-    ) -> Result<TriMesh> {
+    ) -> Result<(TriMesh, Option<WallState>)> {
+        // The state of the last wall pass over `mesh` (None once anything else changed it).
+        let mut state: Option<WallState> = None;
+        let wall = |mesh: &mut TriMesh, stats: &mut AdvanceStats, state: &mut Option<WallState>| {
+            let (stuck, s) = self.enforce_wall_state(mesh, stats, sag_reach)?;
+            *state = s;
+            Ok::<_, KeelError>(stuck)
+        };
         let reference = mesh.clone();
         let mut sites: Vec<DVec3> = Vec::new();
         let mut attempt = 0;
@@ -91,14 +102,14 @@ impl Tracker {
                         if let Some((out, grown)) = self.local_change(&previous, &forcing, &sites, wider, stats)? {
                             mesh = out;
                             sites = grown;
-                            stuck = self.enforce_wall(&mut mesh, stats)?;
+                            stuck = wall(&mut mesh, stats, &mut state)?;
                             before_local = Some((previous, forcing, wider, tries + 1));
                             continue;
                         }
                     }
                     let (out, alt) = self.global_change(&previous, &forcing, &reference, &sites, stats)?;
                     mesh = out;
-                    stuck = self.enforce_wall(&mut mesh, stats)?;
+                    stuck = wall(&mut mesh, stats, &mut state)?;
                     unsnapped = Some(alt);
                     continue;
                 }
@@ -116,7 +127,7 @@ impl Tracker {
                         }
                     }
                     contacts = self.contacts(&mesh, stats)?;
-                    stuck = self.enforce_wall(&mut mesh, stats)?;
+                    stuck = wall(&mut mesh, stats, &mut state)?;
                 }
             }
             // Vertices the wall could not take back: the void is too thin there.
@@ -126,14 +137,14 @@ impl Tracker {
                 if attempt > 0 {
                     stats.reextraction_volume_change += mesh.signed_volume() - reference.signed_volume();
                 }
-                return Ok(mesh);
+                return Ok((mesh, state));
             }
             if attempt >= self.params.max_topology_attempts {
                 if contacts.iter().all(|c| !c.required) {
                     // Near-contacts are not invalid: keep the mesh, report them.
                     stats.unresolved_contacts += contacts.len();
                     stats.reextraction_volume_change += mesh.signed_volume() - reference.signed_volume();
-                    return Ok(mesh);
+                    return Ok((mesh, state));
                 }
                 let contacts: Vec<&Contact> = contacts.iter().filter(|c| c.required).collect();
                 return Err(KeelError::Topology(format!(
@@ -177,7 +188,7 @@ impl Tracker {
                     unsnapped = Some(alt);
                 }
             }
-            stuck = self.enforce_wall(&mut mesh, stats)?;
+            stuck = wall(&mut mesh, stats, &mut state)?;
             attempt += 1;
         }
     }

@@ -168,7 +168,9 @@ fn two_voids_merge() {
     assert!((5..=8).contains(&at), "merged at step {at}");
 }
 
-/// A dumbbell-shaped void whose neck shrinks pinches into two components.
+/// A dumbbell-shaped void whose neck shrinks pinches into two components. Where an advance
+/// changed the topology, the wall state it hands back (found by the wall pass after the
+/// change) is the one measured afresh on the void it returns.
 #[test]
 fn neck_pinches_off() {
     let outer = shapes::subdivided_cuboid(DVec3::new(-15.0, -15.0, -5.0), DVec3::new(15.0, 15.0, 40.0), 4);
@@ -179,6 +181,7 @@ fn neck_pinches_off() {
     let bb = db.bbox();
     let zc = 0.5 * (bb.min.z + bb.max.z);
     let mut split_at = None;
+    let mut changed = 0;
     for step in 1..=14 {
         // Shrink the neck region only, with a smooth profile.
         let v: Vec<f64> = void
@@ -193,7 +196,15 @@ fn neck_pinches_off() {
                 }
             })
             .collect();
-        let (next, st) = tr.advance(&void, &v).unwrap();
+        let reach = 2.0 + 0.6;
+        let (next, st, state) = tr.advance_with_wall(&void, &v, Some(reach)).unwrap();
+        if st.reextractions > 0 {
+            let state = state.expect("a changed void's wall state");
+            let fresh = tr.wall_state(&next, reach);
+            assert_eq!(state.samples, fresh.samples, "step {step}: samples");
+            assert_eq!(state.sags, fresh.sags, "step {step}: sags");
+            changed += 1;
+        }
         void = next;
         let rep = assert_valid(&tr, &void, &format!("pinch step {step}"));
         // Count the bulbs (a droplet left in the neck may linger a step or two
@@ -206,6 +217,7 @@ fn neck_pinches_off() {
         }
     }
     let at = split_at.expect("the neck never pinched off");
+    assert!(changed > 0, "no advance changed the topology");
     assert_eq!(tr.check_invariants(&void).unwrap().component_volumes.len(), 2);
     // Neck radius 2 shrinking at 0.3 per step closes near step 7.
     assert!((4..=9).contains(&at), "split at step {at}");
