@@ -32,6 +32,12 @@ impl<'a> NearSites<'a> {
         self.grid.query(p - r, p + r, buf);
         buf.iter().any(|&i| self.sites[i as usize].distance_squared(p) < self.r * self.r)
     }
+
+    /// [`Self::contains`] for each of `points`, in parallel.
+    pub(crate) fn contains_each(&self, points: &[DVec3]) -> Vec<bool> {
+        use rayon::prelude::*;
+        points.par_iter().map_init(Vec::new, |buf, &p| self.contains(p, buf)).collect()
+    }
 }
 
 /// Integer coordinates of a cell.

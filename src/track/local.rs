@@ -364,24 +364,16 @@ impl Tracker {
         let (iso, _) = remesh(&raw, &opts)?;
 
         // The patch: new faces within r_patch of a site, grown to simple loops.
-        let inner = NearSites::new(sites, r_patch);
+        let within = NearSites::new(sites, r_patch).contains_each(&iso.positions);
         let mut buf = Vec::new();
-        let mut in_patch: Vec<bool> = iso
-            .triangles
-            .iter()
-            .map(|t| t.iter().all(|&v| inner.contains(iso.positions[v as usize], &mut buf)))
-            .collect();
+        let mut in_patch: Vec<bool> = iso.triangles.iter().map(|t| t.iter().all(|&v| within[v as usize])).collect();
         let Ok(he_iso) = HalfEdgeMesh::from_trimesh(&iso) else { return Ok(Stitch::Failed) };
         if !clean_selection(&iso, &he_iso, &mut in_patch, true) {
             return Ok(Stitch::Failed);
         }
         // The kept part: old faces beyond r_kept, shrunk to simple loops.
-        let outer = NearSites::new(sites, r_kept);
-        let mut kept: Vec<bool> = void
-            .triangles
-            .iter()
-            .map(|t| t.iter().all(|&v| !outer.contains(void.positions[v as usize], &mut buf)))
-            .collect();
+        let near = NearSites::new(sites, r_kept).contains_each(&void.positions);
+        let mut kept: Vec<bool> = void.triangles.iter().map(|t| t.iter().all(|&v| !near[v as usize])).collect();
         let Ok(he_void) = HalfEdgeMesh::from_trimesh(void) else { return Ok(Stitch::Failed) };
         if !clean_selection(void, &he_void, &mut kept, false) {
             return Ok(Stitch::Failed);
