@@ -176,14 +176,19 @@ pub fn triangle_triangle(a: [DVec3; 3], b: [DVec3; 3]) -> (f64, DVec3, DVec3) {
 /// distance between the triangles is at least the distance to the plane), and the crossing
 /// tests run only when each triangle straddles the other's plane.
 pub fn triangle_triangle_within(a: [DVec3; 3], b: [DVec3; 3], bound: f64) -> Option<(f64, DVec3, DVec3)> {
-    triangle_triangle_within_normals(a, unit_normal(&a), b, unit_normal(&b), bound)
+    triangle_triangle_within_normals(a, unit_normal(&a), [f64::NEG_INFINITY; 3], b, unit_normal(&b), bound)
 }
 
 /// [`triangle_triangle_within`] with the triangles' unit normals ([`unit_normal`]) given, for
-/// callers that test one triangle against many.
+/// callers that test one triangle against many, and with `floor_a`, a lower bound of the
+/// distance from each vertex of `a` to `b` (−∞ where none is known): a vertex whose floor is
+/// at or beyond `bound` cannot give a closer pair, and its closest point on `b` is not sought
+/// (a caller that knows each vertex's distance to the whole surface `b` belongs to saves
+/// three of the fifteen pair tests).
 pub fn triangle_triangle_within_normals(
     a: [DVec3; 3],
     na: DVec3,
+    floor_a: [f64; 3],
     b: [DVec3; 3],
     nb: DVec3,
     bound: f64,
@@ -220,7 +225,7 @@ pub fn triangle_triangle_within_normals(
         }
     };
     for (i, &p) in a.iter().enumerate() {
-        if can_beat(da[i].abs(), best.0) {
+        if floor_a[i] < bound && can_beat(da[i].abs(), best.0) {
             consider(&mut best, p, closest_point_on_triangle(p, b));
         }
     }

@@ -38,9 +38,13 @@ pub struct FaceWall {
     pub on_outer: DVec3,
 }
 
-impl parry3d_f64::partitioning::BvhLeafCost for FaceWall {
+/// A face's closest approach ranked by its squared distance (the box gaps it competes with
+/// are squared: no square root per box).
+struct Squared(FaceWall);
+
+impl parry3d_f64::partitioning::BvhLeafCost for Squared {
     fn cost(&self) -> f64 {
-        self.dist
+        self.0.dist * self.0.dist
     }
 }
 
@@ -143,25 +147,45 @@ impl OuterSurface {
     /// ([`crate::mesh::distance::triangle_triangle`]). `None` when the whole face is at least
     /// `max_dist` from the surface.
     pub fn face_wall(&self, t: [DVec3; 3], max_dist: f64) -> Option<FaceWall> {
+        self.face_wall_above(t, [f64::NEG_INFINITY; 3], max_dist)
+    }
+
+    /// [`Self::face_wall`] given `floors`, a lower bound of each corner's distance to the
+    /// outer surface (its φ, exact or bounded from below): a corner can then come closest only
+    /// where its floor is below `max_dist`, and the search does not try the others.
+    pub fn face_wall_above(&self, t: [DVec3; 3], floors: [f64; 3], max_dist: f64) -> Option<FaceWall> {
         let lo = t[0].min(t[1]).min(t[2]);
         let hi = t[0].max(t[1]).max(t[2]);
         let nt = crate::mesh::distance::unit_normal(&t);
         // The distance between the face's box and another bounds the distance of anything in
         // them from below: the search visits the nearer subtree first and skips every box no
-        // closer than the best distance found so far.
-        let gap = |blo: DVec3, bhi: DVec3| (blo - hi).max(lo - bhi).max(DVec3::ZERO).length();
+        // closer than the best distance found so far. The search ranks by squared distances
+        // (no square root per box); the triangle test takes the best distance itself, kept
+        // beside it.
+        let gap2 = |blo: DVec3, bhi: DVec3| (blo - hi).max(lo - bhi).max(DVec3::ZERO).length_squared();
+        let best = std::cell::Cell::new(max_dist);
         self.mesh
             .bvh()
             .find_best(
-                max_dist,
-                |node, _| gap(node.mins(), node.maxs()),
-                |i, bound| {
+                max_dist * max_dist,
+                |node, _| gap2(node.mins(), node.maxs()),
+                |i, bound2| {
                     let f = &self.faces[i as usize];
-                    crate::mesh::distance::triangle_triangle_within_normals(t, nt, f.corners, f.normal, bound)
-                        .map(|(dist, on_face, on_outer)| FaceWall { dist, on_face, on_outer })
+                    let (dist, on_face, on_outer) = crate::mesh::distance::triangle_triangle_within_normals(
+                        t,
+                        nt,
+                        floors,
+                        f.corners,
+                        f.normal,
+                        best.get(),
+                    )?;
+                    (dist * dist < bound2).then(|| {
+                        best.set(dist);
+                        Squared(FaceWall { dist, on_face, on_outer })
+                    })
                 },
             )
-            .map(|(_, fw)| fw)
+            .map(|(_, fw)| fw.0)
     }
 
     /// [`Self::wall`] at every point.
