@@ -181,11 +181,15 @@ impl Tracker {
                         return None;
                     }
                     let c = mesh.corners(t);
-                    let lo = mesh.triangles[t].iter().map(|&v| phi[v as usize]).fold(f64::INFINITY, f64::min);
+                    let floors = mesh.triangles[t].map(|v| phi[v as usize]);
+                    let lo = floors.iter().copied().fold(f64::INFINITY, f64::min);
                     let fw = if lo - wall::reach_of_vertices(&c) >= skip_above {
                         None
                     } else {
-                        self.outer.face_wall(c, if sag_reach.is_some() { lo.max(trigger) } else { trigger })
+                        // φ at the corners (exact, or bounded from below) bounds their own
+                        // distances: the search seeks only what could come closer.
+                        let bound = if sag_reach.is_some() { lo.max(trigger) } else { trigger };
+                        self.outer.face_wall_above(c, floors, bound)
                     };
                     (fw.is_some() || sag_reach.is_some()).then_some((t, fw))
                 })
@@ -292,13 +296,15 @@ impl Tracker {
             .into_par_iter()
             .map(|t| {
                 let c = mesh.corners(t);
-                let lowest = mesh.triangles[t].iter().map(|&v| samples[v as usize].phi).fold(f64::INFINITY, f64::min);
+                let floors = mesh.triangles[t].map(|v| samples[v as usize].phi);
+                let lowest = floors.iter().copied().fold(f64::INFINITY, f64::min);
                 if lowest - wall::reach_of_vertices(&c) >= sag_reach {
                     return None;
                 }
                 // A face is never farther than its lowest vertex: only a closer one has a sag,
-                // and bounding the search there lets most flat faces go at the first plane test.
-                self.outer.face_wall(c, lowest).map(|fw| fw.dist)
+                // and bounding the search there lets most flat faces go at the first plane test
+                // (and no corner, at or beyond the bound by its own φ, is tried).
+                self.outer.face_wall_above(c, floors, lowest).map(|fw| fw.dist)
             })
             .collect();
         WallState::from_faces(mesh, samples, &dist)

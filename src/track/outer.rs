@@ -343,22 +343,26 @@ mod tests {
         let (mut found, mut missed) = (0, 0);
         for t in faces {
             let d = brute(t);
+            // The corners' own distances, exact, as the floors of the search that skips them.
+            let floors = t.map(|p| outer.wall(p).phi.abs());
             for bound in [0.5 * d, d * (1.0 + 1e-9) + 1e-12, 2.0 * d + 0.1] {
-                match outer.face_wall(t, bound) {
-                    Some(fw) => {
-                        found += 1;
-                        assert!(d < bound, "found {} at or beyond the bound {bound}", fw.dist);
-                        assert!((fw.dist - d).abs() <= 1e-9 * (1.0 + d), "{} against the scan's {d}", fw.dist);
-                        assert!((fw.on_face.distance(fw.on_outer) - fw.dist).abs() < 1e-9);
-                    }
-                    None => {
-                        missed += 1;
-                        assert!(d >= bound * (1.0 - 1e-12), "nothing found below {bound}, the scan finds {d}");
+                for fw in [outer.face_wall(t, bound), outer.face_wall_above(t, floors, bound)] {
+                    match fw {
+                        Some(fw) => {
+                            found += 1;
+                            assert!(d < bound, "found {} at or beyond the bound {bound}", fw.dist);
+                            assert!((fw.dist - d).abs() <= 1e-9 * (1.0 + d), "{} against the scan's {d}", fw.dist);
+                            assert!((fw.on_face.distance(fw.on_outer) - fw.dist).abs() < 1e-9);
+                        }
+                        None => {
+                            missed += 1;
+                            assert!(d >= bound * (1.0 - 1e-12), "nothing found below {bound}, the scan finds {d}");
+                        }
                     }
                 }
             }
         }
-        assert!(found > 300 && missed > 150, "found {found}, missed {missed}");
+        assert!(found > 600 && missed > 300, "found {found}, missed {missed}");
     }
 
     /// Timing: distance queries on a 6 000-vertex torus (printed; run with --nocapture).
