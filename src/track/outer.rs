@@ -104,7 +104,12 @@ impl OuterSurface {
     /// φ, ∇φ and the closest point at `p` (mm). About a microsecond per query on a
     /// mesh of a few thousand vertices.
     pub fn wall(&self, p: DVec3) -> WallSample {
-        let (proj, (tri, loc)) = self.mesh.project_local_point_and_get_location(p, false);
+        // No candidate only for a point that is not finite: as parry answers then.
+        let (proj, tri, loc) = self.project_within(p, f64::INFINITY).unwrap_or((
+            parry3d_f64::query::PointProjection::new(false, p),
+            0,
+            TrianglePointLocation::OnVertex(0),
+        ));
         self.sample(p, proj, tri, loc)
     }
 
@@ -112,8 +117,43 @@ impl OuterSurface {
     /// `None`; the same sample, found faster when the bound is tight (the search
     /// skips every part of the surface farther away).
     pub fn wall_within(&self, p: DVec3, max_dist: f64) -> Option<WallSample> {
-        let (proj, (tri, loc)) = self.mesh.project_local_point_and_get_location_with_max_dist(p, false, max_dist)?;
+        let (proj, tri, loc) = self.project_within(p, max_dist)?;
         Some(self.sample(p, proj, tri, loc))
+    }
+
+    /// The closest point of the surface to `p` if nearer than `max_dist` (mm), with the
+    /// triangle and the feature of it where it lies, and whether `p` is inside by the
+    /// feature's pseudo-normal: what parry's `project_local_point_and_get_location_with_max_dist`
+    /// answers, the search ranked by squared distances (no square root per box).
+    fn project_within(
+        &self,
+        p: DVec3,
+        max_dist: f64,
+    ) -> Option<(parry3d_f64::query::PointProjection, u32, TrianglePointLocation)> {
+        let gap2 = |lo: DVec3, hi: DVec3| (lo - p).max(p - hi).max(DVec3::ZERO).length_squared();
+        let (tri, (_, (mut proj, loc))) = self.mesh.bvh().find_best(
+            max_dist * max_dist,
+            |node, _| gap2(node.mins(), node.maxs()),
+            |i, _| {
+                let (proj, loc) = self.mesh.triangle(i).project_local_point_and_get_location(p, false);
+                Some(((proj.point - p).length_squared(), (proj, loc)))
+            },
+        )?;
+        let pseudo = self.mesh.pseudo_normals_if_oriented().and_then(|pn| match loc {
+            TrianglePointLocation::OnFace(..) | TrianglePointLocation::OnSolid => {
+                Some(self.mesh.triangle(tri).scaled_normal())
+            }
+            TrianglePointLocation::OnEdge(i, _) => pn.edges_pseudo_normal.get(tri as usize).map(|e| e[i as usize]),
+            TrianglePointLocation::OnVertex(i) => {
+                let v = self.mesh.indices()[tri as usize][i as usize];
+                pn.vertices_pseudo_normal.get(v as usize).copied()
+            }
+        });
+        if let Some(n) = pseudo {
+            proj.is_inside = (p - proj.point).dot(n) <= 0.0;
+        }
+        proj.subshape = tri;
+        Some((proj, tri, loc))
     }
 
     fn sample(
@@ -363,6 +403,39 @@ mod tests {
             }
         }
         assert!(found > 600 && missed > 300, "found {found}, missed {missed}");
+    }
+
+    /// The search ranked by squared distances answers as parry's own point projection: the same
+    /// closest point (to rounding: a point on an edge may be found from either triangle), the
+    /// same side, and nothing where parry finds nothing within the bound. Points in and around
+    /// a torus, unbounded and with random bounds.
+    #[test]
+    fn projection_agrees_with_parrys() {
+        let torus = shapes::torus(40.0, 15.0, 48, 24);
+        let outer = OuterSurface::new(&torus).unwrap();
+        let mut seed = 5u64;
+        let (mut found, mut missed) = (0, 0);
+        for _ in 0..5000 {
+            let p =
+                DVec3::new(lcg(&mut seed) * 120.0 - 60.0, lcg(&mut seed) * 120.0 - 60.0, lcg(&mut seed) * 40.0 - 20.0);
+            let bound = lcg(&mut seed) * 10.0;
+            let (theirs, _) = outer.mesh.project_local_point_and_get_location(p, false);
+            let (ours, _, _) = outer.project_within(p, f64::INFINITY).unwrap();
+            assert!(ours.point.distance(theirs.point) < 1e-12, "{p}: {} against parry's {}", ours.point, theirs.point);
+            assert_eq!(ours.is_inside, theirs.is_inside, "{p}");
+            let theirs = outer.mesh.project_local_point_and_get_location_with_max_dist(p, false, bound);
+            match (outer.project_within(p, bound), theirs) {
+                (Some((ours, _, _)), Some((theirs, _))) => {
+                    found += 1;
+                    assert!(ours.point.distance(theirs.point) < 1e-12 && ours.is_inside == theirs.is_inside, "{p}");
+                }
+                (None, None) => missed += 1,
+                (ours, theirs) => {
+                    panic!("{p}, bound {bound}: found {} against parry's {}", ours.is_some(), theirs.is_some())
+                }
+            }
+        }
+        assert!(found > 500 && missed > 500, "found {found}, missed {missed}");
     }
 
     /// Timing: distance queries on a 6 000-vertex torus (printed; run with --nocapture).
