@@ -6,7 +6,9 @@
 //! per cluster of sites, so that sites far apart do not sample all the space between),
 //! and the void is rebuilt from three pieces:
 //! - the kept part K: the faces of the current void farther than `R + δ` from every site;
-//! - the patch P: the faces of the new isosurface within `R` of a site (new topology);
+//! - the patch P: the faces of the new isosurface within `R` of a site (new topology; the
+//!   isosurface is extracted inside balls round the sites, well beyond `R`, and closed by
+//!   their boundary);
 //! - a band of triangles zipping each boundary loop of K to the matching loop of P
 //!   (two closed polylines about δ apart on the same surface).
 //!
@@ -35,6 +37,33 @@ const CLEAN_ROUNDS: usize = 8;
 /// Rounds of growing a local change's sites by the boundary loops that did not pair (see
 /// [`Stitch::Unpaired`]; one point per cell of 2L) before it is left to the global change.
 const UNPAIRED_ROUNDS: usize = 2;
+
+/// A local change's region: a sub-grid of the tracker's grid, its offset in it, and each of
+/// its points' depth in the balls round the change's sites ([`inside_balls`]).
+type Region = (Grid, [usize; 3], Vec<f64>);
+
+/// At each point of `sub`, how far inside the union of the balls of radius `r` (mm) round
+/// `centres` it lies (mm; negative outside), never below `−floor`.
+fn inside_balls(sub: &Grid, centres: &[DVec3], r: f64, floor: f64) -> Vec<f64> {
+    let mut out = vec![-floor; sub.len()];
+    let reach = r + floor;
+    let range = |c: f64, a: usize| {
+        let lo = ((c - reach - sub.origin[a]) / sub.h).ceil().max(0.0) as usize;
+        let hi = (((c + reach - sub.origin[a]) / sub.h).floor() + 1.0).max(0.0) as usize;
+        lo..hi.min(sub.n[a])
+    };
+    for &c in centres {
+        for k in range(c.z, 2) {
+            for j in range(c.y, 1) {
+                for i in range(c.x, 0) {
+                    let idx = sub.index(i, j, k);
+                    out[idx] = out[idx].max(r - sub.point(i, j, k).distance(c));
+                }
+            }
+        }
+    }
+    out
+}
 
 /// What stitching the kept part to the patch came to.
 enum Stitch {
@@ -182,7 +211,7 @@ fn loop_distance(a: &[u32], b: &[u32], pos: &[DVec3]) -> f64 {
 /// first in vertex order.
 fn changed_surface(
     void: &TriMesh,
-    regions: &[(Grid, [usize; 3])],
+    regions: &[Region],
     fields: &[Vec<f64>],
     tolerance: f64,
     spacing: f64,
@@ -191,7 +220,7 @@ fn changed_surface(
         regions
             .iter()
             .zip(fields)
-            .any(|((sub, _), field)| sub.interpolate(field, p).is_some_and(|v| v.abs() > tolerance))
+            .any(|((sub, _, _), field)| sub.interpolate(field, p).is_some_and(|v| v.abs() > tolerance))
     });
     one_per_cell(off_level, spacing)
 }
@@ -239,13 +268,13 @@ impl Tracker {
         // The regions of a change at `sites` and the new implicit function on each. The
         // function depends on the region alone (not on the sites): a region sampled before is
         // taken as it was.
-        type Sampled = (Vec<(Grid, [usize; 3])>, Vec<Vec<f64>>);
+        type Sampled = (Vec<Region>, Vec<Vec<f64>>);
         let sample = |sites: &[DVec3], before: Option<Sampled>| -> Option<Sampled> {
             let regions = self.change_regions(void, sites, forcing, scale)?;
             let (old_regions, old_fields) = before.unwrap_or_default();
             let fields = regions
                 .iter()
-                .map(|(sub, off)| match old_regions.iter().position(|r| r.0 == *sub && r.1 == *off) {
+                .map(|(sub, off, _)| match old_regions.iter().position(|r| r.0 == *sub && r.1 == *off) {
                     Some(k) => old_fields[k].clone(),
                     None => self.implicit(sub, *off, void, forcing),
                 })
@@ -284,15 +313,19 @@ impl Tracker {
         }
     }
 
-    /// The sub-grids a local change at `sites` samples: one per cluster of sites, or `None`
-    /// when they would not be well below the whole void's box.
+    /// The sub-grids a local change at `sites` samples, one per cluster of sites, or `None`
+    /// when they would not be well below the whole void's box; each with its points' depth in
+    /// the balls round the sites ([`inside_balls`]; their radius is the box's margin and
+    /// padding, so that a lone site's ball is inscribed in its box). The change's new surface
+    /// is extracted inside the balls only: the corners of a box, and the space between sites
+    /// strung out along a crossing, are neither meshed nor re-meshed.
     fn change_regions(
         &self,
         void: &TriMesh,
         sites: &[DVec3],
         forcing: &[(DVec3, f64)],
         scale: f64,
-    ) -> Option<Vec<(Grid, [usize; 3])>> {
+    ) -> Option<Vec<Region>> {
         let r_patch = self.patch_radius(forcing, scale);
         let r_kept = r_patch + BAND_WIDTH * self.params.target_edge;
         // One region per cluster of sites: each site's box, boxes that come near each other
@@ -314,14 +347,23 @@ impl Tracker {
             }
             break;
         }
+        const PAD: usize = 4;
+        let ball = r_kept + (2.0 + PAD as f64) * self.h();
+        // Sites a grid step apart or less add nothing the ball's radius, grown by that, misses.
+        let step = self.h();
+        let centres = one_per_cell(sites.iter().copied(), step);
+        let ball = ball + step * 3f64.sqrt();
         let mut regions = Vec::with_capacity(boxes.len());
         for b in &boxes {
-            regions.push(self.grid.sub_grid(*b, 4)?);
+            let (sub, off) = self.grid.sub_grid(*b, PAD)?;
+            let depth = inside_balls(&sub, &centres, ball, 2.0 * step);
+            regions.push((sub, off, depth));
         }
-        // Only worth it when the regions are well below the whole void's.
+        // Only worth it when the regions are well below the whole void's box.
         let whole = void.bbox();
         let vol = |b: crate::mesh::Aabb| b.extent().x * b.extent().y * b.extent().z;
-        let region: f64 = regions.iter().map(|(sub, _)| sub.n.iter().map(|&n| n as f64 * sub.h).product::<f64>()).sum();
+        let region: f64 =
+            regions.iter().map(|(sub, _, _)| sub.n.iter().map(|&n| n as f64 * sub.h).product::<f64>()).sum();
         (region <= 0.5 * vol(whole)).then_some(regions)
     }
 
@@ -334,7 +376,7 @@ impl Tracker {
         sites: &[DVec3],
         forcing: &[(DVec3, f64)],
         scale: f64,
-        regions: &[(Grid, [usize; 3])],
+        regions: &[Region],
         fields: &[Vec<f64>],
     ) -> Result<Stitch> {
         let l = self.params.target_edge;
@@ -344,8 +386,10 @@ impl Tracker {
         // its own (cheap: the regions are small), so the patch meets the kept part at its
         // resolution.
         let mut raw = TriMesh::default();
-        for ((sub, _), field) in regions.iter().zip(fields) {
-            raw.append(&isosurface::extract(sub, field)?);
+        for ((sub, _, depth), field) in regions.iter().zip(fields) {
+            // The new surface inside the balls round the sites, closed by their boundary.
+            let cut: Vec<f64> = field.iter().zip(depth).map(|(&f, &d)| f.min(d)).collect();
+            raw.append(&isosurface::extract(sub, &cut)?);
         }
         if raw.is_empty() {
             return Ok(Stitch::Failed);
@@ -502,7 +546,7 @@ mod tests {
         let h = tr.h();
         let (sub, off) = tr.grid.sub_grid(void.bbox(), 2).unwrap();
         let same = grid::clamped_signed_distance(&sub, &void, 3.0 * h);
-        let regions = [(sub.clone(), off)];
+        let regions = [(sub.clone(), off, Vec::new())];
         assert!(changed_surface(&void, &regions, &[same], 0.5 * h, 3.0).is_empty());
         let mut grown = void.clone();
         grown.positions.iter_mut().for_each(|p| *p *= 1.0 + 1.5 * h / 18.0);
@@ -539,7 +583,7 @@ mod tests {
         let site = void.positions.iter().copied().filter(|p| p.z < 0.0).max_by(|a, b| a.z.total_cmp(&b.z)).unwrap();
         // Over the site's own region, the kept loop round the neck has no partner.
         let regions = tr.change_regions(&void, &[site], &[], 1.0).unwrap();
-        let fields: Vec<Vec<f64>> = regions.iter().map(|(sub, off)| tr.implicit(sub, *off, &void, &[])).collect();
+        let fields: Vec<Vec<f64>> = regions.iter().map(|(sub, off, _)| tr.implicit(sub, *off, &void, &[])).collect();
         let first = tr.stitch(&void, &[site], &[], 1.0, &regions, &fields).unwrap();
         assert!(matches!(first, Stitch::Unpaired(_)), "the neck's loop should find no partner");
         let (stitched, grown) = tr.reextract_local(&void, &[site], &[], 1.0).unwrap().expect("a local change");
@@ -556,6 +600,26 @@ mod tests {
         let beyond: Vec<&DVec3> = void.positions.iter().filter(|&&p| !far.contains(p, &mut buf)).collect();
         assert!(beyond.len() > void.vertex_count() / 2, "{} of {} beyond", beyond.len(), void.vertex_count());
         assert!(beyond.iter().all(|p| kept.contains(&bits(p))), "an old vertex beyond the patch moved");
+    }
+
+    /// The depth in a union of balls, against a scan of every centre at every point: the
+    /// largest `r − |p − c|`, and the floor wherever that is lower.
+    #[test]
+    fn depth_in_balls_is_the_largest_over_the_centres() {
+        let grid =
+            Grid::covering(crate::mesh::Aabb { min: DVec3::splat(-10.0), max: DVec3::splat(10.0) }, 0.7, 1).unwrap();
+        let centres = [DVec3::new(-3.0, 1.0, 2.0), DVec3::new(4.5, -2.0, 0.3), DVec3::new(9.0, 9.0, -9.5)];
+        let (r, floor) = (4.0, 1.5);
+        let depth = inside_balls(&grid, &centres, r, floor);
+        let (mut inside, mut floored) = (0, 0);
+        for (idx, &d) in depth.iter().enumerate() {
+            let p = grid.point_of(idx);
+            let want = centres.iter().map(|&c| r - p.distance(c)).fold(-floor, f64::max);
+            assert!((d - want).abs() < 1e-12, "at {p}: {d} against {want}");
+            inside += (d > 0.0) as usize;
+            floored += (d == -floor) as usize;
+        }
+        assert!(inside > 100 && floored > 1000, "{inside} inside, {floored} at the floor");
     }
 
     /// With no forcing, a local change at a point of a smooth void rebuilds the same void.
