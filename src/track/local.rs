@@ -347,16 +347,17 @@ impl Tracker {
             }
             break;
         }
+        // A lone site's ball is inscribed in its box (the margin and the padding). The sites
+        // are taken one per grid cell, the radius grown by the cell's diagonal: the balls of
+        // those left out lie inside the grown balls of those taken.
         const PAD: usize = 4;
-        let ball = r_kept + (2.0 + PAD as f64) * self.h();
-        // Sites a grid step apart or less add nothing the ball's radius, grown by that, misses.
-        let step = self.h();
-        let centres = one_per_cell(sites.iter().copied(), step);
-        let ball = ball + step * 3f64.sqrt();
+        let h = self.h();
+        let centres = one_per_cell(sites.iter().copied(), h);
+        let ball = r_kept + (2.0 + PAD as f64) * h + h * 3f64.sqrt();
         let mut regions = Vec::with_capacity(boxes.len());
         for b in &boxes {
             let (sub, off) = self.grid.sub_grid(*b, PAD)?;
-            let depth = inside_balls(&sub, &centres, ball, 2.0 * step);
+            let depth = inside_balls(&sub, &centres, ball, 2.0 * h);
             regions.push((sub, off, depth));
         }
         // Only worth it when the regions are well below the whole void's box.

@@ -130,6 +130,10 @@ impl OuterSurface {
         p: DVec3,
         max_dist: f64,
     ) -> Option<(parry3d_f64::query::PointProjection, u32, TrianglePointLocation)> {
+        // Nothing is nearer than a bound of zero or less (squared, it would not bound).
+        if !(max_dist > 0.0) {
+            return None;
+        }
         let gap2 = |lo: DVec3, hi: DVec3| (lo - p).max(p - hi).max(DVec3::ZERO).length_squared();
         let (tri, (_, (mut proj, loc))) = self.mesh.bvh().find_best(
             max_dist * max_dist,
@@ -194,6 +198,10 @@ impl OuterSurface {
     /// outer surface (its φ, exact or bounded from below): a corner can then come closest only
     /// where its floor is below `max_dist`, and the search does not try the others.
     pub fn face_wall_above(&self, t: [DVec3; 3], floors: [f64; 3], max_dist: f64) -> Option<FaceWall> {
+        // Nothing is nearer than a bound of zero or less (squared, it would not bound).
+        if !(max_dist > 0.0) {
+            return None;
+        }
         let lo = t[0].min(t[1]).min(t[2]);
         let hi = t[0].max(t[1]).max(t[2]);
         let nt = crate::mesh::distance::unit_normal(&t);
