@@ -117,7 +117,7 @@ impl Grid {
     /// Index range `lo..=hi` of grid coordinates along `axis` whose positions lie in
     /// `[a, b]`, clamped to the grid; `None` if empty.
     #[inline]
-    fn range(&self, axis: usize, a: f64, b: f64) -> Option<(usize, usize)> {
+    pub(crate) fn range(&self, axis: usize, a: f64, b: f64) -> Option<(usize, usize)> {
         let o = self.origin[axis];
         let lo = ((a - o) / self.h).ceil().max(0.0);
         let hi = ((b - o) / self.h).floor().min((self.n[axis] - 1) as f64);

@@ -38,24 +38,22 @@ const CLEAN_ROUNDS: usize = 8;
 /// [`Stitch::Unpaired`]; one point per cell of 2L) before it is left to the global change.
 const UNPAIRED_ROUNDS: usize = 2;
 
-/// A local change's region: a sub-grid of the tracker's grid, its offset in it, and each of
-/// its points' depth in the balls round the change's sites ([`inside_balls`]).
-type Region = (Grid, [usize; 3], Vec<f64>);
+/// How far a local change's region reaches beyond the kept part's radius round each site, in
+/// grid steps: a margin, then the sub-grid's padding.
+const REGION_MARGIN: f64 = 2.0;
+const REGION_PAD: usize = 4;
 
 /// At each point of `sub`, how far inside the union of the balls of radius `r` (mm) round
 /// `centres` it lies (mm; negative outside), never below `−floor`.
 fn inside_balls(sub: &Grid, centres: &[DVec3], r: f64, floor: f64) -> Vec<f64> {
     let mut out = vec![-floor; sub.len()];
     let reach = r + floor;
-    let range = |c: f64, a: usize| {
-        let lo = ((c - reach - sub.origin[a]) / sub.h).ceil().max(0.0) as usize;
-        let hi = (((c + reach - sub.origin[a]) / sub.h).floor() + 1.0).max(0.0) as usize;
-        lo..hi.min(sub.n[a])
-    };
+    // The points within `reach` of `c` along each axis (none where the ball misses the grid).
+    let range = |c: DVec3, a: usize| sub.range(a, c[a] - reach, c[a] + reach).map_or(0..0, |(lo, hi)| lo..hi + 1);
     for &c in centres {
-        for k in range(c.z, 2) {
-            for j in range(c.y, 1) {
-                for i in range(c.x, 0) {
+        for k in range(c, 2) {
+            for j in range(c, 1) {
+                for i in range(c, 0) {
                     let idx = sub.index(i, j, k);
                     out[idx] = out[idx].max(r - sub.point(i, j, k).distance(c));
                 }
@@ -211,7 +209,7 @@ fn loop_distance(a: &[u32], b: &[u32], pos: &[DVec3]) -> f64 {
 /// first in vertex order.
 fn changed_surface(
     void: &TriMesh,
-    regions: &[Region],
+    regions: &[(Grid, [usize; 3])],
     fields: &[Vec<f64>],
     tolerance: f64,
     spacing: f64,
@@ -220,7 +218,7 @@ fn changed_surface(
         regions
             .iter()
             .zip(fields)
-            .any(|((sub, _, _), field)| sub.interpolate(field, p).is_some_and(|v| v.abs() > tolerance))
+            .any(|((sub, _), field)| sub.interpolate(field, p).is_some_and(|v| v.abs() > tolerance))
     });
     one_per_cell(off_level, spacing)
 }
@@ -268,13 +266,13 @@ impl Tracker {
         // The regions of a change at `sites` and the new implicit function on each. The
         // function depends on the region alone (not on the sites): a region sampled before is
         // taken as it was.
-        type Sampled = (Vec<Region>, Vec<Vec<f64>>);
+        type Sampled = (Vec<(Grid, [usize; 3])>, Vec<Vec<f64>>);
         let sample = |sites: &[DVec3], before: Option<Sampled>| -> Option<Sampled> {
             let regions = self.change_regions(void, sites, forcing, scale)?;
             let (old_regions, old_fields) = before.unwrap_or_default();
             let fields = regions
                 .iter()
-                .map(|(sub, off, _)| match old_regions.iter().position(|r| r.0 == *sub && r.1 == *off) {
+                .map(|(sub, off)| match old_regions.iter().position(|r| r.0 == *sub && r.1 == *off) {
                     Some(k) => old_fields[k].clone(),
                     None => self.implicit(sub, *off, void, forcing),
                 })
@@ -313,24 +311,19 @@ impl Tracker {
         }
     }
 
-    /// The sub-grids a local change at `sites` samples, one per cluster of sites, or `None`
-    /// when they would not be well below the whole void's box; each with its points' depth in
-    /// the balls round the sites ([`inside_balls`]; their radius is the box's margin and
-    /// padding, so that a lone site's ball is inscribed in its box). The change's new surface
-    /// is extracted inside the balls only: the corners of a box, and the space between sites
-    /// strung out along a crossing, are neither meshed nor re-meshed.
+    /// The sub-grids a local change at `sites` samples: one per cluster of sites, or `None`
+    /// when they would not be well below the whole void's box.
     fn change_regions(
         &self,
         void: &TriMesh,
         sites: &[DVec3],
         forcing: &[(DVec3, f64)],
         scale: f64,
-    ) -> Option<Vec<Region>> {
-        let r_patch = self.patch_radius(forcing, scale);
-        let r_kept = r_patch + BAND_WIDTH * self.params.target_edge;
+    ) -> Option<Vec<(Grid, [usize; 3])>> {
+        let r_kept = self.patch_radius(forcing, scale) + BAND_WIDTH * self.params.target_edge;
         // One region per cluster of sites: each site's box, boxes that come near each other
         // merged into their bounding box, so that sites far apart do not sample all between.
-        let margin = DVec3::splat(r_kept + 2.0 * self.h());
+        let margin = DVec3::splat(r_kept + REGION_MARGIN * self.h());
         let gap = DVec3::splat(6.0 * self.h()); // beyond the sub-grids' padding
         let mut boxes: Vec<crate::mesh::Aabb> =
             sites.iter().map(|&s| crate::mesh::Aabb { min: s - margin, max: s + margin }).collect();
@@ -347,24 +340,14 @@ impl Tracker {
             }
             break;
         }
-        // A lone site's ball is inscribed in its box (the margin and the padding). The sites
-        // are taken one per grid cell, the radius grown by the cell's diagonal: the balls of
-        // those left out lie inside the grown balls of those taken.
-        const PAD: usize = 4;
-        let h = self.h();
-        let centres = one_per_cell(sites.iter().copied(), h);
-        let ball = r_kept + (2.0 + PAD as f64) * h + h * 3f64.sqrt();
         let mut regions = Vec::with_capacity(boxes.len());
         for b in &boxes {
-            let (sub, off) = self.grid.sub_grid(*b, PAD)?;
-            let depth = inside_balls(&sub, &centres, ball, 2.0 * h);
-            regions.push((sub, off, depth));
+            regions.push(self.grid.sub_grid(*b, REGION_PAD)?);
         }
         // Only worth it when the regions are well below the whole void's box.
         let whole = void.bbox();
         let vol = |b: crate::mesh::Aabb| b.extent().x * b.extent().y * b.extent().z;
-        let region: f64 =
-            regions.iter().map(|(sub, _, _)| sub.n.iter().map(|&n| n as f64 * sub.h).product::<f64>()).sum();
+        let region: f64 = regions.iter().map(|(sub, _)| sub.n.iter().map(|&n| n as f64 * sub.h).product::<f64>()).sum();
         (region <= 0.5 * vol(whole)).then_some(regions)
     }
 
@@ -377,7 +360,7 @@ impl Tracker {
         sites: &[DVec3],
         forcing: &[(DVec3, f64)],
         scale: f64,
-        regions: &[Region],
+        regions: &[(Grid, [usize; 3])],
         fields: &[Vec<f64>],
     ) -> Result<Stitch> {
         let l = self.params.target_edge;
@@ -386,10 +369,18 @@ impl Tracker {
         // The new surface over each region, closed by the region's boundary, re-meshed to L on
         // its own (cheap: the regions are small), so the patch meets the kept part at its
         // resolution.
+        // It is extracted inside balls round the sites only: the corners of a box, and the space
+        // between sites strung out along a crossing, are neither meshed nor re-meshed. A lone
+        // site's ball is inscribed in its box (the margin and the padding); the sites are taken
+        // one per grid cell, the radius grown by the cell's diagonal, so that the balls of those
+        // left out lie inside the grown balls of those taken.
+        let h = self.h();
+        let centres = one_per_cell(sites.iter().copied(), h);
+        let ball = r_kept + (REGION_MARGIN + REGION_PAD as f64) * h + h * 3f64.sqrt();
         let mut raw = TriMesh::default();
-        for ((sub, _, depth), field) in regions.iter().zip(fields) {
-            // The new surface inside the balls round the sites, closed by their boundary.
-            let cut: Vec<f64> = field.iter().zip(depth).map(|(&f, &d)| f.min(d)).collect();
+        for ((sub, _), field) in regions.iter().zip(fields) {
+            let depth = inside_balls(sub, &centres, ball, 2.0 * h);
+            let cut: Vec<f64> = field.iter().zip(depth).map(|(&f, d)| f.min(d)).collect();
             raw.append(&isosurface::extract(sub, &cut)?);
         }
         if raw.is_empty() {
@@ -547,7 +538,7 @@ mod tests {
         let h = tr.h();
         let (sub, off) = tr.grid.sub_grid(void.bbox(), 2).unwrap();
         let same = grid::clamped_signed_distance(&sub, &void, 3.0 * h);
-        let regions = [(sub.clone(), off, Vec::new())];
+        let regions = [(sub.clone(), off)];
         assert!(changed_surface(&void, &regions, &[same], 0.5 * h, 3.0).is_empty());
         let mut grown = void.clone();
         grown.positions.iter_mut().for_each(|p| *p *= 1.0 + 1.5 * h / 18.0);
@@ -584,7 +575,7 @@ mod tests {
         let site = void.positions.iter().copied().filter(|p| p.z < 0.0).max_by(|a, b| a.z.total_cmp(&b.z)).unwrap();
         // Over the site's own region, the kept loop round the neck has no partner.
         let regions = tr.change_regions(&void, &[site], &[], 1.0).unwrap();
-        let fields: Vec<Vec<f64>> = regions.iter().map(|(sub, off, _)| tr.implicit(sub, *off, &void, &[])).collect();
+        let fields: Vec<Vec<f64>> = regions.iter().map(|(sub, off)| tr.implicit(sub, *off, &void, &[])).collect();
         let first = tr.stitch(&void, &[site], &[], 1.0, &regions, &fields).unwrap();
         assert!(matches!(first, Stitch::Unpaired(_)), "the neck's loop should find no partner");
         let (stitched, grown) = tr.reextract_local(&void, &[site], &[], 1.0).unwrap().expect("a local change");

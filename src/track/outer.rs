@@ -143,19 +143,8 @@ impl OuterSurface {
                 Some(((proj.point - p).length_squared(), (proj, loc)))
             },
         )?;
-        let pseudo = self.mesh.pseudo_normals_if_oriented().and_then(|pn| match loc {
-            TrianglePointLocation::OnFace(..) | TrianglePointLocation::OnSolid => {
-                Some(self.mesh.triangle(tri).scaled_normal())
-            }
-            TrianglePointLocation::OnEdge(i, _) => pn.edges_pseudo_normal.get(tri as usize).map(|e| e[i as usize]),
-            TrianglePointLocation::OnVertex(i) => {
-                let v = self.mesh.indices()[tri as usize][i as usize];
-                pn.vertices_pseudo_normal.get(v as usize).copied()
-            }
-        });
-        if let Some(n) = pseudo {
-            proj.is_inside = (p - proj.point).dot(n) <= 0.0;
-        }
+        // Inside when behind the feature's outward pseudo-normal, as parry decides.
+        proj.is_inside = (p - proj.point).dot(self.pseudo_normal(tri, loc)) <= 0.0;
         proj.subshape = tri;
         Some((proj, tri, loc))
     }
