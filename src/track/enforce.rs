@@ -17,7 +17,10 @@ pub struct WallState {
     /// [`WallSample::below`] the grid's lower bound of φ, which leaves the LP's bound of that
     /// vertex's motion inactive, as the exact sample would for a step within the reach.
     pub samples: Vec<WallSample>,
-    /// Each vertex's sag margin (mm, ≥ 0).
+    /// Each vertex's sag margin (mm, ≥ 0): the largest sag of its faces nearer to the outer
+    /// surface than the state's reach. A face no nearer than that counts no sag: its vertices
+    /// less its sag (its distance, at least) are then above the LP's wall by the largest step
+    /// limit, so the wall's bound on their motion is inactive with its sag or without.
     pub sags: Vec<f64>,
 }
 
@@ -115,7 +118,7 @@ impl Tracker {
     /// With `sag_reach` given, φ is exact at every vertex within that reach
     /// ([`Self::vertices_within`]), the faces whose lowest vertex is
     /// within `sag_reach` (less [`wall::reach_of_vertices`]) of the wall are measured up to
-    /// that vertex's φ, and the [`WallState`] of the mesh left is returned with it when no
+    /// the lesser of that vertex's φ and the reach, and the [`WallState`] of the mesh left is returned with it when no
     /// face is left too close: the next linearisation's samples and sags, without a second pass.
     fn enforce_face_wall(
         &self,
@@ -188,7 +191,8 @@ impl Tracker {
                     } else {
                         // φ at the corners (exact, or bounded from below) bounds their own
                         // distances: the search seeks only what could come closer.
-                        let bound = if sag_reach.is_some() { lo.max(trigger) } else { trigger };
+                        // A face no nearer than the reach has no sag the LP could meet.
+                        let bound = if sag_reach.is_some() { lo.min(skip_above).max(trigger) } else { trigger };
                         self.outer.face_wall_above(c, floors, bound)
                     };
                     (fw.is_some() || sag_reach.is_some()).then_some((t, fw))
@@ -303,8 +307,10 @@ impl Tracker {
                 }
                 // A face is never farther than its lowest vertex: only a closer one has a sag,
                 // and bounding the search there lets most flat faces go at the first plane test
-                // (and no corner, at or beyond the bound by its own φ, is tried).
-                self.outer.face_wall_above(c, floors, lowest).map(|fw| fw.dist)
+                // (and no corner, at or beyond the bound by its own φ, is tried). One no nearer
+                // than the reach is not measured: whatever its sag, its vertices stay more than
+                // the largest step above the LP's wall (see [`WallState::sags`]).
+                self.outer.face_wall_above(c, floors, lowest.min(sag_reach)).map(|fw| fw.dist)
             })
             .collect();
         WallState::from_faces(mesh, samples, &dist)
