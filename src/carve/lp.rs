@@ -162,8 +162,11 @@ fn bang_bang(c: f64, lo: f64, hi: f64) -> f64 {
 /// hold: the solution is the full LP's optimum, found with LPs of a hundred or so variables
 /// instead of thousands. The first set is ranked by the reduced costs at the multipliers of
 /// a smoothed LP ([`smoothed_multipliers`], started from the hint), which are close to the
-/// LP's own: the first reduced LP is usually the last. Only when the rows cannot be met
-/// at all is the whole LP solved at once.
+/// LP's own: the first reduced LP is usually the last. Where the rows cannot all be met
+/// (the smoothed LP has no multipliers), the first set is ranked at penalty prices
+/// ([`penalty_prices`]) and the same test goes on with the elastic LP's multipliers, the
+/// slackened rows priced at the penalty, which are exact there. Only when no such prices
+/// are found is the whole LP solved at once.
 fn working_set(
     c: &[f64],
     lower: &[f64],
@@ -174,14 +177,45 @@ fn working_set(
 ) -> Result<(Vec<f64>, Bounds, Vec<f64>)> {
     let n = c.len();
     let k = rows.len();
-    let reduced = |lambda: &[f64], i: usize| c[i] - (0..k).map(|j| lambda[j] * rows[j].coeffs[i]).sum::<f64>();
     // The multipliers of the smoothed LP, from the hint (the last iteration's) or from zero,
-    // pick the first set; when the rows cannot be met at all, the whole LP is solved.
+    // pick the first set; when the rows cannot all be met, penalty prices do; failing both,
+    // the whole LP is solved. With penalty prices (`priced`) a set whose LP slackens the
+    // rows is tested like any other: the rows the full LP cannot meet are slackened by
+    // every set.
     let start = hint.map(<[f64]>::to_vec).unwrap_or_else(|| vec![0.0; k]);
-    let (mut lambda, mut size) = match smoothed_multipliers(c, lower, upper, rows, &start) {
-        Some(l) => (l, (WORKING_SET_BASE + WORKING_SET_PER_ROW * k).min(n)),
-        None => (start, n),
+    let first = (WORKING_SET_BASE + WORKING_SET_PER_ROW * k).min(n);
+    let (lambda, size, priced) = match smoothed_multipliers(c, lower, upper, rows, &start, 1.0) {
+        Some(l) => (l, first, false),
+        None => match penalty_prices(c, lower, upper, rows, &start) {
+            Some(l) => (l, first, true),
+            None => (start, n, false),
+        },
     };
+    grow_set(c, lower, upper, rows, backend, SetStart { lambda, size, priced })
+}
+
+/// Where [`grow_set`] starts: the multipliers that rank the first set, its size, and whether
+/// they are penalty prices of rows the full LP cannot meet.
+struct SetStart {
+    lambda: Vec<f64>,
+    size: usize,
+    priced: bool,
+}
+
+/// [`working_set`]'s search from `start`: solve the elastic LP over the set, test the KKT
+/// conditions of the variables held, add those that disagree, until none does.
+fn grow_set(
+    c: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    rows: &[Row],
+    backend: LpBackend,
+    start: SetStart,
+) -> Result<(Vec<f64>, Bounds, Vec<f64>)> {
+    let n = c.len();
+    let k = rows.len();
+    let reduced = |lambda: &[f64], i: usize| c[i] - (0..k).map(|j| lambda[j] * rows[j].coeffs[i]).sum::<f64>();
+    let SetStart { mut lambda, mut size, priced } = start;
     let mut in_set = vec![false; n];
     let pick = |lambda: &[f64], size: usize, in_set: &mut Vec<bool>| {
         let mut order: Vec<usize> = (0..n).filter(|&i| !in_set[i]).collect();
@@ -198,7 +232,7 @@ fn working_set(
     loop {
         let set: Vec<usize> = (0..n).filter(|&i| in_set[i]).collect();
         let mut v: Vec<f64> = (0..n).map(|i| bang_bang(reduced(&lambda, i), lower[i], upper[i])).collect();
-        if set.len() < n && out_of_reach(rows, lower, upper, &in_set, &v) {
+        if set.len() < n && !priced && out_of_reach(rows, lower, upper, &in_set, &v) {
             // The set cannot meet some row even on its own: the LP would only relax it (its
             // solution is not used then), so the set grows at once, as after a relaxed solve.
             size = (2 * set.len()).min(n);
@@ -222,7 +256,7 @@ fn working_set(
             let mu = multipliers(c, lower, upper, rows, &set, &v, &slack);
             return Ok((v, slack, mu));
         }
-        if relaxed {
+        if relaxed && !priced {
             // The fixed variables leave the rows out of reach of this set: its multipliers
             // are penalty prices, no guide. Grow the set around the current estimate.
             size = (2 * set.len()).min(n);
@@ -276,6 +310,93 @@ fn out_of_reach(rows: &[Row], lower: &[f64], upper: &[f64], in_set: &[bool], fix
     })
 }
 
+/// Multipliers near the elastic LP's where its rows cannot all be met: some rows then keep a
+/// slack at the optimum, which prices each of them at the penalty, +P for a row short of its
+/// right-hand side (a deficit) and −P for one beyond it, and the others are met, with
+/// multipliers below the penalty. Tried in turn: the rows beyond the reach of every variable
+/// free (by more than [`REACH_MARGIN`]) priced so; then, with up to three rows, every other
+/// way of pricing them, fewest priced first; with more, each row alone at +P and at −P, and
+/// every row at +P, then at −P. The rows left free take the smoothed multipliers
+/// ([`smoothed_multipliers`]) of the LP whose cost the priced rows have shifted; a guess is
+/// kept when the bound-to-bound step its reduced costs point to leaves each priced row on the
+/// side its price says. `None` when no guess is kept. The working set's KKT test, not this
+/// guess, decides the optimum: a poor guess only makes the set grow.
+fn penalty_prices(c: &[f64], lower: &[f64], upper: &[f64], rows: &[Row], start: &[f64]) -> Option<Vec<f64>> {
+    let k = rows.len();
+    let all = vec![true; lower.len()];
+    let out: Vec<i8> = rows
+        .iter()
+        .map(|r| {
+            if !out_of_reach(std::slice::from_ref(r), lower, upper, &all, lower) {
+                return 0;
+            }
+            let hi: f64 = r.coeffs.iter().zip(lower.iter().zip(upper)).map(|(a, (x, y))| (a * x).max(a * y)).sum();
+            if r.kind == RowKind::Equal && r.rhs > hi {
+                1
+            } else {
+                -1
+            }
+        })
+        .collect();
+    let mut patterns: Vec<Vec<i8>> = Vec::new();
+    if out.iter().any(|&s| s != 0) {
+        patterns.push(out);
+    }
+    if k <= 3 {
+        // Every way of pricing the rows (+P, −P or free), fewest priced first.
+        let mut all: Vec<Vec<i8>> = (1..3usize.pow(k as u32))
+            .map(|code| (0..k).map(|j| [0i8, 1, -1][code / 3usize.pow(j as u32) % 3]).collect())
+            .collect();
+        all.sort_by_key(|p: &Vec<i8>| p.iter().filter(|&&s| s != 0).count());
+        patterns.extend(all);
+    } else {
+        for j in 0..k {
+            for s in [1i8, -1] {
+                let mut p = vec![0i8; k];
+                p[j] = s;
+                patterns.push(p);
+            }
+        }
+        patterns.push(vec![1; k]);
+        patterns.push(vec![-1; k]);
+    }
+    let n = c.len();
+    'pattern: for p in patterns {
+        // An inequality is never short of its right-hand side: it has no deficit to price.
+        if (0..k).any(|j| p[j] == 1 && rows[j].kind == RowKind::LessEqual) {
+            continue;
+        }
+        let mut lambda: Vec<f64> = p.iter().map(|&s| f64::from(s) * PENALTY).collect();
+        let free: Vec<usize> = (0..k).filter(|&j| p[j] == 0).collect();
+        if !free.is_empty() {
+            let shifted: Vec<f64> = (0..n)
+                .map(|i| c[i] - (0..k).filter(|&j| p[j] != 0).map(|j| lambda[j] * rows[j].coeffs[i]).sum::<f64>())
+                .collect();
+            let sub: Vec<Row> = free.iter().map(|&j| rows[j].clone()).collect();
+            let guess: Vec<f64> = free.iter().map(|&j| if start[j].abs() < PENALTY { start[j] } else { 0.0 }).collect();
+            let scale = shifted.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
+            let Some(l) = smoothed_multipliers(&shifted, lower, upper, &sub, &guess, scale) else { continue };
+            for (&j, x) in free.iter().zip(l) {
+                lambda[j] = x;
+            }
+        }
+        let v: Vec<f64> = (0..n)
+            .map(|i| {
+                let d = c[i] - (0..k).map(|j| lambda[j] * rows[j].coeffs[i]).sum::<f64>();
+                bang_bang(d, lower[i], upper[i])
+            })
+            .collect();
+        for j in (0..k).filter(|&j| p[j] != 0) {
+            let r = rows[j].coeffs.iter().zip(&v).map(|(a, x)| a * x).sum::<f64>() - rows[j].rhs;
+            if (p[j] == 1 && r > 0.0) || (p[j] == -1 && r < 0.0) {
+                continue 'pattern;
+            }
+        }
+        return Some(lambda);
+    }
+    None
+}
+
 /// How far beyond its reach a row must lie for [`out_of_reach`]: far above the solvers'
 /// feasibility tolerance, so that the LP skipped would have relaxed it.
 const REACH_MARGIN: f64 = 1e-6;
@@ -286,7 +407,14 @@ const REACH_MARGIN: f64 = 1e-6;
 /// linear function of the k multipliers. As κ shrinks the multipliers tend to the LP's;
 /// [`working_set`] starts from them, so its first set holds the variables that will be
 /// inside their ranges. `None` when the rows cannot be met (no root).
-fn smoothed_multipliers(c: &[f64], lower: &[f64], upper: &[f64], rows: &[Row], start: &[f64]) -> Option<Vec<f64>> {
+fn smoothed_multipliers(
+    c: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    rows: &[Row],
+    start: &[f64],
+    cost_scale: f64,
+) -> Option<Vec<f64>> {
     let n = c.len();
     let k = rows.len();
     if k > 8 {
@@ -327,7 +455,7 @@ fn smoothed_multipliers(c: &[f64], lower: &[f64], upper: &[f64], rows: &[Row], s
     let reach = rows.iter().map(|r| r.coeffs.iter().map(|a| a.abs()).sum::<f64>() * range).fold(0.0, f64::max);
     let scale = rows.iter().map(|r| r.rhs.abs()).fold(1e-9 * reach, f64::max).max(1e-300);
     let mut last = f64::INFINITY;
-    for kappa in [1.0, 0.1, 0.01].map(|s| s / range) {
+    for kappa in [1.0, 0.1, 0.01].map(|s| s * cost_scale / range) {
         let (mut f, mut jm) = eval(&lambda, kappa);
         for _ in 0..40 {
             if f.norm() <= 1e-10 * scale {
@@ -602,6 +730,89 @@ mod tests {
         }
     }
 
+    /// Where the rows cannot all be met by any step in the box, the working set started from
+    /// penalty prices still reaches the full LP's optimum: the violation is the least the box
+    /// allows and the cost the least among such steps. Cases: an equality short of its
+    /// right-hand side, one beyond it and a ≤ row beyond it, beside rows that can be met; and
+    /// two rows each within reach but not together (nearly the same row with right-hand sides
+    /// of opposite signs), where no row alone shows it.
+    #[test]
+    fn working_set_matches_the_full_lp_where_the_rows_cannot_be_met() {
+        let mut rnd = lcg(13);
+        for (n, k, kind, sign, together) in [
+            (3000usize, 1usize, RowKind::Equal, 1.0, false),
+            (3000, 2, RowKind::Equal, -1.0, false),
+            (2500, 3, RowKind::LessEqual, -1.0, false),
+            (4000, 2, RowKind::Equal, 1.0, false),
+            (3000, 2, RowKind::Equal, 1.0, true),
+            (2500, 3, RowKind::Equal, -1.0, true),
+        ] {
+            let (c, lo, hi, mut rows) = random_lp(n, k, 0.1, &mut rnd);
+            let reach: f64 =
+                rows[0].coeffs.iter().zip(lo.iter().zip(&hi)).map(|(a, (x, y))| (a * x).abs().max((a * y).abs())).sum();
+            rows[0].kind = kind;
+            if together {
+                // Row 1 leans on row 0's variables: each can reach 0.9 of its extreme alone.
+                let a0 = rows[0].coeffs.clone();
+                rows[1].coeffs = rows[1].coeffs.iter().zip(&a0).map(|(a, b)| 0.5 * a + b).collect();
+                let ends = |r: &Row| -> (f64, f64) {
+                    r.coeffs
+                        .iter()
+                        .zip(lo.iter().zip(&hi))
+                        .fold((0.0, 0.0), |(l, h), (a, (x, y))| (l + (a * x).min(a * y), h + (a * x).max(a * y)))
+                };
+                let ((_, h0), (l1, h1)) = (ends(&rows[0]), ends(&rows[1]));
+                rows[0].rhs = 0.9 * h0;
+                rows[1].rhs = if sign > 0.0 { 0.9 * l1 } else { -0.9 * h1.abs() };
+            } else {
+                rows[0].rhs = sign * 1.5 * reach;
+            }
+            let (cn, rn) = normalised(&c, &rows);
+            assert!(smoothed_multipliers(&cn, &lo, &hi, &rn, &vec![0.0; k], 1.0).is_none(), "n={n} k={k}");
+            assert!(penalty_prices(&cn, &lo, &hi, &rn, &vec![0.0; k]).is_some(), "n={n} k={k}: no penalty prices");
+            let first = solve(&c, &lo, &hi, &rows, LpBackend::MicroLp, None).unwrap();
+            let c1: Vec<f64> = c.iter().map(|x| x * (1.0 + 0.02 * rnd())).collect();
+            let again = solve(&c1, &lo, &hi, &rows, LpBackend::MicroLp, Some(&first.multipliers)).unwrap();
+            for (c, s) in [(&c, &first), (&c1, &again)] {
+                let (cn1, _) = normalised(c, &rows);
+                let all: Vec<usize> = (0..n).collect();
+                let (full, slack) =
+                    elastic(&cn1, &lo, &hi, &rn, &all, Held { fixed: &vec![0.0; n], prices: &[] }, LpBackend::MicroLp)
+                        .unwrap();
+                let full_viol: f64 = slack.iter().map(|(p, m)| p + m).sum();
+                assert!(s.relaxed && full_viol > 1e-3, "n={n} k={k}");
+                assert!(
+                    (s.violation - full_viol).abs() <= 1e-9 * full_viol,
+                    "n={n} k={k}: {} vs {full_viol}",
+                    s.violation
+                );
+                // The elastic objective, as in `working_set_matches_the_full_lp`: cost and
+                // violation trade at the penalty within the solver's tolerances.
+                let obj = |v: &[f64], viol: f64| v.iter().zip(&cn1).map(|(a, b)| a * b).sum::<f64>() + PENALTY * viol;
+                let (a, b) = (obj(&s.v, s.violation), obj(&full, full_viol));
+                assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "n={n} k={k}: working set {a} vs full {b}");
+                for i in 0..n {
+                    assert!(s.v[i] >= lo[i] - 1e-12 && s.v[i] <= hi[i] + 1e-12);
+                }
+            }
+            // From prices that are off (the rows left free at 0, the first set a tenth of its
+            // size) the search still ends at the optimum, by the KKT test alone.
+            let good = penalty_prices(&cn, &lo, &hi, &rn, &vec![0.0; k]).unwrap();
+            let off: Vec<f64> = good.iter().map(|&l| if l.abs() >= PENALTY { l } else { 0.0 }).collect();
+            let start = SetStart { lambda: off, size: 10, priced: true };
+            let (v, slack, _) = grow_set(&cn, &lo, &hi, &rn, LpBackend::MicroLp, start).unwrap();
+            let all: Vec<usize> = (0..n).collect();
+            let (full, fslack) =
+                elastic(&cn, &lo, &hi, &rn, &all, Held { fixed: &vec![0.0; n], prices: &[] }, LpBackend::MicroLp)
+                    .unwrap();
+            let obj = |v: &[f64], s: &[(f64, f64)]| {
+                v.iter().zip(&cn).map(|(a, b)| a * b).sum::<f64>() + PENALTY * s.iter().map(|(p, m)| p + m).sum::<f64>()
+            };
+            let (a, b) = (obj(&v, &slack), obj(&full, &fslack));
+            assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "n={n} k={k}: from off prices {a} vs full {b}");
+        }
+    }
+
     /// A row is out of reach of a set when the set's ranges, the rest held, cannot meet it by
     /// more than the margin: x0 + x1 + x2 = rhs with every x ∈ [−1, 1] and x2 held at 0.5 meets
     /// rhs ∈ [−1.5, 2.5] with x0 and x1 free, only [0, 2] with x1 held at 0.5 too; a ≤
@@ -694,14 +905,14 @@ mod tests {
                     .count()
             };
             let lambda =
-                smoothed_multipliers(&cn, &lo, &hi, &rn, &vec![0.0; k]).expect("feasible rows have multipliers");
+                smoothed_multipliers(&cn, &lo, &hi, &rn, &vec![0.0; k], 1.0).expect("feasible rows have multipliers");
             let (at_smoothed, at_zero) = (wrong(&lambda), wrong(&vec![0.0; k]));
             assert!(at_smoothed <= WORKING_SET_BASE + WORKING_SET_PER_ROW * k, "n={n} k={k}: {at_smoothed} off");
             assert!(10 * at_smoothed < at_zero, "n={n} k={k}: {at_smoothed} off against {at_zero} at λ = 0");
         }
         // x0 + x1 = 5 with x in [0, 1]²: no multipliers, the whole LP is solved.
         let rows = [Row { coeffs: vec![1.0, 1.0], rhs: 5.0, kind: RowKind::Equal }];
-        assert!(smoothed_multipliers(&[1.0, -1.0], &[0.0, 0.0], &[1.0, 1.0], &rows, &[0.0]).is_none());
+        assert!(smoothed_multipliers(&[1.0, -1.0], &[0.0, 0.0], &[1.0, 1.0], &rows, &[0.0], 1.0).is_none());
     }
 
     /// An empty range is reported, not solved.
