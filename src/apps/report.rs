@@ -170,12 +170,11 @@ fn gz_naval(outer: &TriMesh, mp: &MassProperties, fluid_density: f64, weakest_de
         };
         Ok(gz_points(&pts))
     };
+    // The four curves are independent: computed side by side.
+    let both = |axis: f64| rayon::join(|| curve(axis, false), || curve(axis, true));
+    let ((x_fixed, x_free), (w_fixed, w_free)) = rayon::join(|| both(0.0), || both(weakest_deg));
     Ok(GzNaval {
-        about_x: GzNavalCurves { axis_deg: 0.0, fixed_trim: curve(0.0, false)?, free_trim: curve(0.0, true)? },
-        about_weakest_axis: GzNavalCurves {
-            axis_deg: weakest_deg,
-            fixed_trim: curve(weakest_deg, false)?,
-            free_trim: curve(weakest_deg, true)?,
-        },
+        about_x: GzNavalCurves { axis_deg: 0.0, fixed_trim: x_fixed?, free_trim: x_free? },
+        about_weakest_axis: GzNavalCurves { axis_deg: weakest_deg, fixed_trim: w_fixed?, free_trim: w_free? },
     })
 }

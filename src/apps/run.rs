@@ -92,9 +92,14 @@ pub fn run_float(outer: &TriMesh, draft: f64, fluid: f64, opts: &CarveOptions, m
             com_above_cob_mm: mp.com.z - target.cob.z,
         });
     }
-    rep.after.hydrostatics = Some(report::float_metrics(&out.outer, &out.after, target.waterline_z, fluid)?);
+    // The result's hydrostatics and the tolerance table are independent: computed side by side.
+    let (hydrostatics, table) = rayon::join(
+        || report::float_metrics(&out.outer, &out.after, target.waterline_z, fluid),
+        || tolerance::float_table(&out.outer, &out.void, opts.density, fluid),
+    );
+    rep.after.hydrostatics = Some(hydrostatics?);
     rep.bound = Some(bound.report(Some(out.after.com.z), outer.bbox().extent().z, None));
-    rep.tolerance = Some(tolerance::float_report(&tolerance::float_table(&out.outer, &out.void, opts.density, fluid)?));
+    rep.tolerance = Some(tolerance::float_report(&table?));
     goal::float(&rep).record(&mut rep);
     Ok(AppOutcome { report: rep, carve: out })
 }

@@ -23,6 +23,7 @@ use crate::hydro::{Body, EquilibriumOptions};
 use crate::mass::{MassProperties, Moments};
 use crate::mesh::TriMesh;
 use glam::{DVec2, DVec3};
+use rayon::prelude::*;
 
 /// Relative change of the filament density (±).
 pub const DENSITY_REL: f64 = 0.03;
@@ -183,7 +184,7 @@ pub fn float_table(outer: &TriMesh, void: &TriMesh, density: f64, fluid_density:
     let shift = DVec3::new(a.cos(), a.sin(), 0.0).cross(DVec3::Z) * COM_SHIFT_MM;
     let angles = tolerance_angles();
     CASES
-        .iter()
+        .par_iter()
         .map(|&case| {
             let mp = perturbed(outer, void, density, case, shift);
             let body = Body::new(outer.clone(), mp.mass, mp.com)?;
@@ -239,7 +240,7 @@ pub fn stand_table(outer: &TriMesh, void: &TriMesh, density: f64, base: &support
     let worst = base.weakest(nominal.com).map_or(DVec3::ZERO, |(_, dir)| dir.cross(DVec3::Z) * COM_SHIFT_MM);
     let tilts: Vec<f64> = (0..=180).map(|k| 0.5 * k as f64).collect();
     CASES
-        .iter()
+        .par_iter()
         .map(|&case| {
             let mp = perturbed(outer, void, density, case, worst);
             let weakest = base.weakest(mp.com);
@@ -295,7 +296,7 @@ pub fn spin_table(outer: &TriMesh, void: &TriMesh, density: f64, contact: DVec3)
         }
     }
     CASES
-        .iter()
+        .par_iter()
         .map(|&case| {
             let mp = perturbed(outer, void, density, case, shift);
             let off = (mp.com.x - contact.x).hypot(mp.com.y - contact.y);
