@@ -8,6 +8,7 @@ use crate::error::{KeelError, Result};
 use crate::mesh::distance::closest_point_triangle;
 use crate::mesh::{Aabb, TriMesh};
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// Grids larger than this many points are refused (memory and time).
 pub const MAX_GRID_POINTS: usize = 40_000_000;
@@ -317,17 +318,19 @@ pub fn max_filter(grid: &Grid, values: &[f64], k: usize) -> Vec<f64> {
     let strides = [1, grid.n[0], grid.n[0] * grid.n[1]];
     for axis in 0..3 {
         let (n, st) = (grid.n[axis], strides[axis]);
-        for idx in 0..cur.len() {
+        // Each output from the input alone: in parallel, the same values.
+        let from = &cur;
+        next.par_iter_mut().enumerate().for_each(|(idx, out)| {
             let i = (idx / st) % n;
             let lo = i.saturating_sub(k);
             let hi = (i + k).min(n - 1);
             let base = idx - i * st;
             let mut m = f64::NEG_INFINITY;
             for j in lo..=hi {
-                m = m.max(cur[base + j * st]);
+                m = m.max(from[base + j * st]);
             }
-            next[idx] = m;
-        }
+            *out = m;
+        });
         std::mem::swap(&mut cur, &mut next);
     }
     cur

@@ -257,17 +257,17 @@ impl Tracker {
         }
         let h = self.h();
         let near = crate::mesh::spatial::NearSites::new(sites, radius);
-        let mut cand = Vec::new();
-        let mut near_site = |p: DVec3| near.contains(p, &mut cand);
         let Ok(tree) = parry3d_f64::shape::TriMesh::new(reference.positions.clone(), reference.triangles.clone())
         else {
             return;
         };
         let normals = mesh.vertex_normals();
         let ref_normals = reference.vertex_normals();
-        for (p, n) in mesh.positions.iter_mut().zip(&normals) {
-            if near_site(*p) {
-                continue;
+        // Each vertex on its own: in parallel, the same positions.
+        use rayon::prelude::*;
+        mesh.positions.par_iter_mut().zip(&normals).for_each_init(Vec::new, |cand, (p, n)| {
+            if near.contains(*p, cand) {
+                return;
             }
             use parry3d_f64::query::PointQueryWithLocation;
             if let Some((proj, (tri, _))) = tree.project_local_point_and_get_location_with_max_dist(*p, false, h) {
@@ -281,7 +281,7 @@ impl Tracker {
                     );
                 }
             }
-        }
+        });
     }
 
     /// Re-extracts the void from an implicit function on the tracker's grid: the
