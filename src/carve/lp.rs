@@ -323,11 +323,11 @@ fn out_of_reach(rows: &[Row], lower: &[f64], upper: &[f64], in_set: &[bool], fix
 /// guess, decides the optimum: a poor guess only makes the set grow.
 fn penalty_prices(c: &[f64], lower: &[f64], upper: &[f64], rows: &[Row], start: &[f64]) -> Option<Vec<f64>> {
     let k = rows.len();
-    let all = vec![true; lower.len()];
+    let every = vec![true; lower.len()];
     let out: Vec<i8> = rows
         .iter()
         .map(|r| {
-            if !out_of_reach(std::slice::from_ref(r), lower, upper, &all, lower) {
+            if !out_of_reach(std::slice::from_ref(r), lower, upper, &every, lower) {
                 return 0;
             }
             let hi: f64 = r.coeffs.iter().zip(lower.iter().zip(upper)).map(|(a, (x, y))| (a * x).max(a * y)).sum();
@@ -344,11 +344,11 @@ fn penalty_prices(c: &[f64], lower: &[f64], upper: &[f64], rows: &[Row], start: 
     }
     if k <= 3 {
         // Every way of pricing the rows (+P, −P or free), fewest priced first.
-        let mut all: Vec<Vec<i8>> = (1..3usize.pow(k as u32))
+        let mut ways: Vec<Vec<i8>> = (1..3usize.pow(k as u32))
             .map(|code| (0..k).map(|j| [0i8, 1, -1][code / 3usize.pow(j as u32) % 3]).collect())
             .collect();
-        all.sort_by_key(|p: &Vec<i8>| p.iter().filter(|&&s| s != 0).count());
-        patterns.extend(all);
+        ways.sort_by_key(|p: &Vec<i8>| p.iter().filter(|&&s| s != 0).count());
+        patterns.extend(ways);
     } else {
         for j in 0..k {
             for s in [1i8, -1] {
@@ -687,6 +687,12 @@ mod tests {
         }
     }
 
+    /// The elastic LP over every variable, nothing held: what the working set must reach.
+    fn whole(c: &[f64], lo: &[f64], hi: &[f64], rows: &[Row]) -> (Vec<f64>, Bounds) {
+        let all: Vec<usize> = (0..c.len()).collect();
+        elastic(c, lo, hi, rows, &all, Held { fixed: &vec![0.0; c.len()], prices: &[] }, LpBackend::MicroLp).unwrap()
+    }
+
     /// `c` and `rows` as [`solve`] normalises them.
     fn normalised(c: &[f64], rows: &[Row]) -> (Vec<f64>, Vec<Row>) {
         let cscale = c.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
@@ -714,10 +720,7 @@ mod tests {
             let ws = solve(&c1, &lo, &hi, &rows, LpBackend::MicroLp, Some(&first.multipliers)).unwrap();
             for (c, s) in [(&c0, &first), (&c1, &ws)] {
                 let (cn, rn) = normalised(c, &rows);
-                let all: Vec<usize> = (0..n).collect();
-                let (full, slack) =
-                    elastic(&cn, &lo, &hi, &rn, &all, Held { fixed: &vec![0.0; n], prices: &[] }, LpBackend::MicroLp)
-                        .unwrap();
+                let (full, slack) = whole(&cn, &lo, &hi, &rn);
                 let obj = |v: &[f64], viol: f64| v.iter().zip(&cn).map(|(a, b)| a * b).sum::<f64>() + PENALTY * viol;
                 let full_viol: f64 = slack.iter().map(|(p, m)| p + m).sum();
                 let (a, b) = (obj(&s.v, s.violation), obj(&full, full_viol));
@@ -734,8 +737,9 @@ mod tests {
     /// penalty prices still reaches the full LP's optimum: the violation is the least the box
     /// allows and the cost the least among such steps. Cases: an equality short of its
     /// right-hand side, one beyond it and a ≤ row beyond it, beside rows that can be met; and
-    /// two rows each within reach but not together (nearly the same row with right-hand sides
-    /// of opposite signs), where no row alone shows it.
+    /// two rows each within reach but not together (the second leaning on the first's
+    /// variables, their right-hand sides near opposite ends of their reach), where no row
+    /// alone shows it.
     #[test]
     fn working_set_matches_the_full_lp_where_the_rows_cannot_be_met() {
         let mut rnd = lcg(13);
@@ -775,10 +779,7 @@ mod tests {
             let again = solve(&c1, &lo, &hi, &rows, LpBackend::MicroLp, Some(&first.multipliers)).unwrap();
             for (c, s) in [(&c, &first), (&c1, &again)] {
                 let (cn1, _) = normalised(c, &rows);
-                let all: Vec<usize> = (0..n).collect();
-                let (full, slack) =
-                    elastic(&cn1, &lo, &hi, &rn, &all, Held { fixed: &vec![0.0; n], prices: &[] }, LpBackend::MicroLp)
-                        .unwrap();
+                let (full, slack) = whole(&cn1, &lo, &hi, &rn);
                 let full_viol: f64 = slack.iter().map(|(p, m)| p + m).sum();
                 assert!(s.relaxed && full_viol > 1e-3, "n={n} k={k}");
                 assert!(
@@ -801,10 +802,7 @@ mod tests {
             let off: Vec<f64> = good.iter().map(|&l| if l.abs() >= PENALTY { l } else { 0.0 }).collect();
             let start = SetStart { lambda: off, size: 10, priced: true };
             let (v, slack, _) = grow_set(&cn, &lo, &hi, &rn, LpBackend::MicroLp, start).unwrap();
-            let all: Vec<usize> = (0..n).collect();
-            let (full, fslack) =
-                elastic(&cn, &lo, &hi, &rn, &all, Held { fixed: &vec![0.0; n], prices: &[] }, LpBackend::MicroLp)
-                    .unwrap();
+            let (full, fslack) = whole(&cn, &lo, &hi, &rn);
             let obj = |v: &[f64], s: &[(f64, f64)]| {
                 v.iter().zip(&cn).map(|(a, b)| a * b).sum::<f64>() + PENALTY * s.iter().map(|(p, m)| p + m).sum::<f64>()
             };
@@ -891,10 +889,7 @@ mod tests {
         for (n, k) in [(3000usize, 1usize), (3000, 2), (4000, 4)] {
             let (c, lo, hi, rows) = random_lp(n, k, 1.0, &mut rnd);
             let (cn, rn) = normalised(&c, &rows);
-            let all: Vec<usize> = (0..n).collect();
-            let (opt, slack) =
-                elastic(&cn, &lo, &hi, &rn, &all, Held { fixed: &vec![0.0; n], prices: &[] }, LpBackend::MicroLp)
-                    .unwrap();
+            let (opt, slack) = whole(&cn, &lo, &hi, &rn);
             assert!(slack.iter().all(|&(p, m)| p + m < 1e-9), "n={n} k={k}: the test LP should be feasible");
             let wrong = |lambda: &[f64]| {
                 (0..n)
