@@ -41,6 +41,9 @@ impl WallState {
     }
 }
 
+/// A vertex's exact sample ([`Tracker::wall_at`]) and the position it was taken at.
+type Known = (DVec3, WallSample);
+
 impl Tracker {
     /// Projects every vertex with φ < m(1 − tol) onto φ = m along ∇φ (a few Newton
     /// steps, φ being 1-Lipschitz with |∇φ| = 1). Near other parts of the void a
@@ -62,8 +65,9 @@ impl Tracker {
         let t = Instant::now();
         let m = self.params.min_wall;
         let lim = m * (1.0 - self.params.wall_tolerance);
-        // Each vertex's projection on its own (exact queries, in parallel).
-        let targets: Vec<Option<DVec3>> = mesh
+        // Each vertex's projection on its own (exact queries, in parallel), and the exact
+        // sample where the vertex will be when it has one.
+        let found: Vec<(Option<DVec3>, Option<Known>)> = mesh
             .positions
             .par_iter()
             .map(|p| {
@@ -71,13 +75,13 @@ impl Tracker {
                 // spares the exact query for vertices well inside.
                 let lb = self.phi_lower_bound(*p);
                 if lb >= lim {
-                    return None;
+                    return (None, None);
                 }
-                // With 0 ≤ lb ≤ φ, φ < lim needs the wall within lim: a bounded search
-                // (the same sample when it finds one).
-                let mut s = if lb >= 0.0 { self.outer.wall_within(*p, lim * (1.0 + 1e-9))? } else { self.wall_at(*p) };
+                // The full sample (not one bounded at lim), which the face pass reuses where
+                // the vertex ends up: found once, not twice.
+                let mut s = self.wall_at(*p);
                 if s.phi >= lim {
-                    return None;
+                    return (None, Some((*p, s)));
                 }
                 let mut x = *p;
                 for _ in 0..6 {
@@ -87,9 +91,10 @@ impl Tracker {
                         break;
                     }
                 }
-                Some(x)
+                (Some(x), Some((x, s)))
             })
             .collect();
+        let (targets, known): (Vec<Option<DVec3>>, Vec<Option<Known>>) = found.into_iter().unzip();
         let any = targets.iter().any(Option::is_some);
         let mut stuck = Vec::new();
         if any {
@@ -98,7 +103,7 @@ impl Tracker {
             stuck = left.iter().map(|&v| mesh.positions[v as usize]).collect();
             *mesh = moved;
         }
-        let (lifted, state) = self.enforce_face_wall(mesh, stats, sag_reach)?;
+        let (lifted, state) = self.enforce_face_wall(mesh, stats, sag_reach, &known)?;
         stuck.extend(lifted);
         stats.wall_ms += ms(t);
         let state = if stuck.is_empty() { state } else { None };
@@ -125,6 +130,7 @@ impl Tracker {
         mesh: &mut TriMesh,
         stats: &mut AdvanceStats,
         sag_reach: Option<f64>,
+        known: &[Option<Known>],
     ) -> Result<(Vec<DVec3>, Option<WallState>)> {
         const FACE_TRIGGER: f64 = 5e-4;
         const FACE_GOAL: f64 = 1e-3;
@@ -139,8 +145,11 @@ impl Tracker {
         let exact = |p: DVec3, lb: f64| if lb < trigger + longest { self.wall_at(p).phi } else { lb };
         let skip_above = sag_reach.map_or(trigger, |r| r.max(trigger));
         // With a sag reach, the state's samples: exact wherever a face may be measured.
-        let (mut samples, mut sampled) =
-            if sag_reach.is_some() { self.wall_samples_within(mesh, skip_above) } else { (Vec::new(), Vec::new()) };
+        let (mut samples, mut sampled) = if sag_reach.is_some() {
+            self.wall_samples_within(mesh, skip_above, known)
+        } else {
+            (Vec::new(), Vec::new())
+        };
         let mut phi: Vec<f64> = if sag_reach.is_some() {
             samples.iter().map(|s| s.phi).collect()
         } else {
@@ -294,7 +303,7 @@ impl Tracker {
     /// of every face whose lowest vertex is within `sag_reach` (less
     /// [`wall::reach_of_vertices`]) of the wall.
     pub fn wall_state(&self, mesh: &TriMesh, sag_reach: f64) -> WallState {
-        let (samples, _) = self.wall_samples_within(mesh, sag_reach);
+        let (samples, _) = self.wall_samples_within(mesh, sag_reach, &[]);
         // The faces' distances in parallel (one exact query each), gathered in face order.
         let dist: Vec<Option<f64>> = (0..mesh.triangles.len())
             .into_par_iter()
@@ -367,16 +376,26 @@ impl Tracker {
     }
 
     /// The samples of a wall state of reach `reach` (mm) at the vertices of `mesh`, and which
-    /// are exact: [`Self::wall_at`] where [`Self::vertices_within`] needs it,
+    /// are exact: [`Self::wall_at`] where [`Self::vertices_within`] needs it (taken from
+    /// `known`, by vertex, where that holds the sample of the very same position),
     /// [`WallSample::below`] the grid's bound elsewhere.
-    fn wall_samples_within(&self, mesh: &TriMesh, reach: f64) -> (Vec<WallSample>, Vec<bool>) {
+    fn wall_samples_within(&self, mesh: &TriMesh, reach: f64, known: &[Option<Known>]) -> (Vec<WallSample>, Vec<bool>) {
         let (need, bounds) = self.vertices_within(mesh, reach);
         let samples = mesh
             .positions
             .par_iter()
+            .enumerate()
             .zip(&need)
             .zip(&bounds)
-            .map(|((&p, &need), &lb)| if need { self.wall_at(p) } else { WallSample::below(lb) })
+            .map(|(((v, &p), &need), &lb)| {
+                if !need {
+                    return WallSample::below(lb);
+                }
+                match known.get(v) {
+                    Some(Some((at, s))) if *at == p => *s,
+                    _ => self.wall_at(p),
+                }
+            })
             .collect();
         (samples, need)
     }
