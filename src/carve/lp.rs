@@ -348,6 +348,8 @@ fn penalty_prices(c: &[f64], lower: &[f64], upper: &[f64], rows: &[Row], start: 
             .map(|code| (0..k).map(|j| [0i8, 1, -1][code / 3usize.pow(j as u32) % 3]).collect())
             .collect();
         ways.sort_by_key(|p: &Vec<i8>| p.iter().filter(|&&s| s != 0).count());
+        // The pattern of the rows out of reach alone, if any, is already first.
+        ways.retain(|p| !patterns.contains(p));
         patterns.extend(ways);
     } else {
         for j in 0..k {
@@ -693,6 +695,17 @@ mod tests {
         elastic(c, lo, hi, rows, &all, Held { fixed: &vec![0.0; c.len()], prices: &[] }, LpBackend::MicroLp).unwrap()
     }
 
+    /// The elastic objective (cost plus the penalty on the violation) of the step `v` that
+    /// violates the rows by `violation`, and of [`whole`]'s optimum, with that optimum's
+    /// violation; `c` and `rows` normalised. Cost and violation trade at the penalty within
+    /// the solver's tolerances, so it is the objective that must agree.
+    fn against_whole(c: &[f64], lo: &[f64], hi: &[f64], rows: &[Row], v: &[f64], violation: f64) -> (f64, f64, f64) {
+        let (full, slack) = whole(c, lo, hi, rows);
+        let full_violation: f64 = slack.iter().map(|(p, m)| p + m).sum();
+        let obj = |v: &[f64], viol: f64| v.iter().zip(c).map(|(a, b)| a * b).sum::<f64>() + PENALTY * viol;
+        (obj(v, violation), obj(&full, full_violation), full_violation)
+    }
+
     /// `c` and `rows` as [`solve`] normalises them.
     fn normalised(c: &[f64], rows: &[Row]) -> (Vec<f64>, Vec<Row>) {
         let cscale = c.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
@@ -720,10 +733,7 @@ mod tests {
             let ws = solve(&c1, &lo, &hi, &rows, LpBackend::MicroLp, Some(&first.multipliers)).unwrap();
             for (c, s) in [(&c0, &first), (&c1, &ws)] {
                 let (cn, rn) = normalised(c, &rows);
-                let (full, slack) = whole(&cn, &lo, &hi, &rn);
-                let obj = |v: &[f64], viol: f64| v.iter().zip(&cn).map(|(a, b)| a * b).sum::<f64>() + PENALTY * viol;
-                let full_viol: f64 = slack.iter().map(|(p, m)| p + m).sum();
-                let (a, b) = (obj(&s.v, s.violation), obj(&full, full_viol));
+                let (a, b, full_viol) = against_whole(&cn, &lo, &hi, &rn, &s.v, s.violation);
                 assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "n={n} k={k}: working set {a} vs full {b}");
                 assert_eq!(s.relaxed, full_viol > 1e-9, "n={n} k={k}");
                 for i in 0..n {
@@ -779,18 +789,13 @@ mod tests {
             let again = solve(&c1, &lo, &hi, &rows, LpBackend::MicroLp, Some(&first.multipliers)).unwrap();
             for (c, s) in [(&c, &first), (&c1, &again)] {
                 let (cn1, _) = normalised(c, &rows);
-                let (full, slack) = whole(&cn1, &lo, &hi, &rn);
-                let full_viol: f64 = slack.iter().map(|(p, m)| p + m).sum();
+                let (a, b, full_viol) = against_whole(&cn1, &lo, &hi, &rn, &s.v, s.violation);
                 assert!(s.relaxed && full_viol > 1e-3, "n={n} k={k}");
                 assert!(
                     (s.violation - full_viol).abs() <= 1e-9 * full_viol,
                     "n={n} k={k}: {} vs {full_viol}",
                     s.violation
                 );
-                // The elastic objective, as in `working_set_matches_the_full_lp`: cost and
-                // violation trade at the penalty within the solver's tolerances.
-                let obj = |v: &[f64], viol: f64| v.iter().zip(&cn1).map(|(a, b)| a * b).sum::<f64>() + PENALTY * viol;
-                let (a, b) = (obj(&s.v, s.violation), obj(&full, full_viol));
                 assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "n={n} k={k}: working set {a} vs full {b}");
                 for i in 0..n {
                     assert!(s.v[i] >= lo[i] - 1e-12 && s.v[i] <= hi[i] + 1e-12);
@@ -802,11 +807,8 @@ mod tests {
             let off: Vec<f64> = good.iter().map(|&l| if l.abs() >= PENALTY { l } else { 0.0 }).collect();
             let start = SetStart { lambda: off, size: 10, priced: true };
             let (v, slack, _) = grow_set(&cn, &lo, &hi, &rn, LpBackend::MicroLp, start).unwrap();
-            let (full, fslack) = whole(&cn, &lo, &hi, &rn);
-            let obj = |v: &[f64], s: &[(f64, f64)]| {
-                v.iter().zip(&cn).map(|(a, b)| a * b).sum::<f64>() + PENALTY * s.iter().map(|(p, m)| p + m).sum::<f64>()
-            };
-            let (a, b) = (obj(&v, &slack), obj(&full, &fslack));
+            let violation: f64 = slack.iter().map(|(p, m)| p + m).sum();
+            let (a, b, _) = against_whole(&cn, &lo, &hi, &rn, &v, violation);
             assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "n={n} k={k}: from off prices {a} vs full {b}");
         }
     }

@@ -123,8 +123,10 @@ impl Tracker {
     /// With `sag_reach` given, φ is exact at every vertex within that reach
     /// ([`Self::vertices_within`]), the faces whose lowest vertex is
     /// within `sag_reach` (less [`wall::reach_of_vertices`]) of the wall are measured up to
-    /// the lesser of that vertex's φ and the reach, and the [`WallState`] of the mesh left is returned with it when no
-    /// face is left too close: the next linearisation's samples and sags, without a second pass.
+    /// the lesser of that vertex's φ and the reach, and the [`WallState`] of the mesh left is
+    /// returned with it when no face is left too close: the next linearisation's samples and
+    /// sags, without a second pass. `known` holds the vertex pass's exact samples, by vertex,
+    /// with the position each was taken at.
     fn enforce_face_wall(
         &self,
         mesh: &mut TriMesh,
