@@ -102,6 +102,19 @@ macro_rules! index_by {
                 &mut self.items[i.idx()]
             }
         }
+        #[allow(dead_code)]
+        impl<T> IdVec<$name, T> {
+            /// The item at `i`, `None` beyond the end.
+            #[inline]
+            pub(crate) fn get(&self, i: $name) -> Option<&T> {
+                self.items.get(i.idx())
+            }
+            /// The item at `i` to change, `None` beyond the end.
+            #[inline]
+            pub(crate) fn get_mut(&mut self, i: $name) -> Option<&mut T> {
+                self.items.get_mut(i.idx())
+            }
+        }
     };
 }
 index_by!(VertexId);

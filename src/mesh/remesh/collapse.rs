@@ -46,43 +46,77 @@ impl Remesher {
     /// Tries to collapse edge `h` into a new vertex placed so that the enclosed volume
     /// is unchanged (see [`Self::collapse_position`]). Returns success.
     pub(crate) fn try_collapse(&mut self, h: HalfEdgeId, max_edge: f64, l: f64, buf: &mut Vec<HalfEdgeId>) -> bool {
-        match self.collapse_position(h, max_edge, l, buf) {
-            Ok(x) => {
-                let v0 = self.mesh.from(h);
-                let v1 = self.mesh.to[h];
-                let vl = self.mesh.to[self.mesh.next[h]];
-                let vr = self.mesh.to[self.mesh.next[self.mesh.twin[h]]];
-                if self.guarded(&[v0, v1, vl, vr]) {
-                    // The faces after the collapse (v0 renamed v1, placed at x).
-                    let (f0, f1) = (self.mesh.face[h], self.mesh.face[self.mesh.twin[h]]);
-                    let mut tris = Vec::new();
-                    let mut skip = vec![f0, f1];
-                    for v in [v0, v1] {
-                        self.mesh.ring(v, buf);
-                        for &o in buf.iter() {
-                            let f = self.mesh.face[o];
-                            if skip.contains(&f) {
-                                continue;
-                            }
-                            skip.push(f);
-                            let ids = self.mesh.face_vertices(o).map(|w| if w == v0 { v1 } else { w });
-                            tris.push((ids, ids.map(|w| if w == v1 { x } else { self.mesh.pos[w] })));
-                        }
+        self.attempt_collapse(h, max_edge, l, buf) == Attempt::Collapsed
+    }
+
+    /// [`Self::try_collapse`], telling a refusal by the intersection guard (which depends on
+    /// faces anywhere near) from one made on the edge's two fans alone.
+    fn attempt_collapse(&mut self, h: HalfEdgeId, max_edge: f64, l: f64, buf: &mut Vec<HalfEdgeId>) -> Attempt {
+        let Ok(x) = self.collapse_position(h, max_edge, l, buf) else { return Attempt::Refused };
+        let v0 = self.mesh.from(h);
+        let v1 = self.mesh.to[h];
+        let vl = self.mesh.to[self.mesh.next[h]];
+        let vr = self.mesh.to[self.mesh.next[self.mesh.twin[h]]];
+        if self.guarded(&[v0, v1, vl, vr]) {
+            // The faces after the collapse (v0 renamed v1, placed at x).
+            let (f0, f1) = (self.mesh.face[h], self.mesh.face[self.mesh.twin[h]]);
+            let mut tris = Vec::new();
+            let mut skip = vec![f0, f1];
+            for v in [v0, v1] {
+                self.mesh.ring(v, buf);
+                for &o in buf.iter() {
+                    let f = self.mesh.face[o];
+                    if skip.contains(&f) {
+                        continue;
                     }
-                    let mut cand = Vec::new();
-                    if self.would_intersect(&tris, &skip, &mut cand) {
-                        return false;
-                    }
+                    skip.push(f);
+                    let ids = self.mesh.face_vertices(o).map(|w| if w == v0 { v1 } else { w });
+                    tris.push((ids, ids.map(|w| if w == v1 { x } else { self.mesh.pos[w] })));
                 }
-                let t = self.thin[v0] || self.thin[v1];
-                self.collapse(h);
-                self.mesh.pos[v1] = x;
-                self.thin[v1] = t;
-                self.touch_vertex(v1, buf);
-                true
             }
-            Err(_) => false,
+            let mut cand = Vec::new();
+            if self.would_intersect(&tris, &skip, &mut cand) {
+                return Attempt::Guarded;
+            }
         }
+        let t = self.thin[v0] || self.thin[v1];
+        self.collapse(h);
+        self.mesh.pos[v1] = x;
+        self.thin[v1] = t;
+        self.touch_vertex(v1, buf);
+        // v1 moved; its ring (v0's old neighbours, vl and vr among them) changed.
+        self.collapses += 1;
+        if let Some(c) = self.changed.get_mut(v1) {
+            *c = self.collapses;
+        }
+        self.mesh.ring(v1, buf);
+        for &o in buf.iter() {
+            let w = self.mesh.to[o];
+            if let Some(c) = self.changed.get_mut(w) {
+                *c = self.collapses;
+            }
+        }
+        Attempt::Collapsed
+    }
+
+    /// Whether the collapse of `h` (from v0 into v1) was refused on its two fans alone after
+    /// the `at`-th collapse, and nothing it was decided on has changed since: no vertex of
+    /// {v0, v1} and their rings was moved, removed or re-linked by a later collapse. Its
+    /// position, topology and valence tests ([`Self::collapse_position`]) read only
+    /// those vertices (the valences of vl and vr included, which change only with their
+    /// rings), so it would be refused again.
+    fn refused_unchanged(&self, h: HalfEdgeId, at: u32, buf: &mut Vec<HalfEdgeId>) -> bool {
+        let after = |v: VertexId| self.changed.get(v).is_none_or(|&c| c > at);
+        for v in [self.mesh.from(h), self.mesh.to[h]] {
+            if after(v) {
+                return false;
+            }
+            self.mesh.ring(v, buf);
+            if buf.iter().any(|&o| after(self.mesh.to[o])) {
+                return false;
+            }
+        }
+        true
     }
 
     /// Where the merged vertex of collapsing `h` goes, or why the collapse is refused.
@@ -271,10 +305,20 @@ impl Remesher {
         false
     }
 
-    pub(crate) fn collapse_short_edges(&mut self, lo: f64, hi: f64, l: f64) -> (usize, usize) {
+    /// Collapses the edges shorter than `lo`, shortest first, in sweeps until one collapses
+    /// none (at most 10), no edge made longer than `hi` (target `l`). Returns the collapses
+    /// made, the refusals of the last sweep, and the refusals of all sweeps made without
+    /// trying again (see [`Self::refused_unchanged`]).
+    pub(crate) fn collapse_short_edges(&mut self, lo: f64, hi: f64, l: f64) -> (usize, usize, usize) {
         let mut buf = Vec::new();
         let mut total = 0;
         let mut refused = 0;
+        let mut untried = 0;
+        // Per half-edge, the number of collapses made before it was last refused on its fans
+        // alone, with no side effect (0 = not so refused).
+        let mut refused_at: IdVec<HalfEdgeId, u32> = IdVec::filled(0, self.mesh.to.len());
+        self.changed = IdVec::filled(0, self.mesh.pos.len());
+        self.collapses = 0;
         for _sweep in 0..10 {
             let mut cand: Vec<(f64, HalfEdgeId)> = HalfEdgeId::range(self.mesh.to.len())
                 .filter(|&h| self.mesh.live(h) && h < self.mesh.twin[h])
@@ -288,9 +332,18 @@ impl Remesher {
                 if !self.mesh.live(h) || self.mesh.edge_len(h) >= lo {
                     continue;
                 }
+                // Refused before, and nothing it was decided on has changed: refused again.
+                let at = refused_at[h];
+                if at > 0 && self.skip_refused && self.refused_unchanged(h, at - 1, &mut buf) {
+                    refused += 1;
+                    untried += 1;
+                    continue;
+                }
                 // Very short edges may lengthen their neighbours more (cleanup of slivers).
                 let max_edge = if self.mesh.edge_len(h) < 0.2 * l { 1.5 * hi } else { hi };
-                if self.try_collapse(h, max_edge, l, &mut buf) {
+                let before = self.collapses;
+                let attempt = self.attempt_collapse(h, max_edge, l, &mut buf);
+                if attempt == Attempt::Collapsed {
                     done += 1;
                     continue;
                 }
@@ -299,8 +352,9 @@ impl Remesher {
                 let vl = self.mesh.to[self.mesh.next[h]];
                 let vr = self.mesh.to[self.mesh.next[self.mesh.twin[h]]];
                 let mut removed = false;
-                for v in [vl, vr] {
-                    if self.mesh.valence(v) == 3 && self.remove_valence3(v, 1.5 * hi, l, &mut buf) {
+                let blocked = [vl, vr].map(|v| self.mesh.valence(v) == 3);
+                for (v, b) in [vl, vr].into_iter().zip(blocked) {
+                    if b && self.remove_valence3(v, 1.5 * hi, l, &mut buf) {
                         done += 1;
                         removed = true;
                     }
@@ -313,6 +367,11 @@ impl Remesher {
                     done += 1;
                     continue;
                 }
+                // Refused on the fans alone, with no valence-3 vertex tried (that would read
+                // the 2-ring) and nothing changed: remembered, with the collapses made before.
+                if attempt == Attempt::Refused && !blocked[0] && !blocked[1] && self.collapses == before {
+                    refused_at[h] = before + 1;
+                }
                 refused += 1;
             }
             total += done;
@@ -320,6 +379,16 @@ impl Remesher {
                 break;
             }
         }
-        (total, refused)
+        (total, refused, untried)
     }
+}
+
+/// What an attempted collapse did.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Attempt {
+    Collapsed,
+    /// Refused on the edge's two fans (topology, position, quality).
+    Refused,
+    /// Refused by the intersection guard.
+    Guarded,
 }

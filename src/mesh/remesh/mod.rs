@@ -87,6 +87,9 @@ pub struct RemeshStats {
     pub flips: usize,
     /// Collapses refused (topology or geometry) for edges still shorter than 4/5·L.
     pub refused_collapses: usize,
+    /// Collapses refused, over all rounds, without being tried again: refused before in the
+    /// same round, with nothing they are decided on changed since.
+    pub refused_untried: usize,
     /// Components removed (tiny or inside-out).
     pub components_removed: usize,
     /// Enclosed volume before and after (mm³).
@@ -105,6 +108,15 @@ pub(crate) struct Remesher {
     pub(crate) hash: crate::mesh::spatial::SpatialGrid,
     /// Whether any vertex is thin (the checks and the hash are active).
     pub(crate) guard: bool,
+    /// Per vertex, the number of the last collapse that moved it or changed its ring (0: none
+    /// yet), within one [`Remesher::collapse_short_edges`]: a refused collapse whose
+    /// neighbourhood has no later number is refused again without being tried.
+    pub(crate) changed: IdVec<VertexId, u32>,
+    /// Collapses made so far in that call.
+    pub(crate) collapses: u32,
+    /// Whether such a collapse is refused without being tried (false only to test that this
+    /// changes nothing).
+    pub(crate) skip_refused: bool,
 }
 
 impl Remesher {
@@ -116,6 +128,9 @@ impl Remesher {
             thin: IdVec::filled(false, nv),
             hash: crate::mesh::spatial::SpatialGrid::new(DVec3::ZERO, 1.0),
             guard: false,
+            changed: IdVec::filled(0, nv),
+            collapses: 0,
+            skip_refused: true,
         }
     }
 }
@@ -132,7 +147,11 @@ pub fn remesh(mesh: &TriMesh, opts: &RemeshOptions) -> Result<(TriMesh, RemeshSt
             opts.target_edge
         )));
     }
-    let mut m = Remesher::new(HalfEdgeMesh::from_trimesh(mesh)?);
+    remesh_with(Remesher::new(HalfEdgeMesh::from_trimesh(mesh)?), mesh, opts)
+}
+
+/// [`remesh`] of `mesh`, made half-edge as `m`.
+fn remesh_with(mut m: Remesher, mesh: &TriMesh, opts: &RemeshOptions) -> Result<(TriMesh, RemeshStats)> {
     let mut stats = RemeshStats { volume_before: mesh.signed_volume(), ..Default::default() };
     let l = opts.target_edge;
     let (lo, hi) = (0.8 * l, 4.0 / 3.0 * l);
@@ -144,9 +163,10 @@ pub fn remesh(mesh: &TriMesh, opts: &RemeshOptions) -> Result<(TriMesh, RemeshSt
     for _ in 0..opts.iterations {
         stats.splits += m.split_long_edges(hi);
         m.rebuild_hash();
-        let (c, r) = m.collapse_short_edges(lo, hi, l);
+        let (c, r, untried) = m.collapse_short_edges(lo, hi, l);
         stats.collapses += c;
         stats.refused_collapses = r;
+        stats.refused_untried += untried;
         m.rebuild_hash();
         stats.flips += m.flip_edges(l);
         m.rebuild_hash();

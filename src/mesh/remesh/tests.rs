@@ -269,3 +269,40 @@ fn other_shapes_stay_valid() {
         assert!(emax <= 4.0 / 3.0 * l + 1e-9);
     }
 }
+
+/// A collapse refused on its fans and met again in a later sweep, with nothing near it
+/// changed since, is refused without being tried: the remesher makes the same mesh, bit for
+/// bit, as when it tries every one again. Raw extractions, where most short edges are
+/// refused at first: two balls a fraction of L apart (their facing sides guarded), and a lens
+/// thinner than L.
+#[test]
+fn collapses_refused_with_nothing_changed_are_not_tried_again() {
+    use crate::mesh::grid::Grid;
+    use crate::mesh::isosurface::marching_cubes;
+    use crate::mesh::Aabb;
+    let l = 1.0;
+    let balls = |p: DVec3| {
+        let a = 3.0 - (p - DVec3::new(-3.15, 0.0, 0.0)).length();
+        let b = 3.0 - (p - DVec3::new(3.15, 0.0, 0.0)).length();
+        a.max(b)
+    };
+    let lens = |p: DVec3| 1.0 - (p / DVec3::new(5.0, 4.0, 0.35)).length();
+    type Field<'a> = &'a dyn Fn(DVec3) -> f64;
+    let cases: [(&str, Field, f64); 2] = [("balls", &balls, 6.5), ("lens", &lens, 5.5)];
+    for (name, f, half) in cases {
+        let grid = Grid::covering(Aabb { min: DVec3::splat(-half), max: DVec3::splat(half) }, 0.23, 2).unwrap();
+        let vals: Vec<f64> = (0..grid.len()).map(|i| f(grid.point_of(i))).collect();
+        let raw = marching_cubes(&grid, &vals).unwrap();
+        let opts = RemeshOptions { iterations: 3, min_component_volume: 0.0, ..RemeshOptions::new(l) };
+        let (skipping, st) = remesh(&raw, &opts).unwrap();
+        let mut every = Remesher::new(HalfEdgeMesh::from_trimesh(&raw).unwrap());
+        every.skip_refused = false;
+        let (reference, st_every) = remesh_with(every, &raw, &opts).unwrap();
+        eprintln!("{name}: {} raw vertices; {st:?}", raw.positions.len());
+        assert!(st.refused_untried > 100, "{name}: too few refusals skipped to test anything: {st:?}");
+        assert_eq!(st_every.refused_untried, 0);
+        assert_eq!(RemeshStats { refused_untried: 0, ..st }, st_every, "{name}");
+        assert_eq!(skipping.triangles, reference.triangles, "{name}");
+        assert!(skipping.positions.iter().zip(&reference.positions).all(|(a, b)| a == b), "{name}");
+    }
+}
