@@ -28,6 +28,13 @@ impl Hasher for FastHasher {
     fn write_usize(&mut self, i: usize) {
         self.write_u64(i as u64);
     }
+    // Integers one step each, not byte by byte (the spatial grid's cells are i32 triples).
+    fn write_i32(&mut self, i: i32) {
+        self.write_u32(i as u32);
+    }
+    fn write_i64(&mut self, i: i64) {
+        self.write_u64(i as u64);
+    }
 }
 
 /// A hash map keyed by integers with [`FastHasher`].

@@ -6,7 +6,9 @@ use std::time::Instant;
 
 /// Timing of the remesher on a raw extraction of a sphere of radius 48.5 at h = 1.24
 /// (marching tetrahedra: about 80 000 vertices; marching cubes: about a third) down to
-/// L = 2.47 (about 5 000), then of one more round on the result (what an advance costs).
+/// L = 2.47 (about 5 000), then of one more round on the result (what an advance costs);
+/// then of the same on two balls of radius 24 a third of L apart, whose facing sides the
+/// intersection guard checks.
 #[test]
 #[ignore]
 fn remesh_speed() {
@@ -38,4 +40,29 @@ fn remesh_speed() {
         last.positions.len(),
         t.elapsed().as_secs_f64() * 1e3 / reps as f64
     );
+    let gap = l / 3.0;
+    let c = 24.0 + 0.5 * gap;
+    let grid =
+        Grid::covering(Aabb { min: DVec3::new(-2.0 * c, -c, -c), max: DVec3::new(2.0 * c, c, c) }, 1.237, 2).unwrap();
+    let vals: Vec<f64> = (0..grid.len())
+        .map(|i| {
+            let p = grid.point_of(i);
+            let d = |x: f64| 24.0 - (p - DVec3::new(x, 0.0, 0.0)).length();
+            d(-c).max(d(c))
+        })
+        .collect();
+    let iso = marching_cubes(&grid, &vals).unwrap();
+    let t = Instant::now();
+    let (m, st) = remesh(&iso, &RemeshOptions { iterations: 6, ..RemeshOptions::new(l) }).unwrap();
+    eprintln!(
+        "two balls {gap:.2} apart, from marching cubes: {} -> {} vertices in {:.1} ms, {st:?}",
+        iso.positions.len(),
+        m.positions.len(),
+        t.elapsed().as_secs_f64() * 1e3
+    );
+    let t = Instant::now();
+    for _ in 0..reps {
+        let _ = remesh(&m, &RemeshOptions { iterations: 1, ..RemeshOptions::new(l) }).unwrap();
+    }
+    eprintln!("one round at {} vertices: {:.2} ms", m.positions.len(), t.elapsed().as_secs_f64() * 1e3 / reps as f64);
 }

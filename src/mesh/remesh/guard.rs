@@ -12,16 +12,27 @@ pub(crate) type Tri = ([VertexId; 3], [DVec3; 3]);
 /// edge is not tested: folds along an edge are caught by the normal checks).
 /// Conservative: touching counts.
 pub(crate) fn triangles_cross(ia: [VertexId; 3], a: [DVec3; 3], ib: [VertexId; 3], b: [DVec3; 3]) -> bool {
-    let shared: Vec<(usize, usize)> =
-        (0..3).flat_map(|i| (0..3).map(move |j| (i, j))).filter(|&(i, j)| ia[i] == ib[j]).collect();
-    match shared.len() {
+    // The corners shared (the first, and how many), without allocating: this runs for every
+    // pair of faces the guard tests.
+    let (mut first, mut count) = ((0, 0), 0);
+    for i in 0..3 {
+        for j in 0..3 {
+            if ia[i] == ib[j] {
+                if count == 0 {
+                    first = (i, j);
+                }
+                count += 1;
+            }
+        }
+    }
+    match count {
         0 => {
             (0..3).any(|k| segment_crosses_triangle(a[k], a[(k + 1) % 3], b[0], b[1], b[2]).is_some())
                 || (0..3).any(|k| segment_crosses_triangle(b[k], b[(k + 1) % 3], a[0], a[1], a[2]).is_some())
         }
         1 => {
             // (v, a1, a2) and (v, b1, b2) meet beyond v iff a1a2 meets B or b1b2 meets A.
-            let (i, j) = shared[0];
+            let (i, j) = first;
             let (a1, a2) = (a[(i + 1) % 3], a[(i + 2) % 3]);
             let (b1, b2) = (b[(j + 1) % 3], b[(j + 2) % 3]);
             segment_crosses_triangle(a1, a2, b[0], b[1], b[2]).is_some()
