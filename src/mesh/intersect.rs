@@ -37,24 +37,23 @@ use robust::{orient2d, orient3d, Coord, Coord3D};
 /// (zero-area) triangles are not classified; [`super::check::check_topology`]
 /// rejects them first. Indices must be in range.
 pub fn self_intersections(mesh: &TriMesh) -> Vec<(u32, u32)> {
-    use rayon::prelude::*;
     let tris = triangles_of(mesh);
     let tree = Tree::new(&tris);
-    // The pairs of overlapping boxes, then their exact tests in parallel (sorted: the same
-    // result whatever the thread count).
-    let mut candidates = Vec::new();
-    tree.self_pairs(&mut |i, j| {
-        candidates.push((i, j));
-        true
-    });
-    let mut pairs: Vec<(u32, u32)> = candidates
-        .par_iter()
-        .filter(|&&(i, j)| triangles_intersect_in_mesh(mesh, &tris, i as usize, j as usize))
-        .map(|&(i, j)| (i.min(j), i.max(j)))
-        .collect();
+    // The pairs of overlapping boxes, each tested exactly where it is found, subtrees in
+    // parallel (sorted: the same result whatever the thread count or the order found).
+    let test = |i: u32, j: u32, out: &mut Vec<(u32, u32)>| {
+        if triangles_intersect_in_mesh(mesh, &tris, i as usize, j as usize) {
+            out.push((i.min(j), i.max(j)));
+        }
+    };
+    let mut pairs = if tree.nodes.is_empty() { Vec::new() } else { tree.par_within(0, PAR_DEPTH, &test) };
     pairs.sort_unstable();
     pairs
 }
+
+/// Levels of the tree below which [`Tree::par_within`] and [`Tree::par_across`] run on one
+/// thread (up to 2^depth tasks at the top: plenty for two cores, few enough to be cheap).
+const PAR_DEPTH: u32 = 8;
 
 /// Whether any triangle of `a` intersects (or touches) any triangle of `b`. The
 /// meshes are treated as unrelated: no contact is legitimate, shared positions
@@ -277,14 +276,8 @@ impl Tree {
         &self.order[node.start as usize..(node.start + node.count) as usize]
     }
 
-    /// Calls `f(i, j)` once for each unordered pair of distinct triangles whose boxes
-    /// overlap, until `f` returns false.
-    fn self_pairs(&self, f: &mut impl FnMut(u32, u32) -> bool) {
-        if !self.nodes.is_empty() {
-            self.within(0, f);
-        }
-    }
-
+    /// Calls `f(i, j)` once for each unordered pair of distinct triangles of the subtree `id`
+    /// whose boxes overlap, until `f` returns false.
     fn within(&self, id: u32, f: &mut impl FnMut(u32, u32) -> bool) -> bool {
         let node = self.nodes[id as usize];
         if node.count > 0 {
@@ -300,6 +293,61 @@ impl Tree {
             return true;
         }
         self.within(id + 1, f) && self.within(node.right, f) && self.across(self, id + 1, node.right, f)
+    }
+
+    /// What `test(i, j, out)` pushes for every unordered pair of distinct triangles of the
+    /// subtree `id` whose boxes overlap ([`Self::within`]), its two halves and the pairs
+    /// across them in parallel down to `depth` levels.
+    fn par_within<F>(&self, id: u32, depth: u32, test: &F) -> Vec<(u32, u32)>
+    where
+        F: Fn(u32, u32, &mut Vec<(u32, u32)>) + Sync,
+    {
+        let node = self.nodes[id as usize];
+        if depth == 0 || node.count > 0 {
+            let mut out = Vec::new();
+            self.within(id, &mut |i, j| {
+                test(i, j, &mut out);
+                true
+            });
+            return out;
+        }
+        let (left, (right, across)) = rayon::join(
+            || self.par_within(id + 1, depth - 1, test),
+            || {
+                rayon::join(
+                    || self.par_within(node.right, depth - 1, test),
+                    || self.par_across(id + 1, node.right, depth - 1, test),
+                )
+            },
+        );
+        [left, right, across].concat()
+    }
+
+    /// [`Self::across`] of the subtrees `a` and `b` of this tree, through `test` as
+    /// [`Self::par_within`], the larger inner node's halves in parallel down to `depth` levels.
+    fn par_across<F>(&self, a: u32, b: u32, depth: u32, test: &F) -> Vec<(u32, u32)>
+    where
+        F: Fn(u32, u32, &mut Vec<(u32, u32)>) + Sync,
+    {
+        let (na, nb) = (self.nodes[a as usize], self.nodes[b as usize]);
+        if !boxes_overlap(na.lo, na.hi, nb.lo, nb.hi) {
+            return Vec::new();
+        }
+        if depth == 0 || (na.count > 0 && nb.count > 0) {
+            let mut out = Vec::new();
+            self.across(self, a, b, &mut |i, j| {
+                test(i, j, &mut out);
+                true
+            });
+            return out;
+        }
+        let split_a = nb.count > 0 || (na.count == 0 && (na.hi - na.lo).element_sum() >= (nb.hi - nb.lo).element_sum());
+        let (x, y) = if split_a {
+            rayon::join(|| self.par_across(a + 1, b, depth - 1, test), || self.par_across(na.right, b, depth - 1, test))
+        } else {
+            rayon::join(|| self.par_across(a, b + 1, depth - 1, test), || self.par_across(a, nb.right, depth - 1, test))
+        };
+        [x, y].concat()
     }
 
     /// Pairs (triangle of `self`, triangle of `other`) with overlapping boxes.

@@ -229,13 +229,13 @@ fn tree_pairs_are_the_overlapping_boxes() {
             }
         }
     }
-    let mut got = Vec::new();
-    Tree::new(&a).self_pairs(&mut |i, j| {
-        got.push((i.min(j), i.max(j)));
-        true
-    });
-    got.sort_unstable();
-    assert_eq!(got, expected);
+    // On one thread and split over subtrees in parallel (down to every level of this tree).
+    let tree = Tree::new(&a);
+    for depth in [0, 3, PAR_DEPTH, 64] {
+        let mut got = tree.par_within(0, depth, &|i, j, out: &mut Vec<(u32, u32)>| out.push((i.min(j), i.max(j))));
+        got.sort_unstable();
+        assert_eq!(got, expected, "split {depth} levels deep");
+    }
     let mut expected = Vec::new();
     for (i, s) in a.iter().enumerate() {
         for (j, t) in b.iter().enumerate() {
