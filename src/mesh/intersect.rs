@@ -52,8 +52,9 @@ pub fn self_intersections(mesh: &TriMesh) -> Vec<(u32, u32)> {
 }
 
 /// Levels of the tree below which [`Tree::par_within`] and [`Tree::par_across`] run on one
-/// thread (up to 2^depth tasks at the top: plenty for two cores, few enough to be cheap).
-const PAR_DEPTH: u32 = 8;
+/// thread: enough tasks for two cores, few enough to cost nothing (on a 6 400-triangle void,
+/// 3.5-3.9 ms a call at 2, 4, 6 or 8 levels against 4.9-6.1 ms on one thread).
+const PAR_DEPTH: u32 = 4;
 
 /// Whether any triangle of `a` intersects (or touches) any triangle of `b`. The
 /// meshes are treated as unrelated: no contact is legitimate, shared positions
