@@ -358,7 +358,7 @@ impl Carver {
                     lp_relaxed: sol.relaxed,
                     tracking_failed: next.is_none(),
                     void_vertices: shown.vertex_count(),
-                    void_components: crate::track::topology::components(shown).len(),
+                    void_components: crate::track::topology::component_count(shown),
                     reextractions: stats.reextractions,
                     local_reextractions: stats.local_reextractions,
                     local_fallbacks: stats.local_fallbacks,

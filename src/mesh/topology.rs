@@ -54,6 +54,27 @@ pub struct Component {
     pub volume: f64,
 }
 
+/// How many components [`components`] finds in `mesh` (indices must be in range), without
+/// measuring them.
+pub fn component_count(mesh: &TriMesh) -> usize {
+    let mut sets = UnionFind::new(mesh.positions.len());
+    for tri in &mesh.triangles {
+        for &v in &tri[1..] {
+            sets.union(tri[0], v);
+        }
+    }
+    let mut root = vec![false; mesh.positions.len()];
+    let mut count = 0;
+    for tri in &mesh.triangles {
+        let r = sets.find(tri[0]) as usize;
+        if !root[r] {
+            root[r] = true;
+            count += 1;
+        }
+    }
+    count
+}
+
 /// Components of `mesh` (indices must be in range), in the order of their first
 /// triangle.
 pub fn components(mesh: &TriMesh) -> Vec<Component> {
@@ -133,5 +154,10 @@ mod tests {
         assert_eq!(c.len(), 2);
         assert_eq!((c[0].euler, c[1].euler), (0, 2));
         assert!(c[0].volume > 0.0 && c[1].volume < 0.0);
+        // Counted without measuring; a vertex no triangle uses is no component.
+        two.positions.push(DVec3::splat(50.0));
+        assert_eq!((component_count(&two), components(&two).len()), (2, 2));
+        assert_eq!(component_count(&shapes::icosphere(1.0, 2)), 1);
+        assert_eq!(component_count(&TriMesh::default()), 0);
     }
 }
