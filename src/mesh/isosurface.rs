@@ -111,12 +111,12 @@ fn checked_samples(grid: &Grid, values: &[f64]) -> crate::Result<Vec<f64>> {
         .collect())
 }
 
-/// The grid's cubes in index order, each as the indices of its eight corners (bit 0: +x,
-/// bit 1: +y, bit 2: +z).
-fn cubes(grid: &Grid) -> impl Iterator<Item = [usize; 8]> + '_ {
-    let [nx, ny, nz] = grid.n;
+/// The grid's cubes in `layers` (the k of their lowest corners) in index order, each as the
+/// indices of its eight corners (bit 0: +x, bit 1: +y, bit 2: +z).
+fn cubes(grid: &Grid, layers: std::ops::Range<usize>) -> impl Iterator<Item = [usize; 8]> + '_ {
+    let [nx, ny, _] = grid.n;
     let offsets: [usize; 8] = std::array::from_fn(|c| (c & 1) + nx * (((c >> 1) & 1) + ny * ((c >> 2) & 1)));
-    (0..nz - 1).flat_map(move |k| {
+    layers.flat_map(move |k| {
         (0..ny - 1).flat_map(move |j| {
             (0..nx - 1).map(move |i| {
                 let base = grid.index(i, j, k);
@@ -136,9 +136,15 @@ impl EdgeVertices {
 
     /// The vertex where the zero set of `f` crosses the edge between grid points `a` and `b`
     /// (linear interpolation), added to `mesh` the first time.
+    /// The key of the edge between grid points `a` and `b`: (lower, higher) index.
+    fn key(a: usize, b: usize) -> u64 {
+        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+        ((lo as u64) << 32) | hi as u64
+    }
+
     fn get(&mut self, grid: &Grid, f: &[f64], a: usize, b: usize, mesh: &mut TriMesh) -> u32 {
         let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-        let key = ((lo as u64) << 32) | hi as u64;
+        let key = Self::key(a, b);
         *self.0.entry(key).or_insert_with(|| {
             let (fl, fh) = (f[lo], f[hi]);
             let t = fl / (fl - fh);
@@ -162,7 +168,7 @@ pub fn marching_tetrahedra(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh
     let mut edges = EdgeVertices::new();
     let mut vertex_on = |a: usize, b: usize, mesh: &mut TriMesh| edges.get(grid, &f, a, b, mesh);
 
-    for cube in cubes(grid) {
+    for cube in cubes(grid, 0..grid.n[2] - 1) {
         let pos = cube.iter().filter(|&&g| f[g] > 0.0).count();
         if pos == 0 || pos == 8 {
             continue;
@@ -232,16 +238,81 @@ const FACES: [[u8; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7,
 /// Errors: as [`marching_tetrahedra`].
 pub fn marching_cubes(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
     let f = checked_samples(grid, values)?;
+    // Layers of cubes in slabs, in parallel, then joined in order (see [`join_slabs`]).
+    let layers = grid.n[2] - 1;
+    let slabs = (layers / SLAB_LAYERS).clamp(1, MAX_SLABS);
+    use rayon::prelude::*;
+    let parts: Vec<Slab> = (0..slabs)
+        .into_par_iter()
+        .map(|s| cubes_in_layers(grid, &f, s * layers / slabs..(s + 1) * layers / slabs))
+        .collect::<crate::Result<_>>()?;
+    Ok(join_slabs(grid, parts))
+}
+
+/// Layers of cubes per slab of [`marching_cubes`] at least, and slabs at most.
+const SLAB_LAYERS: usize = 8;
+const MAX_SLABS: usize = 16;
+
+/// The surface in some layers of cubes: its vertices numbered in the order the layers'
+/// cubes first ask for them, each with the grid edge it lies on (`None`: a star's centre).
+struct Slab {
+    mesh: TriMesh,
+    edge: Vec<Option<u64>>,
+    /// The layers (k of the cubes' lowest corners).
+    layers: std::ops::Range<usize>,
+}
+
+/// The slabs as one mesh, exactly as one pass over all the cubes in index order numbers it:
+/// a vertex is new at its first request, and only a vertex on the grid plane between two
+/// slabs can have been asked for by the slab before.
+fn join_slabs(grid: &Grid, parts: Vec<Slab>) -> TriMesh {
+    let plane = grid.n[0] * grid.n[1];
+    let in_plane = |key: u64, k: usize| (key >> 32) as usize / plane == k && (key & 0xffff_ffff) as usize / plane == k;
+    let mut out = TriMesh::default();
+    // The vertices on the plane the last slab ended at, by edge.
+    let mut shared: FastMap<u64, u32> = fast_map(0);
+    let mut id = Vec::new();
+    for part in parts {
+        let (k0, k1) = (part.layers.start, part.layers.end);
+        let mut next: FastMap<u64, u32> = fast_map(0);
+        id.clear();
+        for (p, key) in part.mesh.positions.iter().zip(&part.edge) {
+            let known = key.filter(|&e| in_plane(e, k0)).and_then(|e| shared.get(&e).copied());
+            let v = known.unwrap_or_else(|| {
+                out.positions.push(*p);
+                (out.positions.len() - 1) as u32
+            });
+            if let Some(e) = key.filter(|&e| in_plane(e, k1)) {
+                next.insert(e, v);
+            }
+            id.push(v);
+        }
+        out.triangles.extend(part.mesh.triangles.iter().map(|t| t.map(|v| id[v as usize])));
+        shared = next;
+    }
+    out
+}
+
+/// [`marching_cubes`] over the cubes of `layers` (their lowest corners' k), on the checked
+/// samples `f`.
+fn cubes_in_layers(grid: &Grid, f: &[f64], layers: std::ops::Range<usize>) -> crate::Result<Slab> {
     let mut mesh = TriMesh::default();
     let mut edges = EdgeVertices::new();
+    let mut edge: Vec<Option<u64>> = Vec::new();
     // The faces of the cube that contain each corner (bit mask over FACES).
     let corner_faces: [u8; 8] =
         std::array::from_fn(|c| (0..6).filter(|&q| FACES[q].contains(&(c as u8))).fold(0u8, |m, q| m | (1 << q)));
-    let mut vertex_on = |a: usize, b: usize, mesh: &mut TriMesh| edges.get(grid, &f, a, b, mesh);
+    let mut vertex_on = |a: usize, b: usize, mesh: &mut TriMesh, edge: &mut Vec<Option<u64>>| {
+        let v = edges.get(grid, f, a, b, mesh);
+        if v as usize == edge.len() {
+            edge.push(Some(EdgeVertices::key(a, b)));
+        }
+        v
+    };
     // Segments (from, to) as vertex ids with the faces of the cube their vertex lies on.
     let mut segs: Vec<((u32, u8), (u32, u8))> = Vec::with_capacity(12);
     let mut lp: Vec<(u32, u8)> = Vec::with_capacity(12);
-    for cube in cubes(grid) {
+    for cube in cubes(grid, layers.clone()) {
         let inside: [bool; 8] = cube.map(|g| f[g] > 0.0);
         let n_in = inside.iter().filter(|&&b| b).count();
         if n_in == 0 || n_in == 8 {
@@ -254,9 +325,9 @@ pub fn marching_cubes(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
             if crossings == 0 {
                 continue;
             }
-            let mut on_edge = |e: usize, mesh: &mut TriMesh| {
+            let mut on_edge = |e: usize, mesh: &mut TriMesh, edge: &mut Vec<Option<u64>>| {
                 let (a, b) = (face[e] as usize, face[(e + 1) % 4] as usize);
-                (vertex_on(cube[a], cube[b], mesh), corner_faces[a] & corner_faces[b])
+                (vertex_on(cube[a], cube[b], mesh, edge), corner_faces[a] & corner_faces[b])
             };
             // Edge e runs from corner e to corner e + 1; entering edges go from − to +.
             let connected = crossings == 4 && face.iter().map(|&c| f[cube[c as usize]]).sum::<f64>() > 0.0;
@@ -268,7 +339,7 @@ pub fn marching_cubes(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
                 } else {
                     (1..4).map(|d| (e + d) % 4).find(|&x| ins[x] && !ins[(x + 1) % 4]).unwrap_or(e)
                 };
-                segs.push((on_edge(e, &mut mesh), on_edge(out, &mut mesh)));
+                segs.push((on_edge(e, &mut mesh, &mut edge), on_edge(out, &mut mesh, &mut edge)));
             }
         }
         // Chain the segments into loops and triangulate each.
@@ -286,9 +357,11 @@ pub fn marching_cubes(grid: &Grid, values: &[f64]) -> crate::Result<TriMesh> {
                 cur = segs.swap_remove(q).1;
             }
             fan(&lp, &mut mesh);
+            // A star's centre, if the fan added one.
+            edge.resize(mesh.positions.len(), None);
         }
     }
-    Ok(mesh)
+    Ok(Slab { mesh, edge, layers })
 }
 
 /// Appends the best fan of the loop `lp` (vertex ids with the cube faces they lie on):
@@ -530,6 +603,54 @@ mod tests {
         let ratio = cubes as f64 / tets as f64;
         eprintln!("noise: cubes/tetrahedra vertices {ratio:.3}");
         assert!(ratio < 0.6, "{ratio}");
+    }
+
+    /// The extraction in slabs of layers, joined, is the one pass over all the cubes in index
+    /// order, bit for bit (vertex numbering, positions, stars' centres, triangle order): noise
+    /// with stars in it, and a torus crossing every slab, cut into slabs of 1 to 9 layers.
+    #[test]
+    fn slabs_joined_are_one_pass_over_the_cubes() {
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+            // Heavy-tailed, so that some loops need a star.
+            if u < 0.5 {
+                -(2.0 * u).max(1e-12).ln().powi(3)
+            } else {
+                (2.0 * (1.0 - u)).max(1e-12).ln().powi(3)
+            }
+        };
+        let noise = Grid { origin: DVec3::ZERO, h: 1.0, n: [9, 8, 40] };
+        let torus_grid = Grid { origin: DVec3::splat(-6.0), h: 0.37, n: [33, 33, 34] };
+        let torus: Vec<f64> = (0..torus_grid.len())
+            .map(|i| {
+                let p = torus_grid.point_of(i);
+                let q = DVec3::new(p.x, p.z, p.y);
+                1.5 - (DVec3::new(q.x, q.y, 0.0).length() - 4.0).hypot(q.z)
+            })
+            .collect();
+        let noisy: Vec<f64> = (0..noise.len()).map(|_| rnd()).collect();
+        let mut stars = 0;
+        for (grid, vals) in [(noise, noisy), (torus_grid, torus)] {
+            let f = checked_samples(&grid, &vals).unwrap();
+            let layers = grid.n[2] - 1;
+            let whole = join_slabs(&grid, vec![cubes_in_layers(&grid, &f, 0..layers).unwrap()]);
+            stars +=
+                whole.positions.len() - cubes_in_layers(&grid, &f, 0..layers).unwrap().edge.iter().flatten().count();
+            assert!(!whole.is_empty());
+            for per in 1..=9 {
+                let parts = (0..layers.div_ceil(per))
+                    .map(|s| cubes_in_layers(&grid, &f, s * per..((s + 1) * per).min(layers)).unwrap())
+                    .collect();
+                let joined = join_slabs(&grid, parts);
+                assert_eq!(joined.triangles, whole.triangles, "{per} layers a slab");
+                assert!(joined.positions.iter().zip(&whole.positions).all(|(a, b)| a == b), "{per} layers a slab");
+                assert_eq!(joined.positions.len(), whole.positions.len());
+            }
+            assert_eq!(marching_cubes(&grid, &vals).unwrap().triangles, whole.triangles);
+        }
+        assert!(stars > 0, "no star's centre to number");
     }
 
     /// Heavy-tailed noise (random signs, magnitudes −ln u or its cube) puts crossings near
