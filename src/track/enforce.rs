@@ -209,11 +209,16 @@ impl Tracker {
                     (fw.is_some() || sag_reach.is_some()).then_some((t, fw))
                 })
                 .collect();
-            for (t, fw) in found {
+            // ∇φ at the closest point of each face too close, in parallel (gathered in order).
+            let grads: Vec<Option<DVec3>> = found
+                .par_iter()
+                .map(|(_, fw)| fw.filter(|f| f.dist < trigger).map(|f| self.wall_at(f.on_face).grad))
+                .collect();
+            for ((t, fw), g) in found.into_iter().zip(grads) {
                 if sag_reach.is_some() {
                     dist[t] = fw.map(|f| f.dist);
                 }
-                let Some(fw) = fw.filter(|f| f.dist < trigger) else { continue };
+                let (Some(fw), Some(g)) = (fw.filter(|f| f.dist < trigger), g) else { continue };
                 let ids = &mesh.triangles[t];
                 let c = mesh.corners(t);
                 close.push(t);
@@ -228,7 +233,6 @@ impl Tracker {
                 worst = worst.min(fw.dist);
                 let beta = geom::barycentric(fw.on_face, c[0], c[1], c[2]);
                 let b2: f64 = beta.iter().map(|b| b * b).sum();
-                let g = self.wall_at(fw.on_face).grad;
                 for (k, &v) in ids.iter().enumerate() {
                     if beta[k] <= 1e-6 {
                         continue;
@@ -286,14 +290,14 @@ impl Tracker {
                     active[t] = true;
                 }
             }
-            for (v, t) in targets.iter().enumerate() {
-                if t.is_some() {
-                    let s = self.wall_at(mesh.positions[v]);
-                    phi[v] = s.phi;
-                    if let Some(slot) = samples.get_mut(v) {
-                        *slot = s;
-                        sampled[v] = true;
-                    }
+            // The moved vertices' samples where they are now, in parallel (gathered in order).
+            let moved_to: Vec<usize> = (0..targets.len()).filter(|&v| targets[v].is_some()).collect();
+            let fresh: Vec<WallSample> = moved_to.par_iter().map(|&v| self.wall_at(mesh.positions[v])).collect();
+            for (&v, s) in moved_to.iter().zip(fresh) {
+                phi[v] = s.phi;
+                if let Some(slot) = samples.get_mut(v) {
+                    *slot = s;
+                    sampled[v] = true;
                 }
             }
         }
