@@ -157,15 +157,17 @@ pub fn near_other_parts(mesh: &TriMesh, normals: &[DVec3], dist: f64) -> Vec<boo
     let grid = SpatialGrid::of_triangles(mesh, 2.0 * dist, dist);
     // Unit normals, then boxes grown by `dist`: cheap rejections before the exact
     // distance (most candidates face the vertex's way; the normals alone stay in cache).
-    let units: Vec<DVec3> = (0..mesh.triangles.len()).map(|t| mesh.triangle_cross(t).normalize_or_zero()).collect();
+    use rayon::prelude::*;
+    let units: Vec<DVec3> =
+        (0..mesh.triangles.len()).into_par_iter().map(|t| mesh.triangle_cross(t).normalize_or_zero()).collect();
     let boxes: Vec<(DVec3, DVec3)> = (0..mesh.triangles.len())
+        .into_par_iter()
         .map(|t| {
             let [a, b, c] = mesh.corners(t);
             (a.min(b).min(c) - DVec3::splat(dist), a.max(b).max(c) + DVec3::splat(dist))
         })
         .collect();
     // Each vertex on its own, in parallel.
-    use rayon::prelude::*;
     out.par_iter_mut().enumerate().for_each(|(v, flag)| {
         let nv = normals.get(v).copied().unwrap_or(DVec3::ZERO);
         *flag = faces_another_way(mesh, v as u32, nv, dist, grid.at(mesh.positions[v]), |t| units[t], |t| boxes[t]);

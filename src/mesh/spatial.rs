@@ -131,9 +131,12 @@ impl SpatialGrid {
             storage: Storage::Packed { n, start: Vec::new(), items: Vec::new() },
             seen: Mutex::new((0, Vec::new())),
         };
-        let ranges: Vec<[usize; 6]> = ids
-            .clone()
-            .map(|t| {
+        // Each triangle's cells on its own, in parallel (gathered in order).
+        use rayon::prelude::*;
+        let list: Vec<u32> = ids.clone().collect();
+        let ranges: Vec<[usize; 6]> = list
+            .par_iter()
+            .map(|&t| {
                 let [a, b, c] = mesh.corners(t as usize);
                 g.packed_range(n, a.min(b).min(c) - DVec3::splat(grow), a.max(b).max(c) + DVec3::splat(grow))
             })
