@@ -89,7 +89,9 @@ fn checked_samples(grid: &Grid, values: &[f64]) -> crate::Result<Vec<f64>> {
     }
     let [nx, ny, nz] = grid.n;
     let snap = ZERO_SNAP * grid.h;
+    use rayon::prelude::*;
     Ok((0..grid.len())
+        .into_par_iter()
         .map(|idx| {
             let i = idx % nx;
             let j = (idx / nx) % ny;

@@ -334,15 +334,17 @@ impl Tracker {
             }
         }
         let m = self.params.min_wall;
-        for k in 0..sub.n[2] {
+        // Per layer of the sub-grid, in parallel.
+        use rayon::prelude::*;
+        s.par_chunks_mut(sub.n[0] * sub.n[1]).enumerate().for_each(|(k, layer)| {
             for j in 0..sub.n[1] {
                 for i in 0..sub.n[0] {
                     let g = self.grid.index(i + off[0], j + off[1], k + off[2]);
-                    let idx = sub.index(i, j, k);
-                    s[idx] = s[idx].min(self.phi[g] - m);
+                    let idx = i + sub.n[0] * j;
+                    layer[idx] = layer[idx].min(self.phi[g] - m);
                 }
             }
-        }
+        });
         grid::remove_thin(sub, &mut s, self.thin_tau());
         s
     }
