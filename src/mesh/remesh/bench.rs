@@ -4,6 +4,22 @@ use crate::mesh::isosurface::{marching_cubes, marching_tetrahedra};
 use crate::mesh::Aabb;
 use std::time::Instant;
 
+/// Times the full remeshing of the raw extraction `iso` (6 rounds at target `l`), then of one
+/// more round on the result, 20 times (what an advance costs); prints both.
+fn time_full_then_one_round(name: &str, iso: &TriMesh, l: f64) {
+    let t = Instant::now();
+    let (m, st) = remesh(iso, &RemeshOptions { iterations: 6, ..RemeshOptions::new(l) }).unwrap();
+    let full = t.elapsed().as_secs_f64() * 1e3;
+    eprintln!("full, {name}: {} -> {} vertices in {full:.1} ms, {st:?}", iso.positions.len(), m.positions.len());
+    let t = Instant::now();
+    let reps = 20;
+    for _ in 0..reps {
+        let _ = remesh(&m, &RemeshOptions { iterations: 1, ..RemeshOptions::new(l) }).unwrap();
+    }
+    let round = t.elapsed().as_secs_f64() * 1e3 / reps as f64;
+    eprintln!("one round at {} vertices: {round:.2} ms", m.positions.len());
+}
+
 /// Timing of the remesher on a raw extraction of a sphere of radius 48.5 at h = 1.24
 /// (marching tetrahedra: about 80 000 vertices; marching cubes: about a third) down to
 /// L = 2.47 (about 5 000), then of one more round on the result (what an advance costs);
@@ -16,30 +32,8 @@ fn remesh_speed() {
     let grid = Grid::covering(Aabb { min: DVec3::splat(-r), max: DVec3::splat(r) }, 1.237, 2).unwrap();
     let vals: Vec<f64> = (0..grid.len()).map(|i| r - grid.point_of(i).length()).collect();
     let l = 2.474;
-    let mut last = TriMesh::default();
-    for (name, iso) in
-        [("tetrahedra", marching_tetrahedra(&grid, &vals).unwrap()), ("cubes", marching_cubes(&grid, &vals).unwrap())]
-    {
-        let t = Instant::now();
-        let (m, st) = remesh(&iso, &RemeshOptions { iterations: 6, ..RemeshOptions::new(l) }).unwrap();
-        eprintln!(
-            "full, from marching {name}: {} -> {} vertices in {:.1} ms, {st:?}",
-            iso.positions.len(),
-            m.positions.len(),
-            t.elapsed().as_secs_f64() * 1e3
-        );
-        last = m;
-    }
-    let t = Instant::now();
-    let reps = 20;
-    for _ in 0..reps {
-        let _ = remesh(&last, &RemeshOptions { iterations: 1, ..RemeshOptions::new(l) }).unwrap();
-    }
-    eprintln!(
-        "one round at {} vertices: {:.2} ms",
-        last.positions.len(),
-        t.elapsed().as_secs_f64() * 1e3 / reps as f64
-    );
+    time_full_then_one_round("sphere from marching tetrahedra", &marching_tetrahedra(&grid, &vals).unwrap(), l);
+    time_full_then_one_round("sphere from marching cubes", &marching_cubes(&grid, &vals).unwrap(), l);
     let gap = l / 3.0;
     let c = 24.0 + 0.5 * gap;
     let grid =
@@ -51,18 +45,6 @@ fn remesh_speed() {
             d(-c).max(d(c))
         })
         .collect();
-    let iso = marching_cubes(&grid, &vals).unwrap();
-    let t = Instant::now();
-    let (m, st) = remesh(&iso, &RemeshOptions { iterations: 6, ..RemeshOptions::new(l) }).unwrap();
-    eprintln!(
-        "two balls {gap:.2} apart, from marching cubes: {} -> {} vertices in {:.1} ms, {st:?}",
-        iso.positions.len(),
-        m.positions.len(),
-        t.elapsed().as_secs_f64() * 1e3
-    );
-    let t = Instant::now();
-    for _ in 0..reps {
-        let _ = remesh(&m, &RemeshOptions { iterations: 1, ..RemeshOptions::new(l) }).unwrap();
-    }
-    eprintln!("one round at {} vertices: {:.2} ms", m.positions.len(), t.elapsed().as_secs_f64() * 1e3 / reps as f64);
+    let name = format!("two balls {gap:.2} apart from marching cubes");
+    time_full_then_one_round(&name, &marching_cubes(&grid, &vals).unwrap(), l);
 }
