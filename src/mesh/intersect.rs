@@ -226,51 +226,85 @@ fn boxes_overlap(lo1: DVec3, hi1: DVec3, lo2: DVec3, hi2: DVec3) -> bool {
     lo1.cmple(hi2).all() && lo2.cmple(hi1).all()
 }
 
+/// Nodes of a tree over `count` triangles: halves split until a leaf holds at most
+/// [`LEAF_SIZE`].
+fn node_count(count: usize) -> usize {
+    if count <= LEAF_SIZE {
+        1
+    } else {
+        1 + node_count(count / 2) + node_count(count - count / 2)
+    }
+}
+
+/// Builds the subtree over `order` (the triangles from `start` on in the tree's order) into
+/// `nodes` (its own, in preorder from id `id`): the node's box, then, past a leaf, the
+/// triangles split at the median of their box centres (doubled) along the axis they spread
+/// most on, the halves built `depth` levels deep in parallel (each into its own nodes, so
+/// the tree is the same as one built in one pass).
+#[allow(clippy::too_many_arguments)]
+fn build(
+    lo: &[DVec3],
+    hi: &[DVec3],
+    centre: &[DVec3],
+    nodes: &mut [Node],
+    order: &mut [u32],
+    start: usize,
+    id: u32,
+    depth: u32,
+) {
+    let (mut blo, mut bhi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    let (mut clo, mut chi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    for &t in order.iter() {
+        blo = blo.min(lo[t as usize]);
+        bhi = bhi.max(hi[t as usize]);
+        clo = clo.min(centre[t as usize]);
+        chi = chi.max(centre[t as usize]);
+    }
+    let count = order.len();
+    nodes[0] = Node { lo: blo, hi: bhi, start: start as u32, count: count as u32, right: 0 };
+    if count <= LEAF_SIZE {
+        return;
+    }
+    let spread = chi - clo;
+    let axis = if spread.x >= spread.y && spread.x >= spread.z {
+        0
+    } else if spread.y >= spread.z {
+        1
+    } else {
+        2
+    };
+    let mid = count / 2;
+    order.select_nth_unstable_by(mid, |&a, &b| centre[a as usize][axis].total_cmp(&centre[b as usize][axis]));
+    let left = node_count(mid);
+    nodes[0].count = 0;
+    nodes[0].right = id + 1 + left as u32;
+    let (left_nodes, right_nodes) = nodes[1..].split_at_mut(left);
+    let (left_order, right_order) = order.split_at_mut(mid);
+    let right_id = id + 1 + left as u32;
+    if depth > 0 {
+        rayon::join(
+            || build(lo, hi, centre, left_nodes, left_order, start, id + 1, depth - 1),
+            || build(lo, hi, centre, right_nodes, right_order, start + mid, right_id, depth - 1),
+        );
+    } else {
+        build(lo, hi, centre, left_nodes, left_order, start, id + 1, 0);
+        build(lo, hi, centre, right_nodes, right_order, start + mid, right_id, 0);
+    }
+}
+
 impl Tree {
     fn new(tris: &[Tri]) -> Tree {
         let lo: Vec<DVec3> = tris.iter().map(Tri::min).collect();
         let hi: Vec<DVec3> = tris.iter().map(Tri::max).collect();
-        let mut tree =
-            Tree { nodes: Vec::with_capacity(tris.len() / 2 + 1), order: (0..tris.len() as u32).collect(), lo, hi };
+        let mut order: Vec<u32> = (0..tris.len() as u32).collect();
+        let mut nodes = Vec::new();
         if !tris.is_empty() {
-            let centre: Vec<DVec3> = tree.lo.iter().zip(&tree.hi).map(|(a, b)| *a + *b).collect();
-            tree.build(&centre, 0, tris.len());
+            let centre: Vec<DVec3> = lo.iter().zip(&hi).map(|(a, b)| *a + *b).collect();
+            let blank = Node { lo: DVec3::ZERO, hi: DVec3::ZERO, start: 0, count: 0, right: 0 };
+            nodes = vec![blank; node_count(tris.len())];
+            build(&lo, &hi, &centre, &mut nodes, &mut order, 0, 0, PAR_DEPTH);
         }
-        tree
-    }
-
-    fn build(&mut self, centre: &[DVec3], start: usize, end: usize) -> u32 {
-        let id = self.nodes.len() as u32;
-        let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
-        let (mut clo, mut chi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
-        for &t in &self.order[start..end] {
-            lo = lo.min(self.lo[t as usize]);
-            hi = hi.max(self.hi[t as usize]);
-            clo = clo.min(centre[t as usize]);
-            chi = chi.max(centre[t as usize]);
-        }
-        let count = end - start;
-        self.nodes.push(Node { lo, hi, start: start as u32, count: count as u32, right: 0 });
-        if count <= LEAF_SIZE {
-            return id;
-        }
-        let spread = chi - clo;
-        let axis = if spread.x >= spread.y && spread.x >= spread.z {
-            0
-        } else if spread.y >= spread.z {
-            1
-        } else {
-            2
-        };
-        let mid = start + count / 2;
-        self.order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
-            centre[a as usize][axis].total_cmp(&centre[b as usize][axis])
-        });
-        self.nodes[id as usize].count = 0;
-        self.build(centre, start, mid);
-        let right = self.build(centre, mid, end);
-        self.nodes[id as usize].right = right;
-        id
+        Tree { nodes, order, lo, hi }
     }
 
     fn leaf(&self, node: &Node) -> &[u32] {
