@@ -170,8 +170,9 @@ fn remesh_with(mut m: Remesher, mesh: &TriMesh, opts: &RemeshOptions) -> Result<
         m.rebuild_hash();
         stats.flips += m.flip_edges(l);
         m.rebuild_hash();
+        // The face hash is not rebuilt after the relaxation: the splits that come next
+        // only file faces (they ask nothing), and it is rebuilt after them.
         m.relax(opts.smoothing, l);
-        m.rebuild_hash();
     } // Relaxation can stretch an edge a little past 4/3·L: split once more so the
       // result's longest edge is bounded.
     stats.splits += m.split_long_edges(hi);
