@@ -85,7 +85,8 @@ pub(crate) fn crosses_any(
 
 impl Remesher {
     /// Flags the vertices within `dist` of a part of the surface facing another way
-    /// (see [`crate::mesh::collide::near_other_parts`]) and prepares the face hash.
+    /// (see [`crate::mesh::collide::near_other_parts`]) and prepares the face hash, empty:
+    /// [`Self::rebuild_hash`] fills it before anything asks it.
     pub(crate) fn mark_thin(&mut self, mesh: &TriMesh, dist: f64) {
         self.thin = crate::mesh::collide::near_other_parts(mesh, &mesh.vertex_normals(), dist).into();
         self.guard = self.thin.iter().any(|&t| t);
@@ -94,11 +95,10 @@ impl Remesher {
         // fall into few of them, where cells an input edge long would make every
         // query visit hundreds.
         self.hash = SpatialGrid::new(DVec3::ZERO, dist.max(1e-9));
-        self.rebuild_hash();
     }
 
     /// Keeps the thin flags of the vertices within `r` of one of `points` only (see
-    /// [`RemeshOptions::guard_within`]) and rebuilds the face hash.
+    /// [`RemeshOptions::guard_within`]); the face hash is left to [`Self::rebuild_hash`].
     pub(crate) fn guard_only_near(&mut self, points: &[DVec3], r: f64) {
         let near = crate::mesh::spatial::NearSites::new(points, r.max(1e-9));
         let mut cand = Vec::new();
@@ -108,7 +108,6 @@ impl Remesher {
             }
         }
         self.guard = self.thin.iter().any(|&t| t);
-        self.rebuild_hash();
     }
 
     pub(crate) fn rebuild_hash(&mut self) {

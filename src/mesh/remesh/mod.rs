@@ -160,6 +160,7 @@ fn remesh_with(mut m: Remesher, mesh: &TriMesh, opts: &RemeshOptions) -> Result<
     if let Some((points, r)) = &opts.guard_within {
         m.guard_only_near(points, *r);
     }
+    // The face hash is filled after the first splits (which ask nothing of it).
     for _ in 0..opts.iterations {
         stats.splits += m.split_long_edges(hi);
         m.rebuild_hash();

@@ -129,6 +129,7 @@ fn moves_guarded_over_the_whole_mesh(
 ) -> (TriMesh, Vec<u32>) {
     let mut m = Remesher::new(HalfEdgeMesh::from_trimesh(mesh).unwrap());
     m.mark_thin(mesh, THIN_DISTANCE * l);
+    m.rebuild_hash();
     let (mut left, mut buf, mut cand) = (Vec::new(), Vec::new(), Vec::new());
     for (v, t) in targets.iter().enumerate() {
         let Some(x) = *t else { continue };
