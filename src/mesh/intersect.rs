@@ -276,11 +276,11 @@ fn build(
     let mid = count / 2;
     order.select_nth_unstable_by(mid, |&a, &b| centre[a as usize][axis].total_cmp(&centre[b as usize][axis]));
     let left = node_count(mid);
+    let right_id = id + 1 + left as u32;
     nodes[0].count = 0;
-    nodes[0].right = id + 1 + left as u32;
+    nodes[0].right = right_id;
     let (left_nodes, right_nodes) = nodes[1..].split_at_mut(left);
     let (left_order, right_order) = order.split_at_mut(mid);
-    let right_id = id + 1 + left as u32;
     if depth > 0 {
         rayon::join(
             || build(lo, hi, centre, left_nodes, left_order, start, id + 1, depth - 1),

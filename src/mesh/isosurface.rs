@@ -235,6 +235,9 @@ const FACES: [[u8; 4]; 6] = [[0, 4, 6, 2], [1, 3, 7, 5], [0, 1, 5, 4], [2, 6, 7,
 /// neighbouring cube's surface could share it), or, where every fan has one, as a star
 /// around a vertex added at the loop's centroid.
 ///
+/// The cubes run in slabs of layers on rayon, joined as one pass over them in index order
+/// numbers the vertices ([`join_slabs`]): the result does not depend on the thread count.
+///
 /// Unlike the tetrahedra's, a fan is not guaranteed free of self-intersections, so
 /// [`extract`] checks the result and falls back to [`marching_tetrahedra`].
 /// Errors: as [`marching_tetrahedra`].
@@ -637,9 +640,9 @@ mod tests {
         for (grid, vals) in [(noise, noisy), (torus_grid, torus)] {
             let f = checked_samples(&grid, &vals).unwrap();
             let layers = grid.n[2] - 1;
-            let whole = join_slabs(&grid, vec![cubes_in_layers(&grid, &f, 0..layers).unwrap()]);
-            stars +=
-                whole.positions.len() - cubes_in_layers(&grid, &f, 0..layers).unwrap().edge.iter().flatten().count();
+            let one = cubes_in_layers(&grid, &f, 0..layers).unwrap();
+            stars += one.edge.iter().filter(|e| e.is_none()).count();
+            let whole = join_slabs(&grid, vec![one]);
             assert!(!whole.is_empty());
             for per in 1..=9 {
                 let parts = (0..layers.div_ceil(per))
@@ -647,8 +650,7 @@ mod tests {
                     .collect();
                 let joined = join_slabs(&grid, parts);
                 assert_eq!(joined.triangles, whole.triangles, "{per} layers a slab");
-                assert!(joined.positions.iter().zip(&whole.positions).all(|(a, b)| a == b), "{per} layers a slab");
-                assert_eq!(joined.positions.len(), whole.positions.len());
+                assert_eq!(joined.positions, whole.positions, "{per} layers a slab");
             }
             assert_eq!(marching_cubes(&grid, &vals).unwrap().triangles, whole.triangles);
         }

@@ -150,7 +150,7 @@ impl SpatialGrid {
         }
         let mut fill = start.clone();
         let mut items = vec![0; *start.last().unwrap_or(&0) as usize];
-        for (t, r) in ids.zip(&ranges) {
+        for (&t, r) in list.iter().zip(&ranges) {
             for_cells(n, r, |c| {
                 items[fill[c] as usize] = t;
                 fill[c] += 1;

@@ -218,7 +218,8 @@ impl Tracker {
                 if sag_reach.is_some() {
                     dist[t] = fw.map(|f| f.dist);
                 }
-                let (Some(fw), Some(g)) = (fw.filter(|f| f.dist < trigger), g) else { continue };
+                // (A gradient was found exactly for the faces too close.)
+                let (Some(fw), Some(g)) = (fw, g) else { continue };
                 let ids = &mesh.triangles[t];
                 let c = mesh.corners(t);
                 close.push(t);

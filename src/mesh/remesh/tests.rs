@@ -304,6 +304,6 @@ fn collapses_refused_with_nothing_changed_are_not_tried_again() {
         assert_eq!(st_every.refused_untried, 0);
         assert_eq!(RemeshStats { refused_untried: 0, ..st }, st_every, "{name}");
         assert_eq!(skipping.triangles, reference.triangles, "{name}");
-        assert!(skipping.positions.iter().zip(&reference.positions).all(|(a, b)| a == b), "{name}");
+        assert_eq!(skipping.positions, reference.positions, "{name}");
     }
 }
