@@ -574,6 +574,7 @@ mod tests {
                 objective_start: 2.0,
                 objective_end: 1.0,
                 stop: StopReason::Converged,
+                screened: 0,
             }],
             // An empty void: no wall to measure.
             min_wall_mm: f64::INFINITY,

@@ -358,3 +358,39 @@ fn results_do_not_depend_on_the_thread_count() {
     assert!(one.void.positions.iter().zip(&two.void.positions).all(|(a, b)| a.to_array() == b.to_array()));
     assert_eq!(one.void.positions.len(), two.void.positions.len());
 }
+
+/// An attempt refused before its advance (J rising at the moments its LP's step gives to
+/// first order) is one the advance would have rejected: with and without the screen, the
+/// same iterations are accepted with the same J and the same void, and each screened attempt
+/// stands for one rejected advance. The centre of mass is driven onto a point, a quadratic
+/// J whose minimum the LP's full steps cross. Holds are off: they come from rejected
+/// advances' topology changes, which the screen does not make.
+#[test]
+fn screened_attempts_are_the_ones_the_advance_would_reject() {
+    let mesh = shapes::dumbbell(18.0, 1.2, 6.0, 48);
+    let target = DVec3::new(0.0, 0.0, 0.8 * mesh.bbox().max.z);
+    let run = |screen: bool| {
+        let mut opts = keel::apps::CarveOptions { void_vertices: 1200, ..Default::default() };
+        opts.optimizer.screen_steps = screen;
+        opts.optimizer.hold_changes = false;
+        keel::apps::carve_to_point(&mesh, target, &opts).unwrap()
+    };
+    let (on, off) = (run(true), run(false));
+    let accepted = |o: &keel::apps::CarveOutcome| {
+        o.trace.iter().filter(|r| r.accepted).map(|r| (r.step.clone(), r.objective)).collect::<Vec<_>>()
+    };
+    let rejected = |o: &keel::apps::CarveOutcome| o.trace.iter().filter(|r| !r.accepted).count();
+    let screened: usize = on.steps.iter().map(|s| s.screened).sum();
+    eprintln!(
+        "screened {screened}; rejected advances {} with the screen, {} without; {} accepted",
+        rejected(&on),
+        rejected(&off),
+        accepted(&on).len()
+    );
+    assert!(screened >= 2, "the run should cross J's minimum: {screened} screened");
+    assert_eq!(off.steps.iter().map(|s| s.screened).sum::<usize>(), 0);
+    assert_eq!(accepted(&on), accepted(&off));
+    assert_eq!(rejected(&on) + screened, rejected(&off));
+    assert_eq!(on.void.triangles, off.void.triangles);
+    assert!(on.void.positions.iter().zip(&off.void.positions).all(|(a, b)| a.to_array() == b.to_array()));
+}

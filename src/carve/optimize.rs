@@ -49,6 +49,12 @@ pub struct OptimizerOptions {
     /// step, and try the same step limit again (default on). Otherwise a change the
     /// objective does not want blocks the whole step: every longer step makes it again.
     pub hold_changes: bool,
+    /// Before advancing, halve the step limit as a rejection would where J, evaluated exactly
+    /// at the moments the LP's step gives to first order (Eq. 49), is above its value now
+    /// (default on): near the minimum of a quadratic J (a centre of mass brought onto an axis)
+    /// the LP's step crosses it, and §3.4 would advance, re-mesh and reject it. Only where
+    /// the LP met the kept equalities (a relaxed LP is judged by them, not by J).
+    pub screen_steps: bool,
     /// Stop when the relative change of J falls below this (default 1e-5, §5).
     pub rel_tolerance: f64,
     /// End a step whose J has not gone below its best for this many iterations, on the void
@@ -97,6 +103,7 @@ impl Default for OptimizerOptions {
             step_recovery: true,
             max_step_growth: 2.0,
             hold_changes: true,
+            screen_steps: true,
             rel_tolerance: 1e-5,
             stall_iterations: 20,
             max_iterations: 300,
@@ -189,6 +196,10 @@ pub struct StepSummary {
     pub objective_start: f64,
     pub objective_end: f64,
     pub stop: StopReason,
+    /// Attempts whose step limit was halved before advancing, J rising at the moments their
+    /// LP's step gives to first order ([`OptimizerOptions::screen_steps`]).
+    #[serde(default)]
+    pub screened: usize,
 }
 
 /// The carving state: the outer surface's moments, the tracker and the current void.
@@ -294,6 +305,7 @@ impl Carver {
         let j_start = j;
         let bar = self.opts.progress.as_ref().map(|p| p.start_step(&step.name, self.opts.max_iterations));
         let mut iterations = 0;
+        let mut screened = 0;
         // The LP's row multipliers carry over between iterations of a step.
         let mut hint: Option<Vec<f64>> = None;
         // Where a topology change raised J in this step: the void does not advance there.
@@ -324,6 +336,17 @@ impl Carver {
                 let sol = lp::solve(&frame.cost, &lo, &hi, &frame.rows, self.opts.backend, hint.as_deref())?;
                 hint = Some(sol.multipliers.clone());
                 let lp_seconds = t_lp.elapsed().as_secs_f64();
+                // J at the moments the LP's step gives to first order: where it rises, the step
+                // crosses J's minimum by more than it gains (a quadratic J near its minimum),
+                // and the advance would be rejected; the limit halves without it.
+                if self.opts.screen_steps && !sol.relaxed && frame.overshoots(&step.objective, &sol.v, j) {
+                    screened += 1;
+                    u *= 0.5;
+                    if u < u_min {
+                        break None;
+                    }
+                    continue;
+                }
                 let t_track = Instant::now();
                 // A step the tracker cannot resolve (contacts left after its re-extractions)
                 // is rejected like one that raises J: a shorter step moves the surface less.
@@ -446,6 +469,7 @@ impl Carver {
             objective_start: j_start,
             objective_end: j,
             stop,
+            screened,
         })
     }
 
@@ -561,7 +585,7 @@ impl Carver {
                 }
             })
             .collect();
-        Ok(Frame { cost, gradient, rows, wall, distance_seconds })
+        Ok(Frame { cost, gradient, rows, wall, weights: w, solid: s, distance_seconds })
     }
 
     /// How near the wall a face must come for its sag to count: the LP's wall and the largest
@@ -665,10 +689,31 @@ struct Frame {
     rows: Vec<Row>,
     /// Bounds on v_i from the wall constraint (Eq. 22).
     wall: Vec<(f64, f64)>,
+    /// W_i of Eq. 49 at each vertex, and the solid's moments s they linearise.
+    weights: Vec<[f64; 10]>,
+    solid: [f64; 10],
     distance_seconds: f64,
 }
 
 impl Frame {
+    /// Whether J at the moments the LP's step `v` gives to first order is above `j`: J
+    /// itself, not its linear model, rises along the step.
+    fn overshoots(&self, objective: &Expr, v: &[f64], j: f64) -> bool {
+        self.predicted_j(objective, v) > j
+    }
+
+    /// J at `s + ds`, `ds_k = −Σ_i v_i W_ik` (Eq. 49): the solid's moments after the step
+    /// `v`, to first order.
+    fn predicted_j(&self, objective: &Expr, v: &[f64]) -> f64 {
+        let mut s = self.solid;
+        for (wi, &vi) in self.weights.iter().zip(v) {
+            for k in 0..10 {
+                s[k] -= vi * wi[k];
+            }
+        }
+        evaluate(objective, &s).v
+    }
+
     /// Eq. 18 intersected with Eq. 22. Where the wall already forbids staying put
     /// (a vertex closer than m), the vertex retreats as far as the box allows. A `held`
     /// vertex does not advance (v ≤ 0) unless its wall bound asks it to.
@@ -760,6 +805,8 @@ mod tests {
                 (0.05, f64::INFINITY),
                 (f64::NEG_INFINITY, f64::INFINITY),
             ],
+            weights: vec![[0.0; 10]; 4],
+            solid: [0.0; 10],
             distance_seconds: 0.0,
         };
         let (lo, hi) = frame.bounds(0.3, &[true, true, true, false]);
