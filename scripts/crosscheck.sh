@@ -6,8 +6,9 @@
 # theory; mujoco_check.json in each directory), and draw the figures.
 # Usage: scripts/crosscheck.sh PYTHON [OUT_DIR]
 #
-# Known failures (printed, and counted apart; the script fails if one of them starts
-# passing, so that the list stays true):
+# Known failures (printed, and counted apart). Each is pinned to exactly the checks that fail
+# (validate/failures.py's names): the script fails if one of them starts passing, or fails
+# anything else, so that the list stays true and a new failure is never taken for a known one:
 #   top-rounded    both engines find the carved top's threshold rate near 110 rad/s where the
 #                  Lagrange top (and keel spin's ω_min) say 64: on a rounded tip the fixed-point
 #                  top does not describe the motion; the carved top falls at the default rate.
@@ -20,7 +21,10 @@ cd "$here"
 python="${1:?usage: scripts/crosscheck.sh PYTHON [OUT_DIR]}"
 out="${2:-$here/target/crosscheck}"
 keel="$here/target/release/keel"
-known_failures=" top-rounded narrow-figure "
+declare -A known_failures=(
+  [top-rounded]="mujoco carved theory threshold_rate_rad_s|mujoco verdict|rapier theory threshold_rate_rad_s|rapier verdict"
+  [narrow-figure]="rapier theory recoverable_tilt_deg about (0.05,1.00)"
+)
 cargo build --release --quiet
 rm -rf "$out"
 "$keel" demo --out "$out" --no-validate
@@ -46,19 +50,36 @@ for dir in "$out"/*/; do
   echo "-- $name"
   ok=1
   start=$(date +%s)
-  "$keel" validate "$dir" || { echo "rapier: the carved body fails, or a theory check disagrees, in $name"; ok=0; }
-  "$python" validate/mujoco_check.py "$dir" || { echo "MuJoCo disagrees with rapier or with the theory in $name"; ok=0; }
-  "$keel" plot "$dir" > /dev/null || { echo "cannot draw the figures of $name"; ok=0; }
+  rc=0
+  "$keel" validate "$dir" || rc=$?
+  [ "$rc" -eq 0 ] || { echo "rapier: the carved body fails, or a theory check disagrees, in $name (exit $rc)"; ok=0; }
+  # Exit 4 is a validation that ran and failed; anything else is not a known failure.
+  [ "$rc" -eq 0 ] || [ "$rc" -eq 4 ] || { echo "keel validate could not check $name"; failed=$((failed + 1)); continue; }
+  rc=0
+  "$python" validate/mujoco_check.py "$dir" || rc=$?
+  [ "$rc" -eq 0 ] || { echo "MuJoCo disagrees with rapier or with the theory in $name (exit $rc)"; ok=0; }
+  [ "$rc" -le 1 ] || { echo "mujoco_check could not check $name"; failed=$((failed + 1)); continue; }
+  "$keel" plot "$dir" > /dev/null || { echo "cannot draw the figures of $name"; failed=$((failed + 1)); continue; }
+  found="$("$python" validate/failures.py "$dir" | paste -sd '|' -)" || { echo "cannot read the checks of $name"; failed=$((failed + 1)); continue; }
   echo "   ($(($(date +%s) - start)) s)"
-  if [[ "$known_failures" == *" $name "* ]]; then
+  if [ -n "${known_failures[$name]+set}" ]; then
     if [ "$ok" -eq 1 ]; then
       echo "$name passes but is listed as a known failure: update scripts/crosscheck.sh"
       failed=$((failed + 1))
+    elif [ "$found" != "${known_failures[$name]}" ]; then
+      echo "$name fails other checks than its known failure: update scripts/crosscheck.sh or mend it"
+      echo "   known:  ${known_failures[$name]}"
+      echo "   failed: $found"
+      failed=$((failed + 1))
     else
-      echo "known failure: $name (see scripts/crosscheck.sh)"
+      echo "known failure: $name ($found; see scripts/crosscheck.sh)"
       known=$((known + 1))
     fi
-  elif [ "$ok" -eq 1 ]; then passed=$((passed + 1)); else failed=$((failed + 1)); fi
+  elif [ "$ok" -eq 1 ] && [ -z "$found" ]; then passed=$((passed + 1))
+  else
+    [ -z "$found" ] || echo "   failed: $found"
+    failed=$((failed + 1))
+  fi
 done
 echo "crosscheck: $passed passed, $failed failed, $known known failures"
 [ "$failed" -eq 0 ] && [ "$passed" -gt 0 ]

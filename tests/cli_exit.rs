@@ -231,6 +231,32 @@ fn float_of_a_tall_box_capsizes_and_exits_5() {
     assert_eq!(gm["reached"], r["after"]["gm_mm"]["min"]);
 }
 
+/// A solid that already floats level at the draft needs no void: the result is written with
+/// an empty interior.obj (the model prints solid), hollow.stl is the outer surface, exit 0,
+/// and the result can be validated and drawn. A 30 × 15 × 12 mm box at 500 kg/m³ in water
+/// floats at half its height, 6 mm, with GM = B²/(12 T) − (H − T)/2 = 225/72 − 3 = 0.125 mm.
+#[test]
+fn a_solid_that_already_floats_at_the_draft_prints_solid() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = write(dir.path(), "box.obj", &shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(30.0, 15.0, 12.0), 6));
+    let out = dir.path().join("out");
+    let res =
+        run("float", &model, &["--draft", "6", "--density", "500", "--void-vertices", "800", "--quiet", "--out"], &out);
+    assert_eq!(res.status.code(), Some(0), "{}{}", text(&res.stdout), text(&res.stderr));
+    assert!(text(&res.stdout).contains("no void left"), "{}", text(&res.stdout));
+    assert!(io::read_void_mesh(&out.join("interior.obj")).unwrap().triangles.is_empty());
+    let hollow = io::read_mesh(&out.join("hollow.stl")).unwrap();
+    assert!((hollow.signed_volume() - 30.0 * 15.0 * 12.0).abs() < 1e-6, "{}", hollow.signed_volume());
+    let gm = report(&out)["after"]["gm_mm"]["min"].as_f64().unwrap();
+    assert!((gm - 0.125).abs() < 1e-6, "GM {gm} mm against the box's 0.125 mm");
+    let plot = keel().arg("plot").arg(&out).output().unwrap();
+    assert_eq!(plot.status.code(), Some(0), "{}", text(&plot.stderr));
+    let validate = keel().args(["validate", "--seconds", "3"]).arg(&out).output().unwrap();
+    assert_eq!(validate.status.code(), Some(0), "{}{}", text(&validate.stdout), text(&validate.stderr));
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap()).unwrap();
+    assert_eq!(v["scenarios"][0]["carved"]["passed"], json!(true));
+}
+
 /// Every comma option takes negative numbers without `=`: --com, --up, --contact, --target.
 #[test]
 fn negative_numbers_are_accepted_everywhere() {

@@ -5,7 +5,9 @@ Reads DIR/scene.json (written by `keel validate DIR`), rebuilds every scenario i
 from the same mesh, explicit mass properties, initial states and parameters, runs it,
 computes the same metrics as keel, prints a table of rapier against MuJoCo with the
 tolerances used, writes DIR/mujoco_check.json, and exits with status 1 when the two
-engines disagree (0 when they agree, 2 on bad input).
+engines disagree (0 when they agree, 2 on bad input). The scene's mass properties are
+checked first against this script's own integration of the written meshes (outer.obj and
+hollow.stl, the mesh to be printed); a difference is a disagreement too.
 
 Modelling, matched to keel's rapier world:
 - the body: a free body whose geom is the outer mesh (MuJoCo collides with the convex hull
@@ -92,6 +94,80 @@ def read_obj(path):
     if len(t) == 0 or t.min() < 0 or t.max() >= len(v):
         raise CheckError(f"{path}: no triangles or face indices out of range")
     return v, t
+
+
+def read_stl(path):
+    """Vertices (3m, 3) and triangles (m, 3) of a binary STL file (each facet its own three
+    corners; the welded mesh is not needed for volume integrals)."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except OSError as e:
+        raise CheckError(f"cannot read {path}: {e}")
+    if len(data) < 84:
+        raise CheckError(f"{path}: too short for a binary STL")
+    n = int(np.frombuffer(data[80:84], dtype="<u4")[0])
+    if len(data) < 84 + 50 * n or n == 0:
+        raise CheckError(f"{path}: the header says {n} facets, the file holds {(len(data) - 84) // 50}")
+    rec = np.frombuffer(data[84:84 + 50 * n], dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]))
+    verts = rec["v"].astype(float).reshape(-1, 3)
+    return verts, np.arange(3 * n, dtype=np.int64).reshape(n, 3)
+
+
+def mass_properties(verts, tris, density):
+    """(mass, centre of mass (3), inertia tensor about it (3x3)) of the solid a closed, outward
+    oriented mesh bounds, at uniform `density`: the divergence theorem over the tetrahedra
+    joining each triangle to the origin, whose second moments are exact:
+    integral of x_i x_j over (0, a, b, c) = V/20 (sum_k p_k,i p_k,j + S_i S_j), S = a + b + c.
+    Written here from the formula, apart from keel's Moments."""
+    a, b, c = (verts[tris[:, k]] for k in range(3))
+    vol = np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0
+    s = a + b + c
+    volume = vol.sum()
+    first = (vol[:, None] * s).sum(axis=0) / 4.0
+    second = np.einsum("t,tij->ij", vol, np.einsum("ti,tj->tij", a, a) + np.einsum("ti,tj->tij", b, b)
+                       + np.einsum("ti,tj->tij", c, c) + np.einsum("ti,tj->tij", s, s)) / 20.0
+    mass = density * volume
+    com = first / volume
+    # About the centre of mass: the covariance of the body, then I = tr(C) E - C.
+    cov = density * (second - volume * np.outer(com, com))
+    return mass, com, np.trace(cov) * np.eye(3) - cov
+
+
+# Mass properties from the written meshes against scene.json's (which keel's own moments
+# wrote): the scene's bodies are what both engines simulate. Both sides integrate the same
+# single-precision coordinates, so only the order of the sums differs (1e-14 relative on the
+# cross-check's models); a units slip or a wrong formula is off by far more than 1e-9.
+MASS_TOLERANCE = 1e-9
+
+
+def mass_rows(directory, scene):
+    """Rows (body, quantity, numpy value, scene value, relative difference, tolerance, agrees)
+    for the solid (the outer mesh alone) and the carved body (hollow.stl, the mesh that will
+    be printed: the outer surface and the void's, reversed), at the input density of
+    report.json. The centre of mass is compared relative to the body's size, the inertia
+    tensor by its largest entry."""
+    with open(os.path.join(directory, "report.json"), encoding="utf-8") as f:
+        report = json.load(f)
+    density = report["input"]["density_kg_m3"]
+    if density is None:
+        raise CheckError("report.json gives no density: the mass properties cannot be checked")
+    scale = scene["mesh"]["scale_to_m"]
+    outer = read_obj(os.path.join(directory, scene["mesh"]["path"]))
+    printed = read_stl(os.path.join(directory, report.get("printable_mesh", "hollow.stl")))
+    rows = []
+    for body, (v, t) in (("solid", outer), ("carved", printed)):
+        v = v * scale
+        mass, com, inertia = mass_properties(v, t, density)
+        size = float(np.linalg.norm(v.max(axis=0) - v.min(axis=0)))
+        want = scene["bodies"][body]
+        ours = [("mass_kg", mass, want["mass_kg"], abs(mass - want["mass_kg"]) / abs(want["mass_kg"])),
+                ("com_m", com.tolist(), want["com_m"], float(np.linalg.norm(com - np.asarray(want["com_m"]))) / size)]
+        wi = np.asarray(want["inertia_com_kg_m2"], dtype=float)
+        ours.append(("inertia_com_kg_m2", inertia.tolist(), wi.tolist(), float(np.abs(inertia - wi).max() / np.abs(wi).max())))
+        for q, x, y, rel in ours:
+            rows.append((body, q, x, y, rel, MASS_TOLERANCE, bool(rel <= MASS_TOLERANCE)))
+    return rows
 
 
 class Immersion:
@@ -810,6 +886,11 @@ def main(argv=None):
         SCENE.update(scene)
         results, agree = [], True
         rows = []
+        masses = mass_rows(args.dir, scene)
+        for body, q, x, y, rel, tol, ok in masses:
+            agree &= ok
+            rows.append(("mass", body, f"{q}: numpy against scene.json", "-", f"{rel:.1e} rel", f"<= {tol:g}",
+                         "ok" if ok else "DISAGREE"))
         for scenario in scene["scenarios"]:
             name = scenario["name"]
             entry = {"name": name}
@@ -879,6 +960,10 @@ def main(argv=None):
         "engine": f"mujoco {mujoco.__version__}",
         "integrator": args.integrator,
         "tolerances": TOLERANCES,
+        "mass": {"source": "numpy divergence theorem over the outer mesh (solid) and hollow.stl (carved), "
+                           "against scene.json",
+                 "rows": [{"body": b, "quantity": q, "numpy": x, "scene": y, "relative_difference": r,
+                           "tolerance": t, "agrees": o} for b, q, x, y, r, t, o in masses]},
         "scenarios": results,
         "agree": agree,
     }

@@ -508,6 +508,9 @@ fn write_hollow_3mf(path: &Path, hollow: &TriMesh, report: &Report) -> Result<()
 }
 
 fn wall_text(out: &CarveOutcome) -> String {
+    if out.void.triangles.is_empty() {
+        return format!("no void left (the model prints solid), {:.0} s", out.seconds);
+    }
     format!("walls ≥ {:.2} mm on every face (exact), {:.0} s", out.wall.min_wall_mm, out.seconds)
 }
 

@@ -53,6 +53,15 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh> {
     parse_mesh_bytes(path, &bytes)
 }
 
+/// Reads a result's void mesh (interior.obj) as [`read_mesh`] does, but a file with no
+/// triangles is the empty void of a model that needed no carving, not an error.
+pub fn read_void_mesh(path: &Path) -> Result<TriMesh> {
+    match read_mesh(path) {
+        Err(KeelError::InvalidMesh { defect: MeshDefect::Empty, .. }) => Ok(TriMesh::default()),
+        other => other,
+    }
+}
+
 /// Parses the contents of a mesh file as [`read_mesh`] does; `path` chooses the format by
 /// its extension and names the file in messages. A UTF-8 byte-order mark before OBJ or ASCII
 /// STL text is skipped; CRLF line ends are accepted.

@@ -88,7 +88,7 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
     let report: Report = read_json(&dir.join("report.json"))?;
     let name = |k: &str, d: &str| if k.is_empty() { d.to_string() } else { k.to_string() };
     let outer: TriMesh = io::read_mesh(&dir.join(name(&report.outer_mesh, "outer.obj")))?;
-    let void: TriMesh = io::read_mesh(&dir.join(name(&report.interior_mesh, "interior.obj")))?;
+    let void: TriMesh = io::read_void_mesh(&dir.join(name(&report.interior_mesh, "interior.obj")))?;
     let app = report.app.name();
     // Every input is read before the first figure is written: a bad one leaves no figures.
     let validation = dir.join("validation.json");

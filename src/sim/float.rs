@@ -581,9 +581,30 @@ pub fn check_theory(
         }
         m.margin = Some(margin);
     }
+    if design.is_none() {
+        // No margin without the design pose's hydrostatics: the verdict cannot stand on the
+        // simulation alone.
+        m.passed = false;
+        m.verdict = format!("{}, but the design pose's hydrostatics could not be computed", m.verdict);
+    }
     let eq =
         hydro::free_equilibrium(&mesh_mm, body.mass.mass, com_mm, fluid.density, &hydro::EquilibriumOptions::default());
-    let Ok(eq) = eq else { return Ok(()) };
+    let eq = match eq {
+        Ok(eq) if eq.converged => eq,
+        // A prediction that could not be made is a row that does not agree, not a missing
+        // row: the run is then not consistent with its theory (exit 4), whatever it did.
+        other => {
+            let why = match other {
+                Ok(eq) => format!(
+                    "the free-floating equilibrium did not converge in {} iterations (offsets {:.3e}, {:.3e} mm)",
+                    eq.iterations, eq.residuals.offset_x_mm, eq.residuals.offset_y_mm
+                ),
+                Err(e) => format!("no free-floating equilibrium: {e}"),
+            };
+            m.theory.push(TheoryCheck::new("rest_after_x_release_heel_deg", f64::NAN, m.final_heel_deg, 0.0, why));
+            return Ok(());
+        }
+    };
     let rest_rows = |label: &str,
                      heel: f64,
                      trim: f64,

@@ -63,7 +63,7 @@ pub fn printed_bodies(dir: &Path, report: &Report) -> Result<PrintedBodies> {
     let solid_m = Moments::of_mesh(&outer);
     let interior = Some(&report.interior_mesh).filter(|p| !p.is_empty()).map(|p| dir.join(p)).filter(|p| p.exists());
     let (carved_m, source) = if let Some(path) = interior {
-        let void = crate::mesh::io::read_mesh(&path)?;
+        let void = crate::mesh::io::read_void_mesh(&path)?;
         (solid_m - Moments::of_mesh(&void), format!("{} − {}", report.outer_mesh, report.interior_mesh))
     } else if dir.join("hollow.stl").exists() {
         (Moments::of_mesh(&crate::mesh::io::read_mesh(&dir.join("hollow.stl"))?), "hollow.stl".to_string())

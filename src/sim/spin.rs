@@ -458,3 +458,49 @@ pub fn check_theory(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mass::{MassProperties, Moments};
+    use crate::mesh::shapes;
+    use crate::sim::body::RigidMass;
+    use glam::DMat3;
+
+    /// ω_min of a top on its apex against the closed form of the pyramid the mesh is: a cone
+    /// of n segments is a pyramid on a regular n-gon (circumradius R, θ = 2π/n) of area
+    /// A = n R² sin θ / 2 and polar moment J = n R⁴ sin θ (2 + cos θ) / 12, so that with the
+    /// apex at the origin and the base at height H (each section scaled by z/H):
+    /// m = ρ A H / 3, l = 3H/4, I_c = ρ J H / 5, I_⊥(apex) = ρ (J H / 10 + A H³ / 5), and
+    /// ω_min = √(4 m g l I_⊥) / I_c. Both routines that give it (the report's, in kg·mm², and
+    /// the simulation's, in SI) must match it: a units slip in either is off by powers of ten.
+    #[test]
+    fn min_spin_rate_of_a_cone_on_its_apex_is_the_closed_form() {
+        let (r, h, n, rho) = (20.0, 30.0, 64usize, 1200.0);
+        let cone =
+            shapes::cone(r, h, n).transformed(DMat3::from_rotation_x(std::f64::consts::PI), DVec3::new(0.0, 0.0, h));
+        let p = MassProperties::from_moments(&Moments::of_mesh(&cone), rho);
+        // The closed form, in SI.
+        let (rm, hm) = (r * 1e-3, h * 1e-3);
+        let th = 2.0 * std::f64::consts::PI / n as f64;
+        let area = 0.5 * n as f64 * rm * rm * th.sin();
+        let polar = n as f64 * rm.powi(4) * th.sin() * (2.0 + th.cos()) / 12.0;
+        let mass = rho * area * hm / 3.0;
+        let (l, i_c, i_perp) = (0.75 * hm, rho * polar * hm / 5.0, rho * (polar * hm / 10.0 + area * hm.powi(3) / 5.0));
+        let g = crate::units::G;
+        let omega = (4.0 * mass * g * l * i_perp).sqrt() / i_c;
+        assert!((p.mass - mass).abs() < 1e-12 * mass, "mass {} against {mass}", p.mass);
+        let reported = crate::apps::report::min_spin_rate(&p, DVec3::ZERO);
+        let body = SimBody::new(&cone, RigidMass::from_properties(&p).unwrap()).unwrap();
+        let fig = top_figures(&body, DVec3::ZERO, g);
+        eprintln!(
+            "ω_min: closed form {omega:.9} rad/s, report {reported:.9}, simulation {:.9}",
+            fig.min_spin_rate_rad_s
+        );
+        for (what, got) in [("report", reported), ("simulation", fig.min_spin_rate_rad_s)] {
+            assert!((got - omega).abs() < 1e-9 * omega, "{what}: {got} rad/s against the closed form {omega}");
+        }
+        assert!((fig.com_height_m - l).abs() < 1e-12 && (fig.i_spin - i_c).abs() < 1e-9 * i_c);
+        assert!((fig.i_perp_contact - i_perp).abs() < 1e-9 * i_perp);
+    }
+}

@@ -158,10 +158,16 @@ fn two_voids_merge() {
             eprintln!("merged at step {step}: {rep:?} {st:?}");
         }
         let total: f64 = rep.component_volumes.iter().sum();
-        // Before the merge each sphere gains a little (moving points along the normal
-        // by u·(n·d) grows a sphere by O(R u²) per step); the bridge the merge forms
-        // adds a few percent.
-        assert!(total > 0.95 * sphere && total < 2.1 * sphere, "step {step}: volume {total}");
+        // Both balls, each moved rigidly 0.3 mm a step toward the other: their union is two
+        // balls less the lens where they overlap, π (4R + d)(2R − d)² / 12 at centre distance
+        // d < 2R. Before the merge each ball gains a little (moving points along the normal
+        // by u·(n·d) grows a sphere by O(R u²) per step) and the re-meshing loses a little;
+        // the bridge the merge forms adds a few percent. Losing either ball, or a part of
+        // one, falls below the lower bound.
+        let (r, d) = ((0.75 * sphere / std::f64::consts::PI).cbrt(), 20.0 - 0.6 * step as f64);
+        let lens = if d < 2.0 * r { std::f64::consts::PI * (4.0 * r + d) * (2.0 * r - d).powi(2) / 12.0 } else { 0.0 };
+        let union = 2.0 * sphere - lens;
+        assert!(total > 0.985 * union && total < 2.1 * sphere, "step {step}: volume {total}, the balls' union {union}");
     }
     let at = merged_at.expect("the voids never merged");
     // Gap 4 mm closed at 0.6 mm per step: contact near step 7.
