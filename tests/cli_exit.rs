@@ -574,3 +574,25 @@ fn nested_solids_are_refused_as_shells_out_of_place() {
     assert_eq!(res.status.code(), Some(2));
     assert!(text(&res.stderr).contains("out of place") && !out.exists(), "{}", text(&res.stderr));
 }
+
+/// `keel bench` checks its options before any row runs: a void vertex target out of range,
+/// or a mesh directory that is missing or holds none of the bench's models, is exit 2 with
+/// nothing written (not a table of failed rows, nor a silent switch to built-in shapes).
+#[test]
+fn bench_refuses_bad_options_before_running() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bench");
+    let empty = dir.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let cases: [(&[&str], &str); 3] = [
+        (&["--void-vertices", "10"], "--void-vertices 10 is out of range"),
+        (&["--meshes", "no-such-dir"], "no such directory"),
+        (&["--meshes", empty.to_str().unwrap()], "none of blub.obj"),
+    ];
+    for (args, said) in cases {
+        let res = keel().arg("bench").args(args).arg("--quick").arg("--out").arg(&out).output().unwrap();
+        assert_eq!(res.status.code(), Some(2), "{args:?}: {}", text(&res.stderr));
+        assert!(text(&res.stderr).contains(said), "{args:?}: {}", text(&res.stderr));
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+}

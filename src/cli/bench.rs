@@ -11,7 +11,7 @@ use keel::apps::goal::num;
 use keel::apps::output::Staged;
 use keel::apps::report::Report;
 use keel::apps::{run, CarveOptions, CarveOutcome};
-use keel::error::Result;
+use keel::error::{KeelError, Result};
 use keel::mesh::TriMesh;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -116,6 +116,9 @@ impl Case {
 fn mesh_dir(dir: Option<&Path>) -> PathBuf {
     dir.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("../shared/meshes"))
 }
+
+/// The bench's models, looked for as `NAME.obj` in the mesh directory.
+const BENCH_MODELS: [&str; 5] = ["blub", "elephant", "teapot", "bunny", "spot"];
 
 fn cases(dir: Option<&Path>) -> Result<Vec<Case>> {
     let dir = mesh_dir(dir);
@@ -616,6 +619,25 @@ fn scaling_csv(rows: &[&Row]) -> String {
 
 pub fn bench(a: &BenchArgs) -> Result<u8> {
     super::check_out_dir(&a.out)?;
+    // The rows' options, checked before any row runs: a bad one fails every row alike.
+    CarveOptions { void_vertices: a.void_vertices, ..Default::default() }.check()?;
+    if let Some(dir) = &a.meshes {
+        if !dir.is_dir() {
+            return Err(KeelError::InvalidArgument(format!(
+                "--meshes {}: no such directory (give the directory that holds blub.obj, elephant.obj, teapot.obj, \
+                 bunny.obj or spot.obj, or leave --meshes out)",
+                dir.display()
+            )));
+        }
+        if !BENCH_MODELS.iter().any(|m| dir.join(format!("{m}.obj")).exists()) {
+            return Err(KeelError::InvalidArgument(format!(
+                "--meshes {}: none of {} is there (without --meshes, the bench runs on built-in shapes when \
+                 ../shared/meshes is absent)",
+                dir.display(),
+                BENCH_MODELS.map(|m| format!("{m}.obj")).join(", ")
+            )));
+        }
+    }
     let all = cases(a.meshes.as_deref())?;
     let mut rows: Vec<Row> = Vec::new();
     if !a.scaling {

@@ -79,15 +79,28 @@ impl Tracker {
         stats.reextract_ms += ms(t);
         let no_room = |what: &str| {
             let phi_max = self.max_inscribed_distance();
+            // The void is kept where the sampled φ exceeds m + τ (grid::remove_thin drops
+            // voids thinner than about 2τ): the deepest sample decides, not the deepest point.
+            let tau = self.thin_tau();
+            let deepest = self.phi.iter().copied().fold(f64::NEG_INFINITY, f64::max);
             KeelError::Infeasible(format!(
                 "no room for a void{what}: the model is at most about {:.2} mm thick (twice its largest \
-                 distance to the surface, {:.2} mm, sampled every {:.2} mm), but walls of {:.2} mm on both \
-                 sides need more than 2m = {:.2} mm; use thinner walls",
+                 distance to the surface, {:.2} mm); sampled every {:.2} mm, its deepest sample is {:.2} mm \
+                 from the surface, and a void is kept only where the samples reach m + τ = {:.2} + {:.2} = \
+                 {:.2} mm (walls of {:.2} mm, and a void at least {:.2} mm thick: {:.1} of its edge length \
+                 {:.2} mm); use walls thinner than about {:.2} mm, or a finer void (--void-vertices)",
                 2.0 * phi_max,
                 phi_max,
                 self.h(),
+                deepest,
                 m,
-                2.0 * m
+                tau,
+                m + tau,
+                m,
+                2.0 * tau,
+                self.params.min_void_thickness,
+                self.params.target_edge,
+                (deepest - tau).max(0.0),
             ))
         };
         if iso.is_empty() {

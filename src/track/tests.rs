@@ -79,7 +79,7 @@ fn thin_box_is_infeasible() {
     match tr.initial_void() {
         Err(KeelError::Infeasible(msg)) => {
             eprintln!("{msg}");
-            assert!(msg.contains("2m = 4.00 mm"), "{msg}");
+            assert!(msg.contains("m + τ = 2.00 + "), "{msg}");
             assert!(msg.contains("3.5"), "{msg}");
         }
         other => panic!("expected Infeasible, got {other:?}"),
