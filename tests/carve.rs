@@ -269,7 +269,7 @@ fn applications_keep_the_wall_on_real_meshes_when_present() {
         ("blub", &["float", "--draft", "30"], 1.0),
         ("bunny", &["stand"], 1.5),
         ("armadillo", &["stand"], 1.5),
-        ("teapot", &["spin"], 1.0),
+        ("teapot", &["stand"], 1.0),
         ("elephant", &["spin", "--up=0,1,0"], 1.0),
     ];
     for (name, args, thickness) in cases {
@@ -283,7 +283,8 @@ fn applications_keep_the_wall_on_real_meshes_when_present() {
             .arg(&out)
             .output()
             .unwrap();
-        // Exit 0, or 5 when the goal is missed (the elephant's tip, the armadillo's target):
+        // Exit 0, or 5 when the goal is missed (the elephant's tip, the armadillo's target;
+        // the teapot's flat base is no top, and `keel spin` refuses it before carving):
         // the wall is promised either way.
         assert!(matches!(res.status.code(), Some(0 | 5)), "{name}: {}", String::from_utf8_lossy(&res.stderr));
         // --up turns the model: compare with the outer surface as written.

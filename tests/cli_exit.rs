@@ -213,6 +213,21 @@ fn spin_of_an_egg_on_its_tip_exits_5() {
     assert_eq!(report(&out)["goal_met"], json!(false));
 }
 
+/// Exit 3 before carving: a box on its flat base is no top. Its bottom's radius of curvature
+/// (about its area over 2π·0.05 mm) is far above the box's height, which bounds the centre of
+/// mass's: no carving meets R ≤ l, so nothing is carved and nothing written.
+#[test]
+fn spin_on_a_flat_bottom_is_refused_before_carving() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = write(dir.path(), "box.obj", &shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(30.0, 15.0, 12.0), 4));
+    let out = dir.path().join("out");
+    let res = run("spin", &model, &["--quiet", "--out"], &out);
+    assert_eq!(res.status.code(), Some(3), "{}", text(&res.stderr));
+    let err = text(&res.stderr);
+    assert!(err.contains("too flat to spin on") && err.contains("12.0 mm") && err.contains("--contact"), "{err}");
+    assert!(!out.exists());
+}
+
 /// Exit 5 for float: a tall 20 × 20 × 80 mm box at a 30 mm draft is carved to the right
 /// weight, but it is unstable upright and capsizes; the summary names GM and the heel.
 #[test]
@@ -377,7 +392,7 @@ fn hollow_3mf_reads_back_with_the_carved_volume() {
 fn trimesh_reads_hollow_3mf_with_the_carved_volume() {
     let python = std::env::var("KEEL_PYTHON").expect("set KEEL_PYTHON to a python with trimesh");
     let dir = tempfile::tempdir().unwrap();
-    let model = write(dir.path(), "egg.obj", &shapes::ellipsoid(DVec3::new(30.0, 20.0, 15.0), 3));
+    let model = write(dir.path(), "egg.obj", &shapes::ellipsoid(DVec3::new(15.0, 20.0, 30.0), 3));
     let out = dir.path().join("out");
     let res =
         keel().arg("spin").arg(&model).args(["--void-vertices", "800", "--quiet", "--out"]).arg(&out).output().unwrap();

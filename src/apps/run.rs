@@ -113,6 +113,7 @@ pub fn run_spin(outer: &TriMesh, given: Option<DVec3>, opts: &CarveOptions, mut 
         check_contact(outer, c)?;
     }
     let contact = given.unwrap_or_else(|| lowest_point(outer));
+    let contact_radius = given.is_none().then(|| contact_radius(outer));
     let out = super::spin(outer, contact, opts)?;
     input.contact_mm = Some([contact.x, contact.y, contact.z]);
     input.thickness_mm = Some(opts.thickness);
@@ -123,17 +124,41 @@ pub fn run_spin(outer: &TriMesh, given: Option<DVec3>, opts: &CarveOptions, mut 
     {
         body.spin = Some(report::spin_metrics(m, mp, contact));
     }
-    // A top spins on a point or a rounded tip. Within a height h of the lowest point a tip
-    // of radius of curvature R offers an area of about 2πRh, so R ≈ A / (2πh); a tip flatter
-    // than the centre of mass is high (R > l) is a rocking bottom, not a top.
-    if given.is_none() {
-        let h = 0.05;
-        let (area, _) = support::polygon_area_centroid(&support::support_polygon(outer, h));
-        rep.contact_radius_mm = Some(area / (2.0 * std::f64::consts::PI * h));
-    }
+    rep.contact_radius_mm = contact_radius;
     rep.tolerance = Some(tolerance::spin_report(&tolerance::spin_table(&out.outer, &out.void, opts.density, contact)));
     goal::spin(&rep).record(&mut rep);
     Ok(AppOutcome { report: rep, carve: out })
+}
+
+/// The radius of curvature of the model's lowest part (mm): a top spins on a point or a
+/// rounded tip. Within a height h of the lowest point a tip of radius of curvature R offers
+/// an area of about 2πRh, so R ≈ A / (2πh); a tip flatter than the centre of mass is high
+/// (R > l) is a rocking bottom, not a top.
+pub fn contact_radius(outer: &TriMesh) -> f64 {
+    let h = 0.05;
+    let (area, _) = support::polygon_area_centroid(&support::support_polygon(outer, h));
+    area / (2.0 * std::f64::consts::PI * h)
+}
+
+/// Refuses, before carving, a top on a bottom flatter than the model is high (with no
+/// `given` contact): no carving raises the centre of mass above the model's top, so the goal
+/// (R ≤ l, [`contact_radius`]) cannot be met. The `spin` command calls it; the bench does not,
+/// as it times the paper's teapot on its flat base.
+pub fn check_spin_bottom(outer: &TriMesh, given: Option<DVec3>) -> Result<()> {
+    if given.is_some() {
+        return Ok(());
+    }
+    let r = contact_radius(outer);
+    let height = outer.bbox().max.z - lowest_point(outer).z;
+    if r > height {
+        return Err(KeelError::Infeasible(format!(
+            "the model rests on a bottom too flat to spin on: its lowest part curves with a radius of about \
+             {r:.1} mm, more than the model's height above it, {height:.1} mm, which bounds the centre of \
+             mass's height l; a top needs a radius of at most l. Give the model a tip, turn it (--up) onto \
+             one, or give --contact a point under a rounded part"
+        )));
+    }
+    Ok(())
 }
 
 /// A top rests on its contact point: `c` must lie on the model's surface and at its bottom

@@ -658,6 +658,8 @@ pub(crate) fn bound_text(rep: &Report) -> String {
 pub fn spin(a: &SpinArgs) -> Result<u8> {
     let outer = a.common.load(&a.model)?;
     let opts = a.common.options(a.thickness)?;
+    opts.check()?;
+    run::check_spin_bottom(&outer, a.contact)?;
     let app = run::run_spin(&outer, a.contact, &opts, a.common.input(&a.model))?;
     let summary = spin_summary(&app.report, &app.carve);
     a.common.finish(app, summary)
