@@ -12,9 +12,6 @@
 #   top-rounded    both engines find the carved top's threshold rate near 110 rad/s where the
 #                  Lagrange top (and keel spin's ω_min) say 64: on a rounded tip the fixed-point
 #                  top does not describe the motion; the carved top falls at the default rate.
-#   narrow-figure  in rapier the carved figure, which rests tilted 2.3° on its uneven base,
-#                  recovers to 7.9° about its edge at (0.05, 1.00) where its hull rolled about
-#                  that edge tips at 5.7° (the engines agree with each other on every row).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
@@ -23,7 +20,6 @@ out="${2:-$here/target/crosscheck}"
 keel="$here/target/release/keel"
 declare -A known_failures=(
   [top-rounded]="mujoco carved theory threshold_rate_rad_s|mujoco verdict|rapier theory threshold_rate_rad_s|rapier verdict"
-  [narrow-figure]="rapier theory recoverable_tilt_deg about (0.05,1.00)"
 )
 cargo build --release --quiet
 rm -rf "$out"

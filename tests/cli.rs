@@ -181,19 +181,16 @@ fn validate_refuses_an_edited_report() {
     assert!(!dir.path().join("validation.json").exists());
 }
 
-/// `keel bench --quick` on a mesh directory without the shared meshes runs the built-in
-/// shapes at the default resolution only and writes table.md and table.csv with one row per
-/// case (float, spin, stand), and no scaling table.
+/// `keel bench --quick --builtin` runs the built-in shapes at the default resolution only
+/// and writes table.md and table.csv with one row per case (float, spin, stand), and no
+/// scaling table.
 #[test]
 fn bench_quick_writes_the_tables() {
     let dir = tempfile::tempdir().unwrap();
-    let meshes = dir.path().join("meshes");
-    std::fs::create_dir(&meshes).unwrap();
     let out = dir.path().join("bench");
     let res = keel()
         .arg("bench")
-        .args(["--quick", "--void-vertices", "500", "--meshes"])
-        .arg(&meshes)
+        .args(["--quick", "--void-vertices", "500", "--builtin"])
         .arg("--out")
         .arg(&out)
         .output()

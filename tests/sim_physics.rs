@@ -438,3 +438,44 @@ fn world_body_has_the_explicit_mass_properties() {
         let _ = DQuat::IDENTITY;
     }
 }
+
+/// A weeble: a ball of 20 mm hollowed above its centre (a ball of 12 mm, 6 mm up) has its
+/// centre of mass below the centre, so it stands on its bottom. Rolled about one axis past
+/// its first facets, the height of a faceted ball has minima wherever an edge of its profile
+/// lies flat; in three dimensions those are edges and vertices of the hull, which the body
+/// rolls off sideways (about some axes back upright, measured up to 89°; about others onto a
+/// facet just past the 5° rest limit). The theory of a barrier about one axis is then outside
+/// its assumptions, and says so, rather than disagreeing: the carved body is consistent with
+/// its theory, and a flat-based body (the boxes above) keeps its rows.
+#[test]
+fn a_weeble_stands_and_is_consistent_with_its_theory() {
+    // `keel shapes sphere --size 40`.
+    let outer = shapes::by_name("sphere", 40.0, 0).unwrap();
+    let centre = outer.bbox().center();
+    let mut void = shapes::icosphere(12.0, 3);
+    void.translate(centre + DVec3::new(0.0, 0.0, 6.0));
+    let b = body(&outer, &[&void], PLA);
+    assert!(b.mass.com.z < centre.z * 1e-3 - 0.001, "centre of mass {} m not below the centre", b.mass.com.z);
+    let opts = StandOptions { search_axes: 4, ..Default::default() };
+    let r = run_stand(&b, &opts, &SimParams::default(), None).unwrap();
+    let m = &r.metrics;
+    eprintln!("weeble: {}", m.verdict);
+    for row in &m.theory {
+        eprintln!(
+            "  {}: predicted {:.2}, measured {:.2}, outside: {}",
+            row.quantity,
+            row.predicted,
+            row.measured,
+            row.not_applicable.is_some()
+        );
+    }
+    assert!(m.passed, "{}", m.verdict);
+    assert!(m.recoverable_tilt_deg >= opts.tilt_limit_deg, "recovers only to {}°", m.recoverable_tilt_deg);
+    assert!(m.theory.iter().all(|row| row.holds()), "a theory row disagrees");
+    let rolled_off = m
+        .theory
+        .iter()
+        .filter(|row| row.not_applicable.as_deref().is_some_and(|w| w.contains("rolls off it sideways")));
+    assert!(rolled_off.count() >= 2, "the faceted ball's rests should be found to be edges");
+    assert!(m.theory.iter().any(|row| row.measured > 80.0), "some axis should roll back from far");
+}

@@ -22,6 +22,10 @@ pub struct BenchArgs {
     /// blub, elephant, teapot, bunny, spot is there.
     #[arg(long)]
     pub meshes: Option<PathBuf>,
+    /// Run on the built-in shapes (hull float, ellipsoid spin, box stand) even where the
+    /// mesh directory exists.
+    #[arg(long, conflicts_with = "meshes")]
+    pub builtin: bool,
     /// Void vertex target of the default-resolution rows (the carving commands' default).
     #[arg(long, default_value_t = 4000)]
     pub void_vertices: usize,
@@ -120,7 +124,7 @@ fn mesh_dir(dir: Option<&Path>) -> PathBuf {
 /// The bench's models, looked for as `NAME.obj` in the mesh directory.
 const BENCH_MODELS: [&str; 5] = ["blub", "elephant", "teapot", "bunny", "spot"];
 
-fn cases(dir: Option<&Path>) -> Result<Vec<Case>> {
+fn cases(dir: Option<&Path>, builtin: bool) -> Result<Vec<Case>> {
     let dir = mesh_dir(dir);
     let mut out = Vec::new();
     type Wanted = (&'static str, &'static str, f64, f64, Option<DVec3>, Option<&'static Paper>);
@@ -133,7 +137,7 @@ fn cases(dir: Option<&Path>) -> Result<Vec<Case>> {
     ];
     for (name, app, thickness, draft, up, paper) in wanted {
         let p = dir.join(format!("{name}.obj"));
-        if p.exists() {
+        if !builtin && p.exists() {
             let mesh = load_model(&p)?;
             let mesh = match up {
                 Some(u) => turn_up(&mesh, u)?,
@@ -638,7 +642,7 @@ pub fn bench(a: &BenchArgs) -> Result<u8> {
             )));
         }
     }
-    let all = cases(a.meshes.as_deref())?;
+    let all = cases(a.meshes.as_deref(), a.builtin)?;
     let mut rows: Vec<Row> = Vec::new();
     if !a.scaling {
         for case in &all {

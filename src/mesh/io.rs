@@ -181,7 +181,9 @@ fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
     // The update covers options that tobj features elsewhere in a build may add.
     #[allow(clippy::needless_update)]
     let options = tobj::LoadOptions {
-        triangulate: true,
+        // Polygons are cut into triangles here, by ears (`triangulate_polygon`): tobj's fans
+        // cross themselves on a concave polygon.
+        triangulate: false,
         single_index: true,
         ignore_points: true,
         ignore_lines: true,
@@ -203,9 +205,63 @@ fn parse_obj(path: &Path, bytes: &[u8]) -> Result<TriMesh> {
         let m = &model.mesh;
         let offset = positions.len() as u32;
         positions.extend(m.positions.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])));
-        triangles.extend(m.indices.chunks_exact(3).map(|c| [c[0] + offset, c[1] + offset, c[2] + offset]));
+        if m.face_arities.is_empty() {
+            triangles.extend(m.indices.chunks_exact(3).map(|c| [c[0] + offset, c[1] + offset, c[2] + offset]));
+            continue;
+        }
+        let mut start = 0usize;
+        for &n in &m.face_arities {
+            let Some(face) = m.indices.get(start..start + n as usize) else { break };
+            start += n as usize;
+            let ids: Vec<u32> = face.iter().map(|&i| i + offset).collect();
+            let corners: Vec<DVec3> = ids.iter().map(|&i| positions[i as usize]).collect();
+            triangles.extend(triangulate_polygon(&corners).into_iter().map(|t| t.map(|k| ids[k])));
+        }
     }
     Ok(welded(&positions, &triangles))
+}
+
+/// Triangles (indices into `corners`, in the polygon's winding) covering the polygon
+/// `corners` without crossing: ears are cut off in the plane of its Newell normal, a corner
+/// at a time, each convex and holding no other corner; a polygon with no ear left (one
+/// that crosses itself, or degenerate) is finished as a fan. A convex polygon gives a fan
+/// from some corner; a concave one, whose fan would fold over its outside, does not.
+pub fn triangulate_polygon(corners: &[DVec3]) -> Vec<[usize; 3]> {
+    let n = corners.len();
+    if n < 3 {
+        return Vec::new();
+    }
+    if n == 3 {
+        return vec![[0, 1, 2]];
+    }
+    let normal = (0..n).fold(DVec3::ZERO, |acc, i| acc + corners[i].cross(corners[(i + 1) % n]));
+    let Some(w) = normal.try_normalize() else { return (1..n - 1).map(|k| [0, k, k + 1]).collect() };
+    let u = w.any_orthonormal_vector();
+    let v = w.cross(u);
+    let p: Vec<glam::DVec2> = corners.iter().map(|&c| glam::DVec2::new(c.dot(u), c.dot(v))).collect();
+    // Counter-clockwise in (u, v), as the Newell normal follows the winding.
+    let cross = |a: usize, b: usize, c: usize| (p[b] - p[a]).perp_dot(p[c] - p[a]);
+    let mut left: Vec<usize> = (0..n).collect();
+    let mut out = Vec::with_capacity(n - 2);
+    while left.len() > 3 {
+        let m = left.len();
+        let ear = (0..m).find(|&i| {
+            let (a, b, c) = (left[(i + m - 1) % m], left[i], left[(i + 1) % m]);
+            cross(a, b, c) > 0.0
+                && left.iter().all(|&q| {
+                    q == a || q == b || q == c || p[q] == p[a] || p[q] == p[b] || p[q] == p[c] || {
+                        // Strictly outside the ear: a corner on its new side would be left
+                        // on an edge of the triangle, not a corner of it.
+                        cross(a, b, q) < 0.0 || cross(b, c, q) < 0.0 || cross(c, a, q) < 0.0
+                    }
+                })
+        });
+        let Some(i) = ear else { break };
+        out.push([left[(i + m - 1) % m], left[i], left[(i + 1) % m]]);
+        left.remove(i);
+    }
+    out.extend((1..left.len() - 1).map(|k| [left[0], left[k], left[k + 1]]));
+    out
 }
 
 /// The first line of `text` that tobj reads without a word but whose meaning is not the

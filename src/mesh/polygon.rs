@@ -95,13 +95,20 @@ pub const STAND_REST_LIMIT_DEG: f64 = 5.0;
 /// a rest falls: the result is then the angle of its lowest point, ≤ 0. Capped at π/2 (the
 /// body lies on its side first).
 pub fn rolling_tip_angle(points: &[DVec3], com: DVec3, direction: DVec3, rest_limit: f64) -> f64 {
+    rolling_tip(points, com, direction, rest_limit).0
+}
+
+/// [`rolling_tip_angle`] and the rest that ends the roll: the angle (rad) of the first rest
+/// beyond `rest_limit` that the body rolls on to past its barrier, `None` when it rolls
+/// on to π/2 (still rising since a rest, or falling from upright).
+pub fn rolling_tip(points: &[DVec3], com: DVec3, direction: DVec3, rest_limit: f64) -> (f64, Option<f64>) {
     use std::f64::consts::{FRAC_PI_2, TAU};
     let out = direction.cross(DVec3::Z).normalize_or_zero();
     let pts: Vec<DVec2> = points.iter().map(|&p| DVec2::new((p - com).dot(out), p.z - com.z)).collect();
     let hull = convex_hull(&pts);
     let m = hull.len();
     if m < 2 {
-        return f64::NAN;
+        return (f64::NAN, None);
     }
     // The lowest vertex (the furthest out among equals) supports the body turned by 0+.
     let mut k = 0;
@@ -136,7 +143,7 @@ pub fn rolling_tip_angle(points: &[DVec3], com: DVec3, direction: DVec3, rest_li
         // Falling on p and rising on q where the edge p-q lies flat: a rest on that edge.
         if peak(p, end) <= end && peak(q, end) > end {
             if end > rest_limit {
-                return barrier.unwrap_or(first);
+                return (barrier.unwrap_or(first), Some(end));
             }
             // Rolled over a bump onto an edge within the limit: it stands there.
             (barrier, rested) = (None, true);
@@ -145,7 +152,7 @@ pub fn rolling_tip_angle(points: &[DVec3], com: DVec3, direction: DVec3, rest_li
         k = (k + 1) % m;
     }
     // Still rolling on from upright at π/2 it falls; rising since a rest, it does not tip.
-    barrier.unwrap_or(if rested { FRAC_PI_2 } else { first })
+    (barrier.unwrap_or(if rested { FRAC_PI_2 } else { first }), None)
 }
 
 /// Height of the centre of mass `com` above the plane the body rests on, turned by `theta`

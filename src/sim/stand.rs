@@ -4,12 +4,12 @@
 //! of §5.
 
 use super::body::{SimBody, MM};
-use super::support::{energy_floor, support, Support, TipAxis};
+use super::support::{energy_floor, rests_in_3d, support, Support, TipAxis};
 use super::theory::{Margin, TheoryCheck};
 use super::trace::{stride, Trace};
 use super::world::{BodyPose, InitialState, SimParams, World};
 use crate::error::Result;
-use crate::mesh::polygon::{com_height, rolling_tip_angle};
+use crate::mesh::polygon::{com_height, rolling_tip, rolling_tip_angle};
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
@@ -282,13 +282,30 @@ pub fn run_stand(
                     sup.height_spread / MM
                 ),
             )
-            .outside_theory((!axis.foot_on_edge() && !outside).then(|| {
-                format!(
+            .outside_theory(if !axis.foot_on_edge() && !outside {
+                Some(format!(
                     "the centre of mass's foot lies {:.2} mm along an edge {:.2} mm long: tilted, the body turns about an end vertex",
                     axis.foot / MM,
                     axis.edge_length / MM
-                )
-            }))
+                ))
+            } else {
+                // The barrier counts as the tip only where the rest the roll reaches past it
+                // is a rest of the body, or clearly fallen: from an edge or a vertex of a
+                // rounded base within twice the tilt limit it rolls off sideways, as likely
+                // back upright as on, which the roll about one axis does not describe.
+                let hull = &body.hull.positions;
+                let limit = opts.tilt_limit_deg.to_radians();
+                let rolled = rolling_tip(hull, body.mass.com, axis.direction, limit);
+                let near = |at: &f64| *at < 2.0 * limit;
+                rolled.1.filter(near).filter(|&at| !rests_in_3d(hull, body.mass.com, axis.direction, at, 1e-9 * reach)).map(|at| {
+                    format!(
+                        "rolled past its barrier the body reaches, at {:.1}° (within twice the tilt limit), an edge or \
+                         vertex of its hull and not a face holding its centre of mass: it rolls off it sideways, and no \
+                         barrier about this axis alone decides the fall",
+                        at.to_degrees()
+                    )
+                })
+            })
         })
         .collect();
     let recoverable = search.iter().map(|s| s.recoverable_tilt_deg).fold(f64::INFINITY, f64::min);

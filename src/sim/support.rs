@@ -102,6 +102,27 @@ pub fn support(positions: &[DVec3], com: DVec3, tolerance: f64, directions: usiz
     Support { z_min, height_spread: z_top - z_min, polygon, axes }
 }
 
+/// Whether the body with hull `points` and centre of mass `com`, turned by `theta` (rad)
+/// about the horizontal `direction` as in [`crate::mesh::polygon::rolling_tip_angle`], rests
+/// there in three dimensions: the points lowest along the turned vertical (within
+/// `tolerance`) must hold the centre of mass's foot strictly inside their hull. Rolling about
+/// one axis, the height of a curved base has a minimum wherever an edge of its profile lies
+/// flat; the body truly rests there only on a face of its hull that holds its centre of
+/// mass, and from an edge or a vertex it rolls off sideways.
+pub fn rests_in_3d(points: &[DVec3], com: DVec3, direction: DVec3, theta: f64, tolerance: f64) -> bool {
+    let out = direction.cross(DVec3::Z).normalize_or_zero();
+    let up = DVec3::Z * theta.cos() - out * theta.sin();
+    let side = up.cross(direction).normalize_or_zero();
+    let low = points.iter().map(|p| p.dot(up)).fold(f64::INFINITY, f64::min);
+    let foot: Vec<DVec2> = points
+        .iter()
+        .filter(|p| p.dot(up) <= low + tolerance)
+        .map(|&p| DVec2::new((p - com).dot(side), (p - com).dot(direction)))
+        .collect();
+    let hull = convex_hull(&foot);
+    hull.len() >= 3 && crate::mesh::polygon::inside_distance(&hull, DVec2::ZERO) > tolerance
+}
+
 /// The energy floor of a tip-over about `direction`: the smallest tilt (rad, at most
 /// `barrier`) at which the centre of mass, released at rest, is as high as `pass` (the
 /// lowest height it must cross to fall; contacts only take energy away, so released lower

@@ -232,6 +232,79 @@ fn quad_obj_is_triangulated() {
     assert!(!info.flipped);
 }
 
+/// An L-shaped prism whose caps are concave hexagons, written as polygons (and a cap with
+/// the reflex corner first, where a fan from it would still hold, and one rotated so that
+/// the fan starts at a convex corner and folds over the notch): read, it is a valid closed
+/// surface with the prism's volume, 3 × 2 − 2 × 1 (the L) times the height 2, = 8.
+#[test]
+fn concave_polygon_faces_are_cut_by_ears_not_fans() {
+    // The L in the xy plane, counter-clockwise: (0,0) (3,0) (3,1) (1,1) (1,2) (0,2).
+    let l = [(0.0, 0.0), (3.0, 0.0), (3.0, 1.0), (1.0, 1.0), (1.0, 2.0), (0.0, 2.0)];
+    for shift in 0..6 {
+        let mut text = String::new();
+        for z in [0.0, 2.0] {
+            for &(x, y) in &l {
+                writeln!(text, "v {x} {y} {z}").unwrap();
+            }
+        }
+        // Caps: the bottom seen from below (clockwise from above), the top counter-clockwise,
+        // each starting at corner `shift`.
+        let top: Vec<String> = (0..6).map(|k| format!("{}", 7 + (k + shift) % 6)).collect();
+        let bottom: Vec<String> = (0..6).rev().map(|k| format!("{}", 1 + (k + shift) % 6)).collect();
+        writeln!(text, "f {}", bottom.join(" ")).unwrap();
+        writeln!(text, "f {}", top.join(" ")).unwrap();
+        for k in 0..6 {
+            let (a, b) = (1 + k, 1 + (k + 1) % 6);
+            writeln!(text, "f {a} {b} {} {}", b + 6, a + 6).unwrap();
+        }
+        let dir = temp();
+        let path = dir.path().join("l.obj");
+        std::fs::write(&path, &text).unwrap();
+        let m = read_mesh(&path).unwrap();
+        assert_eq!(m.triangles.len(), 2 * 4 + 6 * 2, "shift {shift}");
+        let (_, info) = validate_model(m).unwrap_or_else(|d| panic!("shift {shift}: {d}"));
+        assert!((info.volume_mm3 - 8.0).abs() < 1e-12, "shift {shift}: {}", info.volume_mm3);
+    }
+}
+
+/// The ears of a polygon cover it: the triangles' areas (each counter-clockwise about the
+/// polygon's normal) sum to the polygon's own (shoelace) area, for convex polygons, a star
+/// and a comb with many reflex corners, in a tilted plane.
+#[test]
+fn polygon_ears_cover_the_polygon() {
+    let star: Vec<(f64, f64)> = (0..10)
+        .map(|k| {
+            let (a, r) = (std::f64::consts::PI * k as f64 / 5.0, if k % 2 == 0 { 5.0 } else { 2.0 });
+            (r * a.cos(), r * a.sin())
+        })
+        .collect();
+    let mut comb = vec![(0.0, 0.0), (9.0, 0.0)];
+    for k in (0..4).rev() {
+        let x = 2.0 * k as f64;
+        comb.extend([(x + 1.0, 5.0), (x + 1.0, 1.0), (x + 0.5, 1.0), (x, 5.0)]);
+    }
+    comb[2] = (9.0, 5.0);
+    let square = vec![(0.0, 0.0), (2.0, 0.0), (2.0, 2.0), (0.0, 2.0)];
+    let (u, v) = (DVec3::new(1.0, 0.0, 1.0).normalize(), DVec3::Y);
+    for poly in [square, star, comb] {
+        let shoelace: f64 = (0..poly.len())
+            .map(|i| poly[i].0 * poly[(i + 1) % poly.len()].1 - poly[(i + 1) % poly.len()].0 * poly[i].1)
+            .sum::<f64>()
+            / 2.0;
+        let corners: Vec<DVec3> = poly.iter().map(|&(x, y)| u * x + v * y + DVec3::new(0.0, 0.0, 3.0)).collect();
+        let tris = triangulate_polygon(&corners);
+        assert_eq!(tris.len(), poly.len() - 2);
+        let n = u.cross(v);
+        let mut area = 0.0;
+        for [a, b, c] in tris {
+            let t = 0.5 * (corners[b] - corners[a]).cross(corners[c] - corners[a]).dot(n);
+            assert!(t > 0.0, "a triangle turns against the polygon: {t}");
+            area += t;
+        }
+        assert!((area - shoelace).abs() < 1e-9 * shoelace, "{area} against {shoelace}");
+    }
+}
+
 #[test]
 fn obj_objects_groups_and_normals_merge_into_one_mesh() {
     // Two objects sharing the cube's vertices, with per-face normals: tobj
