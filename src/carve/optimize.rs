@@ -475,10 +475,11 @@ impl Carver {
 
     /// Drives the kept quantities of `step` to their targets after the step has converged
     /// (the compensated equalities of Eqs. 30-42 alone, without the re-meshing noise of a
-    /// full iteration): each round solves the iteration's LP with the step box shrunk to
-    /// `u0/8`, so the equalities are met to first order by motions far below the edge
-    /// length, moves the vertices without re-meshing and lifts the faces that came closer
-    /// than m ([`Tracker::settle_wall`]). A round is kept only if it shrinks the residuals
+    /// full iteration): each round solves, within the step box shrunk to `u0/8` and the
+    /// wall's bounds, for the least motion that meets the equalities to first order
+    /// ([`least_motion`]: motions far below the edge length, and only where they correct),
+    /// moves the vertices without re-meshing and lifts the faces that came closer than m
+    /// ([`Tracker::settle_wall`]). A round is kept only if it shrinks the residuals
     /// and leaves the tracker's invariants intact; otherwise it is retried with half the box.
     /// It ends when every residual is below [`POLISH_TOLERANCE`] or after `rounds` rounds.
     /// Returns the number of rounds kept.
@@ -501,7 +502,7 @@ impl Carver {
             }
             let frame = self.linearise(step)?;
             let (lo, hi) = frame.bounds(cap, &vec![false; self.void.vertex_count()]);
-            let sol = lp::solve(&frame.cost, &lo, &hi, &frame.rows, self.opts.backend, hint.as_deref())?;
+            let sol = least_motion(&lo, &hi, &frame.rows, self.opts.backend, hint.as_deref())?;
             hint = Some(sol.multipliers);
             let normals = self.void.vertex_normals();
             let mut next = self.void.clone();
@@ -661,6 +662,38 @@ impl<T> BestSoFar<T> {
 }
 
 /// Which vertices of `void` lie within `radius` of a site in `sites`.
+/// The least motion (Σ|v_i|) within `lo ≤ v ≤ hi` that meets `rows`: the polish's LP. It
+/// corrects the kept quantities alone, so that its moves, and their second-order error,
+/// are no larger than the correction asks: with the step's objective as its cost, every
+/// vertex would go to its bound and the error of the linearisation could exceed the
+/// residual it corrects. Solved as an LP in v = p − q, p, q ≥ 0, of unit cost.
+fn least_motion(
+    lo: &[f64],
+    hi: &[f64],
+    rows: &[Row],
+    backend: LpBackend,
+    hint: Option<&[f64]>,
+) -> Result<lp::LpSolution> {
+    let n = lo.len();
+    let pos = |x: f64| x.max(0.0);
+    let (mut lo2, mut hi2) = (Vec::with_capacity(2 * n), Vec::with_capacity(2 * n));
+    lo2.extend(lo.iter().map(|&l| pos(l)));
+    hi2.extend(hi.iter().map(|&h| pos(h)));
+    lo2.extend(hi.iter().map(|&h| pos(-h)));
+    hi2.extend(lo.iter().map(|&l| pos(-l)));
+    let rows2: Vec<Row> = rows
+        .iter()
+        .map(|r| Row {
+            coeffs: r.coeffs.iter().copied().chain(r.coeffs.iter().map(|c| -c)).collect(),
+            rhs: r.rhs,
+            kind: r.kind,
+        })
+        .collect();
+    let mut sol = lp::solve(&vec![1.0; 2 * n], &lo2, &hi2, &rows2, backend, hint)?;
+    sol.v = (0..n).map(|i| sol.v[i] - sol.v[n + i]).collect();
+    Ok(sol)
+}
+
 fn held_vertices(void: &TriMesh, sites: &[DVec3], radius: f64) -> Vec<bool> {
     if sites.is_empty() {
         return vec![false; void.vertex_count()];
@@ -739,6 +772,25 @@ impl Frame {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The least motion meeting one row Σ a_i v_i = b within |v_i| ≤ 1 spends the motion on
+    /// the largest |a_i| first (each unit of motion there buys the most): a = (1, 3, −2, 0.5),
+    /// b = 4.5 takes v₁ = 1 (3 of it), then v₂ = −0.75 (the remaining 1.5), Σ|v| = 1.75. A
+    /// vertex the wall forces out (lo > 0) moves by its bound, and the rest make up the row.
+    #[test]
+    fn least_motion_spends_on_the_largest_coefficients() {
+        let row = |rhs: f64| Row { coeffs: vec![1.0, 3.0, -2.0, 0.5], rhs, kind: RowKind::Equal };
+        let sol = least_motion(&[-1.0; 4], &[1.0; 4], &[row(4.5)], LpBackend::default(), None).unwrap();
+        let want = [0.0, 1.0, -0.75, 0.0];
+        for (got, want) in sol.v.iter().zip(want) {
+            assert!((got - want).abs() < 1e-9, "{:?} against {want:?}", sol.v);
+        }
+        let sol = least_motion(&[0.5, -1.0, -1.0, -1.0], &[1.0; 4], &[row(4.5)], LpBackend::default(), None).unwrap();
+        let want = [0.5, 1.0, -0.5, 0.0];
+        for (got, want) in sol.v.iter().zip(want) {
+            assert!((got - want).abs() < 1e-9, "{:?} against {want:?}", sol.v);
+        }
+    }
 
     /// A halved limit grows back only when the linear model held, and never past its cap.
     #[test]
