@@ -151,14 +151,17 @@ fn float_directory_rest_pose_is_the_design_pose() {
         assert!(g.passed && g.max_relative_error < 1e-6, "{g:?}");
         // Rest pose after both releases against the free equilibrium (1e-3° and 1e-3 mm), and
         // the natural periods about the weakest-GM axis and across it against 2π sqrt(I/(W GM)).
+        // The carved body also against the design pose (level, the design draft).
         let names: Vec<&str> = m.theory.iter().map(|c| c.quantity.as_str()).collect();
-        assert_eq!(m.theory.len(), 8, "{names:?}");
+        assert_eq!(m.theory.len(), if std::ptr::eq(m, b) { 11 } else { 8 }, "{names:?}");
         assert!(m.theory.iter().all(|c| c.holds()), "{:?}", m.theory);
         assert!(m.weakest_axis_release.is_some());
     }
     // The carved boat's periods are inside the theory and agree; the solid boat, trimmed by the
     // stern, has its centre of flotation off the pitch axis, where heave couples in.
     assert!(b.theory.iter().all(|c| c.agrees && c.not_applicable.is_none()), "{:?}", b.theory);
+    let design = b.theory.iter().find(|c| c.quantity == "design_draft_mm").unwrap();
+    assert!(design.tolerance < 0.01 && (design.measured - design.predicted).abs() < design.tolerance, "{design:?}");
     assert!(a.theory.iter().any(|c| c.not_applicable.is_some()));
     assert!(b.margin.as_ref().unwrap().passed);
     // The barge: solid PLA sinks.
@@ -168,6 +171,26 @@ fn float_directory_rest_pose_is_the_design_pose() {
     let Outcome::Float(a) = &r.scenarios[0].solid else { panic!() };
     assert!(a.sank && !a.passed && a.gz.is_none(), "{}", a.verdict);
     assert!(r.carved_passed());
+}
+
+/// A float result whose carved body floats 0.3 mm deeper than its design waterline (the
+/// report's waterline set 0.3 mm above its equilibrium) fails the design draft row, and so
+/// the validation, although it floats level and agrees with its own free equilibrium.
+#[test]
+fn float_off_its_design_draft_fails_the_design_row() {
+    let tmp = tempfile::tempdir().unwrap();
+    sim_support::write_float_dir_off(tmp.path(), 0.3);
+    let r = run(tmp.path(), &ValidateOptions::default());
+    let Outcome::Float(b) = &r.scenarios[0].carved else { panic!("float metrics") };
+    let row = |q: &str| b.theory.iter().find(|c| c.quantity == q).unwrap();
+    let draft = row("design_draft_mm");
+    eprintln!(
+        "design draft: predicted {}, measured {}, tolerance {}",
+        draft.predicted, draft.measured, draft.tolerance
+    );
+    assert!(!draft.agrees && (draft.predicted - draft.measured - 0.3).abs() < 0.01, "{draft:?}");
+    assert!(row("design_heel_deg").agrees && row("rest_after_x_release_draft_mm").agrees);
+    assert!(!r.scenarios[0].carved.consistent());
 }
 
 /// Options: an explicit scenario list replaces the default one, `--seconds` sets every

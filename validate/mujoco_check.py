@@ -786,6 +786,10 @@ def theory_rows(name, sim, scenario, which, mj, verts, tris, make_sim=None):
             run = next((r for r in rapier.get("period_runs", []) if r["quantity"] == q), None)
             if run is not None:
                 m = natural_period(make_sim(run["timestep_s"]), scenario, run, verts, tris)
+        elif name == "float" and q.startswith("design_"):
+            # The design pose (keel float's promise): MuJoCo's rest after the release about x.
+            key = {"heel_deg": "final_heel_deg", "trim_deg": "final_trim_deg", "draft_mm": "final_draft_mm"}
+            m = mj.get(key[q[len("design_"):]])
         elif name == "float" and q.startswith("rest_after_x_release_"):
             key = {"heel_deg": "final_heel_deg", "trim_deg": "final_trim_deg", "draft_mm": "final_draft_mm"}
             m = mj.get(key[q[len("rest_after_x_release_"):]])

@@ -221,6 +221,45 @@ impl ValidationReport {
     }
 }
 
+/// The float's promise against its simulation: a result of `keel float` was carved to float
+/// level at its design waterline, so the carved body's simulated rest must be level within the
+/// goal's limit (report.json's `free_floating_heel_or_trim_deg`) and at the design draft
+/// within what the goal's volume limit allows (δT = δV / A_wp at the design waterplane), what
+/// its measured tilt moves its lowest point by (its horizontal reach × sin tilt), and the rest
+/// rows' own tolerance. The rest rows check the simulation against the free equilibrium of the
+/// same body; these check it against what was asked.
+fn design_rows(m: &mut FloatMetrics, carved: &SimBody, report: &Report, fluid: Fluid, draft: f64) {
+    use super::float::{REST_ANGLE_TOLERANCE_DEG, REST_DRAFT_TOLERANCE_MM};
+    if m.sank {
+        return;
+    }
+    let limit =
+        |q: &str| report.goal.criteria.iter().find(|c| c.quantity == q).map(|c| c.limit).filter(|l| l.is_finite());
+    let level = limit("free_floating_heel_or_trim_deg").unwrap_or(0.0);
+    let why = "the design pose of `keel float`: level, the waterline at the draft asked (the goal's limits)";
+    for (q, measured) in [("design_heel_deg", m.final_heel_deg), ("design_trim_deg", m.final_trim_deg)] {
+        m.theory.push(TheoryCheck::new(q, 0.0, measured, level + REST_ANGLE_TOLERANCE_DEG, why));
+    }
+    let Some(measured) = m.final_draft_mm else { return };
+    let mesh = carved.surface_mm();
+    let com = carved.mass.com / MM;
+    let Ok(h) = crate::hydro::hydrostatics_at(&mesh, fluid.waterline_z / MM, com, fluid.density) else {
+        m.theory.push(TheoryCheck::new(
+            "design_draft_mm",
+            f64::NAN,
+            measured,
+            0.0,
+            "no hydrostatics at the design waterline",
+        ));
+        return;
+    };
+    let volume = limit("volume_rel_error").unwrap_or(0.0) * h.displaced_volume / h.waterplane.area.max(1e-300);
+    let reach = mesh.positions.iter().map(|p| (p.truncate() - com.truncate()).length()).fold(0.0, f64::max);
+    let tilt = m.final_heel_deg.abs().max(m.final_trim_deg.abs()).to_radians();
+    let tolerance = REST_DRAFT_TOLERANCE_MM + volume + reach * tilt.sin();
+    m.theory.push(TheoryCheck::new("design_draft_mm", draft / MM, measured, tolerance, why));
+}
+
 /// The default rate of the spin scenario (rad/s): between the carved and the solid top's
 /// minimal rates (their geometric mean) when the solid's is higher, so that the carved top
 /// spins and the solid one falls; otherwise `rate_factor` × the carved top's.
@@ -390,7 +429,10 @@ pub fn validate(
                         b,
                     )
                 });
-                let (a, b) = (a?, b?);
+                let (a, mut b) = (a?, b?);
+                if report::waterline_z_mm(report).is_some() {
+                    design_rows(&mut b.metrics, &carved, report, fluid, draft);
+                }
                 let parameters = SceneParameters::Float(FloatParameters {
                     buoyancy_rule: BUOYANCY_RULE.into(),
                     damping_ratio: o.damping_ratio,

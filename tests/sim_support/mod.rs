@@ -196,10 +196,16 @@ pub fn cabin_boat_voids() -> Vec<TriMesh> {
 /// The cabin boat as a float result: design waterline from the carved boat's heave
 /// equilibrium upright (keel::hydro), where it floats level.
 pub fn write_float_dir(dir: &Path) {
+    write_float_dir_off(dir, 0.0);
+}
+
+/// [`write_float_dir`] with the design waterline `off` mm above where the carved boat floats:
+/// a result whose carving missed its draft.
+pub fn write_float_dir_off(dir: &Path, off: f64) {
     let outer = cabin_boat();
     let voids = cabin_boat_voids();
     let after = props(&outer, &[&voids[0], &voids[1]], BOAT_DENSITY);
-    let waterline = keel::hydro::equilibrium_draft(&outer, after.mass, 1000.0).unwrap();
+    let waterline = keel::hydro::equilibrium_draft(&outer, after.mass, 1000.0).unwrap() + off;
     let input = Input { draft_mm: Some(waterline), ..input(BOAT_DENSITY, 1000.0) };
     write_result_dir(dir, App::Float, &outer, &[&voids[0], &voids[1]], input, Some(waterline));
 }
