@@ -19,5 +19,7 @@ if [ -f validate/requirements.txt ] && [ -f validate/mujoco_check.py ]; then
     python3 -m venv "$venv"
   fi
   "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r validate/requirements.txt
+  echo "== the tests that need the venv's Python (MuJoCo on the test scenes, trimesh on hollow.3mf)"
+  KEEL_PYTHON="$venv/bin/python" cargo test --release --test sim_validate --test cli_exit -- --ignored 2>&1
   scripts/crosscheck.sh "$venv/bin/python"
 fi

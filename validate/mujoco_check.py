@@ -144,8 +144,8 @@ MASS_TOLERANCE = 1e-9
 def mass_rows(directory, scene):
     """Rows (body, quantity, numpy value, scene value, relative difference, tolerance, agrees)
     for the solid (the outer mesh alone) and the carved body (hollow.stl, the mesh that will
-    be printed: the outer surface and the void's, reversed), at the input density of
-    report.json. The centre of mass is compared relative to the body's size, the inertia
+    be printed: the outer surface and the void's, reversed; without it, the outer mesh less
+    the interior mesh), at the input density of report.json. The centre of mass is compared relative to the body's size, the inertia
     tensor by its largest entry."""
     with open(os.path.join(directory, "report.json"), encoding="utf-8") as f:
         report = json.load(f)
@@ -154,11 +154,25 @@ def mass_rows(directory, scene):
         raise CheckError("report.json gives no density: the mass properties cannot be checked")
     scale = scene["mesh"]["scale_to_m"]
     outer = read_obj(os.path.join(directory, scene["mesh"]["path"]))
-    printed = read_stl(os.path.join(directory, report.get("printable_mesh", "hollow.stl")))
+    stl = os.path.join(directory, report.get("printable_mesh") or "hollow.stl")
+    if os.path.exists(stl):
+        carved = [(read_stl(stl), 1.0)]
+    else:
+        # No printable mesh (a result written without one): the outer surface less the void.
+        interior = os.path.join(directory, report.get("interior_mesh") or "interior.obj")
+        carved = [(outer, 1.0), (read_obj(interior), -1.0)]
     rows = []
-    for body, (v, t) in (("solid", outer), ("carved", printed)):
-        v = v * scale
-        mass, com, inertia = mass_properties(v, t, density)
+    for body, parts in (("solid", [(outer, 1.0)]), ("carved", carved)):
+        mass, first, second = 0.0, np.zeros(3), np.zeros((3, 3))
+        for (v, t), sign in parts:
+            m, c, i = mass_properties(v * scale, t, density)
+            # Sums of the parts' moments about the origin (the void's with its sign).
+            mass += sign * m
+            first += sign * m * c
+            second += sign * (i + m * (np.dot(c, c) * np.eye(3) - np.outer(c, c)))
+        com = first / mass
+        inertia = second - mass * (np.dot(com, com) * np.eye(3) - np.outer(com, com))
+        v = outer[0] * scale
         size = float(np.linalg.norm(v.max(axis=0) - v.min(axis=0)))
         want = scene["bodies"][body]
         ours = [("mass_kg", mass, want["mass_kg"], abs(mass - want["mass_kg"]) / abs(want["mass_kg"])),
