@@ -115,10 +115,15 @@ pub struct Margin {
     #[serde(deserialize_with = "crate::report::nan::f64")]
     pub required: f64,
     pub passed: bool,
+    /// Why the margin is what it is, when the scenario's own choice sets it (a spin rate
+    /// chosen from the minimal rates passes the carved top's margin by construction: the
+    /// simulation is then the check, not the margin).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
 }
 
 impl Margin {
     pub fn new(name: &str, value: f64, required: f64) -> Margin {
-        Margin { name: name.into(), value, required, passed: value >= required }
+        Margin { name: name.into(), value, required, passed: value >= required, note: None }
     }
 }

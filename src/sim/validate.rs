@@ -149,6 +149,15 @@ impl Outcome {
             }
     }
 
+    /// The margin the scenario's verdict is given at, when it has one.
+    pub fn margin(&self) -> Option<&super::theory::Margin> {
+        match self {
+            Outcome::Stand(m) => m.margin.as_ref(),
+            Outcome::Spin(m) => m.margin.as_ref(),
+            Outcome::Float(m) => m.margin.as_ref(),
+        }
+    }
+
     /// The scenario's theory checks.
     pub fn theory(&self) -> &[TheoryCheck] {
         match self {
@@ -200,6 +209,16 @@ impl ValidationReport {
         for s in &self.scenarios {
             for (which, o) in [("solid", &s.solid), ("carved", &s.carved)] {
                 out += &format!("{}: {which} {}\n", s.name.name(), o.verdict());
+                if let Some(m) = o.margin() {
+                    let note = m.note.as_ref().map_or(String::new(), |n| format!(" ({n})"));
+                    out += &format!(
+                        "  margin {}: {:.4} (required {:.4}): {}{note}\n",
+                        m.name,
+                        m.value,
+                        m.required,
+                        if m.passed { "met" } else { "MISSED" }
+                    );
+                }
                 for c in o.theory() {
                     let range = c.lower_bound.map_or(String::new(), |l| format!(" (range from {l:.4})"));
                     out += &format!(
@@ -381,7 +400,17 @@ pub fn validate(
                     let b = run_one(&carved, report::min_spin_rate_rad_s(&report.after));
                     (h.join().unwrap_or_else(|_| Err(KeelError::Solver("the solid top's run panicked".into()))), b)
                 });
-                let (a, b) = (a?, b?);
+                let (mut a, mut b) = (a?, b?);
+                if opts.spin_rate_rad_s.or(o.rate_rad_s).is_none() {
+                    let note = format!(
+                        "the rate {rate:.1} rad/s was chosen from the two bodies' minimal rates (solid {solid_min:.1}, \
+                         carved {carved_min:.1} rad/s), so this margin holds, or fails, by construction; the simulated \
+                         tilt and the threshold rate found by bisection are the checks"
+                    );
+                    for m in [&mut a.metrics.margin, &mut b.metrics.margin].into_iter().flatten() {
+                        m.note = Some(note.clone());
+                    }
+                }
                 let parameters = SceneParameters::Spin(SpinParameters {
                     contact_point_m: contact.to_array(),
                     initial_tilt_deg: o.initial_tilt_deg,
