@@ -1,9 +1,33 @@
 //! `keel demo` end to end without the physics (the cross-check script runs that): each
 //! built-in model is one the solid fails and the carved one passes, by the hydrostatics
-//! and statics of its report.
+//! and statics of its report, and the report's carved body is the printed mesh's.
 
 use assert_cmd::Command;
 use serde_json::Value;
+
+/// Volume (mm³) and centre of mass (mm) of the solid a binary STL bounds, read and
+/// integrated here (the divergence theorem over tetrahedra from the origin), apart from
+/// keel's reader and moments.
+fn stl_volume_and_centroid(path: &std::path::Path) -> (f64, [f64; 3]) {
+    let data = std::fs::read(path).unwrap();
+    let n = u32::from_le_bytes(data[80..84].try_into().unwrap()) as usize;
+    assert_eq!(data.len(), 84 + 50 * n, "{}", path.display());
+    let (mut volume, mut first) = (0.0, [0.0; 3]);
+    for t in 0..n {
+        let at = |k: usize| -> [f64; 3] {
+            let o = 84 + 50 * t + 12 + 12 * k;
+            [0, 1, 2].map(|i| f32::from_le_bytes(data[o + 4 * i..o + 4 * i + 4].try_into().unwrap()) as f64)
+        };
+        let (a, b, c) = (at(0), at(1), at(2));
+        let det = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+            + a[2] * (b[0] * c[1] - b[1] * c[0]);
+        volume += det / 6.0;
+        for i in 0..3 {
+            first[i] += det / 24.0 * (a[i] + b[i] + c[i]);
+        }
+    }
+    (volume, first.map(|x| x / volume))
+}
 
 fn f(v: &Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
@@ -48,6 +72,17 @@ fn demo_models_fail_solid_and_pass_carved() {
         assert_eq!(read(d)["goal_met"], Value::Bool(true), "{d} meets its carving goal");
         for file in ["interior.obj", "hollow.stl", "trace.json", "convergence.png", "section.png"] {
             assert!(dir.path().join(d).join(file).exists(), "{d}/{file}");
+        }
+        // The carved body the report speaks of is the printed one.
+        let r = read(d);
+        let (volume, com) = stl_volume_and_centroid(&dir.path().join(d).join("hollow.stl"));
+        let want = f(&r["after"]["volume_mm3"]);
+        assert!((volume - want).abs() < 1e-9 * want, "{d}: hollow.stl holds {volume} mm³, the report says {want}");
+        let mass = f(&r["after"]["mass_kg"]);
+        assert!((mass - volume * 1e-9 * f(&r["input"]["density_kg_m3"])).abs() < 1e-9 * mass, "{d}: mass {mass} kg");
+        for (i, c) in com.iter().enumerate() {
+            let want = f(&r["after"]["com_mm"][i]);
+            assert!((c - want).abs() < 1e-9 * (1.0 + want.abs()), "{d}: centre of mass {c} against {want}");
         }
     }
 }
