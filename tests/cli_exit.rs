@@ -611,3 +611,23 @@ fn bench_refuses_bad_options_before_running() {
         assert!(!out.exists(), "{args:?} wrote {}", out.display());
     }
 }
+
+/// Mistakes named for what they are: a directory given as the model, and an option of the
+/// other application given to `keel bound`, are exit 2 with the reason, not "unsupported
+/// format" or an option silently ignored.
+#[test]
+fn mistakes_are_named_for_what_they_are() {
+    let dir = tempfile::tempdir().unwrap();
+    let res = keel().arg("inspect").arg(dir.path()).output().unwrap();
+    assert_eq!(res.status.code(), Some(2));
+    assert!(text(&res.stderr).contains("is a directory, not a mesh file"), "{}", text(&res.stderr));
+    let model = stand_box(dir.path());
+    for (args, said) in [
+        (["--app", "stand", "--draft", "6"], "--draft is for --app float"),
+        (["--app", "float", "--target", "1,1"], "--target is for --app stand"),
+    ] {
+        let res = keel().arg("bound").arg(&model).args(args).output().unwrap();
+        assert_eq!(res.status.code(), Some(2), "{args:?}");
+        assert!(text(&res.stderr).contains(said), "{args:?}: {}", text(&res.stderr));
+    }
+}

@@ -376,9 +376,10 @@ fn solve_float(cells: &Cells, s: &Moments, vt: f64, density: f64, m: f64) -> Res
         let grams = |v: f64| density * v * crate::units::KG_M3_TO_G_MM3;
         return Err(KeelError::Infeasible(format!(
             "the model is too heavy to float at this draft even when hollowed to a {m} mm wall: at most \
-             {free_vol:.0} mm³ of it lies farther than the wall from its surface, so no carving leaves less than \
+             {:.0} mm³ of it lies farther than the wall from its surface, so no carving leaves less than \
              {:.0} mm³ ({:.1} g) of material, and the buoyancy carries {vt:.0} mm³ ({:.1} g). Try a deeper draft, \
              a thinner wall, or a lighter material (at most {} kg/m³)",
+            free_vol.max(0.0),
             s.volume() - free_vol,
             grams(s.volume() - free_vol),
             grams(vt),

@@ -347,15 +347,16 @@ pub fn float_target(outer: &TriMesh, draft: f64, density: f64, fluid_density: f6
     let target_volume = fluid_density * displaced_volume / density;
     let solid_volume = Moments::of_mesh(outer).volume();
     if target_volume > solid_volume {
-        let solid_mass = density * solid_volume * KG_M3_TO_KG_MM3;
-        let needed = fluid_density * displaced_volume * KG_M3_TO_KG_MM3;
+        let solid_mass = density * solid_volume * KG_M3_TO_KG_MM3 * KG_TO_G;
+        let needed = fluid_density * displaced_volume * KG_M3_TO_KG_MM3 * KG_TO_G;
+        // As many decimals as tell the two apart (a model a hair too light), up to six.
+        let d = (1..=6).find(|&d| format!("{solid_mass:.d$}") != format!("{needed:.d$}")).unwrap_or(6);
+        let least = fluid_density * displaced_volume / solid_volume;
+        let dd = (0..=6).find(|&k| format!("{least:.k$}").parse::<f64>().is_ok_and(|x| x >= least)).unwrap_or(6);
         return Err(KeelError::Infeasible(format!(
-            "the model is lighter than the buoyancy at {draft} mm draft even when solid: it weighs {:.1} g \
-             but must weigh {:.1} g to sink that far (carving only removes material). \
-             Choose a smaller draft, or a denser material (at least {:.0} kg/m³).",
-            solid_mass * KG_TO_G,
-            needed * KG_TO_G,
-            fluid_density * displaced_volume / solid_volume
+            "the model is lighter than the buoyancy at {draft} mm draft even when solid: it weighs {solid_mass:.d$} g \
+             but must weigh {needed:.d$} g to sink that far (carving only removes material). \
+             Choose a smaller draft, or a denser material (at least {least:.dd$} kg/m³)."
         )));
     }
     Ok(FloatTarget { waterline_z, displaced_volume, target_volume, cob: im.cob() })

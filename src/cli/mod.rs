@@ -364,6 +364,17 @@ pub struct BoundArgs {
 }
 
 pub fn bound_cmd(a: &BoundArgs) -> Result<u8> {
+    // An option of the other application is a mistake, not something to ignore.
+    let stray = match a.app.as_str() {
+        "float" => {
+            a.target.map(|_| "--target is for --app stand (float's centre of mass goes over its centre of buoyancy)")
+        }
+        "stand" => a.draft.map(|_| "--draft is for --app float (stand has no waterline)"),
+        _ => None,
+    };
+    if let Some(why) = stray {
+        return Err(KeelError::InvalidArgument(why.into()));
+    }
     let density = a.material.density()?;
     let outer = load_model_as(&a.model, &a.units, Purpose::Carve)?;
     let height = outer.bbox().extent().z;

@@ -48,6 +48,12 @@ pub fn check_format(path: &Path) -> Result<()> {
 /// line), `Parse` (syntax, with the line; a truncated binary STL with the bytes
 /// expected and present).
 pub fn read_mesh(path: &Path) -> Result<TriMesh> {
+    if path.is_dir() {
+        return Err(KeelError::InvalidArgument(format!(
+            "{} is a directory, not a mesh file: give the path of an .obj or .stl file",
+            path.display()
+        )));
+    }
     Format::of(path)?;
     let bytes = std::fs::read(path).map_err(|source| KeelError::Io { path: path.to_path_buf(), source })?;
     parse_mesh_bytes(path, &bytes)

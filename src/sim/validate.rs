@@ -558,6 +558,14 @@ fn initial_pair(solid: &super::world::InitialState, carved: &super::world::Initi
 
 pub fn validate_dir(dir: &Path, opts: &ValidateOptions) -> Result<ValidationReport> {
     let report = report::read(&dir.join("report.json"))?;
+    // The results go beside the report: a directory that cannot take them is found before
+    // the simulations, not after.
+    let probe = dir.join(format!(".keel-validate-{}.probe", std::process::id()));
+    std::fs::write(&probe, b"").map_err(|e| KeelError::Output {
+        path: dir.join("validation.json"),
+        reason: format!("{e} (the result directory must be writable)"),
+    })?;
+    let _ = std::fs::remove_file(&probe);
     let printed = printed_bodies(dir, &report)?;
     let mass_check = check_report(&printed, &report)?;
     let (mut validation, scene) = validate(&report, &printed, &report.outer_mesh, opts)?;
@@ -575,13 +583,13 @@ pub fn validate_dir(dir: &Path, opts: &ValidateOptions) -> Result<ValidationRepo
                 let _ = std::fs::remove_file(t);
             }
             let _ = std::fs::remove_file(&tmp);
-            return Err(KeelError::Io { path: tmp, source });
+            return Err(KeelError::Output { path: dir.join(name), reason: source.to_string() });
         }
         temps.push(tmp);
     }
     for ((name, _), tmp) in files.iter().zip(&temps) {
         let path = dir.join(name);
-        std::fs::rename(tmp, &path).map_err(|source| KeelError::Io { path, source })?;
+        std::fs::rename(tmp, &path).map_err(|source| KeelError::Output { path, reason: source.to_string() })?;
     }
     Ok(validation)
 }
