@@ -661,7 +661,6 @@ impl<T> BestSoFar<T> {
     }
 }
 
-/// Which vertices of `void` lie within `radius` of a site in `sites`.
 /// The least motion (Σ|v_i|) within `lo ≤ v ≤ hi` that meets `rows`: the polish's LP. It
 /// corrects the kept quantities alone, so that its moves, and their second-order error,
 /// are no larger than the correction asks: with the step's objective as its cost, every
@@ -694,6 +693,7 @@ fn least_motion(
     Ok(sol)
 }
 
+/// Which vertices of `void` lie within `radius` of a site in `sites`.
 fn held_vertices(void: &TriMesh, sites: &[DVec3], radius: f64) -> Vec<bool> {
     if sites.is_empty() {
         return vec![false; void.vertex_count()];

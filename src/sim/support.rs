@@ -151,6 +151,20 @@ pub fn energy_floor(points: &[DVec3], com: DVec3, direction: DVec3, barrier: f64
 mod tests {
     use super::*;
 
+    /// A box 20×20×60 mm (centre of mass at its middle) turned about its base edge's direction:
+    /// by 90° it lies on its side face, which holds the centre of mass's foot (a rest); by 10°
+    /// it stands on that edge alone (no rest: two points); by 90° about the direction of a box
+    /// whose centre of mass is beyond that face's far end, the face does not hold it.
+    #[test]
+    fn rests_in_3d_on_a_face_that_holds_the_centre_of_mass_only() {
+        let m = crate::mesh::shapes::subdivided_cuboid(DVec3::new(-10.0, -10.0, 0.0), DVec3::new(10.0, 10.0, 60.0), 2);
+        let (com, x) = (DVec3::new(0.0, 0.0, 30.0), DVec3::X);
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        assert!(rests_in_3d(&m.positions, com, x, half_pi, 1e-9));
+        assert!(!rests_in_3d(&m.positions, com, x, 10f64.to_radians(), 1e-9));
+        assert!(!rests_in_3d(&m.positions, DVec3::new(15.0, 0.0, 30.0), x, half_pi, 1e-9));
+    }
+
     /// A box 20×20×60 mm on its base: the tip-over angle about every edge is atan(10/30).
     #[test]
     fn box_support_and_tip_angles() {
