@@ -612,9 +612,9 @@ fn bench_refuses_bad_options_before_running() {
     }
 }
 
-/// Mistakes named for what they are: a directory given as the model, and an option of the
-/// other application given to `keel bound`, are exit 2 with the reason, not "unsupported
-/// format" or an option silently ignored.
+/// Mistakes named for what they are: a directory given as the model, a negative wall given
+/// to `keel inspect` without a void, and an option of the other application given to `keel
+/// bound`, are exit 2 with the reason, not "unsupported format" or an option silently ignored.
 #[test]
 fn mistakes_are_named_for_what_they_are() {
     let dir = tempfile::tempdir().unwrap();
@@ -622,6 +622,10 @@ fn mistakes_are_named_for_what_they_are() {
     assert_eq!(res.status.code(), Some(2));
     assert!(text(&res.stderr).contains("is a directory, not a mesh file"), "{}", text(&res.stderr));
     let model = stand_box(dir.path());
+    // A bad value is bad input even where nothing reads it (no --void: no wall to measure).
+    let res = keel().arg("inspect").arg(&model).args(["--thickness", "-5"]).output().unwrap();
+    assert_eq!(res.status.code(), Some(2), "{}", text(&res.stderr));
+    assert!(text(&res.stderr).contains("--thickness must be positive"), "{}", text(&res.stderr));
     for (args, said) in [
         (["--app", "stand", "--draft", "6"], "--draft is for --app float"),
         (["--app", "float", "--target", "1,1"], "--target is for --app stand"),

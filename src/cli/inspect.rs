@@ -56,6 +56,11 @@ pub fn inspect_json(outer: &TriMesh, void: Option<&TriMesh>, a: &InspectArgs) ->
             a.fluid_density
         )));
     }
+    // A bad option is bad input whether or not anything uses it (without --void the wall is
+    // not measured).
+    if !(a.thickness > 0.0 && a.thickness.is_finite()) {
+        return Err(KeelError::InvalidArgument(format!("--thickness must be positive, got {} mm", a.thickness)));
+    }
     let mut m = Moments::of_mesh(outer);
     if let Some(v) = void {
         m -= Moments::of_mesh(v);
@@ -90,9 +95,6 @@ pub fn inspect_json(outer: &TriMesh, void: Option<&TriMesh>, a: &InspectArgs) ->
         "principal_moments_kg_mm2": principal,
     });
     if let Some(v) = void {
-        if !(a.thickness > 0.0 && a.thickness.is_finite()) {
-            return Err(KeelError::InvalidArgument(format!("--thickness must be positive, got {} mm", a.thickness)));
-        }
         let surface = keel::track::OuterSurface::new(outer)?;
         if let Some(p) = v.positions.iter().find(|&&p| surface.wall(p).phi <= 0.0) {
             return Err(KeelError::InvalidArgument(format!(
