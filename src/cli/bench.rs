@@ -121,21 +121,21 @@ fn mesh_dir(dir: Option<&Path>) -> PathBuf {
     dir.map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("../shared/meshes"))
 }
 
-/// The bench's models, looked for as `NAME.obj` in the mesh directory.
-const BENCH_MODELS: [&str; 5] = ["blub", "elephant", "teapot", "bunny", "spot"];
+/// The bench's models, looked for as `NAME.obj` in the mesh directory: name, application,
+/// wall (mm), draft (mm, float), the pose (`--up`) and the paper's closest model.
+type Wanted = (&'static str, &'static str, f64, f64, Option<DVec3>, Option<&'static Paper>);
+const BENCH_MODELS: [Wanted; 5] = [
+    ("blub", "float", 1.0, 30.0, None, Some(&FISH)),
+    ("elephant", "spin", 1.0, 0.0, Some(ELEPHANT_UP), Some(&ELEPHANT)),
+    ("teapot", "spin", 1.5, 0.0, None, Some(&TEAPOT)),
+    ("bunny", "stand", 1.5, 0.0, None, Some(&DINOSAUR)),
+    ("spot", "stand", 1.5, 0.0, None, None),
+];
 
 fn cases(dir: Option<&Path>, builtin: bool) -> Result<Vec<Case>> {
     let dir = mesh_dir(dir);
     let mut out = Vec::new();
-    type Wanted = (&'static str, &'static str, f64, f64, Option<DVec3>, Option<&'static Paper>);
-    let wanted: [Wanted; 5] = [
-        ("blub", "float", 1.0, 30.0, None, Some(&FISH)),
-        ("elephant", "spin", 1.0, 0.0, Some(ELEPHANT_UP), Some(&ELEPHANT)),
-        ("teapot", "spin", 1.5, 0.0, None, Some(&TEAPOT)),
-        ("bunny", "stand", 1.5, 0.0, None, Some(&DINOSAUR)),
-        ("spot", "stand", 1.5, 0.0, None, None),
-    ];
-    for (name, app, thickness, draft, up, paper) in wanted {
+    for (name, app, thickness, draft, up, paper) in BENCH_MODELS {
         let p = dir.join(format!("{name}.obj"));
         if !builtin && p.exists() {
             let mesh = load_model(&p)?;
@@ -633,12 +633,12 @@ pub fn bench(a: &BenchArgs) -> Result<u8> {
                 dir.display()
             )));
         }
-        if !BENCH_MODELS.iter().any(|m| dir.join(format!("{m}.obj")).exists()) {
+        if !BENCH_MODELS.iter().any(|m| dir.join(format!("{}.obj", m.0)).exists()) {
             return Err(KeelError::InvalidArgument(format!(
                 "--meshes {}: none of {} is there (without --meshes, the bench runs on built-in shapes when \
                  ../shared/meshes is absent)",
                 dir.display(),
-                BENCH_MODELS.map(|m| format!("{m}.obj")).join(", ")
+                BENCH_MODELS.map(|m| format!("{}.obj", m.0)).join(", ")
             )));
         }
     }

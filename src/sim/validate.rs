@@ -380,10 +380,8 @@ pub fn validate(
                 let contact = contact_point(&carved, report.input.contact_mm.map(|c| DVec3::from_array(c) * MM), 1e-6);
                 let carved_min = top_figures(&carved, contact, params.gravity).min_spin_rate_rad_s;
                 let solid_min = top_figures(&solid, contact, params.gravity).min_spin_rate_rad_s;
-                let rate = opts
-                    .spin_rate_rad_s
-                    .or(o.rate_rad_s)
-                    .unwrap_or_else(|| default_spin_rate(&o, carved_min, solid_min));
+                let given = opts.spin_rate_rad_s.or(o.rate_rad_s);
+                let rate = given.unwrap_or_else(|| default_spin_rate(&o, carved_min, solid_min));
                 if !(rate.is_finite() && rate > 0.0) {
                     return Err(KeelError::InvalidArgument(format!(
                         "no usable spin rate ({rate} rad/s): give one, or a carved body whose centre of mass is above its contact"
@@ -401,7 +399,7 @@ pub fn validate(
                     (h.join().unwrap_or_else(|_| Err(KeelError::Solver("the solid top's run panicked".into()))), b)
                 });
                 let (mut a, mut b) = (a?, b?);
-                if opts.spin_rate_rad_s.or(o.rate_rad_s).is_none() {
+                if given.is_none() {
                     let note = format!(
                         "the rate {rate:.1} rad/s was chosen from the two bodies' minimal rates (solid {solid_min:.1}, \
                          carved {carved_min:.1} rad/s), so this margin holds, or fails, by construction; the simulated \
