@@ -139,6 +139,40 @@ fn half_density_box_floats_level_at_half_height() {
     assert!(r.trace.column("heel_deg")[0] > 9.99, "starts heeled 10°");
 }
 
+/// A box 60×40×20 mm of 997 kg/m³ floats with 0.06 mm of freeboard: released with a 10°
+/// heel it goes fully under, being lighter than the water it then displaces rises again, and
+/// rests at its hydrostatic draft; its period rows are outside their linear theory (at ±1° the
+/// deck edge, 0.06 mm above the water, is under). Of 1001 kg/m³ it sinks at once.
+#[test]
+fn a_box_that_goes_under_lighter_than_its_displacement_rises_again() {
+    let outer = shapes::cuboid(DVec3::new(-30.0, -20.0, 0.0), DVec3::new(30.0, 20.0, 20.0));
+    let params = SimParams::default();
+    let wl = 0.01994;
+    let opts = FloatOptions::default();
+    let run = |density: f64| {
+        let b = body(&outer, &[], density);
+        let (lin, ang) = damping_for(&b, 1000.0, wl, params.gravity, opts.damping_ratio).unwrap();
+        let fluid = Fluid { density: 1000.0, waterline_z: wl, linear_damping: lin, angular_damping: ang };
+        let mut r = run_float(&b, fluid, design_draft(&b, wl), &opts, &params).unwrap();
+        keel::sim::float::check_theory(&mut r, &b, fluid, &opts, &params).unwrap();
+        r.metrics
+    };
+    let m = run(997.0);
+    eprintln!("box 997: {} (under {:.2} s)", m.verdict, m.submerged_s);
+    assert!(!m.sank && m.submerged_s > 0.0, "{m:?}");
+    assert!(m.passed, "{}", m.verdict);
+    // Rests where 997 kg/m³ of box displaces its mass: 0.997 × 20 mm.
+    assert!((m.final_draft_mm.unwrap() - 19.94).abs() < 1e-4, "{:?}", m.final_draft_mm);
+    let periods: Vec<_> = m.theory.iter().filter(|t| t.quantity.starts_with("period_")).collect();
+    assert_eq!(periods.len(), 2, "{:?}", m.theory);
+    for t in periods {
+        let why = t.not_applicable.as_deref().unwrap_or_default();
+        assert!(why.contains("not linear"), "{t:?}");
+    }
+    let heavy = run(1001.0);
+    assert!(heavy.sank && heavy.verdict.contains("displaces at most"), "{}", heavy.verdict);
+}
+
 /// Quasi-static GZ of a box barge 60×40×20 mm at half immersion: the simulated restoring
 /// moment / (m g) matches the wall-sided closed form `GZ = sin θ (GM + ½ BM tan²θ)` up to the
 /// deck-edge angle, and keel::hydro's GZ curve to 60° (a different integration of the

@@ -205,6 +205,7 @@ class Immersion:
         # Columns: det, n (3), det*s (3), s n^T (9): summed over the immersed triangles.
         self.table = np.hstack([det[:, None], n, det[:, None] * s, (s[:, :, None] * n[:, None, :]).reshape(-1, 9)])
         self.centre = 0.5 * (self.verts.min(axis=0) + self.verts.max(axis=0))
+        self.volume = det.sum() / 6.0
 
     def at(self, r, t, waterline_z):
         """(volume m^3, centre of buoyancy m (world), waterplane area m^2, lowest z, highest z)
@@ -658,6 +659,10 @@ def run_float(sim, scenario, which, verts, tris, initial=None):
     draft = None
 
     immersion = Immersion(verts, tris)
+    # Fully under the waterline, a body sinks only if it is at least as heavy as the fluid it
+    # then displaces; a lighter one rises again and sank only if still under at the end.
+    heavy = sim.model.body_mass[sim.body] >= rho * immersion.volume
+    submerged_s = 0.0
 
     def apply():
         vol, cob, _, zmin, zmax = immersion.at(sim.rotation(), sim.position(), wl)
@@ -684,16 +689,20 @@ def run_float(sim, scenario, which, verts, tris, initial=None):
         sim.step()
         zmin, zmax = apply()
         if zmax < wl:
-            sank = True
-            break
+            submerged_s += sim.dt
+            if heavy:
+                sank = True
+                break
         record()
         draft = wl - zmin
         if sim.time >= window - 1e-12:
             settled_tilt = max(settled_tilt, sim.tilt())
             dmin, dmax = min(dmin, draft), max(dmax, draft)
+    sank = bool(sank or zmax < wl)
     heel, trim = heel_trim(sim.rotation())
     out = {
         "sank": sank,
+        "submerged_s": submerged_s,
         "final_heel_deg": math.degrees(heel),
         "final_trim_deg": math.degrees(trim),
         "settled_tilt_deg": math.degrees(settled_tilt),

@@ -238,8 +238,13 @@ pub struct FloatMetrics {
     pub draft_spread: Option<f64>,
     /// Time after which the tilt stays within the limit and the draft within tolerance (s).
     pub settle_time_s: Option<f64>,
-    /// Whether the body sank (its top went under the waterline).
+    /// Whether the body sank: it went fully under the waterline being at least as heavy as
+    /// the fluid it displaces there, or it was still fully under at the end of the run.
     pub sank: bool,
+    /// Time the body spent fully under the waterline (s): a body lighter than its full
+    /// displacement that goes under rises again, and sinks only if it is still under at the end.
+    #[serde(default)]
+    pub submerged_s: f64,
     /// The hydrostatic free-floating equilibrium from the same initial heel
     /// (`keel::hydro::free_equilibrium`): heel, trim (°), draft (mm).
     pub hydrostatic_heel_deg: Option<f64>,
@@ -303,6 +308,8 @@ pub fn run_float(
     let (mut dmin, mut dmax) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut last_unsettled = 0.0;
     let level = opts.level_limit_deg.to_radians();
+    let heavy = sinks_when_under(body, fluid);
+    let mut submerged_s = 0.0;
     let mut b = field.apply(&mut world);
     let sample = |w: &World, b: &Buoyancy, trace: &mut Trace| {
         let (heel, trim) = heel_trim(w.pose().rotation);
@@ -320,9 +327,12 @@ pub fn run_float(
         world.step();
         b = field.apply(&mut world);
         if b.z_max < fluid.waterline_z {
-            sank = true;
-            sample(&world, &b, &mut trace);
-            break;
+            submerged_s += params.dt;
+            if heavy {
+                sank = true;
+                sample(&world, &b, &mut trace);
+                break;
+            }
         }
         let tilt = world.tilt();
         let draft = fluid.waterline_z - b.z_min;
@@ -338,6 +348,7 @@ pub fn run_float(
             sample(&world, &b, &mut trace);
         }
     }
+    sank |= b.z_max < fluid.waterline_z;
     let (heel, trim) = heel_trim(world.pose().rotation);
     let tilt = world.tilt();
     let draft = (!sank).then_some(fluid.waterline_z - b.z_min);
@@ -351,13 +362,25 @@ pub fn run_float(
     let passed = level_ok && draft_ok;
     let limit = opts.level_limit_deg;
     let tol = 100.0 * opts.draft_tolerance;
-    let verdict = if sank {
-        let full = body.surface.signed_volume() * fluid.density;
+    let full = body.surface.signed_volume() * fluid.density;
+    let verdict = if sank && heavy {
         format!("sinks: {:.1} g but displaces at most {:.1} g of fluid", body.mass.mass * KG_TO_G, full * KG_TO_G)
+    } else if sank {
+        format!(
+            "sinks: went fully under and was still under after {:.0} s ({:.4} g, {:.4} g of fluid displaced when fully under)",
+            opts.seconds,
+            body.mass.mass * KG_TO_G,
+            full * KG_TO_G
+        )
     } else {
         let e = 100.0 * draft_error.unwrap_or(f64::NAN);
         let d = draft.unwrap_or(f64::NAN) / MM;
-        match (level_ok, draft_ok) {
+        let under = if submerged_s > 0.0 {
+            format!("; went fully under for {submerged_s:.2} s and rose again")
+        } else {
+            String::new()
+        };
+        let v = match (level_ok, draft_ok) {
             (true, true) => format!(
                 "floats level: heel settles at {:.1}°, trim {:.1}° (limit {limit:.0}°), draft {d:.1} mm ({e:+.1} % of design, limit {tol:.0} %)",
                 heel.to_degrees(), trim.to_degrees()
@@ -370,7 +393,8 @@ pub fn run_float(
                 "floats level but at the wrong depth: draft {d:.1} mm is {e:+.1} % off the design {:.1} mm (limit {tol:.0} %)",
                 design_draft / MM
             ),
-        }
+        };
+        v + &under
     };
     let mesh_mm = body.surface_mm();
     let com_mm = body.mass.com / MM;
@@ -396,6 +420,7 @@ pub fn run_float(
         draft_spread: spread,
         settle_time_s: passed.then_some(last_unsettled),
         sank,
+        submerged_s,
         hydrostatic_heel_deg: eq.map(|e| e.heel_deg),
         hydrostatic_trim_deg: eq.map(|e| e.trim_deg),
         hydrostatic_draft_mm: eq.map(|e| e.draft),
@@ -530,17 +555,43 @@ pub fn release_rest(
     let mut world = World::new(body, InitialState::at_rest(pose), false, params)?;
     let mut field = BuoyancyField::new(body, fluid, params.gravity);
     let steps = (opts.seconds / params.dt).round() as usize;
+    let heavy = sinks_when_under(body, fluid);
     let mut b = field.apply(&mut world);
     for _ in 0..steps {
         world.step();
         b = field.apply(&mut world);
-        if b.z_max < fluid.waterline_z {
+        if heavy && b.z_max < fluid.waterline_z {
             let (h, t) = heel_trim(world.pose().rotation);
             return Ok((h, t, None));
         }
     }
     let (h, t) = heel_trim(world.pose().rotation);
-    Ok((h, t, Some(fluid.waterline_z - b.z_min)))
+    Ok((h, t, (b.z_max >= fluid.waterline_z).then_some(fluid.waterline_z - b.z_min)))
+}
+
+/// Largest departure of the righting stiffness over the period check's amplitude from the
+/// linear one the formula assumes (relative): more than this and the row is outside its theory.
+/// The period goes as the stiffness to the power −½, so this leaves it within about 1 %.
+pub const PERIOD_LINEARITY: f64 = 0.02;
+
+/// The relative departure of the righting lever at ±[`PERIOD_HEEL_DEG`] about the horizontal
+/// axis at `deg` (trim fixed, heave solved: `keel::hydro::gz_curve`) from `GM sin θ` (`gm` mm)
+/// of the body `posed` at rest, the larger of the two sides; None when it cannot be computed.
+fn lever_bend(posed: &TriMesh, mass: f64, com: DVec3, density: f64, deg: f64, gm: f64) -> Option<f64> {
+    let lin = gm * PERIOD_HEEL_DEG.to_radians().sin();
+    [deg, deg + 180.0]
+        .iter()
+        .map(|&d| {
+            let p = hydro::gz_curve(posed, mass, com, density, d.rem_euclid(360.0), &[PERIOD_HEEL_DEG]).ok()?;
+            Some(p[0].gz_mm / lin - 1.0)
+        })
+        .try_fold(0.0f64, |worst, b| b.map(|b| if b.abs() > worst.abs() { b } else { worst }))
+}
+
+/// Whether `body`, once fully under the waterline, sinks: at least as heavy as the fluid it
+/// then displaces (its whole volume). A lighter one rises again, however slowly.
+fn sinks_when_under(body: &SimBody, fluid: Fluid) -> bool {
+    body.mass.mass >= body.surface.signed_volume() * fluid.density
 }
 
 /// Tolerance of the rest pose against the free equilibrium: heel and trim (°). Both sides
@@ -683,12 +734,21 @@ pub fn check_theory(
         let lever = (u.x * c.y - u.y * c.x) * MM;
         let k_zz = fluid.density * params.gravity * h.waterplane.area * MM * MM;
         let coupling = (k_zz * lever).powi(2) / (k_zz * (weight * gm + k_zz * lever * lever));
-        let outside = (coupling > 0.01).then(|| {
-            format!(
+        let bend = lever_bend(&posed, body.mass.mass, com_mm, fluid.density, deg, gm / MM);
+        let outside = if coupling > 0.01 {
+            Some(format!(
                 "the centre of flotation is {:.2} mm off the axis: heave and rotation couple (k_zθ²/(k_zz k_θθ) = {coupling:.3})",
                 lever / MM
-            )
-        });
+            ))
+        } else {
+            bend.filter(|b| b.abs() > PERIOD_LINEARITY).map(|b| {
+                format!(
+                    "the righting lever at ±{PERIOD_HEEL_DEG}° is {:+.1} % off GM sin θ: the restoring moment is not \
+                     linear over the oscillation: an edge of the deck or the bottom crosses the waterline within it",
+                    100.0 * b
+                )
+            })
+        };
         rows.push(TheoryCheck::relative(
             name,
             predicted,
