@@ -559,6 +559,68 @@ mod tests {
         }
     }
 
+    /// Free-trim GZ of a box against a closed form. Box L × B × D (body frame, bottom at z = 0),
+    /// centre of mass G off the middle along x, heeled by θ about x and trimmed by ψ about y
+    /// (`R = R_y(ψ) R_x(θ)`). While the waterline crosses only the sides, the immersed part in
+    /// the body frame lies below the plane `z = d + a x + b y` (`(a, b) = −(n_x, n_y)/n_z`,
+    /// `n = Rᵀ ẑ`), so `d = V/(L B)` and its centroid is `(a L²/12d, b B²/12d,
+    /// (d² + a² L²/12 + b² B²/12)/2d)`. Free trim solves `(R (B − G))·x̂ = 0` for ψ (bisection,
+    /// here); then `GZ = (R (B − G))·(x̂ × ẑ)`. Each pose is checked to be wall-sided.
+    #[test]
+    fn free_trim_gz_of_a_box_matches_the_closed_form() {
+        let (l, b, d) = (60.0, 40.0, 20.0);
+        let m = crate::mesh::shapes::cuboid(DVec3::new(-30.0, -20.0, 0.0), DVec3::new(30.0, 20.0, 20.0));
+        let com = DVec3::new(4.0, 0.0, 7.0);
+        let mass = 0.024; // kg: 24 000 mm³ of water, d = 10 mm
+        let draft = mass / (1000.0 * KG_M3_TO_KG_MM3) / (l * b);
+        let pose = |theta: f64, psi: f64| {
+            let r = DMat3::from_axis_angle(DVec3::Y, psi) * DMat3::from_axis_angle(DVec3::X, theta);
+            let n = r.transpose() * DVec3::Z;
+            let (sa, sb) = (-n.x / n.z, -n.y / n.z);
+            let cob = DVec3::new(
+                sa * l * l / (12.0 * draft),
+                sb * b * b / (12.0 * draft),
+                (draft * draft + sa * sa * l * l / 12.0 + sb * sb * b * b / 12.0) / (2.0 * draft),
+            );
+            // Waterline heights at the four vertical edges: strictly between bottom and deck.
+            let sided = [(-0.5, -0.5), (-0.5, 0.5), (0.5, -0.5), (0.5, 0.5)].iter().all(|(x, y)| {
+                let h = draft + sa * x * l + sb * y * b;
+                h > 0.0 && h < d
+            });
+            (r * (cob - com), sided)
+        };
+        let angles = [0.0, 3.0, 6.0, 10.0, 14.0];
+        let free = gz_curve_free_trim(&m, mass, com, 1000.0, 0.0, &angles).unwrap();
+        for p in &free {
+            let theta = p.heel_deg.to_radians();
+            let (mut lo, mut hi) = (-0.4, 0.4);
+            let f = |psi: f64| pose(theta, psi).0.x;
+            assert!(f(lo) * f(hi) < 0.0);
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if f(mid) * f(lo) > 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let psi = 0.5 * (lo + hi);
+            let (offset, sided) = pose(theta, psi);
+            assert!(sided, "θ {}: the solved pose is not wall-sided", p.heel_deg);
+            let want = offset.dot(DVec3::X.cross(DVec3::Z));
+            eprintln!(
+                "free trim θ = {}°: ψ = {:.4}°, GZ {:.9} mm, closed form {want:.9}",
+                p.heel_deg,
+                psi.to_degrees(),
+                p.gz_mm
+            );
+            assert!((p.gz_mm - want).abs() < 1e-7, "θ {}: {} against {want}", p.heel_deg, p.gz_mm);
+        }
+        // Fixed trim differs (the trimming moment changes the lever): the comparison can fail.
+        let fixed = gz_curve(&m, mass, com, 1000.0, 0.0, &angles).unwrap();
+        assert!((fixed[4].gz_mm - free[4].gz_mm).abs() > 1e-3, "{} {}", fixed[4].gz_mm, free[4].gz_mm);
+    }
+
     /// Free trim: a box whose centre of mass is off its middle along x, heeled about x. At
     /// fixed trim the centre of buoyancy is off the centre of mass along x (a trimming
     /// moment); with free trim that offset is solved to zero, and the box's GZ about x is
