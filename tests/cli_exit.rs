@@ -296,6 +296,24 @@ fn negative_numbers_are_accepted_everywhere() {
     assert_eq!(report(&out)["input"]["contact_mm"], json!([-0.5, 0.0, -10.0]));
 }
 
+/// `inspect --com` outside the model (a wrong unit, a typo) is bad input that names the box
+/// the centre of mass must lie in; on the box's face it is accepted.
+#[test]
+fn inspect_com_outside_the_model_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = write(dir.path(), "box.obj", &shapes::cuboid(DVec3::splat(-10.0), DVec3::splat(10.0)));
+    let res = keel().arg("inspect").arg(&model).args(["--com", "500,0,0"]).output().unwrap();
+    assert_eq!(res.status.code(), Some(2), "{}", text(&res.stdout));
+    let err = text(&res.stderr);
+    assert!(
+        err.contains("--com (500.000, 0.000, 0.000) mm is outside the model's bounding box (-10.000 to 10.000"),
+        "{err}"
+    );
+    assert!(res.stdout.is_empty());
+    let res = keel().arg("inspect").arg(&model).args(["--com", "10,0,-10", "--json"]).output().unwrap();
+    assert!(res.status.success(), "{}", text(&res.stderr));
+}
+
 /// `inspect --draft` gives the hydrostatics at that waterline for a body heavier than its
 /// displacement (exit 0, "floats": false), and the GZ curve of that displacement.
 #[test]

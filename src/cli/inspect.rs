@@ -79,6 +79,16 @@ pub fn inspect_json(outer: &TriMesh, void: Option<&TriMesh>, a: &InspectArgs) ->
         mp.mass = mass;
     }
     if let Some(c) = a.com {
+        // The centre of mass of any loading lies in the convex hull of the body, so within
+        // its bounding box: a point outside it is a typo or a wrong unit.
+        let b = outer.bbox();
+        if c.cmplt(b.min).any() || c.cmpgt(b.max).any() {
+            return Err(KeelError::InvalidArgument(format!(
+                "--com ({:.3}, {:.3}, {:.3}) mm is outside the model's bounding box ({:.3} to {:.3}, {:.3} to {:.3}, \
+                 {:.3} to {:.3} mm); a centre of mass lies within the body: give a point inside the model, in mm",
+                c.x, c.y, c.z, b.min.x, b.max.x, b.min.y, b.max.y, b.min.z, b.max.z
+            )));
+        }
         mp.com = c;
     }
     let principal = {
