@@ -463,6 +463,11 @@ fn smoothed_multipliers(
             if f.norm() <= 1e-10 * scale {
                 break;
             }
+            // A residual gone NaN (a Jacobian with no variable inside its range gives an
+            // infinite step) stays NaN and ends with no multipliers: said at once.
+            if f.norm().is_nan() {
+                return None;
+            }
             let reg = 1e-12 * (jm.trace() + 1e-300);
             for a in 0..k {
                 jm[(a, a)] += reg;
