@@ -146,6 +146,13 @@ fn exit_3_when_infeasible_before_carving() {
     assert_eq!(res.status.code(), Some(3));
     assert!(text(&res.stderr).contains("no support polygon"));
     assert!(!out.exists(), "nothing may be written");
+    // A model no thicker than two walls, in any application: the sizes are named.
+    for (app, extra) in [("stand", &[][..]), ("spin", &[][..]), ("float", &["--draft", "2e-29"][..])] {
+        let res = run(app, &model, &[extra, &["--scale", "1e-30", "--quiet", "--out"]].concat(), &out);
+        assert_eq!(res.status.code(), Some(3), "{app}: {}", text(&res.stderr));
+        assert!(text(&res.stderr).contains("no room for a void: the model is 4.000e-29 × "), "{}", text(&res.stderr));
+        assert!(!out.exists(), "nothing may be written");
+    }
 }
 
 /// Exit 4: an egg carved to spin on its tip, validated at a fifth of its minimal spin rate,

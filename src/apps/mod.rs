@@ -141,6 +141,36 @@ impl CarveOptions {
         Ok(())
     }
 
+    /// [`Self::check`], then whether `outer` has room for a void at all: no point of a body
+    /// is farther from its surface than half its smallest extent (the vertical or horizontal
+    /// ray through it meets the surface within the bounding box), so a model no thicker than
+    /// two walls has none (a model in the wrong unit, most often).
+    pub fn check_for(&self, outer: &TriMesh) -> Result<()> {
+        self.check()?;
+        self.check_room(outer)
+    }
+
+    /// The room test of [`Self::check_for`] alone (for a request that may need no void).
+    pub fn check_room(&self, outer: &TriMesh) -> Result<()> {
+        let b = outer.bbox();
+        let size = b.max - b.min;
+        let smallest = size.min_element();
+        if smallest <= 2.0 * self.thickness {
+            let f = |x: f64| if x >= 0.01 { format!("{x:.2}") } else { format!("{x:.3e}") };
+            return Err(KeelError::Infeasible(format!(
+                "no room for a void: the model is {} × {} × {} mm, and {} mm across is not more than two walls of \
+                 {} mm ({} mm); give a thinner --thickness, or check --units/--scale",
+                f(size.x),
+                f(size.y),
+                f(size.z),
+                f(smallest),
+                self.thickness,
+                2.0 * self.thickness
+            )));
+        }
+        Ok(())
+    }
+
     /// The number of void vertices the coarse steps aim at (every step first, when below
     /// `void_vertices`).
     pub fn first_steps_vertices(&self) -> usize {

@@ -32,7 +32,7 @@ pub fn run_carve(
     smooth: f64,
     mut input: Input,
 ) -> Result<AppOutcome> {
-    opts.check()?;
+    opts.check_for(outer)?;
     // The centre of mass of any carving lies in the model's convex hull, so within its box.
     let bb = outer.bbox();
     if !bb.contains(target) {
@@ -67,6 +67,10 @@ pub fn run_carve(
 pub fn run_float(outer: &TriMesh, draft: f64, fluid: f64, opts: &CarveOptions, mut input: Input) -> Result<AppOutcome> {
     opts.check()?;
     let target = super::float_target(outer, draft, opts.density, fluid)?;
+    // A solid that floats at the draft as it is needs no void, nor room for one.
+    if target.target_volume < outer.signed_volume() * (1.0 - 1e-9) {
+        opts.check_room(outer)?;
+    }
     // The optimality bound doubles as the pre-check: no fractional void meeting the
     // equalities means no carving can (exit 3 before carving).
     let problem = BoundProblem::Float { target_volume: target.target_volume, cob: target.cob, density: opts.density };
@@ -108,7 +112,7 @@ pub fn run_float(outer: &TriMesh, draft: f64, fluid: f64, opts: &CarveOptions, m
 /// carving, the top's figures before and after, the tip's radius of curvature, the
 /// printing-tolerance table and the goal.
 pub fn run_spin(outer: &TriMesh, given: Option<DVec3>, opts: &CarveOptions, mut input: Input) -> Result<AppOutcome> {
-    opts.check()?;
+    opts.check_for(outer)?;
     if let Some(c) = given {
         check_contact(outer, c)?;
     }
@@ -211,7 +215,7 @@ pub struct StandPlan {
 /// support's centroid) inside it, and the optimality bound (a target out of its reach is
 /// noted, not refused).
 pub fn plan_stand(outer: &TriMesh, tolerance: f64, target: Option<DVec2>, opts: &CarveOptions) -> Result<StandPlan> {
-    opts.check()?;
+    opts.check_for(outer)?;
     support::check_contact_tolerance(tolerance)?;
     let poly = support::support_polygon(outer, tolerance);
     let (area, centroid) = support::polygon_area_centroid(&poly);
