@@ -681,7 +681,8 @@ pub fn check_theory(
             rows.push(TheoryCheck::new(&format!("{label}draft_mm"), eq.draft, d / MM, REST_DRAFT_TOLERANCE_MM, why));
         }
     };
-    // The equilibrium the release about x descends to (the solver started from the same heel).
+    // The equilibrium the release about x descends to (the solver started from the same heel);
+    // where that start does not converge, the default start's (which did).
     let eq_x = hydro::free_equilibrium(
         &mesh_mm,
         body.mass.mass,
@@ -689,6 +690,8 @@ pub fn check_theory(
         fluid.density,
         &hydro::EquilibriumOptions { start_heel_deg: opts.initial_heel_deg, ..Default::default() },
     )
+    .ok()
+    .filter(|e| e.converged)
     .unwrap_or(eq);
     let mut rows = Vec::new();
     rest_rows(
