@@ -98,7 +98,10 @@ fn check_result(dir: &Path, input: &TriMesh, thickness: f64, density: f64) -> (V
     let (void_checked, info) = check::validate_model(void.clone()).expect("the void is a valid closed mesh");
     assert!(!info.flipped, "the void's normals point out of the void");
     assert!(!intersect::meshes_intersect(outer, &void), "the void crosses the outer surface");
-    let tracker = Tracker::new(outer, TrackParams { min_wall: thickness, ..TrackParams::default() }).unwrap();
+    // (Its grid, unused by the exact distances below, coarse enough for a large model.)
+    let target_edge = (size / 140.0).max(2.0);
+    let tracker =
+        Tracker::new(outer, TrackParams { min_wall: thickness, target_edge, ..TrackParams::default() }).unwrap();
     let walls = tracker.outer().wall_all(&void.positions);
     assert!(walls.iter().all(|w| w.phi > 0.0), "every void vertex lies inside the model");
     // The wall holds on every face (1e-3 m tolerance), by an independent sampler; the
@@ -146,6 +149,34 @@ fn assert_status_matches_goal(res: &std::process::Output, out: &Path, name: &str
     let report: Value = serde_json::from_str(&text).unwrap();
     let expected = if report["goal_met"].as_bool() == Some(true) { 0 } else { 5 };
     assert_eq!(res.status.code(), Some(expected), "{name}: {stderr}");
+}
+
+/// A thin-walled large model: a 1 000 × 500 × 400 mm box at a 1.5 mm wall stands with its
+/// centre of mass over its base's centre (within the goal's 1 µm), measured on the files. Its
+/// centre of mass is so sensitive to the void that Step 1's linear steps all overshoot the
+/// target; the least motion onto it closes the gap.
+#[test]
+fn a_thin_walled_metre_box_stands_over_its_centre() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = shapes::cuboid(DVec3::ZERO, DVec3::new(1000.0, 500.0, 400.0));
+    let model = dir.path().join("box.obj");
+    io::write_obj(&model, &input).unwrap();
+    let out = dir.path().join("out");
+    let res = keel()
+        .arg("stand")
+        .arg(&model)
+        .args(["--thickness", "1.5", "--void-vertices", "1500", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(res.status.code(), Some(0), "{}", String::from_utf8_lossy(&res.stderr));
+    let (report, void) = check_result(&out, &input, 1.5, 1200.0);
+    let outer = io::read_mesh(&out.join("outer.obj")).unwrap();
+    let c = (Moments::of_mesh(&outer) - Moments::of_mesh(&void)).centroid();
+    let offset = (c.x - 500.0).hypot(c.y - 250.0);
+    assert!(offset <= 1e-3, "centre of mass {offset} mm off the base's centre");
+    assert!(c.z < 100.0, "lowered: {c:?}");
+    assert_eq!(report["goal_met"], serde_json::json!(true));
 }
 
 /// Eq. 2 on an ellipsoid and a torus: the centre of mass moves at least half-way to a target

@@ -486,6 +486,13 @@ pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Resul
         scale: 0.0,
     };
     let steps = vec![carver.run_step(&first)?];
+    // Near its minimum the LP's full step overshoots a quadratic J, and on a thin-walled model
+    // (a 1 m box at a 1.5 mm wall) even an eighth of u0 moves the centre of mass past the
+    // target, so Step 1 can stop short of it: the least motion that meets the target (the
+    // polish) closes what is left within reach.
+    let on_target =
+        [keep("com x", objectives::com_component(0), 0.0), keep("com y", objectives::com_component(1), 0.0)];
+    carver.polish(&Step { keep: on_target.to_vec(), ..first.clone() }, 16)?;
     let reached = carver.solid().centroid();
     let within = reached.x.hypot(reached.y) < carver.initial_step();
     if !within && opts.starts_coarse(outer) {
