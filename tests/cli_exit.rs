@@ -321,6 +321,28 @@ fn inspect_com_outside_the_model_is_refused() {
     assert!(res.status.success(), "{}", text(&res.stderr));
 }
 
+/// A model of more shells than keel checks the nesting of is inspected with a note saying so;
+/// its volume is that of all of them.
+#[test]
+fn inspect_notes_shells_whose_nesting_is_not_checked() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut many = TriMesh::default();
+    for k in 0..1001 {
+        let o = DVec3::new(3.0 * (k % 40) as f64, 3.0 * (k / 40) as f64, 0.0);
+        many.append(&shapes::cuboid(o, o + DVec3::ONE));
+    }
+    let model = write(dir.path(), "beads.obj", &many);
+    let res = keel().arg("inspect").arg(&model).arg("--json").output().unwrap();
+    assert!(res.status.success(), "{}", text(&res.stderr));
+    assert!(
+        text(&res.stderr).contains("1001 shells, more than the 1000 whose nesting is checked"),
+        "{}",
+        text(&res.stderr)
+    );
+    let v: Value = serde_json::from_slice(&res.stdout).unwrap();
+    assert!((v["volume_mm3"].as_f64().unwrap() - 1001.0).abs() < 1e-9, "{}", v["volume_mm3"]);
+}
+
 /// `inspect --draft` gives the hydrostatics at that waterline for a body heavier than its
 /// displacement (exit 0, "floats": false), and the GZ curve of that displacement.
 #[test]

@@ -13,6 +13,8 @@ pub struct Shells {
     /// another part (two solids overlap, their volume counted twice), or an inward-facing
     /// one outside all material (a cavity in nothing). See [`shells`].
     pub misnested: usize,
+    /// Whether the nesting was checked (not above [`MAX_NESTING_CHECK`] shells).
+    pub nesting_checked: bool,
 }
 
 impl Shells {
@@ -64,7 +66,7 @@ pub fn shells(mesh: &TriMesh) -> Shells {
             }
         }
     }
-    Shells { volumes, misnested }
+    Shells { nesting_checked: comps.len() <= MAX_NESTING_CHECK, volumes, misnested }
 }
 
 /// The most shells whose nesting [`shells`] checks (the check costs shells × triangles).
