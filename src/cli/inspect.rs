@@ -17,7 +17,8 @@ use std::path::PathBuf;
 pub struct InspectArgs {
     /// Model (.obj or .stl, mm, z up).
     pub model: PathBuf,
-    /// A closed mesh of a void inside the model (normals out of the void).
+    /// A closed mesh of a void inside the model (normals out of the void), in the model's units
+    /// (--units and --scale apply to it too).
     #[arg(long)]
     pub void: Option<PathBuf>,
     /// The wall the void should keep (mm): its area closer than this is reported.
