@@ -304,7 +304,8 @@ fn negative_numbers_are_accepted_everywhere() {
 }
 
 /// `inspect --com` outside the model (a wrong unit, a typo) is bad input that names the box
-/// the centre of mass must lie in; on the box's face it is accepted.
+/// the centre of mass must lie in; on the box's face it is accepted, and outside it with
+/// `--mass` (a loading) it is warned about.
 #[test]
 fn inspect_com_outside_the_model_is_refused() {
     let dir = tempfile::tempdir().unwrap();
@@ -319,6 +320,14 @@ fn inspect_com_outside_the_model_is_refused() {
     assert!(res.stdout.is_empty());
     let res = keel().arg("inspect").arg(&model).args(["--com", "10,0,-10", "--json"]).output().unwrap();
     assert!(res.status.success(), "{}", text(&res.stderr));
+    // A loading (--mass) may put it outside: a mast, a rider.
+    let res = keel().arg("inspect").arg(&model).args(["--mass", "0.01", "--com", "0,0,30", "--json"]).output().unwrap();
+    assert!(res.status.success(), "{}", text(&res.stderr));
+    assert!(
+        text(&res.stderr).contains("taken as the centre of mass of the body with its load"),
+        "{}",
+        text(&res.stderr)
+    );
 }
 
 /// A model of more shells than keel checks the nesting of is inspected with a note saying so;

@@ -492,7 +492,12 @@ pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Resul
     // polish) closes what is left within reach.
     let on_target =
         [keep("com x", objectives::com_component(0), 0.0), keep("com y", objectives::com_component(1), 0.0)];
-    carver.polish(&Step { keep: on_target.to_vec(), ..first.clone() }, 16)?;
+    // (A polish that fails, in the LP or the wall pass, leaves the void as Step 1 left it.)
+    if let Err(e) = carver.polish(&Step { keep: on_target.to_vec(), ..first.clone() }, 16) {
+        eprintln!(
+            "keel: note: the least motion onto the target after Step 1 failed ({e}); Step 2 goes on from Step 1's void"
+        );
+    }
     let reached = carver.solid().centroid();
     let within = reached.x.hypot(reached.y) < carver.initial_step();
     if !within && opts.starts_coarse(outer) {

@@ -80,15 +80,23 @@ pub fn inspect_json(outer: &TriMesh, void: Option<&TriMesh>, a: &InspectArgs) ->
         mp.mass = mass;
     }
     if let Some(c) = a.com {
-        // The centre of mass of any loading lies in the convex hull of the body, so within
-        // its bounding box: a point outside it is a typo or a wrong unit.
+        // The centre of mass of the body alone lies in its convex hull, so within its bounding
+        // box: a point outside it is a typo or a wrong unit. With --mass the body may carry a
+        // load (a mast, a rider) that puts it outside: then a warning.
         let b = outer.bbox();
         if c.cmplt(b.min).any() || c.cmpgt(b.max).any() {
-            return Err(KeelError::InvalidArgument(format!(
+            let what = format!(
                 "--com ({:.3}, {:.3}, {:.3}) mm is outside the model's bounding box ({:.3} to {:.3}, {:.3} to {:.3}, \
-                 {:.3} to {:.3} mm); a centre of mass lies within the body: give a point inside the model, in mm",
+                 {:.3} to {:.3} mm)",
                 c.x, c.y, c.z, b.min.x, b.max.x, b.min.y, b.max.y, b.min.z, b.max.z
-            )));
+            );
+            if a.mass.is_none() {
+                return Err(KeelError::InvalidArgument(format!(
+                    "{what}; the centre of mass of the body lies within it: give a point inside the model, in mm \
+                     (or, for a body carrying a load, its --mass too)"
+                )));
+            }
+            eprintln!("keel: warning: {what}: taken as the centre of mass of the body with its load");
         }
         mp.com = c;
     }

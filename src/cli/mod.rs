@@ -54,14 +54,6 @@ pub fn load_model_as(path: &Path, units: &UnitArgs, purpose: Purpose) -> Result<
     if s.misnested > 0 {
         return Err(invalid(MeshDefect::MisnestedShells { count: s.misnested }));
     }
-    if !s.nesting_checked {
-        eprintln!(
-            "keel: note: {what} has {} shells, more than the {} whose nesting is checked: overlapping parts or a \
-             cavity outside all material would go unnoticed (their volumes count as they are)",
-            s.volumes.len(),
-            shells::MAX_NESTING_CHECK
-        );
-    }
     match purpose {
         Purpose::Carve if s.cavities() > 0 => return Err(invalid(MeshDefect::InternalCavity { count: s.cavities() })),
         Purpose::Carve if s.parts() > 1 => return Err(invalid(MeshDefect::SeparateParts { count: s.parts() })),
@@ -73,6 +65,14 @@ pub fn load_model_as(path: &Path, units: &UnitArgs, purpose: Purpose) -> Result<
             s.cavities()
         ),
         _ => {}
+    }
+    if !s.nesting_checked {
+        eprintln!(
+            "keel: note: {what} has {} shells, more than the {} whose nesting is checked: overlapping parts or a \
+             cavity outside all material would go unnoticed (their volumes count as they are)",
+            s.volumes.len(),
+            shells::MAX_NESTING_CHECK
+        );
     }
     if !units.given() {
         if let Some(w) = material::size_warning(&what, &mesh) {

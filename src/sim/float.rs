@@ -569,10 +569,13 @@ pub fn release_rest(
     Ok((h, t, (b.z_max >= fluid.waterline_z).then_some(fluid.waterline_z - b.z_min)))
 }
 
-/// Largest departure of the righting stiffness over the period check's amplitude from the
-/// linear one the formula assumes (relative): more than this and the row is outside its theory.
-/// The period goes as the stiffness to the power −½, so this leaves it within about 1 %.
-pub const PERIOD_LINEARITY: f64 = 0.02;
+/// Largest departure of the righting lever at the period check's amplitude from the linear
+/// `GM sin θ` the formula assumes (relative): more than this and the row is outside its theory.
+/// A stiffness that departs so by the amplitude shifts the period by ⅜ to ½ of it (the period
+/// goes as the stiffness to the power −½, averaged over the swing): 1.1 to 1.5 %, half the
+/// tolerance. (A wall-sided body departs by ½ (BM/GM) tan²θ, 1.5e-4 BM/GM at 1°: beyond this
+/// only where BM is some 200 times GM.)
+pub const PERIOD_LINEARITY: f64 = 0.03;
 
 /// The relative departure of the righting lever at ±[`PERIOD_HEEL_DEG`] about the horizontal
 /// axis at `deg` (trim fixed, heave solved: `keel::hydro::gz_curve`) from `GM sin θ` (`gm` mm)
@@ -745,9 +748,14 @@ pub fn check_theory(
             ))
         } else {
             bend.filter(|b| b.abs() > PERIOD_LINEARITY).map(|b| {
+                let why = if b < 0.0 {
+                    "an edge of the deck or the bottom crosses the waterline within it"
+                } else {
+                    "the waterplane widens as the body heels (GM small against BM)"
+                };
                 format!(
                     "the righting lever at ±{PERIOD_HEEL_DEG}° is {:+.1} % off GM sin θ: the restoring moment is not \
-                     linear over the oscillation: an edge of the deck or the bottom crosses the waterline within it",
+                     linear over the oscillation; {why}",
                     100.0 * b
                 )
             })

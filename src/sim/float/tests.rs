@@ -43,3 +43,29 @@ fn buoyancy_of_a_heeled_box_matches_the_prism() {
     let cob_body = pose.rotation.inverse() * (got.cob / MM);
     assert!((cob_body.y + y_b).abs() < 1e-9 && (cob_body.z - z_b).abs() < 1e-9, "{cob_body} vs y {} z {z_b}", -y_b);
 }
+
+/// The period rows' linearity measure against the wall-sided closed form: a box barge
+/// 60 × 40 × 20 mm at half its height departs from `GM sin θ` at 1° by `½ (BM/GM) tan²1°`
+/// (BM = B²/12T, GM = T/2 + BM − KG) about both axes; with 0.06 mm of freeboard the deck edge
+/// is under at 1° and the lever falls far short.
+#[test]
+fn lever_bend_is_the_wall_sided_departure() {
+    let m = shapes::cuboid(DVec3::new(-30.0, -20.0, 0.0), DVec3::new(30.0, 20.0, 20.0));
+    let com = DVec3::new(0.0, 0.0, 10.0);
+    let t1 = PERIOD_HEEL_DEG.to_radians().tan();
+    for (deg, beam) in [(0.0, 40.0), (90.0, 60.0)] {
+        let (t, mass) = (10.0, 0.024);
+        let bm = beam * beam / (12.0 * t);
+        let gm = t / 2.0 + bm - com.z;
+        let want = 0.5 * bm / gm * t1 * t1;
+        let got = lever_bend(&m, mass, com, 1000.0, deg, gm).unwrap();
+        assert!((got - want).abs() < 1e-9, "axis {deg}°: {got} against {want}");
+        assert!(got.abs() < PERIOD_LINEARITY);
+    }
+    // Draft 19.94 mm: the deck edge (20 mm beam half-width away) is under at 1°.
+    let (t, mass) = (19.94, 0.024 * 19.94 / 10.0);
+    let bm = 40.0f64 * 40.0 / (12.0 * t);
+    let gm = t / 2.0 + bm - com.z;
+    let got = lever_bend(&m, mass, com, 1000.0, 0.0, gm).unwrap();
+    assert!(got < -PERIOD_LINEARITY, "{got}");
+}
