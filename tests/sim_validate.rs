@@ -332,15 +332,22 @@ fn hollow_stl_is_the_carved_body_when_there_is_no_void_mesh() {
     assert!(e.exit_code() == 2 && e.to_string().contains("no void mesh"), "{e}");
 }
 
-/// The MuJoCo cross-check (validate/mujoco_check.py) agrees with rapier on the three
-/// directories. Needs a Python with mujoco and numpy: set KEEL_PYTHON to it and run with
+/// The MuJoCo cross-check (validate/mujoco_check.py) agrees with rapier on the four
+/// directories (the last a float awash, which goes under in both engines and rises again). Needs a Python with mujoco and numpy: set KEEL_PYTHON to it and run with
 /// `--ignored`.
 #[test]
 #[ignore]
 fn mujoco_agrees() {
     let python = std::env::var("KEEL_PYTHON").expect("set KEEL_PYTHON to a python with mujoco and numpy");
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("validate/mujoco_check.py");
-    for write in [sim_support::write_stand_dir as fn(&Path), sim_support::write_spin_dir, sim_support::write_float_dir]
+    for (k, write) in [
+        sim_support::write_stand_dir as fn(&Path),
+        sim_support::write_spin_dir,
+        sim_support::write_float_dir,
+        sim_support::write_float_awash_dir,
+    ]
+    .into_iter()
+    .enumerate()
     {
         let tmp = tempfile::tempdir().unwrap();
         write(tmp.path());
@@ -350,5 +357,20 @@ fn mujoco_agrees() {
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let v = read_json(&tmp.path().join("mujoco_check.json"));
         assert_eq!(v["agree"], Value::Bool(true));
+        if k == 3 {
+            // Both engines took the body under and let it rise again.
+            let r = read_json(&tmp.path().join("validation.json"));
+            let under = |x: &Value| x.as_f64().unwrap_or(0.0);
+            assert!(
+                under(&r["scenarios"][0]["carved"]["submerged_s"]) > 0.0,
+                "rapier: {}",
+                r["scenarios"][0]["carved"]
+            );
+            assert!(
+                under(&v["scenarios"][0]["carved"]["mujoco"]["submerged_s"]) > 0.0,
+                "mujoco: {}",
+                v["scenarios"][0]
+            );
+        }
     }
 }

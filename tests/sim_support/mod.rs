@@ -210,6 +210,18 @@ pub fn write_float_dir_off(dir: &Path, off: f64) {
     write_result_dir(dir, App::Float, &outer, &[&voids[0], &voids[1]], input, Some(waterline));
 }
 
+/// A float result awash: a 60 × 40 × 20 mm box with a small cubic void, of the density that
+/// floats it with 0.06 mm of freeboard. Released heeled 10° it goes fully under and rises
+/// again (lighter than the water it then displaces).
+pub fn write_float_awash_dir(dir: &Path) {
+    let outer = shapes::cuboid(DVec3::new(-30.0, -20.0, 0.0), DVec3::new(30.0, 20.0, 20.0));
+    let void = shapes::cuboid(DVec3::new(-2.0, -2.0, 8.0), DVec3::new(2.0, 2.0, 12.0));
+    let draft = 19.94;
+    let density = 1000.0 * (60.0 * 40.0 * draft) / (60.0 * 40.0 * 20.0 - 64.0);
+    let input = Input { draft_mm: Some(draft), ..input(density, 1000.0) };
+    write_result_dir(dir, App::Float, &outer, &[&void], input, Some(draft));
+}
+
 /// Rotation helper for tests.
 pub fn rot_x(deg: f64) -> DMat3 {
     DMat3::from_rotation_x(deg.to_radians())
