@@ -664,8 +664,12 @@ pub fn check_theory(
                      trim: f64,
                      draft: Option<f64>,
                      eq: &hydro::Equilibrium,
+                     start: &str,
                      rows: &mut Vec<TheoryCheck>| {
-        let why = "free-floating equilibrium of keel::hydro (Newton on heave, heel and trim residuals)";
+        let why = format!(
+            "free-floating equilibrium of keel::hydro (Newton on heave, heel and trim residuals), started {start}"
+        );
+        let why = why.as_str();
         rows.push(TheoryCheck::new(
             &format!("{label}heel_deg"),
             eq.heel_deg,
@@ -686,7 +690,7 @@ pub fn check_theory(
     };
     // The equilibrium the release about x descends to (the solver started from the same heel);
     // where that start does not converge, the default start's (which did).
-    let eq_x = hydro::free_equilibrium(
+    let from_release = hydro::free_equilibrium(
         &mesh_mm,
         body.mass.mass,
         com_mm,
@@ -694,8 +698,12 @@ pub fn check_theory(
         &hydro::EquilibriumOptions { start_heel_deg: opts.initial_heel_deg, ..Default::default() },
     )
     .ok()
-    .filter(|e| e.converged)
-    .unwrap_or(eq);
+    .filter(|e| e.converged);
+    let (eq_x, start_x) = match from_release {
+        Some(e) => (e, format!("from the release's {}° heel", opts.initial_heel_deg)),
+        // A body with two stable poses may rest in the other: the row then disagrees.
+        None => (eq, format!("upright (from the release's {}° heel it did not converge)", opts.initial_heel_deg)),
+    };
     let mut rows = Vec::new();
     rest_rows(
         "rest_after_x_release_",
@@ -703,6 +711,7 @@ pub fn check_theory(
         m.final_trim_deg.to_radians(),
         m.final_draft_mm.map(|d| d * MM),
         &eq_x,
+        &start_x,
         &mut rows,
     );
     // The weakest-GM axis of the rest pose, and the axis across it.
@@ -717,7 +726,7 @@ pub fn check_theory(
         final_trim_deg: t_rel.to_degrees(),
         final_draft_mm: d_rel.map(|d| d / MM),
     });
-    rest_rows("rest_after_weakest_axis_release_", h_rel, t_rel, d_rel, &eq, &mut rows);
+    rest_rows("rest_after_weakest_axis_release_", h_rel, t_rel, d_rel, &eq, "upright", &mut rows);
     let inertia = eq.rotation * body.mass.inertia * eq.rotation.transpose();
     let weight = body.mass.mass * params.gravity;
     for (name, deg) in [("period_weakest_axis_s", alpha), ("period_across_weakest_axis_s", alpha + 90.0)] {
