@@ -216,7 +216,8 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
         written.push(p);
 
         // The agreement table: each theory row inside its assumptions as
-        // (measured − predicted) / tolerance, for both engines (|·| ≤ 1 agrees).
+        // (measured − predicted) / tolerance, for both engines (|·| ≤ 1 agrees); the rows
+        // outside their assumptions in grey.
         let mut rows: Vec<Series> = Vec::new();
         for (which, outcome, color) in [("solid", &sc.solid, SOLID), ("carved", &sc.carved, CARVED)] {
             let rapier: Vec<(f64, f64)> =
@@ -226,6 +227,28 @@ pub fn result_figures(dir: &Path) -> Result<Vec<PathBuf>> {
                 points: rapier,
                 color,
                 dashed: false,
+            });
+            // Rows outside their theory are drawn too, grey: not judged, but not hidden.
+            let outside: Vec<(f64, f64)> = outcome
+                .theory()
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| r.not_applicable.is_some())
+                .filter_map(|(i, r)| {
+                    let v =
+                        scaled_row(false, finite(r.measured), r.lower_bound, finite(r.predicted), finite(r.tolerance));
+                    Some(((i + 1) as f64, v?))
+                })
+                .collect();
+            rows.push(Series {
+                name: if which == "solid" {
+                    "solid, outside its theory (not judged)"
+                } else {
+                    "carved, outside its theory (not judged)"
+                },
+                points: outside,
+                color: REFERENCE,
+                dashed: which == "solid",
             });
             let mj_rows = other.as_ref().and_then(|o| o[which]["theory"].as_array().cloned()).unwrap_or_default();
             let mujoco: Vec<(f64, f64)> =

@@ -110,6 +110,8 @@ fn line_chart_on<DB: DrawingBackend>(
     let hy: Vec<f64> = hlines.iter().map(|h| h.0).collect();
     let (x0, x1, y0, y1) = bounds(series, &hy);
     let (x0, x1) = if markers { (x0.floor() - 0.5, x1.ceil() + 0.5) } else { (x0, x1) };
+    // Dots sit anywhere across the width: room above them for the legend, so it hides none.
+    let y1 = if markers { y1 + 0.45 * (y1 - y0) } else { y1 };
     let mut chart = ChartBuilder::on(&root)
         .caption(title, (FONT, 34))
         .margin(20)
