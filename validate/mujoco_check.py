@@ -780,6 +780,8 @@ def natural_period(sim, scenario, run, verts, tris):
 def within_theory(measured, lower, predicted, tol):
     """Whether a measured value agrees with a theory row: within tol of predicted, or of the
     range [lower, predicted] when the row gives a lower end (keel's TheoryCheck::within)."""
+    if measured is None or predicted is None or tol is None:
+        return False  # a value that could not be measured or predicted (NaN in JSON) agrees with nothing
     if lower is None:
         return abs(measured - predicted) <= tol
     return lower - tol <= measured <= predicted + tol
@@ -942,8 +944,9 @@ def main(argv=None):
                     if m is None:
                         continue
                     ok = outside is not None or within_theory(m, lower, pred, tol)
-                    span = f"predicted {pred:.6g}" if lower is None else f"predicted {lower:.6g} to {pred:.6g}"
-                    checks.append((f"theory {q} ({span})", r, m, f"±{tol:.3g} of theory" + (" (outside)" if outside else ""), bool(ok)))
+                    g = lambda x: "none" if x is None else f"{x:.6g}"  # noqa: E731
+                    span = f"predicted {g(pred)}" if lower is None else f"predicted {g(lower)} to {g(pred)}"
+                    checks.append((f"theory {q} ({span})", r, m, f"±{'none' if tol is None else format(tol, '.3g')} of theory" + (" (outside)" if outside else ""), bool(ok)))
                 margin = rapier.get("margin")
                 if which == "solid" and margin is not None and not margin["passed"]:
                     # Theory says this solid fails: it must fail here too.

@@ -684,9 +684,12 @@ pub fn check_theory(
             REST_ANGLE_TOLERANCE_DEG,
             why,
         ));
-        if let Some(d) = draft {
-            rows.push(TheoryCheck::new(&format!("{label}draft_mm"), eq.draft, d / MM, REST_DRAFT_TOLERANCE_MM, why));
-        }
+        // A release that ended under the waterline has no draft: a row that does not agree.
+        let (d, why) = match draft {
+            Some(d) => (d / MM, why.to_string()),
+            None => (f64::NAN, format!("{why}; this release ended with the body fully under the waterline")),
+        };
+        rows.push(TheoryCheck::new(&format!("{label}draft_mm"), eq.draft, d, REST_DRAFT_TOLERANCE_MM, why));
     };
     // The equilibrium the release about x descends to (the solver started from the same heel);
     // where that start does not converge, the default start's (which did).
