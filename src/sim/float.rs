@@ -308,7 +308,8 @@ pub fn run_float(
     let (mut dmin, mut dmax) = (f64::INFINITY, f64::NEG_INFINITY);
     let mut last_unsettled = 0.0;
     let level = opts.level_limit_deg.to_radians();
-    let heavy = sinks_when_under(body, fluid);
+    let full = full_displacement(body, fluid);
+    let heavy = body.mass.mass >= full;
     let mut submerged_s = 0.0;
     let mut b = field.apply(&mut world);
     let sample = |w: &World, b: &Buoyancy, trace: &mut Trace| {
@@ -362,7 +363,6 @@ pub fn run_float(
     let passed = level_ok && draft_ok;
     let limit = opts.level_limit_deg;
     let tol = 100.0 * opts.draft_tolerance;
-    let full = body.surface.signed_volume() * fluid.density;
     let verdict = if sank && heavy {
         format!("sinks: {:.1} g but displaces at most {:.1} g of fluid", body.mass.mass * KG_TO_G, full * KG_TO_G)
     } else if sank {
@@ -555,7 +555,7 @@ pub fn release_rest(
     let mut world = World::new(body, InitialState::at_rest(pose), false, params)?;
     let mut field = BuoyancyField::new(body, fluid, params.gravity);
     let steps = (opts.seconds / params.dt).round() as usize;
-    let heavy = sinks_when_under(body, fluid);
+    let heavy = body.mass.mass >= full_displacement(body, fluid);
     let mut b = field.apply(&mut world);
     for _ in 0..steps {
         world.step();
@@ -591,10 +591,10 @@ fn lever_bend(posed: &TriMesh, mass: f64, com: DVec3, density: f64, deg: f64, gm
         .try_fold(0.0f64, |worst, b| b.map(|b| if b.abs() > worst.abs() { b } else { worst }))
 }
 
-/// Whether `body`, once fully under the waterline, sinks: at least as heavy as the fluid it
-/// then displaces (its whole volume). A lighter one rises again, however slowly.
-fn sinks_when_under(body: &SimBody, fluid: Fluid) -> bool {
-    body.mass.mass >= body.surface.signed_volume() * fluid.density
+/// The mass of fluid `body` displaces fully under the waterline (kg): a body at least this
+/// heavy sinks once under; a lighter one rises again, however slowly.
+fn full_displacement(body: &SimBody, fluid: Fluid) -> f64 {
+    body.surface.signed_volume() * fluid.density
 }
 
 /// Tolerance of the rest pose against the free equilibrium: heel and trim (°). Both sides
@@ -752,13 +752,14 @@ pub fn check_theory(
         let lever = (u.x * c.y - u.y * c.x) * MM;
         let k_zz = fluid.density * params.gravity * h.waterplane.area * MM * MM;
         let coupling = (k_zz * lever).powi(2) / (k_zz * (weight * gm + k_zz * lever * lever));
-        let bend = lever_bend(&posed, body.mass.mass, com_mm, fluid.density, deg, gm / MM);
         let outside = if coupling > 0.01 {
             Some(format!(
                 "the centre of flotation is {:.2} mm off the axis: heave and rotation couple (k_zθ²/(k_zz k_θθ) = {coupling:.3})",
                 lever / MM
             ))
         } else {
+            // (Measured only where the coupling has not already put the row outside.)
+            let bend = lever_bend(&posed, body.mass.mass, com_mm, fluid.density, deg, gm / MM);
             bend.filter(|b| b.abs() > PERIOD_LINEARITY).map(|b| {
                 let why = if b < 0.0 {
                     "an edge of the deck or the bottom crosses the waterline within it"
