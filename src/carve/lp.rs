@@ -473,18 +473,25 @@ fn smoothed_multipliers(
                 jm[(a, a)] += reg;
             }
             let step = jm.clone().lu().solve(&(-&f))?;
-            // Backtracking on the residual's norm.
+            // Backtracking on the residual's norm. A step that lowers it nowhere down to a
+            // millionth (Newton stalled at a kink of the piecewise-linear residual) is taken
+            // at that length and ends this κ: the next steps would stall there too, each
+            // costing twenty evaluations, and the next κ starts from here.
             let mut t = 1.0;
-            loop {
+            let stalled = loop {
                 let trial: Vec<f64> = (0..k).map(|j| lambda[j] + t * step[j]).collect();
                 let (ft, jt) = eval(&trial, kappa);
-                if ft.norm() < f.norm() || t < 1e-6 {
+                let lower = ft.norm() < f.norm();
+                if lower || t < 1e-6 {
                     lambda = trial;
                     f = ft;
                     jm = jt;
-                    break;
+                    break !lower;
                 }
                 t *= 0.5;
+            };
+            if stalled {
+                break;
             }
         }
         if !lambda.iter().all(|x| x.is_finite() && x.abs() < PENALTY) {
