@@ -179,6 +179,65 @@ fn a_thin_walled_metre_box_stands_over_its_centre() {
     assert_eq!(report["goal_met"], serde_json::json!(true));
 }
 
+/// Volume of the closed, outward-oriented `mesh` below the plane z = `level` (mm³): each
+/// triangle clipped to z ≤ level, its signed tetrahedra taken from a point on the plane, so
+/// that the cap the plane cuts (which lies in it) adds nothing. Written out here so that the
+/// check does not share code with keel's hydrostatics.
+fn volume_below(mesh: &TriMesh, level: f64) -> f64 {
+    let o = DVec3::new(0.0, 0.0, level);
+    let mut six_v = 0.0;
+    for t in 0..mesh.triangles.len() {
+        let c = mesh.corners(t).map(|p| p - o);
+        // Sutherland–Hodgman against z ≤ 0.
+        let mut poly: Vec<DVec3> = Vec::with_capacity(4);
+        for i in 0..3 {
+            let (a, b) = (c[i], c[(i + 1) % 3]);
+            if a.z <= 0.0 {
+                poly.push(a);
+            }
+            if (a.z < 0.0) != (b.z < 0.0) && a.z != b.z {
+                poly.push(a + (b - a) * (a.z / (a.z - b.z)));
+            }
+        }
+        for k in 1..poly.len().saturating_sub(1) {
+            six_v += poly[0].dot(poly[k].cross(poly[k + 1]));
+        }
+    }
+    six_v / 6.0
+}
+
+/// The float's kept volume on a hull with a deep keel (the cross-check's keel boat) at a
+/// 20 mm draft: the printed body weighs what the water it displaces weighs, within the goal's
+/// 1e-6, measured on the files (outer.obj − interior.obj against the outer surface clipped at
+/// the waterline). Vertices whose advance brings a face nearer than the wall are moved back by
+/// the face pass; the polish that did not hold them lost most of each round's correction there
+/// and ended 1.6e-5 off (exit 5).
+#[test]
+fn a_keel_boat_floats_to_its_displacement() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("keel-boat.obj");
+    let made = keel().args(["shapes", "keel-boat", "--out"]).arg(&model).output().unwrap();
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let input = io::read_mesh(&model).unwrap();
+    let out = dir.path().join("out");
+    let res = keel()
+        .arg("float")
+        .arg(&model)
+        .args(["--draft", "20", "--void-vertices", "1500", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(res.status.code(), Some(0), "{}", String::from_utf8_lossy(&res.stderr));
+    let (report, void) = check_result(&out, &input, 1.0, 1200.0);
+    let outer = io::read_mesh(&out.join("outer.obj")).unwrap();
+    let solid = Moments::of_mesh(&outer).volume() - Moments::of_mesh(&void).volume();
+    let displaced = volume_below(&outer, outer.bbox().min.z + 20.0);
+    let error = (1200.0 * solid - 1000.0 * displaced) / (1000.0 * displaced);
+    eprintln!("solid {solid:.3} mm³, displaced {displaced:.3} mm³, relative weight error {error:.2e}");
+    assert!(error.abs() <= 1e-6, "weighs {error:.2e} (relative) off its displacement");
+    assert_eq!(report["goal_met"], serde_json::json!(true));
+}
+
 /// Eq. 2 on an ellipsoid and a torus: the centre of mass moves at least half-way to a target
 /// inside the model (all the way on the ellipsoid, where it is feasible), with valid walls.
 #[test]

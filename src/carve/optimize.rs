@@ -479,7 +479,8 @@ impl Carver {
     /// wall's bounds, for the least motion that meets the equalities to first order
     /// ([`least_motion`]: motions far below the edge length, and only where they correct),
     /// moves the vertices without re-meshing and lifts the faces that came closer than m
-    /// ([`Tracker::settle_wall`]). A round is kept only if it shrinks the residuals
+    /// ([`Tracker::settle_wall`]); a vertex that pass moved back does not advance in the
+    /// rounds after. A round is kept only if it shrinks the residuals
     /// and leaves the tracker's invariants intact; otherwise it is retried with half the box.
     /// It ends when every residual is below [`POLISH_TOLERANCE`] or after `rounds` rounds.
     /// Returns the number of rounds kept.
@@ -491,6 +492,11 @@ impl Carver {
         let residual = |c: &Carver| -> f64 { keep_residual(step, &c.solid().0, c.u0) };
         let mut kept = 0;
         let mut hint: Option<Vec<f64>> = self.multipliers.take();
+        // Vertices the face pass moved back after a round: their advance brought a face nearer
+        // than the wall (a sag the linearisation did not see), and the round's correction
+        // there was undone. They are held (no advance) for the rounds after, which then make
+        // the correction elsewhere instead of losing it to the wall again.
+        let mut held = vec![false; self.void.vertex_count()];
         for _ in 0..rounds {
             let before = residual(self);
             if before < POLISH_TOLERANCE {
@@ -501,7 +507,8 @@ impl Carver {
                 self.wall = Some(self.tracker.wall_state(&self.void, self.sag_reach()));
             }
             let frame = self.linearise(step)?;
-            let (lo, hi) = frame.bounds(cap, &vec![false; self.void.vertex_count()]);
+            held.resize(self.void.vertex_count(), false);
+            let (lo, hi) = frame.bounds(cap, &held);
             let sol = least_motion(&lo, &hi, &frame.rows, self.opts.backend, hint.as_deref())?;
             hint = Some(sol.multipliers);
             let normals = self.void.vertex_normals();
@@ -515,6 +522,14 @@ impl Carver {
             if !settled {
                 cap *= 0.5;
                 continue;
+            }
+            // (The face pass moves vertices only: the same vertices, in the same order.)
+            if next.positions.len() == held.len() {
+                for (((h, p), q), (n, v)) in
+                    held.iter_mut().zip(&next.positions).zip(&self.void.positions).zip(normals.iter().zip(&sol.v))
+                {
+                    *h |= *p != *q + *n * *v;
+                }
             }
             let previous = std::mem::replace(&mut self.void, next);
             let previous_wall = std::mem::replace(&mut self.wall, wall);
