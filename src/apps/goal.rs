@@ -228,8 +228,10 @@ pub fn stand(rep: &Report) -> Goal {
                 "<=",
                 STAND_OFFSET_MM,
                 num(a.map(|a| a.com_offset_mm)),
-                "a thinner wall (--thickness), a target nearer the solid's centre of mass (--target), \
-                 a larger base (--contact-tolerance), or turn the model onto a broader base (--up)",
+                "a thinner wall (--thickness), a finer void (--void-vertices: a coarse one cannot follow \
+                 the wall into the thinner parts, and moves less mass), a target nearer the solid's centre \
+                 of mass (--target), a larger base (--contact-tolerance), or turn the model onto a broader \
+                 base (--up)",
             ),
             Criterion::new(
                 "com_inside_support",

@@ -479,7 +479,7 @@ impl Carver {
     /// wall's bounds, for the least motion that meets the equalities to first order
     /// ([`least_motion`]: motions far below the edge length, and only where they correct),
     /// moves the vertices without re-meshing and lifts the faces that came closer than m
-    /// ([`Tracker::settle_wall`]); a vertex that pass moved back does not advance in the
+    /// ([`Tracker::settle_wall`]); a vertex the wall passes moved does not advance in the
     /// rounds after. A round is kept only if it shrinks the residuals
     /// and leaves the tracker's invariants intact; otherwise it is retried with half the box.
     /// It ends when every residual is below [`POLISH_TOLERANCE`] or after `rounds` rounds.
@@ -492,10 +492,12 @@ impl Carver {
         let residual = |c: &Carver| -> f64 { keep_residual(step, &c.solid().0, c.u0) };
         let mut kept = 0;
         let mut hint: Option<Vec<f64>> = self.multipliers.take();
-        // Vertices the face pass moved back after a round: their advance brought a face nearer
-        // than the wall (a sag the linearisation did not see), and the round's correction
-        // there was undone. They are held (no advance) for the rounds after, which then make
-        // the correction elsewhere instead of losing it to the wall again.
+        // Vertices the wall passes moved after a round (mostly the face pass lifting a face
+        // the round's advance brought nearer than the wall, a sag the linearisation did not
+        // see): the round's correction there was undone. They are held (no advance) for the
+        // rounds after, which then make the correction elsewhere instead of losing it to the
+        // wall again. A round dropped afterwards marks them too: its moves were made from the
+        // same void, and what the wall did to them holds for the retry with a smaller box.
         let mut held = vec![false; self.void.vertex_count()];
         for _ in 0..rounds {
             let before = residual(self);
@@ -507,7 +509,6 @@ impl Carver {
                 self.wall = Some(self.tracker.wall_state(&self.void, self.sag_reach()));
             }
             let frame = self.linearise(step)?;
-            held.resize(self.void.vertex_count(), false);
             let (lo, hi) = frame.bounds(cap, &held);
             let sol = least_motion(&lo, &hi, &frame.rows, self.opts.backend, hint.as_deref())?;
             hint = Some(sol.multipliers);
@@ -523,13 +524,12 @@ impl Carver {
                 cap *= 0.5;
                 continue;
             }
-            // (The face pass moves vertices only: the same vertices, in the same order.)
-            if next.positions.len() == held.len() {
-                for (((h, p), q), (n, v)) in
-                    held.iter_mut().zip(&next.positions).zip(&self.void.positions).zip(normals.iter().zip(&sol.v))
-                {
-                    *h |= *p != *q + *n * *v;
-                }
+            // (The wall passes move vertices only: the same vertices, in the same order.)
+            debug_assert_eq!(next.positions.len(), held.len());
+            for (((h, p), q), (n, v)) in
+                held.iter_mut().zip(&next.positions).zip(&self.void.positions).zip(normals.iter().zip(&sol.v))
+            {
+                *h |= *p != *q + *n * *v;
             }
             let previous = std::mem::replace(&mut self.void, next);
             let previous_wall = std::mem::replace(&mut self.wall, wall);
