@@ -139,6 +139,37 @@ fn half_density_box_floats_level_at_half_height() {
     assert!(r.trace.column("heel_deg")[0] > 9.99, "starts heeled 10°");
 }
 
+/// The rest rows compare where a release comes to rest with the equilibrium: a run that ends
+/// while the body still moves is no rest. The half-density box released at 10° and stopped
+/// after 0.5 s (still rolling back) has its six rest rows outside the theory, not at rest;
+/// over the default 8 s it rests, and they agree to 1e-3° and 1e-3 mm.
+#[test]
+fn rest_rows_need_a_body_at_rest() {
+    let b = body(&shapes::cuboid(DVec3::new(-30.0, -20.0, 0.0), DVec3::new(30.0, 20.0, 20.0)), &[], 500.0);
+    let params = SimParams::default();
+    let wl = 0.010;
+    let rows = |seconds: f64| {
+        let opts = FloatOptions { seconds, settle_window_s: 0.2, ..FloatOptions::default() };
+        let (lin, ang) = damping_for(&b, 1000.0, wl, params.gravity, opts.damping_ratio).unwrap();
+        let fluid = Fluid { density: 1000.0, waterline_z: wl, linear_damping: lin, angular_damping: ang };
+        let mut r = run_float(&b, fluid, design_draft(&b, wl), &opts, &params).unwrap();
+        keel::sim::float::check_theory(&mut r, &b, fluid, &opts, &params).unwrap();
+        r.metrics.theory.into_iter().filter(|t| t.quantity.starts_with("rest_after_")).collect::<Vec<_>>()
+    };
+    let short = rows(0.5);
+    assert_eq!(short.len(), 6, "{short:?}");
+    for t in &short {
+        let why = t.not_applicable.as_deref().unwrap_or_default();
+        assert!(why.contains("not at rest"), "{t:?}");
+    }
+    // (Cut short, the pose is still far from the equilibrium: the rows could not agree.)
+    assert!(short.iter().any(|t| !t.agrees), "{short:?}");
+    let long = rows(8.0);
+    for t in &long {
+        assert!(t.not_applicable.is_none() && t.agrees, "{t:?}");
+    }
+}
+
 /// A box 60×40×20 mm of 997 kg/m³ floats with 0.06 mm of freeboard: released with a 10°
 /// heel it goes fully under, being lighter than the water it then displaces rises again, and
 /// rests at its hydrostatic draft; its period rows are outside their linear theory (at ±1° the

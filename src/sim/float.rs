@@ -547,7 +547,7 @@ pub fn release_rest(
     heel: f64,
     opts: &FloatOptions,
     params: &SimParams,
-) -> Result<(f64, f64, Option<f64>)> {
+) -> Result<ReleaseRest> {
     let params = &SimParams { dt: opts.timestep_s, ..params.clone() };
     let a = axis_deg.to_radians();
     let axis = DVec3::new(a.cos(), a.sin(), 0.0);
@@ -555,18 +555,48 @@ pub fn release_rest(
     let mut world = World::new(body, InitialState::at_rest(pose), false, params)?;
     let mut field = BuoyancyField::new(body, fluid, params.gravity);
     let steps = (opts.seconds / params.dt).round() as usize;
+    let window_from = steps.saturating_sub((opts.settle_window_s / params.dt).round() as usize);
     let heavy = body.mass.mass >= full_displacement(body, fluid);
     let mut b = field.apply(&mut world);
-    for _ in 0..steps {
+    let mut earlier = heel_trim(world.pose().rotation);
+    for step in 0..steps {
+        if step == window_from {
+            earlier = heel_trim(world.pose().rotation);
+        }
         world.step();
         b = field.apply(&mut world);
         if heavy && b.z_max < fluid.waterline_z {
             let (h, t) = heel_trim(world.pose().rotation);
-            return Ok((h, t, None));
+            return Ok(ReleaseRest { heel: h, trim: t, draft: None, drift_deg: f64::NAN });
         }
     }
     let (h, t) = heel_trim(world.pose().rotation);
-    Ok((h, t, (b.z_max >= fluid.waterline_z).then_some(fluid.waterline_z - b.z_min)))
+    let drift_deg = (h - earlier.0).abs().max((t - earlier.1).abs()).to_degrees();
+    let draft = (b.z_max >= fluid.waterline_z).then_some(fluid.waterline_z - b.z_min);
+    Ok(ReleaseRest { heel: h, trim: t, draft, drift_deg })
+}
+
+/// Where a release ended ([`release_rest`]): heel and trim (rad), the draft (m; `None` when
+/// it ended under the waterline), and how far heel or trim still moved over the last
+/// [`FloatOptions::settle_window_s`] of the run (°; NaN when it sank first).
+#[derive(Clone, Copy, Debug)]
+pub struct ReleaseRest {
+    pub heel: f64,
+    pub trim: f64,
+    pub draft: Option<f64>,
+    pub drift_deg: f64,
+}
+
+/// Why a release's end is no rest pose to compare with an equilibrium: heel or trim still
+/// moved by more than the rest rows' tolerance over the last `window_s` (a roll mode so
+/// slow, or so overdamped, that the run ended while the body was still creeping).
+fn not_at_rest(drift_deg: f64, window_s: f64) -> Option<String> {
+    (drift_deg > REST_ANGLE_TOLERANCE_DEG).then(|| {
+        format!(
+            "not at rest: heel or trim still moved {drift_deg:.3}° over the last {window_s} s of the run (a slow \
+             or overdamped roll mode), more than the {REST_ANGLE_TOLERANCE_DEG}° the rows allow"
+        )
+    })
 }
 
 /// Largest departure of the righting lever at the period check's amplitude from the linear
@@ -665,31 +695,41 @@ pub fn check_theory(
                      draft: Option<f64>,
                      eq: &hydro::Equilibrium,
                      start: &str,
+                     outside: Option<String>,
                      rows: &mut Vec<TheoryCheck>| {
         let why = format!(
             "free-floating equilibrium of keel::hydro (Newton on heave, heel and trim residuals), started {start}"
         );
         let why = why.as_str();
-        rows.push(TheoryCheck::new(
-            &format!("{label}heel_deg"),
-            eq.heel_deg,
-            heel.to_degrees(),
-            REST_ANGLE_TOLERANCE_DEG,
-            why,
-        ));
-        rows.push(TheoryCheck::new(
-            &format!("{label}trim_deg"),
-            eq.trim_deg,
-            trim.to_degrees(),
-            REST_ANGLE_TOLERANCE_DEG,
-            why,
-        ));
+        rows.push(
+            TheoryCheck::new(
+                &format!("{label}heel_deg"),
+                eq.heel_deg,
+                heel.to_degrees(),
+                REST_ANGLE_TOLERANCE_DEG,
+                why,
+            )
+            .outside_theory(outside.clone()),
+        );
+        rows.push(
+            TheoryCheck::new(
+                &format!("{label}trim_deg"),
+                eq.trim_deg,
+                trim.to_degrees(),
+                REST_ANGLE_TOLERANCE_DEG,
+                why,
+            )
+            .outside_theory(outside.clone()),
+        );
         // A release that ended under the waterline has no draft: a row that does not agree.
         let (d, why) = match draft {
             Some(d) => (d / MM, why.to_string()),
             None => (f64::NAN, format!("{why}; this release ended with the body fully under the waterline")),
         };
-        rows.push(TheoryCheck::new(&format!("{label}draft_mm"), eq.draft, d, REST_DRAFT_TOLERANCE_MM, why));
+        rows.push(
+            TheoryCheck::new(&format!("{label}draft_mm"), eq.draft, d, REST_DRAFT_TOLERANCE_MM, why)
+                .outside_theory(outside),
+        );
     };
     // The equilibrium the release about x descends to (the solver started from the same heel);
     // where that start does not converge, the default start's (which did).
@@ -707,6 +747,16 @@ pub fn check_theory(
         // A body with two stable poses may rest in the other: the row then disagrees.
         None => (eq, format!("upright (from the release's {}° heel it did not converge)", opts.initial_heel_deg)),
     };
+    // How far the release about x still moved over the run's last settle window.
+    let drift_x = {
+        let (t, h, r) = (&run.trace.t_s, run.trace.column("heel_deg"), run.trace.column("trim_deg"));
+        let end = t.last().copied().unwrap_or(0.0);
+        let k = t.iter().position(|&x| x >= end - opts.settle_window_s).unwrap_or(0);
+        match (h.last(), r.last(), h.get(k), r.get(k)) {
+            (Some(h1), Some(r1), Some(h0), Some(r0)) => (h1 - h0).abs().max((r1 - r0).abs()),
+            _ => f64::NAN,
+        }
+    };
     let mut rows = Vec::new();
     rest_rows(
         "rest_after_x_release_",
@@ -715,13 +765,15 @@ pub fn check_theory(
         m.final_draft_mm.map(|d| d * MM),
         &eq_x,
         &start_x,
+        not_at_rest(drift_x, opts.settle_window_s),
         &mut rows,
     );
     // The weakest-GM axis of the rest pose, and the axis across it.
     let posed = eq.posed_mesh(&mesh_mm, com_mm);
     let h = hydro::hydrostatics_at(&posed, eq.waterline_z, com_mm, fluid.density)?;
     let alpha = h.gm_min_axis_deg;
-    let (h_rel, t_rel, d_rel) = release_rest(body, fluid, alpha, opts.initial_heel_deg.to_radians(), opts, params)?;
+    let rel = release_rest(body, fluid, alpha, opts.initial_heel_deg.to_radians(), opts, params)?;
+    let (h_rel, t_rel, d_rel) = (rel.heel, rel.trim, rel.draft);
     m.weakest_axis_release = Some(WeakestRelease {
         axis_deg: alpha,
         initial_heel_deg: opts.initial_heel_deg,
@@ -729,7 +781,16 @@ pub fn check_theory(
         final_trim_deg: t_rel.to_degrees(),
         final_draft_mm: d_rel.map(|d| d / MM),
     });
-    rest_rows("rest_after_weakest_axis_release_", h_rel, t_rel, d_rel, &eq, "upright", &mut rows);
+    rest_rows(
+        "rest_after_weakest_axis_release_",
+        h_rel,
+        t_rel,
+        d_rel,
+        &eq,
+        "upright",
+        not_at_rest(rel.drift_deg, opts.settle_window_s),
+        &mut rows,
+    );
     let inertia = eq.rotation * body.mass.inertia * eq.rotation.transpose();
     let weight = body.mass.mass * params.gravity;
     for (name, deg) in [("period_weakest_axis_s", alpha), ("period_across_weakest_axis_s", alpha + 90.0)] {
