@@ -571,7 +571,8 @@ pub fn release_rest(
         }
     }
     let (h, t) = heel_trim(world.pose().rotation);
-    let drift_deg = (h - earlier.0).abs().max((t - earlier.1).abs()).to_degrees();
+    let drift_deg =
+        turn_deg(h.to_degrees(), earlier.0.to_degrees()).max(turn_deg(t.to_degrees(), earlier.1.to_degrees()));
     let draft = (b.z_max >= fluid.waterline_z).then_some(fluid.waterline_z - b.z_min);
     Ok(ReleaseRest { heel: h, trim: t, draft, drift_deg })
 }
@@ -585,6 +586,13 @@ pub struct ReleaseRest {
     pub trim: f64,
     pub draft: Option<f64>,
     pub drift_deg: f64,
+}
+
+/// The angle turned between `a` and `b` (°), the short way round: a pose resting near a
+/// heel of ±180° does not turn 360° by crossing it.
+fn turn_deg(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(360.0);
+    d.min(360.0 - d)
 }
 
 /// Why a release's end is no rest pose to compare with an equilibrium: heel or trim still
@@ -753,7 +761,7 @@ pub fn check_theory(
         let end = t.last().copied().unwrap_or(0.0);
         let k = t.iter().position(|&x| x >= end - opts.settle_window_s).unwrap_or(0);
         match (h.last(), r.last(), h.get(k), r.get(k)) {
-            (Some(h1), Some(r1), Some(h0), Some(r0)) => (h1 - h0).abs().max((r1 - r0).abs()),
+            (Some(&h1), Some(&r1), Some(&h0), Some(&r0)) => turn_deg(h1, h0).max(turn_deg(r1, r0)),
             _ => f64::NAN,
         }
     };

@@ -69,3 +69,16 @@ fn lever_bend_is_the_wall_sided_departure() {
     let got = lever_bend(&m, mass, com, 1000.0, 0.0, gm).unwrap();
     assert!(got < -PERIOD_LINEARITY, "{got}");
 }
+
+/// The turn between two angles is the short way round, across ±180° too, and NaN stays NaN
+/// (a release that sank has no drift, and is then no "not at rest").
+#[test]
+fn turn_is_the_short_way_round() {
+    assert!((turn_deg(179.9, -179.9) - 0.2).abs() < 1e-9);
+    assert!((turn_deg(-179.9, 179.9) - 0.2).abs() < 1e-9);
+    assert!((turn_deg(13.07, 10.0) - 3.07).abs() < 1e-9);
+    assert_eq!(turn_deg(5.0, 5.0), 0.0);
+    assert!(turn_deg(f64::NAN, 1.0).is_nan());
+    assert!(not_at_rest(f64::NAN, 1.0).is_none() && not_at_rest(0.0, 1.0).is_none());
+    assert!(not_at_rest(0.27, 1.0).unwrap().contains("0.270°"));
+}
