@@ -140,11 +140,11 @@ fn half_density_box_floats_level_at_half_height() {
 }
 
 /// The rest rows compare where a release comes to rest with the equilibrium: a run that ends
-/// while the body still moves is no rest. The half-density box released at 10° and stopped
-/// after 0.5 s (still rolling back) has its six rest rows outside the theory, not at rest;
-/// over the default 8 s it rests, and they agree to 1e-3° and 1e-3 mm.
+/// while the body still turns is no rest, and its rows say so. The half-density box released
+/// at 10° and stopped after 0.5 s (still rolling back) has six rest rows that name the turn,
+/// and disagree; over the default 8 s it rests, and they agree to 1e-3° and 1e-3 mm without it.
 #[test]
-fn rest_rows_need_a_body_at_rest() {
+fn rest_rows_say_when_the_body_is_not_at_rest() {
     let b = body(&shapes::cuboid(DVec3::new(-30.0, -20.0, 0.0), DVec3::new(30.0, 20.0, 20.0)), &[], 500.0);
     let params = SimParams::default();
     let wl = 0.010;
@@ -159,14 +159,12 @@ fn rest_rows_need_a_body_at_rest() {
     let short = rows(0.5);
     assert_eq!(short.len(), 6, "{short:?}");
     for t in &short {
-        let why = t.not_applicable.as_deref().unwrap_or_default();
-        assert!(why.contains("not at rest"), "{t:?}");
+        assert!(t.theory.contains("not at rest") && t.not_applicable.is_none(), "{t:?}");
     }
-    // (Cut short, the pose is still far from the equilibrium: the rows could not agree.)
-    assert!(short.iter().any(|t| !t.agrees), "{short:?}");
+    assert!(short.iter().any(|t| !t.agrees), "cut short, the pose is off the equilibrium: {short:?}");
     let long = rows(8.0);
     for t in &long {
-        assert!(t.not_applicable.is_none() && t.agrees, "{t:?}");
+        assert!(t.not_applicable.is_none() && t.agrees && !t.theory.contains("not at rest"), "{t:?}");
     }
 }
 

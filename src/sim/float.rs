@@ -37,7 +37,8 @@ pub struct FloatOptions {
     pub level_limit_deg: f64,
     /// Draft must settle within this fraction of the design draft (default: `0.03`).
     pub draft_tolerance: f64,
-    /// Final window over which the limits must hold (s) (default: `1`).
+    /// Final window over which the limits must hold (s) (default: `1`); a release that still
+    /// turns over it is not at rest, which its rest rows say.
     pub settle_window_s: f64,
     /// Heel angles of the quasi-static GZ test (°) (default: 0 to 60 by 10).
     pub gz_angles_deg: Vec<f64>,
@@ -538,8 +539,8 @@ pub struct WeakestRelease {
 }
 
 /// Where a body released at rest, heeled by `heel` (rad) about the horizontal axis at
-/// `axis_deg` from +x through its centre of mass, comes to rest after `opts.seconds`:
-/// (heel, trim (rad), draft (m), or None when it sank).
+/// `axis_deg` from +x through its centre of mass, comes to rest after `opts.seconds`, and
+/// how far it still turned over the last settle window ([`ReleaseRest`]).
 pub fn release_rest(
     body: &SimBody,
     fluid: Fluid,
@@ -571,8 +572,7 @@ pub fn release_rest(
         }
     }
     let (h, t) = heel_trim(world.pose().rotation);
-    let drift_deg =
-        turn_deg(h.to_degrees(), earlier.0.to_degrees()).max(turn_deg(t.to_degrees(), earlier.1.to_degrees()));
+    let drift_deg = turn_deg((h.to_degrees(), t.to_degrees()), (earlier.0.to_degrees(), earlier.1.to_degrees()));
     let draft = (b.z_max >= fluid.waterline_z).then_some(fluid.waterline_z - b.z_min);
     Ok(ReleaseRest { heel: h, trim: t, draft, drift_deg })
 }
@@ -588,21 +588,29 @@ pub struct ReleaseRest {
     pub drift_deg: f64,
 }
 
-/// The angle turned between `a` and `b` (°), the short way round: a pose resting near a
-/// heel of ±180° does not turn 360° by crossing it.
-fn turn_deg(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(360.0);
-    d.min(360.0 - d)
+/// The angle (°) between the body's vertical in two poses given as (heel, trim) (°), yaw
+/// aside: the axis is continuous where the angles are not (trim wrapping at ±180° when
+/// capsized, undefined on the side at a heel of ±90°), so a body at rest there does not turn.
+fn turn_deg(a: (f64, f64), b: (f64, f64)) -> f64 {
+    // The body's z axis in the yaw-free frame, R_y(trim) R_x(heel) ẑ.
+    let up = |(h, t): (f64, f64)| {
+        let (h, t) = (h.to_radians(), t.to_radians());
+        DVec3::new(h.cos() * t.sin(), -h.sin(), h.cos() * t.cos())
+    };
+    let (u, v) = (up(a), up(b));
+    u.cross(v).length().atan2(u.dot(v)).to_degrees()
 }
 
-/// Why a release's end is no rest pose to compare with an equilibrium: heel or trim still
-/// moved by more than the rest rows' tolerance over the last `window_s` (a roll mode so
-/// slow, or so overdamped, that the run ended while the body was still creeping).
+/// Why a release's end may be no rest pose: between the start and the end of the last
+/// `window_s` its vertical turned by more than the rest rows' tolerance (a roll mode so slow,
+/// or so overdamped, that the run ended while the body was still creeping). The rows still
+/// compare the end pose with the equilibrium, and disagree if it is off: a run that did not
+/// settle does not validate; the reason says why.
 fn not_at_rest(drift_deg: f64, window_s: f64) -> Option<String> {
     (drift_deg > REST_ANGLE_TOLERANCE_DEG).then(|| {
         format!(
-            "not at rest: heel or trim still moved {drift_deg:.3}° over the last {window_s} s of the run (a slow \
-             or overdamped roll mode), more than the {REST_ANGLE_TOLERANCE_DEG}° the rows allow"
+            "the release was not at rest: its vertical turned {drift_deg:.3}° over the last {window_s} s of the \
+             run (a slow or overdamped roll mode), more than the {REST_ANGLE_TOLERANCE_DEG}° the rows allow"
         )
     })
 }
@@ -703,41 +711,35 @@ pub fn check_theory(
                      draft: Option<f64>,
                      eq: &hydro::Equilibrium,
                      start: &str,
-                     outside: Option<String>,
+                     moving: Option<String>,
                      rows: &mut Vec<TheoryCheck>| {
-        let why = format!(
+        let mut why = format!(
             "free-floating equilibrium of keel::hydro (Newton on heave, heel and trim residuals), started {start}"
         );
+        if let Some(r) = &moving {
+            why = format!("{why}; {r}");
+        }
         let why = why.as_str();
-        rows.push(
-            TheoryCheck::new(
-                &format!("{label}heel_deg"),
-                eq.heel_deg,
-                heel.to_degrees(),
-                REST_ANGLE_TOLERANCE_DEG,
-                why,
-            )
-            .outside_theory(outside.clone()),
-        );
-        rows.push(
-            TheoryCheck::new(
-                &format!("{label}trim_deg"),
-                eq.trim_deg,
-                trim.to_degrees(),
-                REST_ANGLE_TOLERANCE_DEG,
-                why,
-            )
-            .outside_theory(outside.clone()),
-        );
+        rows.push(TheoryCheck::new(
+            &format!("{label}heel_deg"),
+            eq.heel_deg,
+            heel.to_degrees(),
+            REST_ANGLE_TOLERANCE_DEG,
+            why,
+        ));
+        rows.push(TheoryCheck::new(
+            &format!("{label}trim_deg"),
+            eq.trim_deg,
+            trim.to_degrees(),
+            REST_ANGLE_TOLERANCE_DEG,
+            why,
+        ));
         // A release that ended under the waterline has no draft: a row that does not agree.
         let (d, why) = match draft {
             Some(d) => (d / MM, why.to_string()),
             None => (f64::NAN, format!("{why}; this release ended with the body fully under the waterline")),
         };
-        rows.push(
-            TheoryCheck::new(&format!("{label}draft_mm"), eq.draft, d, REST_DRAFT_TOLERANCE_MM, why)
-                .outside_theory(outside),
-        );
+        rows.push(TheoryCheck::new(&format!("{label}draft_mm"), eq.draft, d, REST_DRAFT_TOLERANCE_MM, why));
     };
     // The equilibrium the release about x descends to (the solver started from the same heel);
     // where that start does not converge, the default start's (which did).
@@ -761,7 +763,7 @@ pub fn check_theory(
         let end = t.last().copied().unwrap_or(0.0);
         let k = t.iter().position(|&x| x >= end - opts.settle_window_s).unwrap_or(0);
         match (h.last(), r.last(), h.get(k), r.get(k)) {
-            (Some(&h1), Some(&r1), Some(&h0), Some(&r0)) => turn_deg(h1, h0).max(turn_deg(r1, r0)),
+            (Some(&h1), Some(&r1), Some(&h0), Some(&r0)) => turn_deg((h1, r1), (h0, r0)),
             _ => f64::NAN,
         }
     };

@@ -70,15 +70,17 @@ fn lever_bend_is_the_wall_sided_departure() {
     assert!(got < -PERIOD_LINEARITY, "{got}");
 }
 
-/// The turn between two angles is the short way round, across ±180° too, and NaN stays NaN
-/// (a release that sank has no drift, and is then no "not at rest").
+/// The turn between two poses is the angle between their verticals: across a trim of ±180°
+/// (capsized) and at a heel of 90° (on its side, where trim is undefined) a body at rest does
+/// not turn; 3.07° of heel alone is 3.07°. NaN stays NaN (a release that sank has no drift,
+/// and is then not "not at rest").
 #[test]
-fn turn_is_the_short_way_round() {
-    assert!((turn_deg(179.9, -179.9) - 0.2).abs() < 1e-9);
-    assert!((turn_deg(-179.9, 179.9) - 0.2).abs() < 1e-9);
-    assert!((turn_deg(13.07, 10.0) - 3.07).abs() < 1e-9);
-    assert_eq!(turn_deg(5.0, 5.0), 0.0);
-    assert!(turn_deg(f64::NAN, 1.0).is_nan());
+fn turn_is_the_angle_between_the_verticals() {
+    assert!(turn_deg((0.0, 179.9), (0.0, -179.9)) < 0.2 + 1e-9);
+    assert!(turn_deg((90.0, 30.0), (90.0, -150.0)) < 1e-6);
+    assert!((turn_deg((13.07, 0.5), (10.0, 0.5)) - 3.07).abs() < 1e-9);
+    assert!(turn_deg((5.0, 1.0), (5.0, 1.0)) < 1e-12);
+    assert!(turn_deg((f64::NAN, 0.0), (1.0, 0.0)).is_nan());
     assert!(not_at_rest(f64::NAN, 1.0).is_none() && not_at_rest(0.0, 1.0).is_none());
     assert!(not_at_rest(0.27, 1.0).unwrap().contains("0.270°"));
 }
