@@ -578,7 +578,7 @@ pub fn release_rest(
 }
 
 /// Where a release ended ([`release_rest`]): heel and trim (rad), the draft (m; `None` when
-/// it ended under the waterline), and how far heel or trim still moved over the last
+/// it ended under the waterline), and the angle its vertical turned over the last
 /// [`FloatOptions::settle_window_s`] of the run (°; NaN when it sank first).
 #[derive(Clone, Copy, Debug)]
 pub struct ReleaseRest {
