@@ -517,6 +517,7 @@ impl Carver {
             for (p, (n, v)) in next.positions.iter_mut().zip(normals.iter().zip(&sol.v)) {
                 *p += *n * *v;
             }
+            let moved = next.positions.clone();
             // The wall on faces, as after every advance. A round that cannot keep it, or that
             // does not shrink the residuals, is dropped and retried with half the box.
             let (settled, wall) = self.tracker.settle_wall(&mut next, self.sag_reach())?;
@@ -526,10 +527,8 @@ impl Carver {
             }
             // (The wall passes move vertices only: the same vertices, in the same order.)
             debug_assert_eq!(next.positions.len(), held.len());
-            for (((h, p), q), (n, v)) in
-                held.iter_mut().zip(&next.positions).zip(&self.void.positions).zip(normals.iter().zip(&sol.v))
-            {
-                *h |= *p != *q + *n * *v;
+            for ((h, p), q) in held.iter_mut().zip(&next.positions).zip(&moved) {
+                *h |= p != q;
             }
             let previous = std::mem::replace(&mut self.void, next);
             let previous_wall = std::mem::replace(&mut self.wall, wall);
