@@ -100,7 +100,9 @@ fn main() -> ExitCode {
     if let Err(e) = keel::apps::output::install_interrupt_cleanup() {
         eprintln!("keel: warning: cannot handle interruptions ({e}); an interrupted run may leave a staging folder");
     }
-    let result = match args.command {
+    // The command runs on a worker of the thread pool: its parallel loops then start from
+    // within the pool, without handing each one over from an outside thread and waiting.
+    let run = || match args.command {
         Command::Inspect(a) => cli::inspect(&a),
         Command::Shapes { name, size, resolution, out } => cli::shapes(&name, size, resolution, &out),
         Command::Carve(a) => cli::carve(&a),
@@ -112,6 +114,10 @@ fn main() -> ExitCode {
         Command::Plot { dir } => cli::plot(&dir),
         Command::Bench(a) => cli::bench(&a),
         Command::Demo { out, no_validate } => cli::demo(&out, !no_validate),
+    };
+    let result = match rayon::ThreadPoolBuilder::new().build() {
+        Ok(pool) => pool.install(run),
+        Err(_) => run(),
     };
     match result {
         Ok(code) => ExitCode::from(code),
