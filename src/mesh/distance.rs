@@ -185,6 +185,7 @@ pub fn triangle_triangle_within(a: [DVec3; 3], b: [DVec3; 3], bound: f64) -> Opt
 /// at or beyond `bound` cannot give a closer pair, and its closest point on `b` is not sought
 /// (a caller that knows each vertex's distance to the whole surface `b` belongs to saves
 /// three of the fifteen pair tests).
+#[inline]
 pub fn triangle_triangle_within_normals(
     a: [DVec3; 3],
     na: DVec3,
@@ -193,10 +194,26 @@ pub fn triangle_triangle_within_normals(
     nb: DVec3,
     bound: f64,
 ) -> Option<(f64, DVec3, DVec3)> {
+    // Most calls from a search over many triangles end at this first plane test: it is made
+    // where the call is, and only a pair that passes it goes on to the rest.
     let da = plane_distances(&b, nb, &a);
     if bound.is_finite() && one_side(&da, bound) {
         return None;
     }
+    pair_within(a, na, floor_a, b, bound, da)
+}
+
+/// [`triangle_triangle_within_normals`] past its first plane test (`da`, the signed distances
+/// of `a`'s corners to `b`'s plane).
+#[inline(never)]
+fn pair_within(
+    a: [DVec3; 3],
+    na: DVec3,
+    floor_a: [f64; 3],
+    b: [DVec3; 3],
+    bound: f64,
+    da: [f64; 3],
+) -> Option<(f64, DVec3, DVec3)> {
     let db = plane_distances(&a, na, &b);
     if bound.is_finite() && one_side(&db, bound) {
         return None;
