@@ -278,15 +278,22 @@ pub fn narrow_band_distance(grid: &Grid, mesh: &TriMesh, band: f64) -> Vec<f64> 
             let n = (b - a).cross(c - a);
             let nl = n.length();
             let nu = if nl > 0.0 { n / nl } else { DVec3::ZERO };
+            let (blo, bhi) = (a.min(b).min(c), a.max(b).max(c));
             for k in k0..=k1 {
                 for j in j0..=j1 {
                     for i in i0..=i1 {
                         let p = grid.point(i, j, k);
                         let idx = grid.index(i, j, k) - ks0 * layer;
                         let cur = out[idx];
-                        // Cheap rejection by the distance to the plane.
+                        // Cheap rejections: by the distance to the plane, and to the triangle's
+                        // box (with a margin over rounding, so that a point skipped is one the
+                        // exact distance would not have lowered).
                         let dp = (p - a).dot(nu);
                         if dp * dp >= cur {
+                            continue;
+                        }
+                        let gap = (blo - p).max(p - bhi).max(DVec3::ZERO);
+                        if gap.length_squared() > cur * (1.0 + 1e-9) {
                             continue;
                         }
                         let q = closest_point_triangle(p, a, b, c);
