@@ -46,21 +46,35 @@ const REGION_PAD: usize = 4;
 /// At each point of `sub`, how far inside the union of the balls of radius `r` (mm) round
 /// `centres` it lies (mm; negative outside), never below `−floor`.
 fn inside_balls(sub: &Grid, centres: &[DVec3], r: f64, floor: f64) -> Vec<f64> {
-    let mut out = vec![-floor; sub.len()];
+    // The squared distance to the nearest centre, at the points within `reach` of one: the
+    // depth r − d is then taken once per point (the nearest centre gives the largest, and
+    // rounding keeps that order), and a point no nearer than `reach` to any stays at −floor.
     let reach = r + floor;
-    // The points within `reach` of `c` along each axis (none where the ball misses the grid).
-    let range = |c: DVec3, a: usize| sub.range(a, c[a] - reach, c[a] + reach).map_or(0..0, |(lo, hi)| lo..hi + 1);
+    let mut d2 = vec![f64::INFINITY; sub.len()];
+    // The points within `w` of `x` along an axis, one spacing wider each way than rounding
+    // could need (a point taken beyond `reach` lowers nothing).
+    let range =
+        |x: f64, w: f64, a: usize| sub.range(a, x - w - sub.h, x + w + sub.h).map_or(0..0, |(lo, hi)| lo..hi + 1);
     for &c in centres {
-        for k in range(c, 2) {
-            for j in range(c, 1) {
-                for i in range(c, 0) {
+        for k in range(c.z, reach, 2) {
+            let dz = sub.point(0, 0, k).z - c.z;
+            for j in range(c.y, reach, 1) {
+                let dy = sub.point(0, j, 0).y - c.y;
+                // Only the row's points inside the ball (grown by a spacing): none when its line
+                // misses it.
+                let grown = reach + sub.h;
+                let s = grown * grown - dy * dy - dz * dz;
+                if s < 0.0 {
+                    continue;
+                }
+                for i in range(c.x, s.sqrt(), 0) {
                     let idx = sub.index(i, j, k);
-                    out[idx] = out[idx].max(r - sub.point(i, j, k).distance(c));
+                    d2[idx] = d2[idx].min(sub.point(i, j, k).distance_squared(c));
                 }
             }
         }
     }
-    out
+    d2.into_iter().map(|d2| (r - d2.sqrt()).max(-floor)).collect()
 }
 
 /// What stitching the kept part to the patch came to.
