@@ -115,7 +115,8 @@ fn main() -> ExitCode {
         Command::Bench(a) => cli::bench(&a),
         Command::Demo { out, no_validate } => cli::demo(&out, !no_validate),
     };
-    let result = match rayon::ThreadPoolBuilder::new().build() {
+    // (With the main thread's usual stack, not a worker's default 2 MiB.)
+    let result = match rayon::ThreadPoolBuilder::new().stack_size(8 << 20).build() {
         Ok(pool) => pool.install(run),
         Err(_) => run(),
     };

@@ -279,6 +279,9 @@ pub fn narrow_band_distance(grid: &Grid, mesh: &TriMesh, band: f64) -> Vec<f64> 
             let nl = n.length();
             let nu = if nl > 0.0 { n / nl } else { DVec3::ZERO };
             let (blo, bhi) = (a.min(b).min(c), a.max(b).max(c));
+            // The closest point found may lie a few ulps outside the box: the gap is shrunk by
+            // that much.
+            let slack = DVec3::splat(8.0 * f64::EPSILON * blo.abs().max(bhi.abs()).max_element());
             for k in k0..=k1 {
                 for j in j0..=j1 {
                     for i in i0..=i1 {
@@ -292,7 +295,7 @@ pub fn narrow_band_distance(grid: &Grid, mesh: &TriMesh, band: f64) -> Vec<f64> 
                         if dp * dp >= cur {
                             continue;
                         }
-                        let gap = (blo - p).max(p - bhi).max(DVec3::ZERO);
+                        let gap = ((blo - p).max(p - bhi) - slack).max(DVec3::ZERO);
                         if gap.length_squared() > cur * (1.0 + 1e-9) {
                             continue;
                         }
