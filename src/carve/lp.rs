@@ -475,10 +475,10 @@ fn smoothed_multipliers(
             let step = jm.clone().lu().solve(&(-&f))?;
             // Backtracking on the residual's norm. A step that lowers it nowhere down to a
             // millionth (Newton stalled at a kink of the piecewise-linear residual) is taken
-            // at that length, as before, and ends this κ: the steps after it crept on by
-            // millionths, twenty evaluations each, for the rest of the 40. The next κ starts
-            // from here; a stall at the last κ that leaves the rows unmet gives no multipliers,
-            // and [`working_set`] starts from penalty prices or the whole LP instead.
+            // at that length and ends this κ: steps after it would creep on by millionths,
+            // twenty evaluations each, for the rest of the 40. The next κ starts from here; a
+            // stall at the last κ that leaves the rows unmet gives no multipliers, and
+            // [`working_set`] starts from penalty prices or the whole LP instead.
             let mut t = 1.0;
             let stalled = loop {
                 let trial: Vec<f64> = (0..k).map(|j| lambda[j] + t * step[j]).collect();

@@ -50,6 +50,8 @@ fn inside_balls(sub: &Grid, centres: &[DVec3], r: f64, floor: f64) -> Vec<f64> {
     // depth r − d is then taken once per point (the nearest centre gives the largest, and
     // rounding keeps that order), and a point no nearer than `reach` to any stays at −floor.
     let reach = r + floor;
+    // Rows are visited within the ball grown by a spacing, for the same rounding.
+    let grown = reach + sub.h;
     let mut d2 = vec![f64::INFINITY; sub.len()];
     // The points within `w` of `x` along an axis, one spacing wider each way than rounding
     // could need (a point taken beyond `reach` lowers nothing).
@@ -60,9 +62,7 @@ fn inside_balls(sub: &Grid, centres: &[DVec3], r: f64, floor: f64) -> Vec<f64> {
             let dz = sub.point(0, 0, k).z - c.z;
             for j in range(c.y, reach, 1) {
                 let dy = sub.point(0, j, 0).y - c.y;
-                // Only the row's points inside the ball (grown by a spacing): none when its line
-                // misses it.
-                let grown = reach + sub.h;
+                // Only the row's points inside the grown ball: none when its line misses it.
                 let s = grown * grown - dy * dy - dz * dz;
                 if s < 0.0 {
                     continue;
