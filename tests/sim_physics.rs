@@ -202,6 +202,51 @@ fn a_box_that_goes_under_lighter_than_its_displacement_rises_again() {
     assert!(heavy.sank && heavy.verdict.contains("displaces at most"), "{}", heavy.verdict);
 }
 
+/// A box 60×40×20 mm of 999.7 kg/m³ floats with 6 µm of freeboard. Released with a 10° heel
+/// it goes fully under and rises again at the fraction of a millimetre a second its excess
+/// buoyancy over the heave damping allows: at the end of the default 8 s it is still moving
+/// (heeled, too deep) and fails. Run for as long as [`rest_seconds`] finds it needs, it ends at
+/// rest where the closed form puts it, 0.9997 × 20 mm, and its rest rows agree. A body at rest
+/// by the default duration keeps it.
+#[test]
+fn a_body_still_rising_at_the_end_is_run_until_at_rest() {
+    const RHO: f64 = 999.7;
+    use keel::sim::float::{check_theory, ends_at_rest, rest_seconds, still_moving, MAX_FLOAT_SECONDS};
+    let b = body(&shapes::cuboid(DVec3::new(-30.0, -20.0, 0.0), DVec3::new(30.0, 20.0, 20.0)), &[], RHO);
+    let params = SimParams::default();
+    let wl = 0.020 * RHO / 1000.0;
+    let opts = FloatOptions::default();
+    let (lin, ang) = damping_for(&b, 1000.0, wl, params.gravity, opts.damping_ratio).unwrap();
+    let fluid = Fluid { density: 1000.0, waterline_z: wl, linear_damping: lin, angular_damping: ang };
+    let draft = design_draft(&b, wl);
+    let run = |o: &FloatOptions| {
+        let mut r = run_float(&b, fluid, draft, o, &params).unwrap();
+        check_theory(&mut r, &b, fluid, o, &params).unwrap();
+        r
+    };
+    let short = run(&opts);
+    let m = &short.metrics;
+    eprintln!("box {RHO}, 8 s: {} (under {:.2} s, draft {:?} mm)", m.verdict, m.submerged_s, m.final_draft_mm);
+    assert!(m.submerged_s > 0.0 && !m.passed, "{m:?}");
+    assert!(still_moving(&short, &b, fluid, opts.settle_window_s), "still rising at 8 s");
+    let t = rest_seconds(&b, fluid, draft, &opts, &params, MAX_FLOAT_SECONDS).unwrap();
+    eprintln!("at rest after {t} s");
+    assert!(t > opts.seconds && t < MAX_FLOAT_SECONDS, "{t}");
+    let long = run(&FloatOptions { seconds: t, ..opts.clone() });
+    let m = &long.metrics;
+    assert!(ends_at_rest(&long.trace, opts.settle_window_s));
+    assert!(m.passed, "{}", m.verdict);
+    assert!((m.final_draft_mm.unwrap() - 20.0 * RHO / 1000.0).abs() < 1e-4, "{:?}", m.final_draft_mm);
+    for row in m.theory.iter().filter(|r| r.quantity.starts_with("rest_after_")) {
+        assert!(row.agrees && !row.theory.contains("not at rest"), "{row:?}");
+    }
+    let settled = body(&shapes::cuboid(DVec3::new(-30.0, -20.0, 0.0), DVec3::new(30.0, 20.0, 20.0)), &[], 500.0);
+    let (lin, ang) = damping_for(&settled, 1000.0, 0.010, params.gravity, opts.damping_ratio).unwrap();
+    let half = Fluid { density: 1000.0, waterline_z: 0.010, linear_damping: lin, angular_damping: ang };
+    let t = rest_seconds(&settled, half, design_draft(&settled, 0.010), &opts, &params, MAX_FLOAT_SECONDS).unwrap();
+    assert_eq!(t, opts.seconds);
+}
+
 /// Quasi-static GZ of a box barge 60×40×20 mm at half immersion: the simulated restoring
 /// moment / (m g) matches the wall-sided closed form `GZ = sin θ (GM + ½ BM tan²θ)` up to the
 /// deck-edge angle, and keel::hydro's GZ curve to 60° (a different integration of the

@@ -643,6 +643,73 @@ fn full_displacement(body: &SimBody, fluid: Fluid) -> f64 {
     body.surface.signed_volume() * fluid.density
 }
 
+/// The longest a float run is made (s) when its carved body is still moving at the end of the
+/// default duration ([`rest_seconds`]).
+pub const MAX_FLOAT_SECONDS: f64 = 64.0;
+
+/// Whether a float run's `trace` ends at rest: over its last `window_s` the draft moved less
+/// than a tenth of the rest rows' draft tolerance and the body's vertical turned less than a
+/// tenth of their angle tolerance (so what the motion still has to go is well inside them).
+pub fn ends_at_rest(trace: &Trace, window_s: f64) -> bool {
+    let end = trace.t_s.last().copied().unwrap_or(0.0);
+    at_rest_over(trace, end - window_s, end)
+}
+
+/// Whether a float run of `body` might end otherwise if it lasted longer: it did not end at rest
+/// ([`ends_at_rest`]), or it ended fully under though lighter than the fluid it then displaces
+/// (it rises again).
+pub fn still_moving(run: &FloatRun, body: &SimBody, fluid: Fluid, window_s: f64) -> bool {
+    if run.metrics.sank {
+        body.mass.mass < full_displacement(body, fluid)
+    } else {
+        !ends_at_rest(&run.trace, window_s)
+    }
+}
+
+/// [`ends_at_rest`] over the samples of `trace` from `t0` to `t1` (s).
+fn at_rest_over(trace: &Trace, t0: f64, t1: f64) -> bool {
+    let (t, d, h, r) = (&trace.t_s, trace.column("draft_mm"), trace.column("heel_deg"), trace.column("trim_deg"));
+    let slack = 1e-9 * (1.0 + t1.abs());
+    let idx: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= t0 - slack && t[k] <= t1 + slack).collect();
+    let (Some(&first), Some(&last)) = (idx.first(), idx.last()) else { return false };
+    if first == last || last >= d.len() || last >= h.len() || last >= r.len() {
+        return false;
+    }
+    let (lo, hi) = idx.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &k| (lo.min(d[k]), hi.max(d[k])));
+    let turn = turn_deg((h[last], r[last]), (h[first], r[first]));
+    hi - lo <= 0.1 * REST_DRAFT_TOLERANCE_MM && turn <= 0.1 * REST_ANGLE_TOLERANCE_DEG
+}
+
+/// How long the float run of `body` ([`run_float`], released as it is) must last to end at
+/// rest ([`ends_at_rest`]): `opts.seconds` when it does so by then; else the first whole
+/// number of settle windows beyond that after which it does, at most `max_seconds`. A body
+/// with little freeboard can go fully under at its release and rise again at a speed its
+/// small excess buoyancy over the heave damping sets, longer than the default duration; a
+/// roll mode overdamped or nearly neutral creeps as long.
+pub fn rest_seconds(
+    body: &SimBody,
+    fluid: Fluid,
+    design_draft: f64,
+    opts: &FloatOptions,
+    params: &SimParams,
+    max_seconds: f64,
+) -> Result<f64> {
+    // A body at least as heavy as its full displacement sinks once under, however long the run.
+    if body.mass.mass >= full_displacement(body, fluid) {
+        return Ok(opts.seconds);
+    }
+    let run = run_float(body, fluid, design_draft, &FloatOptions { seconds: max_seconds, ..opts.clone() }, params)?;
+    let window = opts.settle_window_s;
+    let mut end = opts.seconds;
+    while end < max_seconds - 1e-9 {
+        if at_rest_over(&run.trace, end - window, end) {
+            return Ok(end);
+        }
+        end = (end + window).min(max_seconds);
+    }
+    Ok(max_seconds)
+}
+
 /// Tolerance of the rest pose against the free equilibrium: heel and trim (°). Both sides
 /// balance the same buoyancy (the damping vanishes at rest), one by Newton's method on the
 /// hydrostatic residuals, the other by damped motion, so they agree to what the motion

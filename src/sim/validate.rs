@@ -39,7 +39,10 @@
 //! `scene.json`: see [`Scene`].
 
 use super::body::{RigidMass, SimBody, MM};
-use super::float::{damping_for, design_draft, equilibrium_waterline, run_float, FloatMetrics, FloatOptions, Fluid};
+use super::float::{
+    damping_for, design_draft, ends_at_rest, equilibrium_waterline, rest_seconds, run_float, still_moving,
+    FloatMetrics, FloatOptions, Fluid, MAX_FLOAT_SECONDS,
+};
 use super::printed::{check_report, printed_bodies, MassCheck, PrintedBodies};
 use super::report::{self, App, Report};
 use super::scene::*;
@@ -447,16 +450,45 @@ pub fn validate(
                     super::float::check_theory(&mut r, body, fluid, &o, params)?;
                     Ok(r)
                 };
-                let (a, b) = std::thread::scope(|scope| {
-                    let h = scope.spawn(|| run_one(&solid));
-                    let b = run_one(&carved);
-                    (
-                        h.join()
-                            .unwrap_or_else(|_| Err(KeelError::Solver("the solid body's float run panicked".into()))),
-                        b,
-                    )
-                });
-                let (a, mut b) = (a?, b?);
+                let run_pair = |run_one: &(dyn Fn(&SimBody) -> Result<super::float::FloatRun> + Sync)| {
+                    let (a, b) = std::thread::scope(|scope| {
+                        let h = scope.spawn(|| run_one(&solid));
+                        let b = run_one(&carved);
+                        (
+                            h.join().unwrap_or_else(|_| {
+                                Err(KeelError::Solver("the solid body's float run panicked".into()))
+                            }),
+                            b,
+                        )
+                    });
+                    Ok::<_, KeelError>((a?, b?))
+                };
+                let (mut a, mut b) = run_pair(&run_one)?;
+                // A carved body still moving at the end (little freeboard: under at its release,
+                // rising slowly; or a creeping roll) is run again, both bodies, for as long as it
+                // takes to come to rest, unless the duration was given.
+                if opts.seconds.is_none() && still_moving(&b, &carved, fluid, o.settle_window_s) {
+                    let nominal = o.seconds;
+                    let t = rest_seconds(&carved, fluid, draft, &o, params, MAX_FLOAT_SECONDS)?;
+                    if t > nominal {
+                        o.seconds = t;
+                        let longer = |body: &SimBody| -> Result<super::float::FloatRun> {
+                            let mut r = run_float(body, fluid, draft, &o, params)?;
+                            super::float::check_theory(&mut r, body, fluid, &o, params)?;
+                            Ok(r)
+                        };
+                        (a, b) = run_pair(&longer)?;
+                        let rested = if ends_at_rest(&b.trace, o.settle_window_s) {
+                            "until at rest"
+                        } else {
+                            "the longest run, still not at rest"
+                        };
+                        b.metrics.verdict = format!(
+                            "{}; run for {t:.0} s, {rested} (still moving at {nominal:.0} s)",
+                            b.metrics.verdict
+                        );
+                    }
+                }
                 if report::waterline_z_mm(report).is_some() {
                     design_rows(&mut b.metrics, &carved, report, fluid, draft);
                 }
