@@ -36,6 +36,8 @@ pub enum MeshDefect {
     NonFiniteCoordinates { count: usize },
     #[error("absurd coordinates: |{value:e}| mm exceeds the limit of {limit:e} mm; check the units")]
     AbsurdCoordinates { value: f64, limit: f64 },
+    #[error("the model is only {size:.3e} mm across, less than the {limit:e} mm that anything printed or simulated spans: its coordinates are in another unit, or damaged; check the file's units (--units, --scale)")]
+    TooSmall { size: f64, limit: f64 },
     #[error("{count} out-of-range vertex index/indices (largest {max_index}, but only {vertices} vertices): the file is truncated or damaged; export the model again")]
     IndexOutOfRange { count: usize, max_index: u64, vertices: usize },
     #[error("{count} pair(s) of triangles intersect each other (the surface crosses itself), the first at {at}; make it one surface that does not cross itself (a boolean union of overlapping parts, or a remesh): {REPAIR}")]

@@ -147,12 +147,34 @@ fn exit_3_when_infeasible_before_carving() {
     assert!(text(&res.stderr).contains("no support polygon"));
     assert!(!out.exists(), "nothing may be written");
     // A model no thicker than two walls, in any application: the sizes are named.
-    for (app, extra) in [("stand", &[][..]), ("spin", &[][..]), ("float", &["--draft", "2e-29"][..])] {
-        let res = run(app, &model, &[extra, &["--scale", "1e-30", "--quiet", "--out"]].concat(), &out);
+    for (app, extra) in [("stand", &[][..]), ("spin", &[][..]), ("float", &["--draft", "0.2"][..])] {
+        let res = run(app, &model, &[extra, &["--scale", "0.01", "--quiet", "--out"]].concat(), &out);
         assert_eq!(res.status.code(), Some(3), "{app}: {}", text(&res.stderr));
-        assert!(text(&res.stderr).contains("no room for a void: the model is 4.000e-29 × "), "{}", text(&res.stderr));
+        assert!(
+            text(&res.stderr).contains("no room for a void: the model is 0.40 × 0.40 × 0.40 mm"),
+            "{}",
+            text(&res.stderr)
+        );
         assert!(!out.exists(), "nothing may be written");
     }
+}
+
+/// Exit 2: a model less than a micrometre across is in another unit or damaged, in every
+/// command that reads one; the size and the flags are named, nothing written.
+#[test]
+fn exit_2_for_a_model_under_a_micrometre() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = write(dir.path(), "ball.obj", &shapes::icosphere(20.0, 3));
+    let out = dir.path().join("out");
+    for (app, extra) in [("stand", &[][..]), ("spin", &[][..]), ("float", &["--draft", "2e-29"][..])] {
+        let res = run(app, &model, &[extra, &["--scale", "1e-30", "--quiet", "--out"]].concat(), &out);
+        assert_eq!(res.status.code(), Some(2), "{app}: {}", text(&res.stderr));
+        let err = text(&res.stderr);
+        assert!(err.contains("only 4.000e-29 mm across") && err.contains("--units"), "{err}");
+        assert!(!out.exists(), "nothing may be written");
+    }
+    let res = keel().arg("inspect").arg(&model).args(["--scale", "1e-30"]).output().unwrap();
+    assert_eq!(res.status.code(), Some(2), "{}", text(&res.stderr));
 }
 
 /// Exit 4: an egg carved to spin on its tip, validated at a fifth of its minimal spin rate,

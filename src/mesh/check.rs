@@ -14,6 +14,10 @@ use crate::error::{At, MeshDefect};
 /// Largest accepted coordinate magnitude (mm): 1 km. Beyond it the file is almost
 /// certainly in other units (or garbage).
 pub const COORDINATE_LIMIT_MM: f64 = 1e6;
+/// The smallest model [`validate_model`] takes (mm across, the largest extent of its box): a
+/// micrometre, below any printer's resolution. A model this small is in another unit or damaged,
+/// and its mass properties underflow (a 1e-29 mm cube's volume is 1e-87 mm³).
+pub const MIN_MODEL_SIZE_MM: f64 = 1e-3;
 
 /// A triangle is degenerate when its area is at most this times `D²` (`D` the
 /// diagonal of the bounding box of the used vertices). This is a few hundred
@@ -162,6 +166,10 @@ pub fn validate_model(mut mesh: TriMesh) -> std::result::Result<(TriMesh, MeshIn
     let mut info = check_topology(&mesh)?;
     if info.unused_vertices > 0 {
         mesh.remove_unused_vertices();
+    }
+    let size = mesh.bbox().extent().max_element();
+    if size < MIN_MODEL_SIZE_MM {
+        return Err(MeshDefect::TooSmall { size, limit: MIN_MODEL_SIZE_MM });
     }
     if info.volume_mm3 < 0.0 {
         mesh.reverse_orientation();
@@ -456,6 +464,26 @@ mod tests {
         let mut m = unit_box();
         m.positions[6].z = -1e9;
         assert_eq!(validate_model(m), Err(MeshDefect::AbsurdCoordinates { value: 1e9, limit: COORDINATE_LIMIT_MM }));
+    }
+
+    /// A model under a micrometre across is refused, one just above it taken.
+    #[test]
+    fn models_smaller_than_a_micrometre_are_rejected() {
+        let scaled = |f: f64| {
+            let mut m = unit_box();
+            m.positions.iter_mut().for_each(|p| *p *= f);
+            m
+        };
+        let size = unit_box().bbox().extent().max_element();
+        let f = 3e-29 / size;
+        match validate_model(scaled(f)) {
+            Err(MeshDefect::TooSmall { size, limit }) => {
+                assert!((size - 3e-29).abs() < 1e-40 && limit == MIN_MODEL_SIZE_MM, "{size} {limit}")
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(validate_model(scaled(0.99 * MIN_MODEL_SIZE_MM / size)).is_err());
+        assert!(validate_model(scaled(1.01 * MIN_MODEL_SIZE_MM / size)).is_ok());
     }
 
     #[test]

@@ -588,6 +588,20 @@ pub struct ReleaseRest {
     pub drift_deg: f64,
 }
 
+/// Heel and trim (°) of the pose `R_y(trim)·R_x(heel)` as [`heel_trim`] reads a simulated body
+/// (yaw taken out by the body's x axis), which compares an equilibrium with a simulated rest
+/// pose whatever its yaw. Within 90° of heel and trim that is the pair itself; past it the same
+/// pose reads otherwise (heel within ±90°; e.g. 102.6° heel and 20.7° trim read 77.4° and
+/// −159.3°).
+pub fn canonical_heel_trim(heel_deg: f64, trim_deg: f64) -> (f64, f64) {
+    if heel_deg.abs() < 90.0 && trim_deg.abs() < 90.0 {
+        return (heel_deg, trim_deg);
+    }
+    let r = DQuat::from_rotation_y(trim_deg.to_radians()) * DQuat::from_rotation_x(heel_deg.to_radians());
+    let (h, t) = heel_trim(r);
+    (h.to_degrees(), t.to_degrees())
+}
+
 /// The angle (°) between the body's vertical in two poses given as (heel, trim) (°), yaw
 /// aside: the axis is continuous where the angles are not (trim wrapping at ±180° when
 /// capsized, undefined on the side at a heel of ±90°), so a body at rest there does not turn.
@@ -787,16 +801,19 @@ pub fn check_theory(
             why = format!("{why}; {r}");
         }
         let why = why.as_str();
+        // The equilibrium's angles as the simulation's are read: past 90° of heel or trim the
+        // same pose has another pair.
+        let (eq_heel, eq_trim) = canonical_heel_trim(eq.heel_deg, eq.trim_deg);
         rows.push(TheoryCheck::new(
             &format!("{label}heel_deg"),
-            eq.heel_deg,
+            eq_heel,
             heel.to_degrees(),
             REST_ANGLE_TOLERANCE_DEG,
             why,
         ));
         rows.push(TheoryCheck::new(
             &format!("{label}trim_deg"),
-            eq.trim_deg,
+            eq_trim,
             trim.to_degrees(),
             REST_ANGLE_TOLERANCE_DEG,
             why,

@@ -84,3 +84,28 @@ fn turn_is_the_angle_between_the_verticals() {
     assert!(not_at_rest(f64::NAN, 1.0).is_none() && not_at_rest(0.0, 1.0).is_none());
     assert!(not_at_rest(0.27, 1.0).unwrap().contains("0.270°"));
 }
+
+/// The equilibrium's angles past 90° read as a simulated body's are: the pose and any yaw of it
+/// read so, the body-frame vertical of the reading's pose is the pose's own where the reading
+/// lies within 90° (a faithful pair), and angles within 90° are kept as they are. The bunny
+/// carved to float at 25 mm rests, in the hydrostatics, at 102.6114° heel and 20.7371° trim;
+/// rapier and MuJoCo both read 77.3886° and −159.2629°.
+#[test]
+fn canonical_angles_read_as_the_simulation_reads() {
+    let pose = |h: f64, t: f64| DQuat::from_rotation_y(t.to_radians()) * DQuat::from_rotation_x(h.to_radians());
+    for (h, t) in [(102.6114, 20.7371), (-135.0, -170.0), (95.0, 179.0), (10.0, 5.0), (-89.0, 30.0), (20.0, 120.0)] {
+        let (ch, ct) = canonical_heel_trim(h, t);
+        assert!(ch.abs() <= 90.0 && ct.abs() <= 180.0, "{h} {t}: {ch} {ct}");
+        for yaw in [0.0, 0.7, -2.5] {
+            let (rh, rt) = heel_trim(DQuat::from_rotation_z(yaw) * pose(h, t));
+            assert!((rh.to_degrees() - ch).abs() < 1e-9 && (rt.to_degrees() - ct).abs() < 1e-9, "{h} {t}: {rh} {rt}");
+        }
+        if ct.abs() < 90.0 {
+            let (a, b) = (pose(h, t).inverse() * DVec3::Z, pose(ch, ct).inverse() * DVec3::Z);
+            assert!(a.distance(b) < 1e-12, "{h} {t}: {a} against {b}");
+        }
+    }
+    let (ch, ct) = canonical_heel_trim(102.6114, 20.7371);
+    assert!((ch - 77.3886).abs() < 1e-9 && (ct + 159.2629).abs() < 1e-9, "{ch} {ct}");
+    assert_eq!(canonical_heel_trim(10.0, 5.0), (10.0, 5.0));
+}
