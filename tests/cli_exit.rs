@@ -175,6 +175,7 @@ fn exit_2_for_a_model_under_a_micrometre() {
     }
     let res = keel().arg("inspect").arg(&model).args(["--scale", "1e-30"]).output().unwrap();
     assert_eq!(res.status.code(), Some(2), "{}", text(&res.stderr));
+    assert!(text(&res.stderr).contains("only 4.000e-29 mm across"), "{}", text(&res.stderr));
 }
 
 /// Exit 4: an egg carved to spin on its tip, validated at a fifth of its minimal spin rate,
@@ -577,18 +578,32 @@ fn a_model_among_the_result_files_is_refused() {
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);
 }
 
-/// A model large against its wall, whose optimality bound the default grid cannot give (its
-/// cells hold more than the model), is carved all the same, with the missing bound noted.
+/// A model large against its wall (a box of 1000×500×400 mm, walls of 1.5 mm), whose bound's
+/// cells, split twice at the wall, would hold more than the model, is carved with its optimality
+/// bound all the same (the cells split further): below the closed-form optimum of the
+/// relaxation, the top slab of the inner box, c_z = 46.587 mm.
 #[test]
-fn a_large_model_stands_without_its_bound() {
+fn a_large_model_stands_with_its_bound() {
     let dir = tempfile::tempdir().unwrap();
     let model =
         write(dir.path(), "big.obj", &shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(1000.0, 500.0, 400.0), 8));
     let out = dir.path().join("out");
     let res = run("stand", &model, &["--max-iterations", "2", "--void-vertices", "800", "--quiet", "--out"], &out);
     assert!(matches!(res.status.code(), Some(0 | 5)), "{}", text(&res.stderr));
-    assert!(text(&res.stderr).contains("no optimality bound") && text(&res.stderr).contains("finer grid"));
-    assert!(report(&out)["bound"]["note"].as_str().unwrap().contains("finer grid"));
+    assert!(!text(&res.stderr).contains("no optimality bound"), "{}", text(&res.stderr));
+    let bound = &report(&out)["bound"];
+    assert!(bound["note"].is_null(), "{bound}");
+    // The slab [t, H − m] of the inner box at the fixed point t = c_z(t).
+    let (l, b, hgt, m) = (1000.0f64, 500.0f64, 400.0f64, 1.5f64);
+    let a = (l - 2.0 * m) * (b - 2.0 * m);
+    let v = l * b * hgt;
+    let mut t = hgt / 2.0;
+    for _ in 0..500 {
+        t = (v * hgt / 2.0 - a * (hgt - m - t) * (hgt - m + t) / 2.0) / (v - a * (hgt - m - t));
+    }
+    assert!((t - 46.587).abs() < 1e-3, "{t}");
+    let c_z_min = bound["c_z_min_mm"].as_f64().unwrap();
+    assert!(c_z_min <= t && c_z_min > 0.0, "bound {c_z_min} against the optimum {t}");
 }
 
 /// validate checks hollow.stl, what will be printed, against the body it simulates (outer.obj

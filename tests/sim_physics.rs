@@ -229,7 +229,7 @@ fn a_body_still_rising_at_the_end_is_run_until_at_rest() {
     eprintln!("box {RHO}, 8 s: {} (under {:.2} s, draft {:?} mm)", m.verdict, m.submerged_s, m.final_draft_mm);
     assert!(m.submerged_s > 0.0 && !m.passed, "{m:?}");
     assert!(still_moving(&short, &b, fluid, opts.settle_window_s), "still rising at 8 s");
-    let t = rest_seconds(&b, fluid, draft, &opts, &params, MAX_FLOAT_SECONDS).unwrap();
+    let t = rest_seconds(&b, fluid, &opts, &params, MAX_FLOAT_SECONDS).unwrap();
     eprintln!("at rest after {t} s");
     assert!(t > opts.seconds && t < MAX_FLOAT_SECONDS, "{t}");
     let long = run(&FloatOptions { seconds: t, ..opts.clone() });
@@ -243,7 +243,7 @@ fn a_body_still_rising_at_the_end_is_run_until_at_rest() {
     let settled = body(&shapes::cuboid(DVec3::new(-30.0, -20.0, 0.0), DVec3::new(30.0, 20.0, 20.0)), &[], 500.0);
     let (lin, ang) = damping_for(&settled, 1000.0, 0.010, params.gravity, opts.damping_ratio).unwrap();
     let half = Fluid { density: 1000.0, waterline_z: 0.010, linear_damping: lin, angular_damping: ang };
-    let t = rest_seconds(&settled, half, design_draft(&settled, 0.010), &opts, &params, MAX_FLOAT_SECONDS).unwrap();
+    let t = rest_seconds(&settled, half, &opts, &params, MAX_FLOAT_SECONDS).unwrap();
     assert_eq!(t, opts.seconds);
 }
 

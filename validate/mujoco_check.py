@@ -777,13 +777,20 @@ def natural_period(sim, scenario, run, verts, tris):
     return 2.0 * (crossings[n] - crossings[0]) / n
 
 
-def within_theory(measured, lower, predicted, tol):
+def angle_gap(a, b):
+    """|a - b| for two angles in degrees, taken round the circle (-179.9999 and 179.9999 are
+    2e-4 apart)."""
+    return abs((a - b + 180.0) % 360.0 - 180.0)
+
+
+def within_theory(measured, lower, predicted, tol, angle=False):
     """Whether a measured value agrees with a theory row: within tol of predicted, or of the
-    range [lower, predicted] when the row gives a lower end (keel's TheoryCheck::within)."""
+    range [lower, predicted] when the row gives a lower end (keel's TheoryCheck::within).
+    `angle`: a heel or trim (degrees), compared round the circle."""
     if measured is None or predicted is None or tol is None:
         return False  # a value that could not be measured or predicted (NaN in JSON) agrees with nothing
     if lower is None:
-        return abs(measured - predicted) <= tol
+        return (angle_gap(measured, predicted) if angle else abs(measured - predicted)) <= tol
     return lower - tol <= measured <= predicted + tol
 
 
@@ -866,7 +873,7 @@ def compare(name, rapier, mj, parameters):
         if not rapier["sank"] and not mj["sank"]:
             for key, tol in (("final_heel_deg", TOLERANCES["float_heel_deg"]), ("final_trim_deg", TOLERANCES["float_trim_deg"])):
                 r, m = rapier[key], mj[key]
-                checks.append((key, r, m, f"±{tol}°", bool(abs(r - m) <= tol)))
+                checks.append((key, r, m, f"±{tol}°", bool(angle_gap(r, m) <= tol)))
             r, m = rapier["final_draft_mm"], mj["final_draft_mm"]
             tol = TOLERANCES["float_draft_rel_to_design"] * rapier["design_draft_mm"]
             checks.append(("final_draft_mm", r, m, f"±{tol:.3f} mm", bool(abs(r - m) <= tol)))
@@ -940,10 +947,13 @@ def main(argv=None):
                 checks = compare(name, rapier, mj, scenario["parameters"])
                 make_sim = lambda dt: Sim(scene, args.dir, which, False, names[args.integrator], dt)  # noqa: E731
                 theory = theory_rows(name, sim, scenario, which, mj, verts, tris, make_sim)
+                def is_angle(q):
+                    return q.startswith("rest_after_") and q.endswith(("_heel_deg", "_trim_deg"))
+
                 for q, lower, pred, r, m, tol, outside in theory:
                     if m is None:
                         continue
-                    ok = outside is not None or within_theory(m, lower, pred, tol)
+                    ok = outside is not None or within_theory(m, lower, pred, tol, is_angle(q))
                     g = lambda x: "none" if x is None else f"{x:.6g}"  # noqa: E731
                     span = f"predicted {g(pred)}" if lower is None else f"predicted {g(lower)} to {g(pred)}"
                     checks.append((f"theory {q} ({span})", r, m, f"±{'none' if tol is None else format(tol, '.3g')} of theory" + (" (outside)" if outside else ""), bool(ok)))
@@ -960,8 +970,8 @@ def main(argv=None):
                     "rapier_verdict": rapier.get("verdict"),
                     "checks": [{"metric": c[0], "rapier": c[1], "mujoco": c[2], "tolerance": c[3], "ok": c[4]} for c in checks],
                     "theory": [{"quantity": q, "lower_bound": lo, "predicted": p, "rapier": r, "mujoco": m, "tolerance": t,
-                                "rapier_agrees": bool(o is not None or within_theory(r, lo, p, t)),
-                                "mujoco_agrees": None if m is None else bool(o is not None or within_theory(m, lo, p, t)),
+                                "rapier_agrees": bool(o is not None or within_theory(r, lo, p, t, is_angle(q))),
+                                "mujoco_agrees": None if m is None else bool(o is not None or within_theory(m, lo, p, t, is_angle(q))),
                                 "not_applicable": o} for q, lo, p, r, m, t, o in theory],
                     "agree": ok,
                 }

@@ -29,7 +29,10 @@
 //! convex (·)₊ where it changes sign), so it is a true lower bound for every resolution, given
 //! exact φ and inside tests. Its looseness comes from the partial cells and the straddling
 //! cells; `discretisation_error_mm` is the distance to the same problem solved on the certainly
-//! free cells only, an estimate from the other side, and shrinks with h.
+//! free cells only, an estimate from the other side, and shrinks with h. Partial cells are split
+//! into eight [`REFINE_LEVELS`] times before they are counted whole; for stand, where F' would
+//! then hold more than the model (its relaxation could remove it all), up to
+//! [`MAX_REFINE_LEVELS`] times.
 
 use super::report::{BoundFigures, BoundReport};
 use crate::error::{KeelError, Result};
@@ -44,6 +47,10 @@ pub const DEFAULT_GRID_POINTS: f64 = 2e5;
 
 /// How many times a partial cell is split into eight before it is counted whole.
 pub const REFINE_LEVELS: usize = 2;
+/// At most this many splits for a stand bound whose cells, partial ones counted whole, would
+/// hold more than the model (a large model with a thin wall, where a shell of partial cells
+/// as thick as a cell outweighs the material between the wall and the surface).
+pub const MAX_REFINE_LEVELS: usize = 5;
 
 /// What is held fixed while c_z is lowered.
 #[derive(Clone, Copy, Debug)]
@@ -427,8 +434,9 @@ fn solve_stand(cells: &Cells, s: &Moments) -> Result<(f64, [f64; 3])> {
     let free_vol = cells.total_volume();
     if free_vol >= vs {
         return Err(KeelError::InvalidArgument(format!(
-            "the optimality bound needs a finer grid: its cells of {:.3} mm ({free_vol:.0} mm³) hold more than the \
-             model ({vs:.0} mm³); with `keel bound`, give a finer --resolution",
+            "the optimality bound needs a finer grid: its cells of {:.3} mm, split {MAX_REFINE_LEVELS} times at the \
+             wall, hold {free_vol:.0} mm³ with the partial ones counted whole, more than the model ({vs:.0} mm³); \
+             with `keel bound`, give a finer --resolution",
             cells.h
         )));
     }
@@ -521,7 +529,16 @@ pub fn lower_bound(outer: &TriMesh, problem: BoundProblem, thickness: f64, resol
     let mut framed = outer.clone();
     framed.translate(-origin);
     let s = Moments::of_mesh(&framed);
-    let (cells, n_free) = cells_of(outer, thickness, h, origin, REFINE_LEVELS)?;
+    let (mut cells, mut n_free) = cells_of(outer, thickness, h, origin, REFINE_LEVELS)?;
+    // The stand's relaxation needs F' to hold less than the model: where the partial cells
+    // counted whole make it hold more, they are split further, which thins their shell.
+    if matches!(problem, BoundProblem::Stand { .. }) {
+        let mut levels = REFINE_LEVELS;
+        while cells.total_volume() >= s.volume() && levels < MAX_REFINE_LEVELS {
+            levels += 1;
+            (cells, n_free) = cells_of(outer, thickness, h, origin, levels)?;
+        }
+    }
     let solve = |c: &Cells| match problem {
         BoundProblem::Float { target_volume, density, .. } => solve_float(c, &s, target_volume, density, thickness),
         BoundProblem::Stand { .. } => solve_stand(c, &s),
@@ -676,6 +693,25 @@ mod tests {
             assert!(err < last, "h {h}: bound {} vs {exact}", bd.c_z_min);
             last = err;
         }
+    }
+
+    /// A box 100×50×40 mm with a 0.5 mm wall on cells of 2.5 mm: split twice at the wall, its
+    /// cells (the partial ones counted whole) hold more than the box, which left the stand's
+    /// relaxation without a bound. Split further, they hold less, and the bound lies below the
+    /// closed-form optimum (the top slab of the inner box), within its own discretisation
+    /// estimate of it.
+    #[test]
+    fn a_thin_wall_on_coarse_cells_is_refined_until_the_cells_hold_less_than_the_model() {
+        let (l, b, hgt, m, h) = (100.0, 50.0, 40.0, 0.5, 2.5);
+        let outer = shapes::cuboid(DVec3::ZERO, DVec3::new(l, b, hgt));
+        let (coarse, _) = cells_of(&outer, m, h, DVec3::ZERO, REFINE_LEVELS).unwrap();
+        assert!(coarse.total_volume() >= l * b * hgt, "{} against {}", coarse.total_volume(), l * b * hgt);
+        let bd = lower_bound(&outer, BoundProblem::Stand { target: DVec2::new(l / 2.0, b / 2.0) }, m, Some(h)).unwrap();
+        let exact = barge_stand_closed_form(l, b, hgt, m);
+        println!("thin-walled box: bound {:.4} exact {exact:.4} ({:.2} s)", bd.c_z_min, bd.seconds);
+        assert!(bd.c_z_min <= exact + 1e-9, "bound {} above the optimum {exact}", bd.c_z_min);
+        let estimate = bd.discretisation_error.unwrap();
+        assert!(exact - bd.c_z_min <= estimate, "bound {} exact {exact} estimate {estimate}", bd.c_z_min);
     }
 
     #[test]

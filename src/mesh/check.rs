@@ -163,13 +163,15 @@ pub fn validate_model(mut mesh: TriMesh) -> std::result::Result<(TriMesh, MeshIn
         return Err(MeshDefect::Empty);
     }
     check_coordinates(&mesh)?;
-    let mut info = check_topology(&mesh)?;
-    if info.unused_vertices > 0 {
-        mesh.remove_unused_vertices();
-    }
+    // Before the topology, whose degenerate-triangle test is relative to the size: a model tiny
+    // enough to underflow it is too small, not degenerate.
     let size = mesh.bbox().extent().max_element();
     if size < MIN_MODEL_SIZE_MM {
         return Err(MeshDefect::TooSmall { size, limit: MIN_MODEL_SIZE_MM });
+    }
+    let mut info = check_topology(&mesh)?;
+    if info.unused_vertices > 0 {
+        mesh.remove_unused_vertices();
     }
     if info.volume_mm3 < 0.0 {
         mesh.reverse_orientation();
@@ -475,6 +477,7 @@ mod tests {
             m
         };
         let size = unit_box().bbox().extent().max_element();
+        assert!(matches!(validate_model(scaled(1e-200 / size)), Err(MeshDefect::TooSmall { .. })));
         let f = 3e-29 / size;
         match validate_model(scaled(f)) {
             Err(MeshDefect::TooSmall { size, limit }) => {
@@ -482,7 +485,7 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        assert!(validate_model(scaled(0.99 * MIN_MODEL_SIZE_MM / size)).is_err());
+        assert!(matches!(validate_model(scaled(0.99 * MIN_MODEL_SIZE_MM / size)), Err(MeshDefect::TooSmall { .. })));
         assert!(validate_model(scaled(1.01 * MIN_MODEL_SIZE_MM / size)).is_ok());
     }
 

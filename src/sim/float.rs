@@ -662,8 +662,9 @@ fn full_displacement(body: &SimBody, fluid: Fluid) -> f64 {
 pub const MAX_FLOAT_SECONDS: f64 = 64.0;
 
 /// Whether a float run's `trace` ends at rest: over its last `window_s` the draft moved less
-/// than a tenth of the rest rows' draft tolerance and the body's vertical turned less than a
-/// tenth of their angle tolerance (so what the motion still has to go is well inside them).
+/// than a tenth of the rest rows' draft tolerance and the body's vertical stayed within a tenth
+/// of their angle tolerance of where it ended (so what the motion still has to go is well
+/// inside them).
 pub fn ends_at_rest(trace: &Trace, window_s: f64) -> bool {
     let end = trace.t_s.last().copied().unwrap_or(0.0);
     at_rest_over(trace, end - window_s, end)
@@ -690,7 +691,7 @@ fn at_rest_over(trace: &Trace, t0: f64, t1: f64) -> bool {
         return false;
     }
     let (lo, hi) = idx.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &k| (lo.min(d[k]), hi.max(d[k])));
-    let turn = turn_deg((h[last], r[last]), (h[first], r[first]));
+    let turn = idx.iter().map(|&k| turn_deg((h[last], r[last]), (h[k], r[k]))).fold(0.0, f64::max);
     hi - lo <= 0.1 * REST_DRAFT_TOLERANCE_MM && turn <= 0.1 * REST_ANGLE_TOLERANCE_DEG
 }
 
@@ -703,23 +704,50 @@ fn at_rest_over(trace: &Trace, t0: f64, t1: f64) -> bool {
 pub fn rest_seconds(
     body: &SimBody,
     fluid: Fluid,
-    design_draft: f64,
     opts: &FloatOptions,
     params: &SimParams,
     max_seconds: f64,
 ) -> Result<f64> {
+    let window = opts.settle_window_s;
     // A body at least as heavy as its full displacement sinks once under, however long the run.
-    if body.mass.mass >= full_displacement(body, fluid) {
+    if body.mass.mass >= full_displacement(body, fluid) || !(window > 0.0) || max_seconds <= opts.seconds {
         return Ok(opts.seconds);
     }
-    let run = run_float(body, fluid, design_draft, &FloatOptions { seconds: max_seconds, ..opts.clone() }, params)?;
-    let window = opts.settle_window_s;
-    let mut end = opts.seconds;
-    while end < max_seconds - 1e-9 {
-        if at_rest_over(&run.trace, end - window, end) {
-            return Ok(end);
+    // The release of [`run_float`], stepped alike, with no metrics: the draft, the vertical and
+    // whether the body is under, at every step.
+    let params = &SimParams { dt: opts.timestep_s, ..params.clone() };
+    let heel0 = opts.initial_heel_deg.to_radians();
+    let pose = BodyPose::IDENTITY.rotated_about(DQuat::from_axis_angle(DVec3::X, heel0), body.mass.com);
+    let mut world = World::new(body, InitialState::at_rest(pose), false, params)?;
+    let mut field = BuoyancyField::new(body, fluid, params.gravity);
+    field.apply(&mut world);
+    let per_window = (window / params.dt).round().max(1.0) as usize;
+    let first = (opts.seconds / params.dt).round() as usize;
+    let last = (max_seconds / params.dt).round() as usize;
+    // Over the current window: the drafts' range, the verticals (heel, trim in degrees), and
+    // whether the body was ever fully under.
+    let (mut lo, mut hi, mut ups, mut under) = (f64::INFINITY, f64::NEG_INFINITY, Vec::new(), false);
+    for step in 1..=last {
+        world.step();
+        let b = field.apply(&mut world);
+        let draft = (fluid.waterline_z - b.z_min) / MM;
+        let (h, t) = heel_trim(world.pose().rotation);
+        (lo, hi) = (lo.min(draft), hi.max(draft));
+        ups.push((h.to_degrees(), t.to_degrees()));
+        under |= b.z_max < fluid.waterline_z;
+        // A window ends at the nominal duration and every window after it.
+        if step >= first && (step - first).is_multiple_of(per_window) {
+            let end = *ups.last().unwrap_or(&(0.0, 0.0));
+            let turn = ups.iter().map(|&u| turn_deg(u, end)).fold(0.0, f64::max);
+            if !under && hi - lo <= 0.1 * REST_DRAFT_TOLERANCE_MM && turn <= 0.1 * REST_ANGLE_TOLERANCE_DEG {
+                return Ok(opts.seconds + ((step - first) / per_window) as f64 * window);
+            }
         }
-        end = (end + window).min(max_seconds);
+        if step + per_window >= first && (step + per_window - first).is_multiple_of(per_window) {
+            // The next window starts after this step.
+            (lo, hi, under) = (f64::INFINITY, f64::NEG_INFINITY, false);
+            ups.clear();
+        }
     }
     Ok(max_seconds)
 }
@@ -804,6 +832,9 @@ pub fn check_theory(
         // The equilibrium's angles as the simulation's are read: past 90° of heel or trim the
         // same pose has another pair.
         let (eq_heel, eq_trim) = canonical_heel_trim(eq.heel_deg, eq.trim_deg);
+        // Trim compared round the circle: the equilibrium's on the branch of the measured one
+        // (a body at rest upside down reads ±180°, either side).
+        let eq_trim = eq_trim + 360.0 * ((trim.to_degrees() - eq_trim) / 360.0).round();
         rows.push(TheoryCheck::new(
             &format!("{label}heel_deg"),
             eq_heel,

@@ -469,7 +469,7 @@ pub fn validate(
                 // takes to come to rest, unless the duration was given.
                 if opts.seconds.is_none() && still_moving(&b, &carved, fluid, o.settle_window_s) {
                     let nominal = o.seconds;
-                    let t = rest_seconds(&carved, fluid, draft, &o, params, MAX_FLOAT_SECONDS)?;
+                    let t = rest_seconds(&carved, fluid, &o, params, MAX_FLOAT_SECONDS)?;
                     if t > nominal {
                         o.seconds = t;
                         let longer = |body: &SimBody| -> Result<super::float::FloatRun> {
