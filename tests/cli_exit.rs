@@ -728,3 +728,32 @@ fn mistakes_are_named_for_what_they_are() {
         assert!(text(&res.stderr).contains(said), "{args:?}: {}", text(&res.stderr));
     }
 }
+
+/// A box 100×50×40 mm carved to float at 39.99 mm (10 µm of freeboard) goes fully under at its
+/// 10° release and rises again slowly: at the default 8 s it is still moving. `validate` runs
+/// both bodies again until the carved one rests (10 s here), says so, passes, and scene.json
+/// carries the duration for MuJoCo; with `--seconds 8` it runs 8 s, and the rest rows disagree.
+#[test]
+fn validate_runs_a_slow_float_until_it_rests() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = write(dir.path(), "box.obj", &shapes::cuboid(DVec3::ZERO, DVec3::new(100.0, 50.0, 40.0)));
+    let out = dir.path().join("out");
+    let res = run("float", &model, &["--draft", "39.99", "--void-vertices", "400", "--quiet", "--out"], &out);
+    assert_eq!(res.status.code(), Some(0), "{}", text(&res.stderr));
+    let scene = |out: &Path| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join("scene.json")).unwrap()).unwrap()
+    };
+    let res = keel().arg("validate").arg(&out).output().unwrap();
+    let said = text(&res.stdout);
+    assert_eq!(res.status.code(), Some(0), "{said}{}", text(&res.stderr));
+    assert!(said.contains("until at rest (still moving at 8 s)"), "{said}");
+    let seconds = scene(&out)["scenarios"][0]["duration_s"].as_f64().unwrap();
+    assert!(seconds > 8.0 && seconds < 64.0, "{seconds}");
+    assert!(said.contains(&format!("run for {seconds:.0} s")), "{said}");
+    let res = keel().arg("validate").arg(&out).args(["--seconds", "8"]).output().unwrap();
+    let said = text(&res.stdout);
+    assert_eq!(res.status.code(), Some(4), "{said}");
+    let row = said.lines().find(|l| l.contains("rest_after_x_release_draft_mm")).unwrap_or_default();
+    assert!(!said.contains("until at rest") && row.ends_with("DISAGREES"), "{said}");
+    assert_eq!(scene(&out)["scenarios"][0]["duration_s"].as_f64().unwrap(), 8.0);
+}
