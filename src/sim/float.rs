@@ -281,6 +281,26 @@ pub struct FloatRun {
     pub trace: Trace,
 }
 
+/// A float release: `body` at rest, heeled by `heel` (rad) about the horizontal axis `axis`
+/// through its centre of mass, in a world stepping at `opts.timestep_s` with no floor, and the
+/// buoyancy field of `fluid` on it, applied once. The runs of the float scenario start so.
+fn release<'a>(
+    body: &'a SimBody,
+    fluid: Fluid,
+    axis: DVec3,
+    heel: f64,
+    opts: &FloatOptions,
+    params: &SimParams,
+) -> Result<(World, BuoyancyField<'a>, Buoyancy, InitialState)> {
+    let params = SimParams { dt: opts.timestep_s, ..params.clone() };
+    let pose = BodyPose::IDENTITY.rotated_about(DQuat::from_axis_angle(axis, heel), body.mass.com);
+    let initial = InitialState::at_rest(pose);
+    let mut world = World::new(body, initial, false, &params)?;
+    let mut field = BuoyancyField::new(body, fluid, params.gravity);
+    let b = field.apply(&mut world);
+    Ok((world, field, b, initial))
+}
+
 /// Runs the float scenario on `body` (file pose = design pose) in `fluid`, the design
 /// draft being `design_draft` (m).
 /// The time step is `opts.timestep_s` (the other world parameters come from `params`).
@@ -296,11 +316,8 @@ pub fn run_float(
         return Err(KeelError::InvalidArgument(format!("design draft must be positive, got {} mm", design_draft / MM)));
     }
     let start = std::time::Instant::now();
-    let heel0 = opts.initial_heel_deg.to_radians();
-    let pose = BodyPose::IDENTITY.rotated_about(DQuat::from_axis_angle(DVec3::X, heel0), body.mass.com);
-    let initial = InitialState::at_rest(pose);
-    let mut world = World::new(body, initial, false, params)?;
-    let mut field = BuoyancyField::new(body, fluid, params.gravity);
+    let (mut world, mut field, mut b, initial) =
+        release(body, fluid, DVec3::X, opts.initial_heel_deg.to_radians(), opts, params)?;
     let steps = (opts.seconds / params.dt).round() as usize;
     let every = stride(params.dt, opts.sample_hz);
     let mut trace = Trace::default();
@@ -312,7 +329,6 @@ pub fn run_float(
     let full = full_displacement(body, fluid);
     let heavy = body.mass.mass >= full;
     let mut submerged_s = 0.0;
-    let mut b = field.apply(&mut world);
     let sample = |w: &World, b: &Buoyancy, trace: &mut Trace| {
         let (heel, trim) = heel_trim(w.pose().rotation);
         trace.push(
@@ -549,16 +565,12 @@ pub fn release_rest(
     opts: &FloatOptions,
     params: &SimParams,
 ) -> Result<ReleaseRest> {
-    let params = &SimParams { dt: opts.timestep_s, ..params.clone() };
+    let dt = opts.timestep_s;
     let a = axis_deg.to_radians();
-    let axis = DVec3::new(a.cos(), a.sin(), 0.0);
-    let pose = BodyPose::IDENTITY.rotated_about(DQuat::from_axis_angle(axis, heel), body.mass.com);
-    let mut world = World::new(body, InitialState::at_rest(pose), false, params)?;
-    let mut field = BuoyancyField::new(body, fluid, params.gravity);
-    let steps = (opts.seconds / params.dt).round() as usize;
-    let window_from = steps.saturating_sub((opts.settle_window_s / params.dt).round() as usize);
+    let (mut world, mut field, mut b, _) = release(body, fluid, DVec3::new(a.cos(), a.sin(), 0.0), heel, opts, params)?;
+    let steps = (opts.seconds / dt).round() as usize;
+    let window_from = steps.saturating_sub((opts.settle_window_s / dt).round() as usize);
     let heavy = body.mass.mass >= full_displacement(body, fluid);
-    let mut b = field.apply(&mut world);
     let mut earlier = heel_trim(world.pose().rotation);
     for step in 0..steps {
         if step == window_from {
@@ -715,15 +727,12 @@ pub fn rest_seconds(
     }
     // The release of [`run_float`], stepped alike, with no metrics: the draft, the vertical and
     // whether the body is under, at every step.
-    let params = &SimParams { dt: opts.timestep_s, ..params.clone() };
-    let heel0 = opts.initial_heel_deg.to_radians();
-    let pose = BodyPose::IDENTITY.rotated_about(DQuat::from_axis_angle(DVec3::X, heel0), body.mass.com);
-    let mut world = World::new(body, InitialState::at_rest(pose), false, params)?;
-    let mut field = BuoyancyField::new(body, fluid, params.gravity);
-    field.apply(&mut world);
-    let per_window = (window / params.dt).round().max(1.0) as usize;
-    let first = (opts.seconds / params.dt).round() as usize;
-    let last = (max_seconds / params.dt).round() as usize;
+    let (mut world, mut field, _, _) =
+        release(body, fluid, DVec3::X, opts.initial_heel_deg.to_radians(), opts, params)?;
+    let dt = opts.timestep_s;
+    let per_window = (window / dt).round().max(1.0) as usize;
+    let first = (opts.seconds / dt).round() as usize;
+    let last = (max_seconds / dt).round() as usize;
     // Over the current window: the drafts' range, the verticals (heel, trim in degrees), and
     // whether the body was ever fully under.
     let (mut lo, mut hi, mut ups, mut under) = (f64::INFINITY, f64::NEG_INFINITY, Vec::new(), false);

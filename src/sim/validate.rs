@@ -445,15 +445,15 @@ pub fn validate(
                 let draft = design_draft(&carved, waterline);
                 let (lin, ang) = damping_for(&carved, density, waterline, params.gravity, o.damping_ratio)?;
                 let fluid = Fluid { density, waterline_z: waterline, linear_damping: lin, angular_damping: ang };
-                let run_one = |body: &SimBody| -> Result<super::float::FloatRun> {
-                    let mut r = run_float(body, fluid, draft, &o, params)?;
-                    super::float::check_theory(&mut r, body, fluid, &o, params)?;
+                let run_one = |body: &SimBody, o: &FloatOptions| -> Result<super::float::FloatRun> {
+                    let mut r = run_float(body, fluid, draft, o, params)?;
+                    super::float::check_theory(&mut r, body, fluid, o, params)?;
                     Ok(r)
                 };
-                let run_pair = |run_one: &(dyn Fn(&SimBody) -> Result<super::float::FloatRun> + Sync)| {
+                let run_pair = |o: &FloatOptions| {
                     let (a, b) = std::thread::scope(|scope| {
-                        let h = scope.spawn(|| run_one(&solid));
-                        let b = run_one(&carved);
+                        let h = scope.spawn(|| run_one(&solid, o));
+                        let b = run_one(&carved, o);
                         (
                             h.join().unwrap_or_else(|_| {
                                 Err(KeelError::Solver("the solid body's float run panicked".into()))
@@ -463,7 +463,7 @@ pub fn validate(
                     });
                     Ok::<_, KeelError>((a?, b?))
                 };
-                let (mut a, mut b) = run_pair(&run_one)?;
+                let (mut a, mut b) = run_pair(&o)?;
                 // A carved body still moving at the end (little freeboard: under at its release,
                 // rising slowly; or a creeping roll) is run again, both bodies, for as long as it
                 // takes to come to rest, unless the duration was given.
@@ -472,12 +472,7 @@ pub fn validate(
                     let t = rest_seconds(&carved, fluid, &o, params, MAX_FLOAT_SECONDS)?;
                     if t > nominal {
                         o.seconds = t;
-                        let longer = |body: &SimBody| -> Result<super::float::FloatRun> {
-                            let mut r = run_float(body, fluid, draft, &o, params)?;
-                            super::float::check_theory(&mut r, body, fluid, &o, params)?;
-                            Ok(r)
-                        };
-                        (a, b) = run_pair(&longer)?;
+                        (a, b) = run_pair(&o)?;
                         let rested = if ends_at_rest(&b.trace, o.settle_window_s) {
                             "until at rest"
                         } else {
