@@ -509,7 +509,7 @@ impl Carver {
                 self.wall = Some(self.tracker.wall_state(&self.void, self.sag_reach()));
             }
             let frame = self.linearise(step)?;
-            let (lo, hi) = frame.bounds(cap, &held);
+            let (lo, hi) = frame.bounds_held(cap, &held, true);
             let sol = least_motion(&lo, &hi, &frame.rows, self.opts.backend, hint.as_deref())?;
             hint = Some(sol.multipliers);
             let normals = self.void.vertex_normals();
@@ -765,10 +765,19 @@ impl Frame {
     /// (a vertex closer than m), the vertex retreats as far as the box allows. A `held`
     /// vertex does not advance (v ≤ 0) unless its wall bound asks it to.
     fn bounds(&self, u: f64, held: &[bool]) -> (Vec<f64>, Vec<f64>) {
+        self.bounds_held(u, held, false)
+    }
+
+    /// [`Frame::bounds`]; with `strict`, a held vertex does not advance even where its
+    /// linearised wall asks it to (the polish holds the vertices the wall passes moved: they
+    /// put it where it is, and are the wall's judge there; the linearisation, at a tip between
+    /// two walls, would push it out each round for the face pass to pull back in).
+    fn bounds_held(&self, u: f64, held: &[bool], strict: bool) -> (Vec<f64>, Vec<f64>) {
         self.wall
             .iter()
             .zip(held)
             .map(|(&(wl, wh), &held)| {
+                let wl = if held && strict { wl.min(0.0) } else { wl };
                 let wh = if held { wh.min(0.0).max(wl) } else { wh };
                 let (lo, hi) = (wl.max(-u), wh.min(u));
                 if lo <= hi {
@@ -880,6 +889,10 @@ mod tests {
         assert_eq!(hi, vec![0.0, 0.0, 0.05, 0.3]);
         let (lo, hi) = frame.bounds(0.3, &[false; 4]);
         assert_eq!((lo[0], hi[0], hi[1], hi[2]), (-0.3, 0.3, 0.1, 0.3));
+        // The polish's hold is strict: no advance, the wall's push outward included.
+        let (lo, hi) = frame.bounds_held(0.3, &[true, true, true, false], true);
+        assert_eq!(lo, vec![-0.3, -0.3, 0.0, -0.3]);
+        assert_eq!(hi, vec![0.0, 0.0, 0.0, 0.3]);
         let void = TriMesh {
             positions: vec![DVec3::ZERO, DVec3::new(2.9, 0.0, 0.0), DVec3::new(3.1, 0.0, 0.0)],
             triangles: vec![[0, 1, 2]],
