@@ -783,6 +783,11 @@ def angle_gap(a, b):
     return abs((a - b + 180.0) % 360.0 - 180.0)
 
 
+def is_angle(quantity):
+    """Whether a theory row is a rest pose's heel or trim, compared round the circle."""
+    return quantity.startswith("rest_after_") and quantity.endswith(("_heel_deg", "_trim_deg"))
+
+
 def within_theory(measured, lower, predicted, tol, angle=False):
     """Whether a measured value agrees with a theory row: within tol of predicted, or of the
     range [lower, predicted] when the row gives a lower end (keel's TheoryCheck::within).
@@ -947,9 +952,6 @@ def main(argv=None):
                 checks = compare(name, rapier, mj, scenario["parameters"])
                 make_sim = lambda dt: Sim(scene, args.dir, which, False, names[args.integrator], dt)  # noqa: E731
                 theory = theory_rows(name, sim, scenario, which, mj, verts, tris, make_sim)
-                def is_angle(q):
-                    return q.startswith("rest_after_") and q.endswith(("_heel_deg", "_trim_deg"))
-
                 for q, lower, pred, r, m, tol, outside in theory:
                     if m is None:
                         continue

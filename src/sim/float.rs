@@ -704,7 +704,14 @@ fn at_rest_over(trace: &Trace, t0: f64, t1: f64) -> bool {
     }
     let (lo, hi) = idx.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &k| (lo.min(d[k]), hi.max(d[k])));
     let turn = idx.iter().map(|&k| turn_deg((h[last], r[last]), (h[k], r[k]))).fold(0.0, f64::max);
-    hi - lo <= 0.1 * REST_DRAFT_TOLERANCE_MM && turn <= 0.1 * REST_ANGLE_TOLERANCE_DEG
+    rests(hi - lo, turn)
+}
+
+/// The rest criterion over a window: the draft's range (mm) within a tenth of the rest rows'
+/// draft tolerance, the vertical's largest turn from where it ended (°) within a tenth of their
+/// angle tolerance.
+fn rests(draft_range_mm: f64, turn_deg: f64) -> bool {
+    draft_range_mm <= 0.1 * REST_DRAFT_TOLERANCE_MM && turn_deg <= 0.1 * REST_ANGLE_TOLERANCE_DEG
 }
 
 /// How long the float run of `body` ([`run_float`], released as it is) must last to end at
@@ -748,7 +755,7 @@ pub fn rest_seconds(
         if step >= first && (step - first).is_multiple_of(per_window) {
             let end = *ups.last().unwrap_or(&(0.0, 0.0));
             let turn = ups.iter().map(|&u| turn_deg(u, end)).fold(0.0, f64::max);
-            if !under && hi - lo <= 0.1 * REST_DRAFT_TOLERANCE_MM && turn <= 0.1 * REST_ANGLE_TOLERANCE_DEG {
+            if !under && rests(hi - lo, turn) {
                 return Ok(opts.seconds + ((step - first) / per_window) as f64 * window);
             }
         }
