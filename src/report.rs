@@ -218,6 +218,10 @@ pub struct BoundFigures {
     pub cells_free: usize,
     pub cells_partial: usize,
     pub discretisation_error_mm: Option<f64>,
+    /// Whether the bound's dual converged; short of it the bound holds but may be looser
+    /// (absent in older files: true).
+    #[serde(default = "yes")]
+    pub dual_converged: bool,
     #[serde(deserialize_with = "nan::vec3")]
     pub frame_origin_mm: [f64; 3],
     /// The result's c_z above the bound (mm), when the bound applies to it.
@@ -230,6 +234,10 @@ pub struct BoundFigures {
     pub seconds: f64,
     #[serde(deserialize_with = "nan::vec3")]
     pub threshold_multipliers: [f64; 3],
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// The printing assumption (and for resin the trapped-resin warning).
@@ -662,6 +670,7 @@ mod tests {
                 cells_free: 2,
                 cells_partial: 3,
                 discretisation_error_mm: Some(0.5),
+                dual_converged: true,
                 frame_origin_mm: [0.0; 3],
                 gap_mm: None,
                 gap_percent_of_height: None,

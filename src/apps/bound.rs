@@ -81,6 +81,9 @@ pub struct Bound {
     /// Multipliers (λ₀, λ₁, λ₂) of the threshold z = λ₀ + λ₁x + λ₂y (frame coordinates; for stand
     /// λ₀ is the Dinkelbach level).
     pub multipliers: [f64; 3],
+    /// Whether the dual (Newton, and for stand Dinkelbach) converged. Short of it the bound still
+    /// holds (any multipliers give one), but may be looser than the relaxation's optimum.
+    pub dual_converged: bool,
     /// Origin of the frame the multipliers are in (input coordinates).
     pub frame_origin: DVec3,
     pub method: &'static str,
@@ -368,8 +371,10 @@ fn cells_of(outer: &TriMesh, m: f64, h: f64, origin: DVec3, levels: usize) -> Re
     Ok((Cells { pts, sizes, h }, n_free))
 }
 
-/// What a solve on one set of cells gives: the rigorous c_z bound (frame) and the multipliers.
-fn solve_float(cells: &Cells, s: &Moments, vt: f64, density: f64, m: f64) -> Result<(f64, [f64; 3])> {
+/// What a solve on one set of cells gives: the rigorous c_z bound (frame), the multipliers and
+/// whether the dual converged.
+/// Whether its dual converged: short of it, the bound is as valid and only looser.
+fn solve_float(cells: &Cells, s: &Moments, vt: f64, density: f64, m: f64) -> Result<(f64, [f64; 3], bool)> {
     let a = [s.volume() - vt, s.0[1], s.0[2]];
     let free_vol = cells.total_volume();
     if a[0] < 0.0 {
@@ -394,7 +399,7 @@ fn solve_float(cells: &Cells, s: &Moments, vt: f64, density: f64, m: f64) -> Res
         )));
     }
     if a[0] == 0.0 {
-        return Ok((s.0[3] / vt, [0.0; 3]));
+        return Ok((s.0[3] / vt, [0.0; 3], true));
     }
     let (zlo, zhi) = cells.z_range();
     // Start: λ₁ = λ₂ = 0 and λ₀ such that the void above it has the right volume.
@@ -423,13 +428,12 @@ fn solve_float(cells: &Cells, s: &Moments, vt: f64, density: f64, m: f64) -> Res
             a[2] / a[0]
         )));
     }
-    if !ok {
-        return Err(KeelError::Solver("the optimality bound's dual did not converge".into()));
-    }
-    Ok(((s.0[3] - d) / vt, lam))
+    // Short of convergence the bound holds all the same (weak duality: any multipliers give one),
+    // only looser than the relaxation's optimum.
+    Ok(((s.0[3] - d) / vt, lam, ok))
 }
 
-fn solve_stand(cells: &Cells, s: &Moments) -> Result<(f64, [f64; 3])> {
+fn solve_stand(cells: &Cells, s: &Moments) -> Result<(f64, [f64; 3], bool)> {
     let vs = s.volume();
     let free_vol = cells.total_volume();
     if free_vol >= vs {
@@ -446,7 +450,9 @@ fn solve_stand(cells: &Cells, s: &Moments) -> Result<(f64, [f64; 3])> {
     let scale = [free_vol, vs * span, vs * span];
     let mut lam = [s.0[3] / vs, 0.0, 0.0];
     let u_rig = |lam: [f64; 3]| cells.rigorous(lam) + lam[1] * a[1] + lam[2] * a[2] + lam[0] * vs - s.0[3];
-    let mut converged = false;
+    // U(t) ≤ 0 proves c_z ≥ t at any multipliers (weak duality): where Newton stops short of
+    // convergence (rounding, on cells of very different sizes) the bound holds, only looser.
+    let (mut converged, mut dual_ok) = (false, true);
     for _ in 0..60 {
         let (l, ok) = newton(cells, lam, &[1, 2], a, scale);
         if !ok {
@@ -459,7 +465,7 @@ fn solve_stand(cells: &Cells, s: &Moments) -> Result<(f64, [f64; 3])> {
                         .into(),
                 ));
             }
-            return Err(KeelError::Solver("the optimality bound's dual did not converge".into()));
+            dual_ok = false;
         }
         let (v, vz) = cells.void_moments(l);
         let t = (s.0[3] - vz) / (vs - v);
@@ -470,9 +476,7 @@ fn solve_stand(cells: &Cells, s: &Moments) -> Result<(f64, [f64; 3])> {
             break;
         }
     }
-    if !converged {
-        return Err(KeelError::Solver("the optimality bound's Dinkelbach iteration did not converge".into()));
-    }
+
     // The largest t with U(t) ≤ 0 at these multipliers (U increases with t: its slope is
     // V_s less at most the cells' volume).
     let (mut lo, mut hi) = (lam[0] - cells.h, lam[0] + cells.h);
@@ -490,7 +494,7 @@ fn solve_stand(cells: &Cells, s: &Moments) -> Result<(f64, [f64; 3])> {
             hi = mid;
         }
     }
-    Ok((lo, lam))
+    Ok((lo, lam, converged && dual_ok))
 }
 
 /// The lower bound on c_z for `problem` with a wall of `thickness` mm on cells of `resolution` mm
@@ -543,10 +547,10 @@ pub fn lower_bound(outer: &TriMesh, problem: BoundProblem, thickness: f64, resol
         BoundProblem::Float { target_volume, density, .. } => solve_float(c, &s, target_volume, density, thickness),
         BoundProblem::Stand { .. } => solve_stand(c, &s),
     };
-    let (cz, lam) = solve(&cells)?;
+    let (cz, lam, dual_converged) = solve(&cells)?;
     let n_partial = cells.pts.len() - n_free;
     let inner = cells.first(n_free);
-    let c_z_inner = if n_free > 0 { solve(&inner).ok().map(|(z, _)| z + origin.z) } else { None };
+    let c_z_inner = if n_free > 0 { solve(&inner).ok().map(|(z, _, _)| z + origin.z) } else { None };
     let c_z_min = cz + origin.z;
     let discretisation_error = c_z_inner.map(|z| (z - c_z_min).max(0.0));
     Ok(Bound {
@@ -557,6 +561,7 @@ pub fn lower_bound(outer: &TriMesh, problem: BoundProblem, thickness: f64, resol
         cells_free: n_free,
         cells_partial: n_partial,
         multipliers: lam,
+        dual_converged,
         frame_origin: origin,
         method: match problem {
             BoundProblem::Float { .. } => METHOD_FLOAT,
@@ -579,6 +584,7 @@ impl Bound {
             method: self.method.into(),
             resolution_mm: self.resolution,
             discretisation_error_mm: self.discretisation_error,
+            dual_converged: self.dual_converged,
             cells_free: self.cells_free,
             cells_partial: self.cells_partial,
             threshold_multipliers: self.multipliers,
@@ -712,6 +718,27 @@ mod tests {
         assert!(bd.c_z_min <= exact + 1e-9, "bound {} above the optimum {exact}", bd.c_z_min);
         let estimate = bd.discretisation_error.unwrap();
         assert!(exact - bd.c_z_min <= estimate, "bound {} exact {exact} estimate {estimate}", bd.c_z_min);
+    }
+
+    /// A wall of 0.3 mm on cells of 2.5 mm: the cells are split five times at the wall, and on
+    /// cells of such different sizes Newton stalls at rounding a little short of its gradient
+    /// tolerance. The bound is given all the same (any multipliers give one), flagged, and it
+    /// holds against the closed form, within the inner problem's estimate.
+    #[test]
+    fn a_dual_short_of_convergence_still_bounds_the_optimum() {
+        let (l, b, hgt, m, h) = (100.0, 50.0, 40.0, 0.3, 2.5);
+        let outer = shapes::cuboid(DVec3::ZERO, DVec3::new(l, b, hgt));
+        let bd = lower_bound(&outer, BoundProblem::Stand { target: DVec2::new(l / 2.0, b / 2.0) }, m, Some(h)).unwrap();
+        let exact = barge_stand_closed_form(l, b, hgt, m);
+        println!(
+            "0.3 mm wall on 2.5 mm cells: bound {:.4} exact {exact:.4}, converged {}",
+            bd.c_z_min, bd.dual_converged
+        );
+        assert!(!bd.dual_converged, "this case no longer stalls: pick another for the test");
+        assert!(bd.c_z_min <= exact + 1e-9, "bound {} above the optimum {exact}", bd.c_z_min);
+        let estimate = bd.discretisation_error.unwrap();
+        assert!(exact - bd.c_z_min <= estimate, "bound {} exact {exact} estimate {estimate}", bd.c_z_min);
+        assert!(!bd.figures(None, hgt).dual_converged);
     }
 
     #[test]

@@ -429,7 +429,7 @@ pub fn bound_cmd(a: &BoundArgs) -> Result<u8> {
             b.c_z_min,
             b.c_z_min - outer.bbox().min.z,
             b.resolution,
-            error_text(b.discretisation_error),
+            error_text(b.discretisation_error, b.dual_converged),
             b.seconds
         );
     }
@@ -646,10 +646,15 @@ pub(crate) fn tolerance_text(rep: &Report) -> String {
     }
 }
 
-fn error_text(e: Option<f64>) -> String {
-    match e.and_then(finite) {
+fn error_text(e: Option<f64>, dual_converged: bool) -> String {
+    let error = match e.and_then(finite) {
         Some(e) => format!(", within about {e:.2} mm of the relaxation's optimum"),
         None => ", discretisation error unknown at this resolution".into(),
+    };
+    if dual_converged {
+        error
+    } else {
+        format!("{error}; its dual stopped short of convergence, so the bound holds but may be looser")
     }
 }
 
@@ -665,7 +670,7 @@ pub(crate) fn bound_text(rep: &Report) -> String {
              bound on {:.2} mm cells{})",
             num(f.and_then(|f| f.gap_percent_of_height)),
             num(f.map(|f| f.resolution_mm)),
-            error_text(f.and_then(|f| f.discretisation_error_mm))
+            error_text(f.and_then(|f| f.discretisation_error_mm), f.is_none_or(|f| f.dual_converged))
         ),
         _ => match &b.note {
             Some(n) => format!("; no optimality bound: {n}"),
@@ -807,6 +812,7 @@ mod tests {
                 cells_free: 2,
                 cells_partial: 3,
                 discretisation_error_mm: None,
+                dual_converged: true,
                 frame_origin_mm: [0.0; 3],
                 gap_mm: gap,
                 gap_percent_of_height: gap.map(|g| 100.0 * g / 50.0),
