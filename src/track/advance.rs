@@ -208,8 +208,8 @@ impl Tracker {
             triangles: void.triangles.clone(),
         };
         let mut mesh = self.remesh_rounds(&moved, self.params.advance_remesh_iterations, &mut stats)?;
-        let (stuck, state) = self.enforce_wall_state(&mut mesh, &mut stats, sag_reach)?;
-        let (mesh, after) = self.resolve_contacts(mesh, stuck, sag_reach, &mut stats)?;
+        let (stuck, state, record) = self.enforce_wall_memo(&mut mesh, &mut stats, sag_reach, None)?;
+        let (mesh, after) = self.resolve_contacts_recorded(mesh, stuck, sag_reach, record, &mut stats)?;
         // The state holds only for the very mesh a wall pass left: the contacts change it
         // only by re-extracting (locally or globally), after which their own wall pass found it.
         let state = if stats.reextractions == 0 { state } else { after };
@@ -226,10 +226,23 @@ impl Tracker {
     /// `rounds` rounds of [`remesh()`] towards the target edge, tiny or inside-out
     /// components removed, counted and timed in `stats`.
     pub(super) fn remesh_rounds(&self, mesh: &TriMesh, rounds: usize, stats: &mut AdvanceStats) -> Result<TriMesh> {
+        self.remesh_rounds_frozen(mesh, rounds, None, stats)
+    }
+
+    /// [`Self::remesh_rounds`], the vertices marked in `frozen` left where they are
+    /// ([`RemeshOptions::frozen`]).
+    pub(super) fn remesh_rounds_frozen(
+        &self,
+        mesh: &TriMesh,
+        rounds: usize,
+        frozen: Option<Vec<bool>>,
+        stats: &mut AdvanceStats,
+    ) -> Result<TriMesh> {
         let t = Instant::now();
         let opts = RemeshOptions {
             iterations: rounds,
             min_component_volume: self.params.min_component_volume * self.params.target_edge.powi(3),
+            frozen,
             ..RemeshOptions::new(self.params.target_edge)
         };
         let (out, rs) = remesh(mesh, &opts)?;

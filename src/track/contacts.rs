@@ -2,6 +2,7 @@
 //! void from an implicit function on the grid.
 
 use super::*;
+use crate::track::enforce::{WallMemo, WallRecord};
 
 /// A place calling for a topology change, and which way to force it: `Some(true)`
 /// dilates (merge across material), `Some(false)` erodes (pinch a void neck), `None`
@@ -66,18 +67,35 @@ impl Tracker {
     /// pass found it).
     pub(super) fn resolve_contacts(
         &self,
+        mesh: TriMesh,
+        stuck: Vec<DVec3>,
+        sag_reach: Option<f64>,
+        stats: &mut AdvanceStats,
+    ) -> Result<(TriMesh, Option<WallState>)> {
+        self.resolve_contacts_recorded(mesh, stuck, sag_reach, None, stats)
+    }
+
+    /// [`Self::resolve_contacts`], with the [`WallRecord`] of the wall pass that left `mesh`:
+    /// the wall passes after a local change take what it measured on the part kept.
+    pub(super) fn resolve_contacts_recorded(
+        &self,
         mut mesh: TriMesh,
         mut stuck: Vec<DVec3>,
         sag_reach: Option<f64>,
+        record: Option<WallRecord>,
         stats: &mut AdvanceStats,
     ) -> Result<(TriMesh, Option<WallState>)> {
         // The state of the last wall pass over `mesh` (None once anything else changed it).
         let mut state: Option<WallState> = None;
-        let wall = |mesh: &mut TriMesh, stats: &mut AdvanceStats, state: &mut Option<WallState>| {
-            let (stuck, s) = self.enforce_wall_state(mesh, stats, sag_reach)?;
-            *state = s;
-            Ok::<_, KeelError>(stuck)
-        };
+        // What the wall pass that left `mesh` measured, by position: made when first needed.
+        let mut record = record;
+        let mut memo: Option<WallMemo> = None;
+        let wall =
+            |mesh: &mut TriMesh, stats: &mut AdvanceStats, state: &mut Option<WallState>, memo: Option<&WallMemo>| {
+                let (stuck, s, _) = self.enforce_wall_memo(mesh, stats, sag_reach, memo)?;
+                *state = s;
+                Ok::<_, KeelError>(stuck)
+            };
         let reference = mesh.clone();
         let mut sites: Vec<DVec3> = Vec::new();
         let mut attempt = 0;
@@ -102,14 +120,14 @@ impl Tracker {
                         if let Some((out, grown)) = self.local_change(&previous, &forcing, &sites, wider, stats)? {
                             mesh = out;
                             sites = grown;
-                            stuck = wall(&mut mesh, stats, &mut state)?;
+                            stuck = wall(&mut mesh, stats, &mut state, memo.as_ref())?;
                             before_local = Some((previous, forcing, wider, tries + 1));
                             continue;
                         }
                     }
                     let (out, alt) = self.global_change(&previous, &forcing, &reference, &sites, stats)?;
                     mesh = out;
-                    stuck = wall(&mut mesh, stats, &mut state)?;
+                    stuck = wall(&mut mesh, stats, &mut state, None)?;
                     unsnapped = Some(alt);
                     continue;
                 }
@@ -127,7 +145,7 @@ impl Tracker {
                         }
                     }
                     contacts = self.contacts(&mesh, stats)?;
-                    stuck = wall(&mut mesh, stats, &mut state)?;
+                    stuck = wall(&mut mesh, stats, &mut state, None)?;
                 }
             }
             // Vertices the wall could not take back: the void is too thin there.
@@ -169,6 +187,9 @@ impl Tracker {
             // often reaches past what made them differ.
             let mut local = None;
             if self.params.local_topology {
+                if memo.is_none() {
+                    memo = record.take().map(|r| WallMemo::new(&reference, &r));
+                }
                 for scale in [1.0, 2.0] {
                     if let Some((out, grown)) = self.local_change(&mesh, &forcing, &sites, scale, stats)? {
                         local = Some((out, scale));
@@ -177,6 +198,7 @@ impl Tracker {
                     }
                 }
             }
+            let made_locally = local.is_some();
             match local {
                 Some((out, scale)) => {
                     before_local = Some((std::mem::replace(&mut mesh, out), forcing, scale, 0));
@@ -188,7 +210,7 @@ impl Tracker {
                     unsnapped = Some(alt);
                 }
             }
-            stuck = wall(&mut mesh, stats, &mut state)?;
+            stuck = wall(&mut mesh, stats, &mut state, if made_locally { memo.as_ref() } else { None })?;
             attempt += 1;
         }
     }
@@ -210,12 +232,19 @@ impl Tracker {
         let sites = &sites[..];
         stats.reextractions += 1;
         stats.local_reextractions += 1;
-        let mut out = self.remesh_rounds(&stitched, self.params.advance_remesh_iterations + 1, stats)?;
+        // Re-meshed near the change only: the kept part, re-meshed by this advance already,
+        // stays as it is but for a few rings of faces round the band and the patch.
+        let frozen = frozen_after_change(mesh, &stitched, CHANGE_REMESH_RINGS);
+        let mut out =
+            self.remesh_rounds_frozen(&stitched, self.params.advance_remesh_iterations + 1, Some(frozen), stats)?;
         // Away from the change the surface is the one it came from, as after a global one.
         let t = Instant::now();
-        // The patch itself is the new surface: only the band and the kept part are snapped.
+        // The patch itself is the new surface: only the band and the kept part are snapped, and
+        // of the kept part only what the re-meshing moved.
         let r = self.patch_radius(forcing, scale).max(3.0 * self.h());
-        self.snap_away_from(&mut out, mesh, sites, r);
+        let old = position_set(mesh);
+        let moved: Vec<bool> = out.positions.iter().map(|p| !old.contains_key(&bits(*p))).collect();
+        self.snap_moved_away_from(&mut out, mesh, sites, r, Some(&moved));
         stats.reextract_ms += ms(t);
         Ok(Some((out, sites.to_vec())))
     }
@@ -252,7 +281,19 @@ impl Tracker {
     /// rest is resampled from the surface it came from. (Landing on the flat faces
     /// instead would cut every corner twice and lose volume systematically.)
     pub(super) fn snap_away_from(&self, mesh: &mut TriMesh, reference: &TriMesh, sites: &[DVec3], radius: f64) {
-        if mesh.is_empty() || reference.is_empty() {
+        self.snap_moved_away_from(mesh, reference, sites, radius, None);
+    }
+
+    /// [`Self::snap_away_from`] for the vertices of `mesh` marked in `moved` only (all without).
+    fn snap_moved_away_from(
+        &self,
+        mesh: &mut TriMesh,
+        reference: &TriMesh,
+        sites: &[DVec3],
+        radius: f64,
+        moved: Option<&[bool]>,
+    ) {
+        if mesh.is_empty() || reference.is_empty() || moved.is_some_and(|m| !m.iter().any(|&m| m)) {
             return;
         }
         let h = self.h();
@@ -265,8 +306,8 @@ impl Tracker {
         let ref_normals = reference.vertex_normals();
         // Each vertex on its own: in parallel, the same positions.
         use rayon::prelude::*;
-        mesh.positions.par_iter_mut().zip(&normals).for_each_init(Vec::new, |cand, (p, n)| {
-            if near.contains(*p, cand) {
+        mesh.positions.par_iter_mut().zip(&normals).enumerate().for_each_init(Vec::new, |cand, (v, (p, n))| {
+            if moved.is_some_and(|m| !m[v]) || near.contains(*p, cand) {
                 return;
             }
             use parry3d_f64::query::PointQueryWithLocation;
@@ -348,4 +389,41 @@ impl Tracker {
         grid::remove_thin(sub, &mut s, self.thin_tau());
         s
     }
+}
+
+/// Rings of faces round a local change's band and patch that are re-meshed with them.
+const CHANGE_REMESH_RINGS: usize = 2;
+
+/// A position's bits, for telling a vertex left exactly where it was.
+fn bits(p: DVec3) -> [u64; 3] {
+    [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
+}
+
+/// The positions of `mesh`, by their bits.
+fn position_set(mesh: &TriMesh) -> crate::mesh::hash::FastMap<[u64; 3], ()> {
+    let mut set = crate::mesh::hash::fast_map(mesh.positions.len());
+    for &p in &mesh.positions {
+        set.insert(bits(p), ());
+    }
+    set
+}
+
+/// Which vertices of `changed` (a local change of `old`) the re-meshing leaves where they are:
+/// those of `old`, at the very same position, more than `rings` rings of faces from any face
+/// with a vertex that is not (the band and the patch).
+fn frozen_after_change(old: &TriMesh, changed: &TriMesh, rings: usize) -> Vec<bool> {
+    let was = position_set(old);
+    let mut free: Vec<bool> = changed.positions.iter().map(|&p| !was.contains_key(&bits(p))).collect();
+    for _ in 0..=rings {
+        let mut grown = free.clone();
+        for t in &changed.triangles {
+            if t.iter().any(|&v| free[v as usize]) {
+                for &v in t {
+                    grown[v as usize] = true;
+                }
+            }
+        }
+        free = grown;
+    }
+    free.into_iter().map(|f| !f).collect()
 }

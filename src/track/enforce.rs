@@ -2,6 +2,7 @@
 //! faces closer than m lifted.
 
 use super::*;
+use crate::mesh::hash::{fast_map, FastMap};
 use crate::track::outer::{FaceWall, WallSample};
 use rayon::prelude::*;
 
@@ -44,6 +45,64 @@ impl WallState {
 /// A vertex's exact sample ([`Tracker::wall_at`]) and the position it was taken at.
 type Known = (DVec3, WallSample);
 
+/// A position's bits: the key of a vertex, or a face's corner, kept exactly where it was.
+fn bits(p: DVec3) -> [u64; 3] {
+    [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
+}
+
+/// A face's measure in a wall pass: φ at its corners as the test read them, and its distance
+/// to the wall below the bound they set (`None`: none closer).
+type FaceMeasure = ([f64; 3], Option<f64>);
+
+/// What a wall pass with a sag reach measured on the mesh it left, by vertex and face index:
+/// the exact samples and the faces' measures (faces too close to the wall are left out: they
+/// are moved, not kept).
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct WallRecord {
+    samples: Vec<WallSample>,
+    sampled: Vec<bool>,
+    faces: Vec<Option<FaceMeasure>>,
+}
+
+/// A [`WallRecord`] by position: a later pass (same tracker, same reach) over a mesh that keeps
+/// some of those vertices and faces exactly, as a local topology change does, takes their
+/// samples and measures instead of measuring again. Both are functions of the positions (and,
+/// for a face, of the φ its test read at its corners, which must match too): what is taken is
+/// what would have been found.
+pub(super) struct WallMemo {
+    samples: FastMap<[u64; 3], WallSample>,
+    faces: FastMap<[[u64; 3]; 3], FaceMeasure>,
+}
+
+impl WallMemo {
+    /// The memo of `record`, taken on `mesh`.
+    pub(super) fn new(mesh: &TriMesh, record: &WallRecord) -> WallMemo {
+        let mut samples = fast_map(mesh.positions.len());
+        for ((p, s), &exact) in mesh.positions.iter().zip(&record.samples).zip(&record.sampled) {
+            if exact {
+                samples.insert(bits(*p), *s);
+            }
+        }
+        let mut faces = fast_map(mesh.triangles.len());
+        for (t, m) in record.faces.iter().enumerate() {
+            if let Some(m) = m {
+                faces.insert(mesh.corners(t).map(bits), *m);
+            }
+        }
+        WallMemo { samples, faces }
+    }
+
+    fn sample(&self, p: DVec3) -> Option<WallSample> {
+        self.samples.get(&bits(p)).copied()
+    }
+
+    /// The distance measured on the face with these corners, in this order, when its test read
+    /// these very values of φ at them.
+    fn face(&self, c: [DVec3; 3], floors: [f64; 3]) -> Option<Option<f64>> {
+        self.faces.get(&c.map(bits)).filter(|m| m.0 == floors).map(|m| m.1)
+    }
+}
+
 impl Tracker {
     /// Projects every vertex with φ < m(1 − tol) onto φ = m along ∇φ (a few Newton
     /// steps, φ being 1-Lipschitz with |∇φ| = 1). Near other parts of the void a
@@ -62,6 +121,18 @@ impl Tracker {
         stats: &mut AdvanceStats,
         sag_reach: Option<f64>,
     ) -> Result<(Vec<DVec3>, Option<WallState>)> {
+        self.enforce_wall_memo(mesh, stats, sag_reach, None).map(|(stuck, state, _)| (stuck, state))
+    }
+
+    /// [`Self::enforce_wall_state`], taking what `memo` holds of the mesh instead of measuring
+    /// it again (the same results), and with a sag reach the [`WallRecord`] of the mesh left.
+    pub(super) fn enforce_wall_memo(
+        &self,
+        mesh: &mut TriMesh,
+        stats: &mut AdvanceStats,
+        sag_reach: Option<f64>,
+        memo: Option<&WallMemo>,
+    ) -> Result<(Vec<DVec3>, Option<WallState>, Option<WallRecord>)> {
         let t = Instant::now();
         let m = self.params.min_wall;
         let lim = m * (1.0 - self.params.wall_tolerance);
@@ -79,7 +150,7 @@ impl Tracker {
                 }
                 // The full sample (not one bounded at lim), which the face pass reuses where
                 // the vertex ends up: found once, not twice.
-                let mut s = self.wall_at(*p);
+                let mut s = memo.and_then(|m| m.sample(*p)).unwrap_or_else(|| self.wall_at(*p));
                 if s.phi >= lim {
                     return (None, Some((*p, s)));
                 }
@@ -103,11 +174,11 @@ impl Tracker {
             stuck = left.iter().map(|&v| mesh.positions[v as usize]).collect();
             *mesh = moved;
         }
-        let (lifted, state) = self.enforce_face_wall(mesh, stats, sag_reach, &known)?;
+        let (lifted, state, record) = self.enforce_face_wall(mesh, stats, sag_reach, &known, memo)?;
         stuck.extend(lifted);
         stats.wall_ms += ms(t);
         let state = if stuck.is_empty() { state } else { None };
-        Ok((stuck, state))
+        Ok((stuck, state, record))
     }
 
     /// The wall on faces (DESIGN.md §4): every triangle closer than `m (1 − FACE_TRIGGER)` to
@@ -126,14 +197,17 @@ impl Tracker {
     /// the lesser of that vertex's φ and the reach, and the [`WallState`] of the mesh left is
     /// returned with it when no face is left too close: the next linearisation's samples and
     /// sags, without a second pass. `known` holds the vertex pass's exact samples, by vertex,
-    /// with the position each was taken at.
+    /// with the position each was taken at; `memo`, what an earlier pass measured by position
+    /// (taken where it applies, in the first round). With a sag reach, the [`WallRecord`] of the
+    /// mesh left comes with it, whatever the outcome.
     fn enforce_face_wall(
         &self,
         mesh: &mut TriMesh,
         stats: &mut AdvanceStats,
         sag_reach: Option<f64>,
         known: &[Option<Known>],
-    ) -> Result<(Vec<DVec3>, Option<WallState>)> {
+        memo: Option<&WallMemo>,
+    ) -> Result<(Vec<DVec3>, Option<WallState>, Option<WallRecord>)> {
         const FACE_TRIGGER: f64 = 5e-4;
         const FACE_GOAL: f64 = 1e-3;
         const ROUNDS: usize = 6;
@@ -148,7 +222,7 @@ impl Tracker {
         let skip_above = sag_reach.map_or(trigger, |r| r.max(trigger));
         // With a sag reach, the state's samples: exact wherever a face may be measured.
         let (mut samples, mut sampled) = if sag_reach.is_some() {
-            self.wall_samples_within(mesh, skip_above, known)
+            self.wall_samples_within(mesh, skip_above, known, memo)
         } else {
             (Vec::new(), Vec::new())
         };
@@ -159,6 +233,15 @@ impl Tracker {
         };
         // Each face's distance to the wall below its bound, as last measured (with a sag reach).
         let mut dist: Vec<Option<f64>> = vec![None; if sag_reach.is_some() { mesh.triangles.len() } else { 0 }];
+        // Each face's measure, as last taken (with a sag reach; `None` for a face too close).
+        let mut measures: Vec<Option<FaceMeasure>> = vec![None; dist.len()];
+        // With a sag reach, the record of the mesh as it is now (the state it ends in).
+        let record = |mesh: &TriMesh, samples: &[WallSample], sampled: &[bool], measures: Vec<Option<FaceMeasure>>| {
+            sag_reach.map(|_| {
+                debug_assert_eq!(measures.len(), mesh.triangles.len());
+                WallRecord { samples: samples.to_vec(), sampled: sampled.to_vec(), faces: measures }
+            })
+        };
         // Faces to test: all at first, then those with a moved vertex.
         let mut active: Vec<bool> = vec![true; mesh.triangles.len()];
         let mut previous_worst = 0.0;
@@ -188,7 +271,10 @@ impl Tracker {
             let mut push: Vec<Option<(f64, DVec3)>> = vec![None; mesh.positions.len()];
             let mut close = Vec::new();
             // The exact face–wall distances in parallel; the pushes gathered in face order.
-            let found: Vec<(usize, Option<FaceWall>)> = (0..mesh.triangles.len())
+            // Each active face: where it comes closest (when closer than its bound), its
+            // distance, and the φ its test read at its corners.
+            type Found = (usize, Option<FaceWall>, Option<f64>, [f64; 3]);
+            let found: Vec<Found> = (0..mesh.triangles.len())
                 .into_par_iter()
                 .filter_map(|t| {
                     if !active[t] {
@@ -200,23 +286,32 @@ impl Tracker {
                     let fw = if lo - wall::reach_of_vertices(&c) >= skip_above {
                         None
                     } else {
+                        // Measured before on these very corners, reading the same φ at them:
+                        // what the test below would find (never a face too close: those are
+                        // not recorded).
+                        if round == 0 {
+                            if let Some(d) = memo.and_then(|m| m.face(c, floors)) {
+                                return Some((t, None, d, floors));
+                            }
+                        }
                         // φ at the corners (exact, or bounded from below) bounds their own
                         // distances: the search seeks only what could come closer.
                         // A face no nearer than the reach has no sag the LP could meet.
                         let bound = if sag_reach.is_some() { lo.min(skip_above).max(trigger) } else { trigger };
                         self.outer.face_wall_above(c, floors, bound)
                     };
-                    (fw.is_some() || sag_reach.is_some()).then_some((t, fw))
+                    (fw.is_some() || sag_reach.is_some()).then(|| (t, fw, fw.map(|f| f.dist), floors))
                 })
                 .collect();
             // ∇φ at the closest point of each face too close, in parallel (gathered in order).
             let grads: Vec<Option<DVec3>> = found
                 .par_iter()
-                .map(|(_, fw)| fw.filter(|f| f.dist < trigger).map(|f| self.wall_at(f.on_face).grad))
+                .map(|(_, fw, _, _)| fw.filter(|f| f.dist < trigger).map(|f| self.wall_at(f.on_face).grad))
                 .collect();
-            for ((t, fw), g) in found.into_iter().zip(grads) {
+            for ((t, fw, d, floors), g) in found.into_iter().zip(grads) {
                 if sag_reach.is_some() {
-                    dist[t] = fw.map(|f| f.dist);
+                    dist[t] = d;
+                    measures[t] = d.is_none_or(|d| d >= trigger).then_some((floors, d));
                 }
                 // (A gradient was found exactly for the faces too close.)
                 let (Some(fw), Some(g)) = (fw, g) else { continue };
@@ -256,9 +351,9 @@ impl Tracker {
                             samples[v] = WallSample::below(lb);
                         }
                     }
-                    WallState::from_faces(mesh, samples, &dist)
+                    WallState::from_faces(mesh, samples.clone(), &dist)
                 });
-                return Ok((Vec::new(), state));
+                return Ok((Vec::new(), state, record(mesh, &samples, &sampled, measures)));
             }
             // A face pushed off one part of the wall onto another (the void is too thin
             // between them) gets worse, not better: stop there.
@@ -273,7 +368,7 @@ impl Tracker {
                     .filter(|&&t| self.outer.face_wall(mesh.corners(t), promise).is_some())
                     .map(|&t| mesh.corners(t)[0])
                     .collect();
-                return Ok((left, None));
+                return Ok((left, None, record(mesh, &samples, &sampled, measures)));
             }
             let targets: Vec<Option<DVec3>> =
                 push.iter().zip(&mesh.positions).map(|(p, &x)| p.map(|(_, d)| x + d)).collect();
@@ -282,9 +377,12 @@ impl Tracker {
             let (moved, left) = remesh::guarded_moves(mesh, &targets, self.params.target_edge, min_edge)?;
             stats.face_projections += wanted - left.len();
             if left.len() == wanted {
-                return Ok((left.iter().map(|&v| mesh.positions[v as usize]).collect(), None));
+                let stuck = left.iter().map(|&v| mesh.positions[v as usize]).collect();
+                return Ok((stuck, None, record(mesh, &samples, &sampled, measures)));
             }
             *mesh = moved;
+            // A move keeps the triangles (only positions change): the measures stay by face, and
+            // those of the faces moved are taken again below.
             active.iter_mut().for_each(|a| *a = false);
             for (t, ids) in mesh.triangles.iter().enumerate() {
                 if ids.iter().any(|&v| targets[v as usize].is_some()) {
@@ -302,7 +400,7 @@ impl Tracker {
                 }
             }
         }
-        Ok((Vec::new(), None))
+        Ok((Vec::new(), None, None))
     }
 
     /// The [`WallState`] of `mesh`, measured afresh: φ exact at every vertex within the reach
@@ -310,7 +408,7 @@ impl Tracker {
     /// of every face whose lowest vertex is within `sag_reach` (less
     /// [`wall::reach_of_vertices`]) of the wall.
     pub fn wall_state(&self, mesh: &TriMesh, sag_reach: f64) -> WallState {
-        let (samples, _) = self.wall_samples_within(mesh, sag_reach, &[]);
+        let (samples, _) = self.wall_samples_within(mesh, sag_reach, &[], None);
         // The faces' distances in parallel (one exact query each), gathered in face order.
         let dist: Vec<Option<f64>> = (0..mesh.triangles.len())
             .into_par_iter()
@@ -386,7 +484,13 @@ impl Tracker {
     /// are exact: [`Self::wall_at`] where [`Self::vertices_within`] needs it (taken from
     /// `known`, by vertex, where that holds the sample of the very same position),
     /// [`WallSample::below`] the grid's bound elsewhere.
-    fn wall_samples_within(&self, mesh: &TriMesh, reach: f64, known: &[Option<Known>]) -> (Vec<WallSample>, Vec<bool>) {
+    fn wall_samples_within(
+        &self,
+        mesh: &TriMesh,
+        reach: f64,
+        known: &[Option<Known>],
+        memo: Option<&WallMemo>,
+    ) -> (Vec<WallSample>, Vec<bool>) {
         let (need, bounds) = self.vertices_within(mesh, reach);
         let samples = mesh
             .positions
@@ -400,7 +504,7 @@ impl Tracker {
                 }
                 match known.get(v) {
                     Some(Some((at, s))) if *at == p => *s,
-                    _ => self.wall_at(p),
+                    _ => memo.and_then(|m| m.sample(p)).unwrap_or_else(|| self.wall_at(p)),
                 }
             })
             .collect();
@@ -413,5 +517,52 @@ impl Tracker {
             Some((idx, d)) => self.phi[idx] - d * (1.0 + 1e-9),
             None => f64::NEG_INFINITY,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::shapes;
+
+    /// A wall pass after a local change, given the memo of the pass before it, finds what it
+    /// finds without (the same mesh, state and record), having taken most faces from the memo;
+    /// and a memo with wrong distances changes the state, so the memo is what was read.
+    #[test]
+    fn a_wall_pass_with_a_memo_finds_what_it_finds_without() {
+        let outer = shapes::icosphere(20.0, 4);
+        let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
+        let reach = 1.0;
+        let mut before = tr.initial_void().unwrap();
+        let mut stats = AdvanceStats::default();
+        let (stuck, _, record) = tr.enforce_wall_memo(&mut before, &mut stats, Some(reach), None).unwrap();
+        assert!(stuck.is_empty());
+        let memo = WallMemo::new(&before, &record.unwrap());
+        let site = before.positions[0];
+        let (changed, _) = tr.local_change(&before, &[], &[site], 1.0, &mut stats).unwrap().expect("a local change");
+        let pass = |memo: Option<&WallMemo>| {
+            let mut mesh = changed.clone();
+            let (stuck, state, record) =
+                tr.enforce_wall_memo(&mut mesh, &mut AdvanceStats::default(), Some(reach), memo).unwrap();
+            assert!(stuck.is_empty());
+            (mesh, state.expect("a state"), record.expect("a record"))
+        };
+        let with = pass(Some(&memo));
+        let without = pass(None);
+        assert!(with == without, "the memo changed the wall pass");
+        // Most faces of the changed void are kept faces, measured before with the same φ.
+        let (mesh, state, _) = &without;
+        let hits = (0..mesh.triangles.len())
+            .filter(|&t| {
+                let floors = mesh.triangles[t].map(|v| state.samples[v as usize].phi);
+                memo.face(mesh.corners(t), floors).is_some()
+            })
+            .count();
+        let measured = without.2.faces.iter().filter(|m| m.is_some()).count();
+        eprintln!("{hits} of {} faces ({measured} measured) taken from the memo", mesh.triangles.len());
+        assert!(hits > measured / 2, "{hits} hits of {measured} measured faces");
+        let mut wrong = memo;
+        wrong.faces.values_mut().for_each(|m| m.1 = Some(-5.0));
+        assert!(pass(Some(&wrong)).1 != without.1, "a wrong memo left the state as it was");
     }
 }

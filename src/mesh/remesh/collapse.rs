@@ -52,6 +52,10 @@ impl Remesher {
     /// [`Self::try_collapse`], telling a refusal by the intersection guard (which depends on
     /// faces anywhere near) from one made on the edge's two fans alone.
     fn attempt_collapse(&mut self, h: HalfEdgeId, max_edge: f64, l: f64, buf: &mut Vec<HalfEdgeId>) -> Attempt {
+        // A frozen end would move (or go): refused, and refused again however the rest changes.
+        if self.is_frozen(self.mesh.from(h)) || self.is_frozen(self.mesh.to[h]) {
+            return Attempt::Refused;
+        }
         let Ok(x) = self.collapse_position(h, max_edge, l, buf) else { return Attempt::Refused };
         let v0 = self.mesh.from(h);
         let v1 = self.mesh.to[h];

@@ -81,6 +81,10 @@ impl Remesher {
                 let t1 = self.mesh.next[self.mesh.twin[h0]];
                 let (a, b) = (self.mesh.from(h0), self.mesh.to[h0]);
                 let (c, d) = (self.mesh.to[h1], self.mesh.to[t1]);
+                // A flip changes the surface of all four (and moves c or d to keep the volume).
+                if [a, b, c, d].iter().any(|&v| self.is_frozen(v)) {
+                    continue;
+                }
                 let val = |v: VertexId| self.mesh.valence(v) as i64;
                 let (va, vb, vc, vd) = (val(a), val(b), val(c), val(d));
                 let dev = |x: i64| (x - 6).abs();

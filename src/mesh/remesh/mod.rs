@@ -63,6 +63,11 @@ pub struct RemeshOptions {
     /// intersections (default: none, every vertex may be). For a surface of which only the
     /// part near the points is kept, the rest serving to close it.
     pub guard_within: Option<(Vec<DVec3>, f64)>,
+    /// Per vertex of the input, whether it stays exactly where it is (default: none): no
+    /// operation moves or removes it, and no edge between two such vertices is split or
+    /// flipped, so a surface made only of them comes out as it went in. For a mesh changed
+    /// only near some place, re-meshed there alone.
+    pub frozen: Option<Vec<bool>>,
 }
 
 impl RemeshOptions {
@@ -75,6 +80,7 @@ impl RemeshOptions {
             min_component_volume: target_edge.powi(3),
             remove_inverted: true,
             guard_within: None,
+            frozen: None,
         }
     }
 }
@@ -117,6 +123,8 @@ pub(crate) struct Remesher {
     /// Whether such a collapse is refused without being tried (false only to test that this
     /// changes nothing).
     pub(crate) skip_refused: bool,
+    /// Vertices left exactly where they are ([`RemeshOptions::frozen`]; empty: none).
+    pub(crate) frozen: IdVec<VertexId, bool>,
 }
 
 impl Remesher {
@@ -131,7 +139,14 @@ impl Remesher {
             changed: IdVec::filled(0, nv),
             collapses: 0,
             skip_refused: true,
+            frozen: IdVec::filled(false, 0),
         }
+    }
+
+    /// Whether `v` is left where it is (a vertex made by a split never is).
+    #[inline]
+    pub(crate) fn is_frozen(&self, v: VertexId) -> bool {
+        self.frozen.get(v).copied().unwrap_or(false)
     }
 }
 
@@ -159,6 +174,16 @@ fn remesh_with(mut m: Remesher, mesh: &TriMesh, opts: &RemeshOptions) -> Result<
     m.mark_thin(mesh, THIN_DISTANCE * l);
     if let Some((points, r)) = &opts.guard_within {
         m.guard_only_near(points, *r);
+    }
+    if let Some(frozen) = &opts.frozen {
+        if frozen.len() != mesh.positions.len() {
+            return Err(KeelError::InvalidArgument(format!(
+                "{} frozen flags for {} vertices",
+                frozen.len(),
+                mesh.positions.len()
+            )));
+        }
+        m.frozen = frozen.clone().into();
     }
     // The face hash is filled after the first splits (which ask nothing of it).
     for _ in 0..opts.iterations {

@@ -22,7 +22,7 @@ impl Remesher {
         let mut buf = Vec::new();
         let mut buf2 = Vec::new();
         for v in VertexId::range(nv) {
-            if self.mesh.out[v] == HalfEdgeId::NONE {
+            if self.mesh.out[v] == HalfEdgeId::NONE || self.is_frozen(v) {
                 continue;
             }
             self.mesh.ring(v, &mut buf);

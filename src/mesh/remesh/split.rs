@@ -69,7 +69,8 @@ impl Remesher {
                 if !self.mesh.live(h) || h > self.mesh.twin[h] {
                     continue;
                 }
-                if self.mesh.edge_len(h) > hi {
+                if self.mesh.edge_len(h) > hi && !(self.is_frozen(self.mesh.from(h)) && self.is_frozen(self.mesh.to[h]))
+                {
                     self.split(h);
                     done += 1;
                 }

@@ -307,3 +307,72 @@ fn collapses_refused_with_nothing_changed_are_not_tried_again() {
         assert_eq!(skipping.positions, reference.positions, "{name}");
     }
 }
+
+/// Frozen vertices stay: an icosphere of radius 20 (level 4, edges about 1.3) re-meshed to
+/// L = 0.8 with its lower half frozen keeps every frozen vertex at its very position and every
+/// face of three frozen vertices, and re-meshes the upper half (its edges split into the band,
+/// its vertices more than doubled), closed, genus 0, the volume kept; without the flags the
+/// lower half changes too, so the flags are what keeps it.
+#[test]
+fn frozen_vertices_and_their_faces_come_out_as_they_went_in() {
+    let s = shapes::icosphere(20.0, 4);
+    let l = 0.8;
+    let frozen: Vec<bool> = s.positions.iter().map(|p| p.z < 0.0).collect();
+    let opts = RemeshOptions { iterations: 3, frozen: Some(frozen.clone()), ..RemeshOptions::new(l) };
+    let (r, st) = remesh(&s, &opts).unwrap();
+    let t = closed_components(&r).expect("valid closed mesh");
+    assert_eq!((t.len(), t[0].euler), (1, 2));
+    assert!((st.volume_after - st.volume_before).abs() < 1e-9 * st.volume_before);
+    let bits = |p: DVec3| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+    let faces = |m: &TriMesh| -> std::collections::HashSet<[[u64; 3]; 3]> {
+        m.triangles
+            .iter()
+            .map(|t| {
+                // Rotated to start at the smallest corner, so that the same face compares equal.
+                let c = t.map(|v| bits(m.positions[v as usize]));
+                let k = (0..3).min_by_key(|&k| c[k]).unwrap();
+                [c[k], c[(k + 1) % 3], c[(k + 2) % 3]]
+            })
+            .collect()
+    };
+    let out_pos: std::collections::HashSet<[u64; 3]> = r.positions.iter().map(|&p| bits(p)).collect();
+    let moved = s.positions.iter().zip(&frozen).filter(|(p, &f)| f && !out_pos.contains(&bits(**p))).count();
+    assert_eq!(moved, 0, "{moved} frozen vertices moved");
+    let out_faces = faces(&r);
+    let all_frozen: Vec<[[u64; 3]; 3]> = faces(&TriMesh {
+        positions: s.positions.clone(),
+        triangles: s.triangles.iter().copied().filter(|t| t.iter().all(|&v| frozen[v as usize])).collect(),
+    })
+    .into_iter()
+    .collect();
+    assert!(all_frozen.len() > 1000);
+    let lost = all_frozen.iter().filter(|f| !out_faces.contains(*f)).count();
+    assert_eq!(lost, 0, "{lost} faces of frozen vertices changed");
+    // The upper half is re-meshed: its edges (away from the frozen rim) are within the band.
+    let (mut up_max, mut up_n) = (0.0f64, 0);
+    for t in &r.triangles {
+        let c = t.map(|v| r.positions[v as usize]);
+        if c.iter().all(|p| p.z > 4.0) {
+            up_n += 1;
+            for k in 0..3 {
+                up_max = up_max.max(c[k].distance(c[(k + 1) % 3]));
+            }
+        }
+    }
+    assert!(up_max <= 4.0 / 3.0 * l + 1e-9, "longest edge {up_max} of the upper half");
+    let upper = |m: &TriMesh| m.positions.iter().filter(|p| p.z > 4.0).count();
+    assert!(upper(&r) > 2 * upper(&s), "upper half: {} -> {} vertices", upper(&s), upper(&r));
+    assert!(up_n > 1000);
+    // Without the flags, the lower half is re-meshed as well.
+    let (free, _) = remesh(&s, &RemeshOptions { iterations: 3, ..RemeshOptions::new(l) }).unwrap();
+    let kept = faces(&free);
+    assert!(all_frozen.iter().filter(|f| kept.contains(*f)).count() < all_frozen.len() / 10);
+}
+
+/// Frozen flags of the wrong length are refused.
+#[test]
+fn frozen_flags_of_the_wrong_length_are_refused() {
+    let s = shapes::icosphere(20.0, 2);
+    let opts = RemeshOptions { frozen: Some(vec![false; 3]), ..RemeshOptions::new(2.0) };
+    assert!(matches!(remesh(&s, &opts), Err(KeelError::InvalidArgument(_))));
+}
