@@ -67,11 +67,11 @@ pub enum BoundProblem {
 pub struct Bound {
     /// No carving with the asked wall reaches a lower centre of mass (mm, input coordinates).
     pub c_z_min: f64,
-    /// The same relaxation on the certainly free cells only (mm); the continuous relaxation's
-    /// optimum lies between `c_z_min` and about this value.
+    /// The same relaxation on the certainly free cells only (mm), when its dual converged; the
+    /// continuous relaxation's optimum lies between `c_z_min` and about this value.
     pub c_z_inner: Option<f64>,
     /// `c_z_inner − c_z_min` (mm); `None` when the inner problem has no solution (the grid is too
-    /// coarse for the certainly free cells alone to hold the void).
+    /// coarse for the certainly free cells alone to hold the void) or its dual did not converge.
     pub discretisation_error: Option<f64>,
     /// Cell size h (mm).
     pub resolution: f64,
@@ -81,8 +81,9 @@ pub struct Bound {
     /// Multipliers (λ₀, λ₁, λ₂) of the threshold z = λ₀ + λ₁x + λ₂y (frame coordinates; for stand
     /// λ₀ is the Dinkelbach level).
     pub multipliers: [f64; 3],
-    /// Whether the dual (Newton, and for stand Dinkelbach) converged. Short of it the bound still
-    /// holds (any multipliers give one), but may be looser than the relaxation's optimum.
+    /// Whether the dual converged (Newton, and for stand every Newton solve and the Dinkelbach
+    /// iteration). Short of it the bound still holds (any multipliers give one), but may be
+    /// looser than the relaxation's optimum.
     pub dual_converged: bool,
     /// Origin of the frame the multipliers are in (input coordinates).
     pub frame_origin: DVec3,
@@ -372,8 +373,7 @@ fn cells_of(outer: &TriMesh, m: f64, h: f64, origin: DVec3, levels: usize) -> Re
 }
 
 /// What a solve on one set of cells gives: the rigorous c_z bound (frame), the multipliers and
-/// whether the dual converged.
-/// Whether its dual converged: short of it, the bound is as valid and only looser.
+/// whether the dual converged (short of it, the bound is as valid and only looser).
 fn solve_float(cells: &Cells, s: &Moments, vt: f64, density: f64, m: f64) -> Result<(f64, [f64; 3], bool)> {
     let a = [s.volume() - vt, s.0[1], s.0[2]];
     let free_vol = cells.total_volume();
@@ -550,7 +550,13 @@ pub fn lower_bound(outer: &TriMesh, problem: BoundProblem, thickness: f64, resol
     let (cz, lam, dual_converged) = solve(&cells)?;
     let n_partial = cells.pts.len() - n_free;
     let inner = cells.first(n_free);
-    let c_z_inner = if n_free > 0 { solve(&inner).ok().map(|(z, _, _)| z + origin.z) } else { None };
+    // The inner problem's value bounds its optimum from below only: short of convergence it may
+    // lie below that optimum, and says nothing of the discretisation error.
+    let c_z_inner = if n_free > 0 {
+        solve(&inner).ok().filter(|(_, _, converged)| *converged).map(|(z, _, _)| z + origin.z)
+    } else {
+        None
+    };
     let c_z_min = cz + origin.z;
     let discretisation_error = c_z_inner.map(|z| (z - c_z_min).max(0.0));
     Ok(Bound {

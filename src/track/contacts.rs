@@ -391,8 +391,12 @@ impl Tracker {
     }
 }
 
-/// Rings of faces round a local change's band and patch that are re-meshed with them.
-const CHANGE_REMESH_RINGS: usize = 2;
+/// Rings of faces round a local change's band and patch that are re-meshed with them: room for
+/// the zipped band's faces to relax into the kept part. With 2 rings the elephant's spin
+/// objective came out 0.4576 and blub's float 0.1399, against 0.4517 and 0.1152 re-meshing
+/// everything; with 5, 0.4549 and 0.1095 (bunny, spot and armadillo stand c_z 0.02–0.08 mm lower
+/// than re-meshing everything), at the same cost on the 16 000-vertex bunny as with 2.
+const CHANGE_REMESH_RINGS: usize = 5;
 
 /// A position's bits, for telling a vertex left exactly where it was.
 fn bits(p: DVec3) -> [u64; 3] {

@@ -342,6 +342,8 @@ impl Tracker {
                 }
             }
             if close.is_empty() {
+                // The record holds the exact samples, taken before the state's bounds replace some.
+                let kept = record(mesh, &samples, &sampled, measures);
                 let state = sag_reach.map(|_| {
                     // As a fresh measure would sample the mesh left: bounds where it needs no more.
                     let (need, bounds) = self.vertices_within(mesh, skip_above);
@@ -351,9 +353,9 @@ impl Tracker {
                             samples[v] = WallSample::below(lb);
                         }
                     }
-                    WallState::from_faces(mesh, samples.clone(), &dist)
+                    WallState::from_faces(mesh, samples, &dist)
                 });
-                return Ok((Vec::new(), state, record(mesh, &samples, &sampled, measures)));
+                return Ok((Vec::new(), state, kept));
             }
             // A face pushed off one part of the wall onto another (the void is too thin
             // between them) gets worse, not better: stop there.
@@ -561,6 +563,16 @@ mod tests {
         let measured = without.2.faces.iter().filter(|m| m.is_some()).count();
         eprintln!("{hits} of {} faces ({measured} measured) taken from the memo", mesh.triangles.len());
         assert!(hits > measured / 2, "{hits} hits of {measured} measured faces");
+        // Every sample a record keeps is the exact one at its position (not a bound).
+        for (m, rec) in [(&before, None), (&without.0, Some(&without.2))] {
+            let memo_of = rec.map(|r| WallMemo::new(m, r));
+            let memo_of = memo_of.as_ref().unwrap_or(&memo);
+            assert!(!memo_of.samples.is_empty());
+            for (k, s) in &memo_of.samples {
+                let p = DVec3::new(f64::from_bits(k[0]), f64::from_bits(k[1]), f64::from_bits(k[2]));
+                assert_eq!(*s, tr.wall_at(p), "the memo's sample at {p} is not the exact one");
+            }
+        }
         let mut wrong = memo;
         wrong.faces.values_mut().for_each(|m| m.1 = Some(-5.0));
         assert!(pass(Some(&wrong)).1 != without.1, "a wrong memo left the state as it was");

@@ -63,10 +63,11 @@ pub struct RemeshOptions {
     /// intersections (default: none, every vertex may be). For a surface of which only the
     /// part near the points is kept, the rest serving to close it.
     pub guard_within: Option<(Vec<DVec3>, f64)>,
-    /// Per vertex of the input, whether it stays exactly where it is (default: none): no
-    /// operation moves or removes it, and no edge between two such vertices is split or
-    /// flipped, so a surface made only of them comes out as it went in. For a mesh changed
-    /// only near some place, re-meshed there alone.
+    /// Per vertex of the input, whether it stays exactly where it is (default: none): no split,
+    /// collapse, flip or relaxation moves or removes it, and no edge between two such vertices
+    /// is split or flipped, so a surface made only of them comes out as it went in (unless it
+    /// is part of a tiny or inside-out component, which is removed whole as ever). For a mesh
+    /// changed only near some place, re-meshed there alone.
     pub frozen: Option<Vec<bool>>,
 }
 
