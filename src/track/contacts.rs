@@ -2,7 +2,7 @@
 //! void from an implicit function on the grid.
 
 use super::*;
-use crate::track::enforce::{WallMemo, WallRecord};
+use crate::track::enforce::{bits, WallMemo, WallRecord};
 
 /// A place calling for a topology change, and which way to force it: `Some(true)`
 /// dilates (merge across material), `Some(false)` erodes (pinch a void neck), `None`
@@ -234,7 +234,8 @@ impl Tracker {
         stats.local_reextractions += 1;
         // Re-meshed near the change only: the kept part, re-meshed by this advance already,
         // stays as it is but for a few rings of faces round the band and the patch.
-        let frozen = frozen_after_change(mesh, &stitched, CHANGE_REMESH_RINGS);
+        let old = position_set(mesh);
+        let frozen = frozen_after_change(&old, &stitched, CHANGE_REMESH_RINGS);
         let mut out =
             self.remesh_rounds_frozen(&stitched, self.params.advance_remesh_iterations + 1, Some(frozen), stats)?;
         // Away from the change the surface is the one it came from, as after a global one.
@@ -242,7 +243,6 @@ impl Tracker {
         // The patch itself is the new surface: only the band and the kept part are snapped, and
         // of the kept part only what the re-meshing moved.
         let r = self.patch_radius(forcing, scale).max(3.0 * self.h());
-        let old = position_set(mesh);
         let moved: Vec<bool> = out.positions.iter().map(|p| !old.contains_key(&bits(*p))).collect();
         self.snap_moved_away_from(&mut out, mesh, sites, r, Some(&moved));
         stats.reextract_ms += ms(t);
@@ -398,11 +398,6 @@ impl Tracker {
 /// than re-meshing everything), at the same cost on the 16 000-vertex bunny as with 2.
 const CHANGE_REMESH_RINGS: usize = 5;
 
-/// A position's bits, for telling a vertex left exactly where it was.
-fn bits(p: DVec3) -> [u64; 3] {
-    [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
-}
-
 /// The positions of `mesh`, by their bits.
 fn position_set(mesh: &TriMesh) -> crate::mesh::hash::FastMap<[u64; 3], ()> {
     let mut set = crate::mesh::hash::fast_map(mesh.positions.len());
@@ -412,11 +407,11 @@ fn position_set(mesh: &TriMesh) -> crate::mesh::hash::FastMap<[u64; 3], ()> {
     set
 }
 
-/// Which vertices of `changed` (a local change of `old`) the re-meshing leaves where they are:
-/// those of `old`, at the very same position, more than `rings` rings of faces from any face
-/// with a vertex that is not (the band and the patch).
-fn frozen_after_change(old: &TriMesh, changed: &TriMesh, rings: usize) -> Vec<bool> {
-    let was = position_set(old);
+/// Which vertices of `changed` (a local change of the mesh whose positions are `was`, by
+/// [`position_set`]) the re-meshing leaves where they are: the old vertices, at the very same
+/// position, more than `rings` rings of faces from any face with a vertex that is not (the band
+/// and the patch).
+fn frozen_after_change(was: &crate::mesh::hash::FastMap<[u64; 3], ()>, changed: &TriMesh, rings: usize) -> Vec<bool> {
     let mut free: Vec<bool> = changed.positions.iter().map(|&p| !was.contains_key(&bits(p))).collect();
     for _ in 0..=rings {
         let mut grown = free.clone();

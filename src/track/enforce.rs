@@ -46,7 +46,7 @@ impl WallState {
 type Known = (DVec3, WallSample);
 
 /// A position's bits: the key of a vertex, or a face's corner, kept exactly where it was.
-fn bits(p: DVec3) -> [u64; 3] {
+pub(super) fn bits(p: DVec3) -> [u64; 3] {
     [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
 }
 
