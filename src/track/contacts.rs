@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::track::enforce::{bits, WallMemo, WallRecord};
+use crate::track::local::Local;
 
 /// A place calling for a topology change, and which way to force it: `Some(true)`
 /// dilates (merge across material), `Some(false)` erodes (pinch a void neck), `None`
@@ -117,7 +118,9 @@ impl Tracker {
                         sites.extend(contacts.iter().filter(|c| c.required).map(|c| c.point));
                         sites.extend(stuck.iter().copied());
                         let wider = if tries == 0 { scale } else { 2.0 };
-                        if let Some((out, grown)) = self.local_change(&previous, &forcing, &sites, wider, stats)? {
+                        if let Local::Made((out, grown)) =
+                            self.local_change(&previous, &forcing, &sites, wider, stats)?
+                        {
                             mesh = out;
                             sites = grown;
                             stuck = wall(&mut mesh, stats, &mut state, memo.as_ref())?;
@@ -184,17 +187,22 @@ impl Tracker {
             sites.extend(contacts.iter().map(|c| c.point));
             stats.change_sites.extend(contacts.iter().map(|c| c.point));
             // Where the patch's loops do not pair with the kept part's, a patch twice as wide
-            // often reaches past what made them differ.
+            // often reaches past what made them differ; where its regions are too wide, a
+            // wider patch's would be wider still (none made so on the six bench carvings).
             let mut local = None;
             if self.params.local_topology {
                 if memo.is_none() {
                     memo = record.take().map(|r| WallMemo::new(&reference, &r));
                 }
                 for scale in [1.0, 2.0] {
-                    if let Some((out, grown)) = self.local_change(&mesh, &forcing, &sites, scale, stats)? {
-                        local = Some((out, scale));
-                        sites = grown;
-                        break;
+                    match self.local_change(&mesh, &forcing, &sites, scale, stats)? {
+                        Local::Made((out, grown)) => {
+                            local = Some((out, scale));
+                            sites = grown;
+                            break;
+                        }
+                        Local::TooWide => break,
+                        Local::Failed => {}
                     }
                 }
             }
@@ -216,7 +224,7 @@ impl Tracker {
     }
 
     /// One local topology change of `mesh` ([`Tracker::reextract_local`], patch widened by
-    /// `scale`), re-meshed, with the sites it was made for; `None` where it cannot be made.
+    /// `scale`), re-meshed, with the sites it was made for, or why it cannot be made.
     pub(super) fn local_change(
         &self,
         mesh: &TriMesh,
@@ -224,11 +232,15 @@ impl Tracker {
         sites: &[DVec3],
         scale: f64,
         stats: &mut AdvanceStats,
-    ) -> Result<Option<(TriMesh, Vec<DVec3>)>> {
+    ) -> Result<Local<(TriMesh, Vec<DVec3>)>> {
         let t = Instant::now();
         let stitched = self.reextract_local(mesh, sites, forcing, scale)?;
         stats.reextract_ms += ms(t);
-        let Some((stitched, sites)) = stitched else { return Ok(None) };
+        let (stitched, sites) = match stitched {
+            Local::Made(m) => m,
+            Local::TooWide => return Ok(Local::TooWide),
+            Local::Failed => return Ok(Local::Failed),
+        };
         let sites = &sites[..];
         stats.reextractions += 1;
         stats.local_reextractions += 1;
@@ -246,7 +258,7 @@ impl Tracker {
         let moved: Vec<bool> = out.positions.iter().map(|p| !old.contains_key(&bits(*p))).collect();
         self.snap_moved_away_from(&mut out, mesh, sites, r, Some(&moved));
         stats.reextract_ms += ms(t);
-        Ok(Some((out, sites.to_vec())))
+        Ok(Local::Made((out, sites.to_vec())))
     }
 
     /// One global re-extraction of `mesh` forced by `forcing` ([`Tracker::reextract`]),

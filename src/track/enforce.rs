@@ -541,7 +541,8 @@ mod tests {
         assert!(stuck.is_empty());
         let memo = WallMemo::new(&before, &record.unwrap());
         let site = before.positions[0];
-        let (changed, _) = tr.local_change(&before, &[], &[site], 1.0, &mut stats).unwrap().expect("a local change");
+        let (changed, _) =
+            tr.local_change(&before, &[], &[site], 1.0, &mut stats).unwrap().made().expect("a local change");
         let pass = |memo: Option<&WallMemo>| {
             let mut mesh = changed.clone();
             let (stuck, state, record) =

@@ -89,6 +89,27 @@ enum Stitch {
     Failed,
 }
 
+/// A local topology change, or why it was not made (it then needs the global one).
+pub(super) enum Local<T> {
+    Made(T),
+    /// Its regions would not be well below the whole void's box. A wider patch has wider
+    /// regions: it is not tried.
+    TooWide,
+    /// The patch and the kept part did not make a closed, oriented 2-manifold.
+    Failed,
+}
+
+#[cfg(test)]
+impl<T> Local<T> {
+    /// The change, if made.
+    pub(super) fn made(self) -> Option<T> {
+        match self {
+            Local::Made(t) => Some(t),
+            _ => None,
+        }
+    }
+}
+
 /// Boundary half-edges `(from, to)` of the selected faces of `mesh` (their neighbour across
 /// the edge, by the half-edge structure `he` of `mesh`, is not selected), as oriented by the
 /// selected face.
@@ -258,8 +279,8 @@ impl Tracker {
 
     /// The void with its topology changed near `sites` only (see the module comment), the
     /// implicit function forced by `forcing` as in [`Tracker::reextract`]; not re-meshed.
-    /// `scale` widens the patch (1 for [`PATCH_RADIUS`]). `None` when the change cannot be
-    /// made locally (it then needs the global one).
+    /// `scale` widens the patch (1 for [`PATCH_RADIUS`]). [`Local::TooWide`] or
+    /// [`Local::Failed`] when the change cannot be made locally (it then needs the global one).
     ///
     /// The sites grow first by the old surface the new function has moved off its zero level
     /// by more than h/2 ([`changed_surface`]: eroded, dilated or thinned away beyond the
@@ -273,9 +294,9 @@ impl Tracker {
         sites: &[DVec3],
         forcing: &[(DVec3, f64)],
         scale: f64,
-    ) -> Result<Option<(TriMesh, Vec<DVec3>)>> {
+    ) -> Result<Local<(TriMesh, Vec<DVec3>)>> {
         if void.is_empty() || sites.is_empty() {
-            return Ok(None);
+            return Ok(Local::Failed);
         }
         // The regions of a change at `sites` and the new implicit function on each. The
         // function depends on the region alone (not on the sites): a region sampled before is
@@ -295,7 +316,7 @@ impl Tracker {
         };
         let cell = 2.0 * self.params.target_edge;
         let mut sites = sites.to_vec();
-        let Some(mut sampled) = sample(&sites, None) else { return Ok(None) };
+        let Some(mut sampled) = sample(&sites, None) else { return Ok(Local::TooWide) };
         let mut buf = Vec::new();
         // Old surface off the new level beyond the patch joins the sites once per sampling of
         // new regions: at first, and after each growth by loops that did not pair.
@@ -309,9 +330,9 @@ impl Tracker {
             }
             if extra.is_empty() {
                 match self.stitch(void, &sites, forcing, scale, &sampled.0, &sampled.1)? {
-                    Stitch::Made(m) => return Ok(Some((m, sites))),
-                    Stitch::Failed => return Ok(None),
-                    Stitch::Unpaired(_) if rounds == UNPAIRED_ROUNDS => return Ok(None),
+                    Stitch::Made(m) => return Ok(Local::Made((m, sites))),
+                    Stitch::Failed => return Ok(Local::Failed),
+                    Stitch::Unpaired(_) if rounds == UNPAIRED_ROUNDS => return Ok(Local::Failed),
                     Stitch::Unpaired(points) => {
                         (rounds, look) = (rounds + 1, true);
                         extra = one_per_cell(points.into_iter(), cell);
@@ -320,7 +341,7 @@ impl Tracker {
             }
             // The regions grown by what joins the sites, sampled again (what they had is kept).
             sites.extend(extra);
-            let Some(again) = sample(&sites, Some(sampled)) else { return Ok(None) };
+            let Some(again) = sample(&sites, Some(sampled)) else { return Ok(Local::TooWide) };
             sampled = again;
         }
     }
@@ -514,13 +535,13 @@ mod tests {
     /// re-meshing and the wall it meets every invariant, with the volume kept to a tenth of a
     /// grid step times the patches' area (a disc of radius r_kept = (2 + 1.25)·1.5 mm each).
     fn check_unforced_change(tr: &Tracker, void: &TriMesh, sites: &[DVec3]) {
-        let (stitched, grown) = tr.reextract_local(void, sites, &[], 1.0).unwrap().expect("a local change");
+        let (stitched, grown) = tr.reextract_local(void, sites, &[], 1.0).unwrap().made().expect("a local change");
         // Unforced, the new function has the old surface at its zero level: no site is added.
         assert_eq!(grown, sites, "an unforced change grew its sites");
         check::check_topology(&stitched).unwrap();
         assert!(intersect::self_intersections(&stitched).is_empty());
         let mut stats = AdvanceStats::default();
-        let mut out = tr.local_change(void, &[], sites, 1.0, &mut stats).unwrap().expect("a local change").0;
+        let mut out = tr.local_change(void, &[], sites, 1.0, &mut stats).unwrap().made().expect("a local change").0;
         assert!(tr.enforce_wall(&mut out, &mut stats).unwrap().is_empty());
         tr.check_invariants(&out).unwrap();
         let r = (PATCH_RADIUS + BAND_WIDTH) * 1.5;
@@ -592,7 +613,7 @@ mod tests {
         let fields: Vec<Vec<f64>> = regions.iter().map(|(sub, off)| tr.implicit(sub, *off, &void, &[])).collect();
         let first = tr.stitch(&void, &[site], &[], 1.0, &regions, &fields).unwrap();
         assert!(matches!(first, Stitch::Unpaired(_)), "the neck's loop should find no partner");
-        let (stitched, grown) = tr.reextract_local(&void, &[site], &[], 1.0).unwrap().expect("a local change");
+        let (stitched, grown) = tr.reextract_local(&void, &[site], &[], 1.0).unwrap().made().expect("a local change");
         check::check_topology(&stitched).unwrap();
         assert!(intersect::self_intersections(&stitched).is_empty());
         assert!(grown.len() > 1, "the sites grew");
