@@ -183,14 +183,15 @@ fn validate_refuses_an_edited_report() {
 
 /// `keel bench --quick --builtin` runs the built-in shapes at the default resolution only
 /// and writes table.md and table.csv with one row per case (float, spin, stand), and no
-/// scaling table.
+/// scaling table; with `--repeat 2`, each row twice, the fastest kept (every run carved the
+/// same, or the row would say "failed"), the slowest's total beside it.
 #[test]
 fn bench_quick_writes_the_tables() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("bench");
     let res = keel()
         .arg("bench")
-        .args(["--quick", "--void-vertices", "500", "--builtin"])
+        .args(["--quick", "--void-vertices", "500", "--builtin", "--repeat", "2"])
         .arg("--out")
         .arg(&out)
         .output()
@@ -209,6 +210,14 @@ fn bench_quick_writes_the_tables() {
     assert_eq!(lines.len(), 4, "{csv}");
     let columns = lines[0].split(',').count();
     assert!(lines.iter().all(|l| l.split(',').count() == columns), "{csv}");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let col = |name: &str| header.iter().position(|&h| h == name).unwrap();
+    for l in &lines[1..] {
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(f[col("runs")], "2", "{l}");
+        let (total, slowest): (f64, f64) = (f[col("total_s")].parse().unwrap(), f[col("slowest_s")].parse().unwrap());
+        assert!(total > 0.0 && slowest >= total, "{l}");
+    }
     assert!(!out.join("scaling.md").exists());
     let stdout = String::from_utf8_lossy(&res.stdout);
     assert!(stdout.contains("| hull | float |"), "{stdout}");

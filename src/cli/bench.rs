@@ -36,6 +36,12 @@ pub struct BenchArgs {
     /// at 2 000, 4 000, 8 000 and 16 000 void vertices); a full run includes it.
     #[arg(long)]
     pub scaling: bool,
+    /// Runs of each row (1-20). The tables give the fastest, the run least disturbed by other
+    /// work on the machine, with the slowest beside it; every run must carve the same (same
+    /// iterations, void and result, to the bit), or the row fails: the carving may not depend
+    /// on timing.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=20))]
+    pub repeat: u32,
     /// Output directory (created): table.md, table.csv, scaling.md, scaling.csv, scaling.png/.svg.
     #[arg(long, default_value = "results/bench")]
     pub out: PathBuf,
@@ -285,6 +291,37 @@ fn measure(app: &str, rep: &Report, out: &CarveOutcome) -> Measured {
     }
 }
 
+impl Measured {
+    /// What of the carving (not of its timing) differs between two runs, if anything.
+    fn differs(&self, o: &Measured) -> Option<String> {
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        if self.iterations != o.iterations || self.steps.len() != o.steps.len() {
+            return Some(format!("{} iterations against {}", o.iterations, self.iterations));
+        }
+        if (self.void_start, self.void_end, self.changes) != (o.void_start, o.void_end, o.changes) {
+            return Some(format!(
+                "void {}/{} vertices and {}/{} changes against {}/{} and {}/{}",
+                o.void_start,
+                o.void_end,
+                o.changes.0,
+                o.changes.1,
+                self.void_start,
+                self.void_end,
+                self.changes.0,
+                self.changes.1
+            ));
+        }
+        let kept = |m: &Measured| m.kept.map_or(f64::NAN, |k| k.1);
+        if !same(self.c_z, o.c_z) || !same(self.com_error, o.com_error) || !same(kept(self), kept(o)) {
+            return Some(format!(
+                "c_z {} mm, COM error {} mm against {} and {}",
+                o.c_z, o.com_error, self.c_z, self.com_error
+            ));
+        }
+        (self.goal_met != o.goal_met).then(|| format!("goal met {} against {}", o.goal_met, self.goal_met))
+    }
+}
+
 /// One row of the table: a case at one void resolution.
 struct Row {
     model: String,
@@ -296,6 +333,9 @@ struct Row {
     input: (usize, usize),
     result: std::result::Result<Measured, String>,
     paper: Option<&'static Paper>,
+    /// Runs made, and the slowest's total (s).
+    runs: usize,
+    slowest: f64,
 }
 
 /// The resolution of the one row that carves its first steps coarse, as the commands do.
@@ -303,13 +343,39 @@ const COARSE_START: &str = "coarse start";
 
 /// A row: every step at `target` void vertices (the paper's schedule), except for the
 /// [`COARSE_START`] row, whose steps before the last run at the commands' default.
-fn bench_row(case: &Case, resolution: &'static str, target: usize) -> Row {
+fn bench_row(case: &Case, resolution: &'static str, target: usize, repeat: usize) -> Row {
     let coarse = if resolution == COARSE_START { keel::apps::COARSE_VERTICES } else { 0 };
     eprintln!("keel bench: {} {} ({}) at {target} void vertices ({resolution})", case.name, case.app, case.pose());
-    let result =
-        run_case(case, target, coarse).map(|a| measure(case.app, &a.report, &a.carve)).map_err(|e| e.to_string());
-    if let Ok(m) = &result {
-        eprintln!("keel bench:   {:.1} s, {} iterations, goal {}", m.total, m.iterations, yes_no(m.goal_met));
+    let (mut result, mut slowest): (std::result::Result<Measured, String>, f64) = (Err(String::new()), 0.0);
+    for run in 0..repeat {
+        let this =
+            run_case(case, target, coarse).map(|a| measure(case.app, &a.report, &a.carve)).map_err(|e| e.to_string());
+        match &this {
+            Ok(m) => {
+                eprintln!("keel bench:   {:.1} s, {} iterations, goal {}", m.total, m.iterations, yes_no(m.goal_met))
+            }
+            Err(e) => eprintln!("keel bench:   failed: {e}"),
+        }
+        if run == 0 {
+            slowest = this.as_ref().map_or(0.0, |m| m.total);
+            result = this;
+            continue;
+        }
+        let (Ok(first), Ok(m)) = (&result, &this) else {
+            result = Err(format!("run {} of {repeat} failed where run 1 did not, or the other way round", run + 1));
+            break;
+        };
+        if let Some(what) = first.differs(m) {
+            result = Err(format!(
+                "run {} of {repeat} carved differently from run 1 ({what}): the carving depends on timing",
+                run + 1
+            ));
+            break;
+        }
+        slowest = slowest.max(m.total);
+        if m.total < first.total {
+            result = this;
+        }
     }
     Row {
         model: case.name.clone(),
@@ -320,6 +386,8 @@ fn bench_row(case: &Case, resolution: &'static str, target: usize) -> Row {
         input: (case.mesh.vertex_count(), case.mesh.triangle_count()),
         result,
         paper: case.paper,
+        runs: repeat,
+        slowest,
     }
 }
 
@@ -371,7 +439,9 @@ its Tables 1-3 (blub float ~ Fish, elephant spin ~ Elephant, teapot spin ~ Teapo
 paper's initial interior vertex count of that model, *default* at the commands' default, \
 *coarse start* as the commands carve a fine void: every step coarse first, then the last again at \
 the resolution asked for, its two passes counted together in its column. Times \
-are wall-clock seconds of one run on this machine, which may be shared with other work.";
+are wall-clock seconds on this machine, which may be shared with other work: of the fastest of \
+*runs* runs of the row (`--repeat`; every run carved the same, to the bit), *slowest s* the \
+slowest's total.";
 
 /// Each step's iterations and seconds, the last step's coarse pass
 /// ([`keel::apps::COARSE_SUFFIX`]) counted in the step it precedes.
@@ -398,9 +468,9 @@ fn table_md(rows: &[Row]) -> String {
         "| model | app | pose | void target | input V/T | void V start/end | init s | step 1 it/s | step 2 it/s | \
          step 3 it/s | total s | tracking % | LP % | distance % | kept error | COM error mm | goal | paper model | \
          paper init s | paper shrink it/s | paper step 1 | paper step 2 | paper step 3 | paper total s | \
-         paper Surf % | speed-up |\n",
+         paper Surf % | speed-up | runs | slowest s |\n",
     );
-    t += &format!("|{}\n", "---|".repeat(26));
+    t += &format!("|{}\n", "---|".repeat(28));
     for r in rows {
         let head = format!(
             "| {} | {} | {} | {} ({}) | {}/{} |",
@@ -426,7 +496,7 @@ fn table_md(rows: &[Row]) -> String {
                 let speedup = r.paper.map_or("-".into(), |p| format!("{:.1}×", p.total / m.total));
                 let _ = writeln!(
                     t,
-                    "{head} {}/{} | {:.2} | {} | {} | {} | {:.1} | {:.0} | {:.0} | {:.0} | {kept} | {} | {} |{paper} {speedup} |",
+                    "{head} {}/{} | {:.2} | {} | {} | {} | {:.1} | {:.0} | {:.0} | {:.0} | {kept} | {} | {} |{paper} {speedup} | {} | {:.1} |",
                     m.void_start,
                     m.void_end,
                     m.setup,
@@ -438,11 +508,19 @@ fn table_md(rows: &[Row]) -> String {
                     m.lp,
                     m.distance,
                     sci(m.com_error),
-                    goal_text(m)
+                    goal_text(m),
+                    r.runs,
+                    r.slowest
                 );
             }
             Err(e) => {
-                let _ = writeln!(t, "{head} failed: {} |{}{paper} - |", e.replace('|', "/"), " - |".repeat(11));
+                let _ = writeln!(
+                    t,
+                    "{head} failed: {} |{}{paper} - | {} | - |",
+                    e.replace('|', "/"),
+                    " - |".repeat(11),
+                    r.runs
+                );
             }
         }
     }
@@ -455,7 +533,7 @@ void_start,void_end,init_s,step1_iterations,step1_s,step2_iterations,step2_s,ste
 total_s,tracking_pct,lp_pct,distance_pct,kept_quantity,kept_error,com_error_mm,goal_met,goal_missed,paper_model,\
 paper_init_s,paper_shrink_iterations,paper_shrink_s,paper_step1_iterations,paper_step1_s,\
 paper_step2_iterations,paper_step2_s,paper_step3_iterations,paper_step3_s,paper_total_s,paper_surf_pct,\
-speedup,error";
+speedup,runs,slowest_s,error";
 
 fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
@@ -505,6 +583,8 @@ fn table_csv(rows: &[Row]) -> String {
             _ => String::new(),
         };
         f.push(speedup);
+        f.push(r.runs.to_string());
+        f.push(r.result.as_ref().map_or(String::new(), |_| r.slowest.to_string()));
         f.push(r.result.as_ref().err().map_or(String::new(), |e| csv_field(e)));
         t += &f.join(",");
         t.push('\n');
@@ -526,7 +606,8 @@ total time spent in attempts that changed the topology. The remaining shares are
 time, by the tracker's own clocks: *re-mesh* (after each move and after each topology change), \
 *wall* (the vertex and face wall passes), *contacts* (the search for crossings, near contacts \
 and short edges), *extraction* (the topology changes' implicit function, isosurface, its own \
-re-meshing and stitching), *LP* and *distance* (the linearisation's distance queries).";
+re-meshing and stitching), *LP* and *distance* (the linearisation's distance queries). With \
+`--repeat`, each row is the fastest of its runs, which all carved the same.";
 
 /// The scaling table's rows: (target, model, result).
 fn scaling_md(rows: &[&Row]) -> String {
@@ -643,15 +724,16 @@ pub fn bench(a: &BenchArgs) -> Result<u8> {
         }
     }
     let all = cases(a.meshes.as_deref(), a.builtin)?;
+    let repeat = a.repeat as usize;
     let mut rows: Vec<Row> = Vec::new();
     if !a.scaling {
         for case in &all {
-            rows.push(bench_row(case, "default", a.void_vertices));
+            rows.push(bench_row(case, "default", a.void_vertices, repeat));
         }
         if !a.quick {
             for case in &all {
                 if let Some(p) = case.paper {
-                    rows.push(bench_row(case, "paper", p.initial_surf));
+                    rows.push(bench_row(case, "paper", p.initial_surf, repeat));
                 }
             }
         }
@@ -664,14 +746,14 @@ pub fn bench(a: &BenchArgs) -> Result<u8> {
         if let Some(case) = scaled {
             for target in SCALING_TARGETS {
                 if !rows.iter().any(|r| r.model == case.name && r.target == target) {
-                    scaling.push(bench_row(case, "scaling", target));
+                    scaling.push(bench_row(case, "scaling", target, repeat));
                 }
             }
         }
     }
     // The largest scaling target once more as the commands carve it: coarse first.
     let coarse_row = scaled.filter(|_| !a.quick).map(|case| {
-        let mut r = bench_row(case, COARSE_START, SCALING_TARGETS[SCALING_TARGETS.len() - 1]);
+        let mut r = bench_row(case, COARSE_START, SCALING_TARGETS[SCALING_TARGETS.len() - 1], repeat);
         r.model = format!("{} (coarse first, at ≤ {})", r.model, keel::apps::COARSE_VERTICES);
         r
     });
@@ -707,4 +789,48 @@ pub fn bench(a: &BenchArgs) -> Result<u8> {
         eprintln!("keel bench: wrote {}", p.display());
     }
     Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn measured(total: f64, c_z: f64, iterations: usize) -> Measured {
+        Measured {
+            void_start: 100,
+            void_end: 90,
+            setup: 0.1,
+            steps: vec![(iterations, total)],
+            total,
+            tracking: 50.0,
+            lp: 1.0,
+            distance: 1.0,
+            kept: Some(("volume", 1e-4)),
+            com_error: 1e-3,
+            goal_met: true,
+            missed: Vec::new(),
+            iterations,
+            ms_per_iteration: 10.0,
+            us_per_vertex_iteration: 5.0,
+            mean_void_vertices: 95.0,
+            c_z,
+            changes: (2, 1),
+            in_changes: 10.0,
+            remesh: 10.0,
+            wall_pass: 10.0,
+            contacts: 10.0,
+            reextract: 10.0,
+        }
+    }
+
+    /// Runs that differ only in their times carve the same; a centre of mass one ulp higher,
+    /// or one iteration more, is a different carving.
+    #[test]
+    fn repeated_runs_compare_the_carving_not_the_clock() {
+        let a = measured(2.0, 30.0, 40);
+        assert_eq!(a.differs(&measured(2.7, 30.0, 40)), None);
+        let up = measured(2.0, f64::from_bits(30f64.to_bits() + 1), 40);
+        assert!(a.differs(&up).is_some_and(|w| w.contains("c_z")));
+        assert!(a.differs(&measured(2.0, 30.0, 41)).is_some_and(|w| w.contains("41 iterations")));
+    }
 }
