@@ -7,8 +7,8 @@
 //! and the void is rebuilt from three pieces:
 //! - the kept part K: the faces of the current void farther than `R + δ` from every site;
 //! - the patch P: the faces of the new isosurface within `R` of a site (new topology; the
-//!   isosurface is extracted inside balls round the sites, well beyond `R`, and closed by
-//!   their boundary);
+//!   isosurface is extracted inside balls round the sites, [`RAW_MARGIN`] edge lengths beyond
+//!   `R`, and closed by their boundary);
 //! - a band of triangles zipping each boundary loop of K to the matching loop of P
 //!   (two closed polylines about δ apart on the same surface).
 //!
@@ -37,6 +37,15 @@ const CLEAN_ROUNDS: usize = 8;
 /// Rounds of growing a local change's sites by the boundary loops that did not pair (see
 /// [`Stitch::Unpaired`]; one point per cell of 2L) before it is left to the global change.
 const UNPAIRED_ROUNDS: usize = 2;
+
+/// How far beyond the patch's radius a local change's new surface is extracted and re-meshed,
+/// in target edge lengths (the patch's faces reach 3/4 of one beyond it): what lies farther only
+/// closes the surface and is thrown away, and its caps fall outside the re-meshing's guard (which
+/// reaches as far). Inscribing the balls in the regions instead (about 5.1 L beyond the patch)
+/// re-meshed 5-12 times the patch's faces; on the six bench carvings and the 16 000-vertex bunny
+/// stand, the iterations with a topology change then took 2-37 % longer (median 16 %, scaled by
+/// the plain iterations' speed in the same run), with 14 global changes instead of 10.
+const RAW_MARGIN: f64 = 2.0;
 
 /// How far a local change's region reaches beyond the kept part's radius round each site, in
 /// grid steps: a margin, then the sub-grid's padding.
@@ -404,14 +413,14 @@ impl Tracker {
         // The new surface over each region, closed by the region's boundary, re-meshed to L on
         // its own (cheap: the regions are small), so the patch meets the kept part at its
         // resolution.
-        // It is extracted inside balls round the sites only: the corners of a box, and the space
-        // between sites strung out along a crossing, are neither meshed nor re-meshed. A lone
-        // site's ball is inscribed in its box (the margin and the padding); the sites are taken
-        // one per grid cell, the radius grown by the cell's diagonal, so that the balls of those
-        // left out lie inside the grown balls of those taken.
+        // It is extracted inside balls round the sites only, [`RAW_MARGIN`] beyond the patch: the
+        // corners of a box, the space between sites strung out along a crossing, and what lies
+        // beyond the patch's reach, are neither meshed nor re-meshed. The sites are taken one per
+        // grid cell, the radius grown by the cell's diagonal, so that the balls of those left out
+        // lie inside the grown balls of those taken.
         let h = self.h();
         let centres = one_per_cell(sites.iter().copied(), h);
-        let ball = r_kept + (REGION_MARGIN + REGION_PAD as f64) * h + h * 3f64.sqrt();
+        let ball = r_patch + RAW_MARGIN * l + h * 3f64.sqrt();
         let mut raw = TriMesh::default();
         for ((sub, _), field) in regions.iter().zip(fields) {
             let depth = inside_balls(sub, &centres, ball, 2.0 * h);
@@ -425,9 +434,9 @@ impl Tracker {
             iterations: self.params.extraction_remesh_iterations,
             min_component_volume: 0.0,
             remove_inverted: false,
-            // Beyond the patch the surface only closes the region (its caps along the region's
-            // boundary meet the void at right angles, which would mark most vertices thin): it is
-            // thrown away, so it is re-meshed unguarded. What is kept is checked for crossings
+            // Beyond the patch the surface only closes the balls (its caps meet the void at right
+            // angles, which would mark most vertices thin): it is thrown away, so it is re-meshed
+            // unguarded. What is kept is checked for crossings
             // after the stitch.
             guard_within: Some((sites.to_vec(), r_patch + 2.0 * l)),
             ..RemeshOptions::new(l)
