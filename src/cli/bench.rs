@@ -359,10 +359,14 @@ fn bench_row(case: &Case, resolution: &'static str, target: usize, repeat: usize
         if run == 0 {
             slowest = this.as_ref().map_or(0.0, |m| m.total);
             result = this;
+            // A row that fails is not run again.
+            if result.is_err() {
+                break;
+            }
             continue;
         }
         let (Ok(first), Ok(m)) = (&result, &this) else {
-            result = Err(format!("run {} of {repeat} failed where run 1 did not, or the other way round", run + 1));
+            result = Err(format!("run {} of {repeat} failed where run 1 did not", run + 1));
             break;
         };
         if let Some(what) = first.differs(m) {
