@@ -40,6 +40,11 @@ impl Hasher for FastHasher {
 /// A hash map keyed by integers with [`FastHasher`].
 pub(crate) type FastMap<K, V> = HashMap<K, V, BuildHasherDefault<FastHasher>>;
 
+/// A position's bits, the key of a vertex (or a face's corner) kept exactly where it was.
+pub(crate) fn position_bits(p: glam::DVec3) -> [u64; 3] {
+    [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
+}
+
 /// A [`FastMap`] with room for `n` entries.
 pub(crate) fn fast_map<K, V>(n: usize) -> FastMap<K, V> {
     HashMap::with_capacity_and_hasher(n, Default::default())

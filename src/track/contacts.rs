@@ -2,7 +2,8 @@
 //! void from an implicit function on the grid.
 
 use super::*;
-use crate::track::enforce::{bits, WallMemo, WallRecord};
+use crate::mesh::hash::position_bits as bits;
+use crate::track::enforce::{WallMemo, WallRecord};
 use crate::track::local::Local;
 
 /// A place calling for a topology change, and which way to force it: `Some(true)`
@@ -83,13 +84,13 @@ impl Tracker {
         mut mesh: TriMesh,
         mut stuck: Vec<DVec3>,
         sag_reach: Option<f64>,
-        record: Option<WallRecord>,
+        mut record: Option<WallRecord>,
         stats: &mut AdvanceStats,
     ) -> Result<(TriMesh, Option<WallState>)> {
         // The state of the last wall pass over `mesh` (None once anything else changed it).
         let mut state: Option<WallState> = None;
-        // What the wall pass that left `mesh` measured, by position: made when first needed.
-        let mut record = record;
+        // What the wall pass that left `mesh` measured (`record`), by position: made when first
+        // needed.
         let mut memo: Option<WallMemo> = None;
         let wall =
             |mesh: &mut TriMesh, stats: &mut AdvanceStats, state: &mut Option<WallState>, memo: Option<&WallMemo>| {

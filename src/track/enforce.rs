@@ -2,7 +2,7 @@
 //! faces closer than m lifted.
 
 use super::*;
-use crate::mesh::hash::{fast_map, FastMap};
+use crate::mesh::hash::{fast_map, position_bits as bits, FastMap};
 use crate::track::outer::{FaceWall, WallSample};
 use rayon::prelude::*;
 
@@ -44,11 +44,6 @@ impl WallState {
 
 /// A vertex's exact sample ([`Tracker::wall_at`]) and the position it was taken at.
 type Known = (DVec3, WallSample);
-
-/// A position's bits: the key of a vertex, or a face's corner, kept exactly where it was.
-pub(super) fn bits(p: DVec3) -> [u64; 3] {
-    [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
-}
 
 /// A face's measure in a wall pass: φ at its corners as the test read them, and its distance
 /// to the wall below the bound they set (`None`: none closer).

@@ -104,7 +104,8 @@ pub(super) enum Local<T> {
     /// Its regions would not be well below the whole void's box. A wider patch has wider
     /// regions: it is not tried.
     TooWide,
-    /// The patch and the kept part did not make a closed, oriented 2-manifold.
+    /// Nothing to change (no void or no sites), or the patch and the kept part did not make a
+    /// closed, oriented 2-manifold, even after the sites grew by the loops that did not pair.
     Failed,
 }
 
@@ -629,7 +630,7 @@ mod tests {
         assert_eq!(components(&stitched), 2, "the neck is gone");
         // Beyond the grown patch and its band (and the cleaning of the kept part's boundary, a
         // ring of faces more), the old vertices are kept where they were.
-        let bits = |p: &DVec3| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+        let bits = |p: &DVec3| crate::mesh::hash::position_bits(*p);
         let kept: std::collections::HashSet<[u64; 3]> = stitched.positions.iter().map(bits).collect();
         let far = NearSites::new(&grown, tr.patch_radius(&[], 1.0) + BAND_WIDTH * 1.5 + 2.0 * 1.5);
         let mut buf = Vec::new();

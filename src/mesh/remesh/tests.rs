@@ -323,7 +323,7 @@ fn frozen_vertices_and_their_faces_come_out_as_they_went_in() {
     let t = closed_components(&r).expect("valid closed mesh");
     assert_eq!((t.len(), t[0].euler), (1, 2));
     assert!((st.volume_after - st.volume_before).abs() < 1e-9 * st.volume_before);
-    let bits = |p: DVec3| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+    let bits = crate::mesh::hash::position_bits;
     let faces = |m: &TriMesh| -> std::collections::HashSet<[[u64; 3]; 3]> {
         m.triangles
             .iter()
