@@ -304,6 +304,7 @@ fn finish_lowering(
         keep: keeps,
         goal: None,
         scale: 0.01 * outer.bbox().diagonal(),
+        reach: vec![],
     };
     run_last_step(&mut carver, outer, opts, &last, &mut steps)?;
     carver.polish(&last, 16)?;
@@ -314,30 +315,36 @@ fn keep(name: &str, quantity: Expr, target: f64) -> Keep {
     Keep { name: name.into(), quantity, target }
 }
 
+/// The centre of mass on the frame's vertical axis (x = y = 0), as two kept quantities.
+fn com_over_axis() -> Vec<Keep> {
+    vec![keep("com x", objectives::com_component(0), 0.0), keep("com y", objectives::com_component(1), 0.0)]
+}
+
 /// Eq. 2: move the centre of mass toward `target` (input coordinates).
 pub fn carve_to_point(outer: &TriMesh, target: DVec3, opts: &CarveOptions) -> Result<CarveOutcome> {
     let origin = outer.bbox().center();
     let mut carver = start(outer, origin, opts)?;
     let n0 = carver.void().vertex_count();
     let p = target - origin;
+    let keeps: Vec<Keep> = ["com x", "com y", "com z"]
+        .iter()
+        .enumerate()
+        .map(|(a, name)| keep(name, objectives::com_component(a), [p.x, p.y, p.z][a]))
+        .collect();
     let step = Step {
         name: "move com".into(),
         objective: objectives::com_to_point([p.x, p.y, p.z]),
         keep: vec![],
         goal: Some(1e-12),
         scale: 0.0,
+        reach: keeps.clone(),
     };
     // Its one step is the last: coarse first when the carver started coarse (which also sets
     // up faster than a fine initial void), then at the resolution asked for.
     let mut steps = Vec::new();
     run_last_step(&mut carver, outer, opts, &step, &mut steps)?;
     // Close the last gap when the target was reachable: the polish moves at most u0/8 per round.
-    let keeps: Vec<Keep> = ["com x", "com y", "com z"]
-        .iter()
-        .enumerate()
-        .map(|(a, name)| keep(name, objectives::com_component(a), [p.x, p.y, p.z][a]))
-        .collect();
-    carver.polish(&Step { keep: keeps, ..step }, 16)?;
+    carver.polish(&Step { keep: keeps, reach: vec![], ..step }, 16)?;
     finish(carver, outer, origin, steps, n0, opts)
 }
 
@@ -423,6 +430,7 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
         keep: vec![],
         goal: Some(0.5 * (1e-9 * vt).powi(2)),
         scale: 0.0,
+        reach: vec![keep("volume", objectives::volume(), vt)],
     })?);
     let kv = keep("volume", objectives::volume(), vt);
     steps.push(carver.run_step(&Step {
@@ -431,6 +439,7 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
         keep: vec![kv.clone()],
         goal: Some(0.5 * 1e-8),
         scale: 0.0,
+        reach: com_over_axis(),
     })?);
     let keeps =
         vec![kv, keep("com x", objectives::com_component(0), 0.0), keep("com y", objectives::com_component(1), 0.0)];
@@ -451,21 +460,31 @@ pub fn spin(outer: &TriMesh, contact: DVec3, opts: &CarveOptions) -> Result<Carv
         keep: vec![],
         goal: Some(0.5 * 1e-8),
         scale: 0.0,
+        reach: com_over_axis(),
     })?);
-    let com_keeps =
-        vec![keep("com x", objectives::com_component(0), 0.0), keep("com y", objectives::com_component(1), 0.0)];
+    let com_keeps = com_over_axis();
+    let tilt_keeps = vec![
+        keep("tilt x", objectives::axis_tilt_component(0), 0.0),
+        keep("tilt y", objectives::axis_tilt_component(1), 0.0),
+    ];
     steps.push(carver.run_step(&Step {
         name: "align axis".into(),
         objective: objectives::axis_tilt(),
         keep: com_keeps.clone(),
         goal: Some(0.5 * 1e-10),
         scale: 0.0,
+        reach: tilt_keeps.clone(),
     })?);
     let mut keeps = com_keeps;
-    keeps.push(keep("tilt x", objectives::axis_tilt_component(0), 0.0));
-    keeps.push(keep("tilt y", objectives::axis_tilt_component(1), 0.0));
-    let last =
-        Step { name: "spin energy".into(), objective: objectives::spin_energy(), keep: keeps, goal: None, scale: 0.0 };
+    keeps.extend(tilt_keeps);
+    let last = Step {
+        name: "spin energy".into(),
+        objective: objectives::spin_energy(),
+        keep: keeps,
+        goal: None,
+        scale: 0.0,
+        reach: vec![],
+    };
     run_last_step(&mut carver, outer, opts, &last, &mut steps)?;
     carver.polish(&last, 16)?;
     finish(carver, outer, origin, steps, n0, opts)
@@ -484,6 +503,7 @@ pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Resul
         keep: vec![],
         goal: Some(0.5 * 1e-8),
         scale: 0.0,
+        reach: com_over_axis(),
     };
     let steps = vec![carver.run_step(&first)?];
     // Near its minimum the LP's full step overshoots a quadratic J, and on a thin-walled model
@@ -493,7 +513,7 @@ pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Resul
     let on_target =
         [keep("com x", objectives::com_component(0), 0.0), keep("com y", objectives::com_component(1), 0.0)];
     // (A polish that fails, in the LP or the wall pass, leaves the void as Step 1 left it.)
-    if let Err(e) = carver.polish(&Step { keep: on_target.to_vec(), ..first.clone() }, 16) {
+    if let Err(e) = carver.polish(&Step { keep: on_target.to_vec(), reach: vec![], ..first.clone() }, 16) {
         eprintln!(
             "keel: note: the least motion onto the target after Step 1 failed ({e}); Step 2 goes on from Step 1's void"
         );

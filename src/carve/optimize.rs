@@ -55,6 +55,13 @@ pub struct OptimizerOptions {
     /// the LP's step crosses it, and §3.4 would advance, re-mesh and reject it. Only where
     /// the LP met the kept equalities (a relaxed LP is judged by them, not by J).
     pub screen_steps: bool,
+    /// In a step with [`Step::reach`] quantities, aim each LP step straight at their targets,
+    /// no farther than them ([`aimed_step`]), and end the step once its first-order model
+    /// cannot tell its progress from the re-meshing's noise ([`StopReason::AtNoise`]) (default
+    /// on). The paper's steepest descent in the step box moves those quantities across the way
+    /// to their targets as much as along it: near the targets the step then gains little, and
+    /// the stand's Step 1 crawled to them at the smallest step limit.
+    pub aim_steps: bool,
     /// Stop when the relative change of J falls below this (default 1e-5, §5).
     pub rel_tolerance: f64,
     /// End a step whose J has not gone below its best for this many iterations, on the void
@@ -104,6 +111,7 @@ impl Default for OptimizerOptions {
             max_step_growth: 2.0,
             hold_changes: true,
             screen_steps: true,
+            aim_steps: true,
             rel_tolerance: 1e-5,
             stall_iterations: 20,
             max_iterations: 300,
@@ -135,6 +143,10 @@ pub struct Step {
     /// Magnitude below which J counts as zero in the relative-change test (|ΔJ| / max(|J|,
     /// scale) < ε): a height measured from the frame's origin can be near zero (0 = none).
     pub scale: f64,
+    /// At most three quantities whose targets, all met, bring J to its minimum (J a squared
+    /// distance to them, as in the applications' first steps), at which its steps are aimed
+    /// ([`OptimizerOptions::aim_steps`]). Empty: none.
+    pub reach: Vec<Keep>,
 }
 
 /// One line of trace.json.
@@ -185,6 +197,12 @@ pub enum StopReason {
     /// J did not go below its best for [`OptimizerOptions::stall_iterations`] iterations;
     /// the step ended on the void of that best.
     Stalled,
+    /// An aimed step ([`OptimizerOptions::aim_steps`]) came as near its targets as its
+    /// first-order model can tell: J after the advance was within twice its difference from
+    /// the J the model predicted (the re-meshing's and the wall's noise), or the model, aimed
+    /// at the targets, promised less than half of J. The kept equalities of the steps after
+    /// it, and the polish, go the rest of the way.
+    AtNoise,
 }
 
 /// What a step did (report.json's `steps` entries).
@@ -308,6 +326,8 @@ impl Carver {
         let mut screened = 0;
         // The LP's row multipliers carry over between iterations of a step.
         let mut hint: Option<Vec<f64>> = None;
+        // The multipliers of the aimed LPs, likewise.
+        let mut aimed_hint: Option<Vec<f64>> = None;
         // Where a topology change raised J in this step: the void does not advance there.
         let mut blocked: Vec<DVec3> = Vec::new();
         let hold_radius = 3.0 * self.tracker.params().target_edge;
@@ -333,8 +353,25 @@ impl Carver {
             let accepted = loop {
                 let t_lp = Instant::now();
                 let (lo, hi) = frame.bounds(u, &held);
-                let sol = lp::solve(&frame.cost, &lo, &hi, &frame.rows, self.opts.backend, hint.as_deref())?;
-                hint = Some(sol.multipliers.clone());
+                let rows = &frame.rows[..step.keep.len()];
+                let plain = lp::solve(&frame.cost, &lo, &hi, rows, self.opts.backend, hint.as_deref())?;
+                hint = Some(plain.multipliers.clone());
+                // The step aimed at the targets of `step.reach`, where the LP can aim it and it
+                // promises a J no higher than Eq. 17's step does (to first order): not where
+                // the targets are out of reach, and the closest point reached lies off the
+                // straight way to them.
+                let aimed = match self.opts.aim_steps && !plain.relaxed {
+                    true => aimed_step(&frame, step, j, &lo, &hi, self.opts.backend, &mut aimed_hint)?,
+                    false => None,
+                };
+                let (sol, at_floor, is_aimed) = match aimed {
+                    Some((a, floor))
+                        if frame.predicted_j(&step.objective, &a.v) <= frame.predicted_j(&step.objective, &plain.v) =>
+                    {
+                        (a, floor, true)
+                    }
+                    _ => (plain, false, false),
+                };
                 let lp_seconds = t_lp.elapsed().as_secs_f64();
                 // J at the moments the LP's step gives to first order: where it rises, the step
                 // crosses J's minimum by more than it gains (a quadratic J near its minimum),
@@ -416,7 +453,15 @@ impl Carver {
                 }
                 if let (true, Some(next)) = (ok, next) {
                     let predicted: f64 = frame.gradient.iter().zip(&sol.v).map(|(g, v)| g * v).sum();
-                    break Some((next, j_next, sol.relaxed, predicted));
+                    // An aimed step's J against what its first-order moments promised: where J is
+                    // within twice their difference (the re-meshing's and the wall's noise), a
+                    // further step cannot tell progress from it. (A topology change is no noise:
+                    // it moves the surface where the LP did not.)
+                    let changed = stats.reextractions > 0 || stats.local_reextractions > 0;
+                    let noisy = is_aimed
+                        && !changed
+                        && j_next < 2.0 * (j_next - frame.predicted_j(&step.objective, &sol.v)).abs();
+                    break Some((next, j_next, sol.relaxed, predicted, at_floor || noisy));
                 }
                 u *= 0.5;
                 if u < u_min {
@@ -425,7 +470,7 @@ impl Carver {
             };
             match accepted {
                 None => break StopReason::StepTooSmall,
-                Some(((next, wall), j_next, relaxed, predicted)) => {
+                Some(((next, wall), j_next, relaxed, predicted, at_noise)) => {
                     // Where the linear model held (J fell by at least half what the LP
                     // predicted), the step limit doubles, up to its cap (`max_step`).
                     if self.opts.step_recovery && !relaxed {
@@ -448,6 +493,9 @@ impl Carver {
                     // closer it brings them, not by J: a still J then is no convergence.
                     if rel < self.opts.rel_tolerance && !relaxed {
                         break StopReason::Converged;
+                    }
+                    if at_noise && !relaxed {
+                        break StopReason::AtNoise;
                     }
                     if self.opts.stall_iterations > 0 && best.since >= self.opts.stall_iterations {
                         if let Some(((void, wall), jb)) = best.take() {
@@ -510,7 +558,7 @@ impl Carver {
             }
             let frame = self.linearise(step)?;
             let (lo, hi) = frame.bounds_held(cap, &held, true);
-            let sol = least_motion(&lo, &hi, &frame.rows, self.opts.backend, hint.as_deref())?;
+            let sol = least_motion(&lo, &hi, &frame.rows[..step.keep.len()], self.opts.backend, hint.as_deref())?;
             hint = Some(sol.multipliers);
             let normals = self.void.vertex_normals();
             let mut next = self.void.clone();
@@ -575,6 +623,7 @@ impl Carver {
         let rows = step
             .keep
             .iter()
+            .chain(&step.reach)
             .map(|k| {
                 let e = evaluate(&k.quantity, &s);
                 Row { coeffs: row_coefficients(&e.d, &w), rhs: k.target - e.v, kind: RowKind::Equal }
@@ -707,6 +756,77 @@ fn least_motion(
     Ok(sol)
 }
 
+/// The LP step of Eq. 17 aimed at the targets of `step.reach` ([`aimed_rows`]) and scaled
+/// back, where it would pass them to first order, to reach them (each v_i kept within `lo`,
+/// `hi`, which hold the wall's forced moves); with it whether that scaled step still promises
+/// less than half of J (`j`) to first order. `None` where the step has no such quantities,
+/// is on them, or where the LP cannot meet the aiming rows with the kept ones (it would relax
+/// them): the step is then Eq. 17's. `hint`: the multipliers of the aimed LP before, replaced.
+fn aimed_step(
+    frame: &Frame,
+    step: &Step,
+    j: f64,
+    lo: &[f64],
+    hi: &[f64],
+    backend: LpBackend,
+    hint: &mut Option<Vec<f64>>,
+) -> Result<Option<(lp::LpSolution, bool)>> {
+    let kept = step.keep.len();
+    let Some((across, along, dist)) = aimed_rows(&frame.rows[kept..]) else { return Ok(None) };
+    let rows: Vec<Row> = frame.rows[..kept].iter().cloned().chain(across).collect();
+    let mut sol = lp::solve(&frame.cost, lo, hi, &rows, backend, hint.as_deref())?;
+    if sol.relaxed {
+        return Ok(None);
+    }
+    *hint = Some(sol.multipliers.clone());
+    let progress: f64 = along.iter().zip(&sol.v).map(|(a, v)| a * v).sum();
+    let mut floor = false;
+    if progress > dist {
+        let a = dist / progress;
+        for ((v, l), h) in sol.v.iter_mut().zip(lo).zip(hi) {
+            *v = (*v * a).clamp(*l, *h);
+        }
+        floor = frame.predicted_j(&step.objective, &sol.v) > 0.5 * j;
+    }
+    Ok(Some((sol, floor)))
+}
+
+/// The rows that aim a step at the targets of a step's `reach` quantities, from their rows
+/// `reach` (`coeffs·v` the first-order change Δq_j, `rhs` the change d_j = target − q_j that
+/// meets it): Δq parallel to d (`e·Δq = 0` for a basis e of the directions across d); with
+/// them the coefficients of the progress along d, `d̂·Δq`, and |d|. The cost then buys progress
+/// straight towards the targets: for J = |q − t|² the box's steepest descent moves q across as
+/// much as towards, which near the target costs more J than the step gains. `None` without
+/// such quantities (at most three), or on them already.
+fn aimed_rows(reach: &[Row]) -> Option<(Vec<Row>, Vec<f64>, f64)> {
+    let k = reach.len();
+    if k == 0 || k > 3 {
+        return None;
+    }
+    let d: Vec<f64> = reach.iter().map(|r| r.rhs).collect();
+    let norm = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if !(norm > 0.0) {
+        return None;
+    }
+    let dir = DVec3::new(d[0], *d.get(1).unwrap_or(&0.0), *d.get(2).unwrap_or(&0.0)) / norm;
+    // Directions across d within the k quantities' space.
+    let across: Vec<DVec3> = match k {
+        1 => vec![],
+        2 => vec![DVec3::new(-dir.y, dir.x, 0.0)],
+        _ => {
+            let a = dir.any_orthonormal_vector();
+            vec![a, dir.cross(a)]
+        }
+    };
+    let combine = |e: DVec3| -> Vec<f64> {
+        let w = [e.x, e.y, e.z];
+        (0..reach[0].coeffs.len()).map(|i| (0..k).map(|j| w[j] * reach[j].coeffs[i]).sum()).collect()
+    };
+    let rows: Vec<Row> =
+        across.into_iter().map(|e| Row { coeffs: combine(e), rhs: 0.0, kind: RowKind::Equal }).collect();
+    Some((rows, combine(dir), norm))
+}
+
 /// Which vertices of `void` lie within `radius` of a site in `sites`.
 fn held_vertices(void: &TriMesh, sites: &[DVec3], radius: f64) -> Vec<bool> {
     if sites.is_empty() {
@@ -813,6 +933,41 @@ mod tests {
         for (got, want) in sol.v.iter().zip(want) {
             assert!((got - want).abs() < 1e-9, "{:?} against {want:?}", sol.v);
         }
+    }
+
+    /// The aiming rows hold the first-order change of the reach quantities parallel to the change
+    /// that meets their targets: an LP with them moves q straight at the targets, where the plain
+    /// LP (the box's steepest descent of J = |q − t|²) moves it across as much as along.
+    #[test]
+    fn aimed_rows_move_the_quantities_straight_at_their_targets() {
+        // Two quantities over six vertices, Δq_j = Σ_i R_ji v_i, and the change d that meets them.
+        let r = [[1.0, 0.5, -0.2, 0.8, 0.1, -0.6], [0.3, -0.9, 0.7, 0.2, 1.0, 0.4]];
+        let d = [0.3, -0.4];
+        let reach: Vec<Row> = (0..2).map(|j| Row { coeffs: r[j].to_vec(), rhs: d[j], kind: RowKind::Equal }).collect();
+        let (across, along, dist) = aimed_rows(&reach).unwrap();
+        assert_eq!(across.len(), 1);
+        assert!((dist - 0.5).abs() < 1e-15);
+        // ∂J/∂v_i of J = |d − Δq|² at v = 0.
+        let cost: Vec<f64> = (0..6).map(|i| -2.0 * (d[0] * r[0][i] + d[1] * r[1][i])).collect();
+        let (lo, hi) = (vec![-1.0; 6], vec![1.0; 6]);
+        let dq = |v: &[f64]| [0, 1].map(|j| (0..6).map(|i| r[j][i] * v[i]).sum::<f64>());
+        // Sine of the angle between Δq and d.
+        let sine = |q: [f64; 2]| (q[0] * d[1] - q[1] * d[0]) / (q[0].hypot(q[1]) * dist);
+        let plain = lp::solve(&cost, &lo, &hi, &[], LpBackend::default(), None).unwrap();
+        let aimed = lp::solve(&cost, &lo, &hi, &across, LpBackend::default(), None).unwrap();
+        let (p, a) = (dq(&plain.v), dq(&aimed.v));
+        // By hand: the plain step takes every v_i to the bound against its cost, Δq = (3, −2.5).
+        assert!((p[0] - 3.0).abs() < 1e-12 && (p[1] + 2.5).abs() < 1e-12, "{p:?}");
+        assert!(sine(p).abs() > 0.2, "the plain step went along d: {p:?}");
+        assert!(sine(a).abs() < 1e-9, "the aimed step went across d: {a:?}");
+        // `along` measures the progress along d, and the aimed step makes some.
+        let progress: f64 = along.iter().zip(&aimed.v).map(|(x, y)| x * y).sum();
+        assert!((progress - (a[0] * d[0] + a[1] * d[1]) / dist).abs() < 1e-12 && progress > 0.0);
+        // Nothing to aim at: no quantities, more than three, or on the targets already.
+        assert!(aimed_rows(&[]).is_none());
+        assert!(aimed_rows(&vec![reach[0].clone(); 4]).is_none());
+        let on: Vec<Row> = reach.iter().map(|r| Row { rhs: 0.0, ..r.clone() }).collect();
+        assert!(aimed_rows(&on).is_none());
     }
 
     /// A halved limit grows back only when the linear model held, and never past its cap.
