@@ -25,6 +25,9 @@ const LP_WALL_MARGIN: f64 = 5e-3;
 /// with so small a box, takes longest: at 16 000 void vertices the teapot's last five
 /// rounds took 3.4 s to go from 8.5e-8 to 1.7e-8.
 pub const POLISH_TOLERANCE: f64 = 1e-7;
+/// The polish ends after this many dropped rounds in a row ([`Carver::polish`]), as a step
+/// ends after as many halvings of its limit that fail.
+pub const POLISH_DROPS: usize = 4;
 
 /// Options of the optimizer loop; the CLI fills these, it does not redefine them.
 #[derive(Clone, Debug)]
@@ -530,7 +533,9 @@ impl Carver {
     /// ([`Tracker::settle_wall`]); a vertex the wall passes moved does not advance in the
     /// rounds after. A round is kept only if it shrinks the residuals
     /// and leaves the tracker's invariants intact; otherwise it is retried with half the box.
-    /// It ends when every residual is below [`POLISH_TOLERANCE`] or after `rounds` rounds.
+    /// It ends when every residual is below [`POLISH_TOLERANCE`], after `rounds` rounds, or
+    /// when [`POLISH_DROPS`] rounds in a row were dropped: the box is then a sixteenth of what
+    /// it was, while the wall's forced moves, which the box does not shrink, stay as they were.
     /// Returns the number of rounds kept.
     pub fn polish(&mut self, step: &Step, rounds: usize) -> Result<usize> {
         if step.keep.is_empty() {
@@ -547,7 +552,11 @@ impl Carver {
         // wall again. A round dropped afterwards marks them too: its moves were made from the
         // same void, and what the wall did to them holds for the retry with a smaller box.
         let mut held = vec![false; self.void.vertex_count()];
+        let mut drops = 0;
         for _ in 0..rounds {
+            if drops >= POLISH_DROPS {
+                break;
+            }
             let before = residual(self);
             if before < POLISH_TOLERANCE {
                 break;
@@ -571,6 +580,7 @@ impl Carver {
             let (settled, wall) = self.tracker.settle_wall(&mut next, self.sag_reach())?;
             if !settled {
                 cap *= 0.5;
+                drops += 1;
                 continue;
             }
             // (The wall passes move vertices only: the same vertices, in the same order.)
@@ -584,8 +594,10 @@ impl Carver {
                 self.void = previous;
                 self.wall = previous_wall;
                 cap *= 0.5;
+                drops += 1;
                 continue;
             }
+            drops = 0;
             kept += 1;
         }
         Ok(kept)
