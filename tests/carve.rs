@@ -485,3 +485,39 @@ fn screened_attempts_are_the_ones_the_advance_would_reject() {
     assert_eq!(on.void.triangles, off.void.triangles);
     assert!(on.void.positions.iter().zip(&off.void.positions).all(|(a, b)| a.to_array() == b.to_array()));
 }
+
+/// Step 1 of the stand (the centre of mass over a target) aimed at its target
+/// (`OptimizerOptions::aim_steps`) against the paper's steepest descent in the step box, on a
+/// 60 × 40 × 30 mm box whose target is 2.2 mm off its centre: aimed, the step ends nearer the
+/// target in fewer iterations (8 iterations and 0.058 mm off against 4 and 0.0055 mm when
+/// written). The distance is measured on the carved solid's moments.
+#[test]
+fn an_aimed_step_ends_nearer_its_target_in_fewer_iterations() {
+    use keel::carve::{objectives, Carver, Keep, OptimizerOptions, Step};
+    let outer = shapes::cuboid(DVec3::new(-32.0, -21.0, 0.0), DVec3::new(28.0, 19.0, 30.0));
+    let keep = |name: &str, a: usize| Keep { name: name.into(), quantity: objectives::com_component(a), target: 0.0 };
+    let step = Step {
+        name: "com over target".into(),
+        objective: objectives::com_to_vertical(0.0, 0.0),
+        keep: vec![],
+        goal: Some(0.5e-8),
+        scale: 0.0,
+        reach: vec![keep("com x", 0), keep("com y", 1)],
+    };
+    let run = |aim_steps: bool| {
+        let params = TrackParams { min_wall: 1.5, target_edge: 2.5, ..TrackParams::default() };
+        let opts = OptimizerOptions { aim_steps, ..OptimizerOptions::default() };
+        let mut carver = Carver::new(&outer, params, opts).unwrap();
+        let summary = carver.run_step(&step).unwrap();
+        let c = carver.solid().centroid();
+        (summary, c.x.hypot(c.y))
+    };
+    let (plain, plain_off) = run(false);
+    let (aimed, aimed_off) = run(true);
+    eprintln!(
+        "plain: {} iterations, {plain_off:.3e} mm off ({:?}); aimed: {} iterations, {aimed_off:.3e} mm off ({:?})",
+        plain.iterations, plain.stop, aimed.iterations, aimed.stop
+    );
+    assert!(aimed.iterations < plain.iterations, "aimed {} against {} iterations", aimed.iterations, plain.iterations);
+    assert!(aimed_off <= plain_off, "aimed {aimed_off} mm against {plain_off} mm off the target");
+}
