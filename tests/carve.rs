@@ -489,8 +489,9 @@ fn screened_attempts_are_the_ones_the_advance_would_reject() {
 /// Step 1 of the stand (the centre of mass over a target) aimed at its target
 /// (`OptimizerOptions::aim_steps`) against the paper's steepest descent in the step box, on a
 /// 60 × 40 × 30 mm box whose target is 2.2 mm off its centre: aimed, the step ends nearer the
-/// target in fewer iterations (8 iterations and 0.058 mm off against 4 and 0.0055 mm when
-/// written). The distance is measured on the carved solid's moments.
+/// target in fewer iterations (when written: the paper's step 8 iterations and 0.058 mm off,
+/// the aimed one 5 and 0.0033 mm), and it ends because its model can no longer tell progress
+/// from the re-meshing's noise. The distance is measured on the carved solid's moments.
 #[test]
 fn an_aimed_step_ends_nearer_its_target_in_fewer_iterations() {
     use keel::carve::{objectives, Carver, Keep, OptimizerOptions, Step};
@@ -520,4 +521,5 @@ fn an_aimed_step_ends_nearer_its_target_in_fewer_iterations() {
     );
     assert!(aimed.iterations < plain.iterations, "aimed {} against {} iterations", aimed.iterations, plain.iterations);
     assert!(aimed_off <= plain_off, "aimed {aimed_off} mm against {plain_off} mm off the target");
+    assert_eq!(aimed.stop, keel::carve::optimize::StopReason::AtNoise);
 }

@@ -59,9 +59,9 @@ pub struct OptimizerOptions {
     /// the LP met the kept equalities (a relaxed LP is judged by them, not by J).
     pub screen_steps: bool,
     /// In a step with [`Step::reach`] quantities, aim each LP step straight at their targets,
-    /// no farther than them ([`aimed_step`]), and end the step once its first-order model
-    /// cannot tell its progress from the re-meshing's noise ([`StopReason::AtNoise`]) (default
-    /// on). The paper's steepest descent in the step box moves those quantities across the way
+    /// no farther than them, where that promises a J no higher than Eq. 17's step, and end the
+    /// step once its first-order model cannot tell its progress from the re-meshing's noise
+    /// ([`StopReason::AtNoise`]) (default on). The paper's steepest descent in the step box moves those quantities across the way
     /// to their targets as much as along it: near the targets the step then gains little, and
     /// the stand's Step 1 crawled to them at the smallest step limit.
     pub aim_steps: bool,
@@ -201,10 +201,10 @@ pub enum StopReason {
     /// the step ended on the void of that best.
     Stalled,
     /// An aimed step ([`OptimizerOptions::aim_steps`]) came as near its targets as its
-    /// first-order model can tell: J after the advance was within twice its difference from
-    /// the J the model predicted (the re-meshing's and the wall's noise), or the model, aimed
-    /// at the targets, promised less than half of J. The kept equalities of the steps after
-    /// it, and the polish, go the rest of the way.
+    /// first-order model can tell: an advance without a topology change gained less than half
+    /// the decrease of J the model promised (the re-meshing's and the wall's noise), or the
+    /// model, aimed at the targets and reaching them, still promised less than half of J. The
+    /// kept equalities of the steps after it, and the polish, go the rest of the way.
     AtNoise,
 }
 
@@ -364,7 +364,10 @@ impl Carver {
                 // the targets are out of reach, and the closest point reached lies off the
                 // straight way to them.
                 let aimed = match self.opts.aim_steps && !plain.relaxed {
-                    true => aimed_step(&frame, step, j, &lo, &hi, self.opts.backend, &mut aimed_hint)?,
+                    true => {
+                        let bounds = |x: f64| frame.bounds(x, &held);
+                        aimed_step(&frame, step, j, u, &bounds, &plain, self.opts.backend, &mut aimed_hint)
+                    }
                     false => None,
                 };
                 let (sol, at_floor, is_aimed) = match aimed {
@@ -456,14 +459,13 @@ impl Carver {
                 }
                 if let (true, Some(next)) = (ok, next) {
                     let predicted: f64 = frame.gradient.iter().zip(&sol.v).map(|(g, v)| g * v).sum();
-                    // An aimed step's J against what its first-order moments promised: where J is
-                    // within twice their difference (the re-meshing's and the wall's noise), a
-                    // further step cannot tell progress from it. (A topology change is no noise:
-                    // it moves the surface where the LP did not.)
-                    let changed = stats.reextractions > 0 || stats.local_reextractions > 0;
-                    let noisy = is_aimed
-                        && !changed
-                        && j_next < 2.0 * (j_next - frame.predicted_j(&step.objective, &sol.v)).abs();
+                    // An aimed step that gained less than half what its first-order moments
+                    // promised: the re-meshing's and the wall's noise is as large as the progress
+                    // left, which a further step cannot tell from it. (A topology change, or a
+                    // component removed, is no noise: it moves the surface where the LP did not.)
+                    let changed = stats.reextractions > 0 || stats.components_removed > 0;
+                    let promised = j - frame.predicted_j(&step.objective, &sol.v);
+                    let noisy = is_aimed && !changed && j - j_next < 0.5 * promised;
                     break Some((next, j_next, sol.relaxed, predicted, at_floor || noisy));
                 }
                 u *= 0.5;
@@ -497,7 +499,7 @@ impl Carver {
                     if rel < self.opts.rel_tolerance && !relaxed {
                         break StopReason::Converged;
                     }
-                    if at_noise && !relaxed {
+                    if at_noise && !relaxed && step.goal.is_none_or(|g| j > g) {
                         break StopReason::AtNoise;
                     }
                     if self.opts.stall_iterations > 0 && best.since >= self.opts.stall_iterations {
@@ -768,39 +770,55 @@ fn least_motion(
     Ok(sol)
 }
 
-/// The LP step of Eq. 17 aimed at the targets of `step.reach` ([`aimed_rows`]) and scaled
-/// back, where it would pass them to first order, to reach them (each v_i kept within `lo`,
-/// `hi`, which hold the wall's forced moves); with it whether that scaled step still promises
-/// less than half of J (`j`) to first order. `None` where the step has no such quantities,
-/// is on them, or where the LP cannot meet the aiming rows with the kept ones (it would relax
-/// them): the step is then Eq. 17's. `hint`: the multipliers of the aimed LP before, replaced.
+/// The LP step of Eq. 17 aimed at the targets of `step.reach` ([`aimed_rows`]), with the kept
+/// rows met; where it would pass the targets to first order, solved again in the step box
+/// shrunk in proportion, so that it reaches them (what the wall's forced moves, which the box
+/// does not shrink in proportion, still carry past them is scaled back). With it, whether it
+/// then still promises more than half of J (`j`) to first order. `bounds(u)`: the step's
+/// bounds at step limit u; `plain`: Eq. 17's step at `u`, which is the aimed one where there
+/// is no direction across the targets to hold (a single quantity). `None` where the step has
+/// no such quantities, is on them, or where the LP cannot meet the aiming rows with the kept
+/// ones (or fails): the step is then Eq. 17's. `hint`: the aimed LP's multipliers, replaced.
+#[allow(clippy::too_many_arguments)]
 fn aimed_step(
     frame: &Frame,
     step: &Step,
     j: f64,
-    lo: &[f64],
-    hi: &[f64],
+    u: f64,
+    bounds: &dyn Fn(f64) -> (Vec<f64>, Vec<f64>),
+    plain: &lp::LpSolution,
     backend: LpBackend,
     hint: &mut Option<Vec<f64>>,
-) -> Result<Option<(lp::LpSolution, bool)>> {
+) -> Option<(lp::LpSolution, bool)> {
     let kept = step.keep.len();
-    let Some((across, along, dist)) = aimed_rows(&frame.rows[kept..]) else { return Ok(None) };
+    let (across, along, dist) = aimed_rows(&frame.rows[kept..])?;
+    let single = across.is_empty();
     let rows: Vec<Row> = frame.rows[..kept].iter().cloned().chain(across).collect();
-    let mut sol = lp::solve(&frame.cost, lo, hi, &rows, backend, hint.as_deref())?;
-    if sol.relaxed {
-        return Ok(None);
+    let mut solve = |(lo, hi): (Vec<f64>, Vec<f64>)| {
+        let sol = lp::solve(&frame.cost, &lo, &hi, &rows, backend, hint.as_deref()).ok().filter(|s| !s.relaxed)?;
+        *hint = Some(sol.multipliers.clone());
+        Some((sol, lo, hi))
+    };
+    let progress = |v: &[f64]| along.iter().zip(v).map(|(a, v)| a * v).sum::<f64>();
+    let mut sol = if single { plain.clone() } else { solve(bounds(u))?.0 };
+    if plain.relaxed || sol.relaxed {
+        return None;
     }
-    *hint = Some(sol.multipliers.clone());
-    let progress: f64 = along.iter().zip(&sol.v).map(|(a, v)| a * v).sum();
-    let mut floor = false;
-    if progress > dist {
-        let a = dist / progress;
-        for ((v, l), h) in sol.v.iter_mut().zip(lo).zip(hi) {
+    let p = progress(&sol.v);
+    if !(p > dist) {
+        return Some((sol, false));
+    }
+    let Some((shrunk, lo, hi)) = solve(bounds(u * dist / p)) else { return Some((sol, false)) };
+    sol = shrunk;
+    let p = progress(&sol.v);
+    if p > dist {
+        let a = dist / p;
+        for ((v, l), h) in sol.v.iter_mut().zip(&lo).zip(&hi) {
             *v = (*v * a).clamp(*l, *h);
         }
-        floor = frame.predicted_j(&step.objective, &sol.v) > 0.5 * j;
     }
-    Ok(Some((sol, floor)))
+    let floor = frame.predicted_j(&step.objective, &sol.v) > 0.5 * j;
+    Some((sol, floor))
 }
 
 /// The rows that aim a step at the targets of a step's `reach` quantities, from their rows
