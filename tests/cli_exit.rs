@@ -732,7 +732,8 @@ fn mistakes_are_named_for_what_they_are() {
 /// A box 100×50×40 mm carved to float at 39.99 mm (10 µm of freeboard) goes fully under at its
 /// 10° release and rises again slowly: at the default 8 s it is still moving. `validate` runs
 /// both bodies again until the carved one rests (10 s here), says so, passes, and scene.json
-/// carries the duration for MuJoCo; with `--seconds 8` it runs 8 s, and the rest rows disagree.
+/// carries the duration for MuJoCo; with `--seconds` a little past the time it spent fully
+/// under, it runs that long, and the rest rows disagree (it has just come up).
 #[test]
 fn validate_runs_a_slow_float_until_it_rests() {
     let dir = tempfile::tempdir().unwrap();
@@ -750,10 +751,18 @@ fn validate_runs_a_slow_float_until_it_rests() {
     let seconds = scene(&out)["scenarios"][0]["duration_s"].as_f64().unwrap();
     assert!(seconds > 8.0 && seconds < 64.0, "{seconds}");
     assert!(said.contains(&format!("run for {seconds:.0} s")), "{said}");
-    let res = keel().arg("validate").arg(&out).args(["--seconds", "8"]).output().unwrap();
+    let under: f64 = said
+        .split("went fully under for ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("no time fully under in {said}"));
+    // Cut short just after it has come up: afloat, but not yet at rest.
+    let short = format!("{:.1}", under + 0.2);
+    let res = keel().arg("validate").arg(&out).args(["--seconds", &short]).output().unwrap();
     let said = text(&res.stdout);
     assert_eq!(res.status.code(), Some(4), "{said}");
     let row = said.lines().find(|l| l.contains("rest_after_x_release_draft_mm")).unwrap_or_default();
     assert!(!said.contains("until at rest") && row.ends_with("DISAGREES"), "{said}");
-    assert_eq!(scene(&out)["scenarios"][0]["duration_s"].as_f64().unwrap(), 8.0);
+    assert_eq!(scene(&out)["scenarios"][0]["duration_s"].as_f64().unwrap(), short.parse::<f64>().unwrap());
 }
