@@ -441,8 +441,8 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
         scale: 0.0,
         reach: com_over_axis(),
     })?);
-    let keeps =
-        vec![kv, keep("com x", objectives::com_component(0), 0.0), keep("com y", objectives::com_component(1), 0.0)];
+    let mut keeps = vec![kv];
+    keeps.extend(com_over_axis());
     finish_lowering(carver, outer, origin, steps, keeps, n0, opts)
 }
 
@@ -510,10 +510,9 @@ pub fn stand(outer: &TriMesh, target: glam::DVec2, opts: &CarveOptions) -> Resul
     // (a 1 m box at a 1.5 mm wall) even an eighth of u0 moves the centre of mass past the
     // target, so Step 1 can stop short of it: the least motion that meets the target (the
     // polish) closes what is left within reach.
-    let on_target =
-        [keep("com x", objectives::com_component(0), 0.0), keep("com y", objectives::com_component(1), 0.0)];
+    let on_target = com_over_axis();
     // (A polish that fails, in the LP or the wall pass, leaves the void as Step 1 left it.)
-    if let Err(e) = carver.polish(&Step { keep: on_target.to_vec(), reach: vec![], ..first.clone() }, 16) {
+    if let Err(e) = carver.polish(&Step { keep: on_target, reach: vec![], ..first.clone() }, 16) {
         eprintln!(
             "keel: note: the least motion onto the target after Step 1 failed ({e}); Step 2 goes on from Step 1's void"
         );

@@ -61,9 +61,10 @@ pub struct OptimizerOptions {
     /// In a step with [`Step::reach`] quantities, aim each LP step straight at their targets,
     /// no farther than them, where that promises a J no higher than Eq. 17's step, and end the
     /// step once its first-order model cannot tell its progress from the re-meshing's noise
-    /// ([`StopReason::AtNoise`]) (default on). The paper's steepest descent in the step box moves those quantities across the way
-    /// to their targets as much as along it: near the targets the step then gains little, and
-    /// the stand's Step 1 crawled to them at the smallest step limit.
+    /// ([`StopReason::AtNoise`]) (default on). The paper's steepest descent in the step box
+    /// moves those quantities across the way to their targets as much as along it: near the
+    /// targets the step then gains little, and the stand's Step 1 crawled to them at the
+    /// smallest step limit.
     pub aim_steps: bool,
     /// Stop when the relative change of J falls below this (default 1e-5, §5).
     pub rel_tolerance: f64,
@@ -800,10 +801,9 @@ fn aimed_step(
         Some((sol, lo, hi))
     };
     let progress = |v: &[f64]| along.iter().zip(v).map(|(a, v)| a * v).sum::<f64>();
+    // (The caller asks only where Eq. 17's step met the kept rows; `solve` keeps only steps
+    // that meet them.)
     let mut sol = if single { plain.clone() } else { solve(bounds(u))?.0 };
-    if plain.relaxed || sol.relaxed {
-        return None;
-    }
     let p = progress(&sol.v);
     if !(p > dist) {
         return Some((sol, false));
