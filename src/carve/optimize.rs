@@ -163,6 +163,9 @@ pub struct IterationRecord {
     pub step_limit_mm: f64,
     pub accepted: bool,
     pub lp_relaxed: bool,
+    /// The attempt's step was aimed at the step's targets ([`OptimizerOptions::aim_steps`]),
+    /// not Eq. 17's.
+    pub aimed: bool,
     /// The tracker could not resolve this attempt's contacts; it was rejected.
     pub tracking_failed: bool,
     pub void_vertices: usize,
@@ -423,6 +426,7 @@ impl Carver {
                     step_limit_mm: u,
                     accepted: ok,
                     lp_relaxed: sol.relaxed,
+                    aimed: is_aimed,
                     tracking_failed: next.is_none(),
                     void_vertices: shown.vertex_count(),
                     void_components: crate::track::topology::component_count(shown),
