@@ -374,19 +374,21 @@ impl Carver {
                     }
                     false => None,
                 };
-                let (sol, at_floor, is_aimed) = match aimed {
-                    Some((a, floor))
-                        if frame.predicted_j(&step.objective, &a.v) <= frame.predicted_j(&step.objective, &plain.v) =>
-                    {
-                        (a, floor, true)
-                    }
-                    _ => (plain, false, false),
+                // J at the chosen step's first-order moments, found once for the choice, the
+                // screening and the noise test.
+                let j_plain = frame.predicted_j(&step.objective, &plain.v);
+                let (sol, j_first, at_floor, is_aimed) = match aimed {
+                    Some((a, floor)) => match frame.predicted_j(&step.objective, &a.v) {
+                        j_aimed if j_aimed <= j_plain => (a, j_aimed, floor, true),
+                        _ => (plain, j_plain, false, false),
+                    },
+                    None => (plain, j_plain, false, false),
                 };
                 let lp_seconds = t_lp.elapsed().as_secs_f64();
                 // J at the moments the LP's step gives to first order: where it rises, the step
                 // crosses J's minimum by more than it gains (a quadratic J near its minimum),
                 // and the advance would be rejected; the limit halves without it.
-                if self.opts.screen_steps && !sol.relaxed && frame.overshoots(&step.objective, &sol.v, j) {
+                if self.opts.screen_steps && !sol.relaxed && j_first > j {
                     screened += 1;
                     u *= 0.5;
                     if u < u_min {
@@ -469,7 +471,7 @@ impl Carver {
                     // left, which a further step cannot tell from it. (A topology change, or a
                     // component removed, is no noise: it moves the surface where the LP did not.)
                     let changed = stats.reextractions > 0 || stats.components_removed > 0;
-                    let promised = j - frame.predicted_j(&step.objective, &sol.v);
+                    let promised = j - j_first;
                     let noisy = is_aimed && !changed && j - j_next < 0.5 * promised;
                     break Some((next, j_next, sol.relaxed, predicted, at_floor || noisy));
                 }
@@ -897,12 +899,6 @@ struct Frame {
 }
 
 impl Frame {
-    /// Whether J at the moments the LP's step `v` gives to first order is above `j`: J
-    /// itself, not its linear model, rises along the step.
-    fn overshoots(&self, objective: &Expr, v: &[f64], j: f64) -> bool {
-        self.predicted_j(objective, v) > j
-    }
-
     /// J at `s + ds`, `ds_k = −Σ_i v_i W_ik` (Eq. 49): the solid's moments after the step
     /// `v`, to first order.
     fn predicted_j(&self, objective: &Expr, v: &[f64]) -> f64 {
