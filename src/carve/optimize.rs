@@ -42,10 +42,11 @@ pub struct OptimizerOptions {
     /// rest of the step.
     pub step_recovery: bool,
     /// With `step_recovery`, the limit also grows past u0 after such an iteration, up to this
-    /// multiple of u0 (default 2) but not past half the void's target edge length, and never
+    /// multiple of u0 (default 4) but not past half the void's target edge length, and never
     /// below u0. 1 keeps the paper's cap at u0. Where a step crawls at its limit (a void's
     /// floor rising through the whole height of the model, a tilt turned a little at a time)
-    /// it takes half the iterations.
+    /// it takes half the iterations at 2 u0; at the default 4, half an edge is the usual
+    /// cap, and the elephant's and the teapot's spin took a third fewer iterations than at 2.
     pub max_step_growth: f64,
     /// Where an attempt's topology change raised J, hold the void back (no outward motion
     /// within three edge lengths of where the change was called for) for the rest of the
@@ -112,7 +113,7 @@ impl Default for OptimizerOptions {
             initial_step: None,
             min_step_fraction: 1.0 / 8.0,
             step_recovery: true,
-            max_step_growth: 2.0,
+            max_step_growth: 4.0,
             hold_changes: true,
             screen_steps: true,
             aim_steps: true,
