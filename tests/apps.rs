@@ -62,6 +62,12 @@ fn float_hull_meets_the_design_waterline() {
     let rel = (m.volume() - target_volume) / target_volume;
     assert!(rel.abs() < 1e-5, "material volume off by {rel:e}");
     assert!((f(&rep["after"]["volume_rel_error"]) - rel).abs() < 1e-9);
+    // Step 1 starts where its flow (an inward offset) ends: the void offset to the depth
+    // whose volume leaves the material the target, within 2 % of it; a step or two remain.
+    let s1 = &rep["steps"][0];
+    assert_eq!(s1["name"], "weight = buoyancy");
+    let start_error = (2.0 * f(&s1["objective_start"])).sqrt() / target_volume;
+    assert!(start_error < 0.02 && s1["iterations"].as_u64().unwrap() <= 3, "Step 1: {s1}, start {start_error:e} off");
     let b = im.cob();
     let off = (mp.com.x - b.x).hypot(mp.com.y - b.y);
     assert!(off < 1e-3, "centre of mass {off} mm off the vertical through the centre of buoyancy");

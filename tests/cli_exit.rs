@@ -751,14 +751,14 @@ fn validate_runs_a_slow_float_until_it_rests() {
     let seconds = scene(&out)["scenarios"][0]["duration_s"].as_f64().unwrap();
     assert!(seconds > 8.0 && seconds < 64.0, "{seconds}");
     assert!(said.contains(&format!("run for {seconds:.0} s")), "{said}");
-    let under: f64 = said
-        .split("went fully under for ")
+    let up: f64 = said
+        .split("and was up again from ")
         .nth(1)
         .and_then(|rest| rest.split(' ').next())
         .and_then(|t| t.parse().ok())
-        .unwrap_or_else(|| panic!("no time fully under in {said}"));
+        .unwrap_or_else(|| panic!("no time it came up in {said}"));
     // Cut short just after it has come up: afloat, but not yet at rest.
-    let short = format!("{:.1}", under + 0.2);
+    let short = format!("{:.1}", up + 0.2);
     let res = keel().arg("validate").arg(&out).args(["--seconds", &short]).output().unwrap();
     let said = text(&res.stdout);
     assert_eq!(res.status.code(), Some(4), "{said}");

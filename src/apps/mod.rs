@@ -423,6 +423,14 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
             m = opts.thickness
         )));
     }
+    // Step 1's J depends on the volume alone: its LP moves every vertex inward at the step
+    // limit, an inward offset, through every topology change the offset makes. Start where
+    // that offset ends, the outer surface offset to the depth whose void leaves the solid vt.
+    let n0 = if hollowed < vt * (1.0 - 1e-6) && carver.start_deeper(carver.void().signed_volume() + hollowed - vt)? {
+        carver.void().vertex_count()
+    } else {
+        n0
+    };
     let mut steps = Vec::new();
     steps.push(carver.run_step(&Step {
         name: "weight = buoyancy".into(),

@@ -290,6 +290,27 @@ impl Carver {
         })
     }
 
+    /// Starts from a void of about `volume` (mm³), smaller than the current one: the outer
+    /// surface offset deeper inside ([`Tracker::deeper_void`]), its time counted in the
+    /// set-up. Unchanged (and `false`) where there is no such void, where extracting it keeps
+    /// a contact, or where it is no nearer `volume` than the current void.
+    pub fn start_deeper(&mut self, volume: f64) -> Result<bool> {
+        let t = Instant::now();
+        let now = self.void.signed_volume();
+        let deeper = match self.tracker.deeper_void(volume, now) {
+            Ok(v) => v,
+            Err(KeelError::Topology(_)) => None,
+            Err(e) => return Err(e),
+        };
+        let Some(void) = deeper.filter(|v| (v.signed_volume() - volume).abs() < (now - volume).abs()) else {
+            return Ok(false);
+        };
+        self.void = void;
+        self.wall = None;
+        self.setup_seconds += t.elapsed().as_secs_f64();
+        Ok(true)
+    }
+
     /// The initial step limit `u0` (mm).
     pub fn initial_step(&self) -> f64 {
         self.u0

@@ -320,6 +320,82 @@ pub fn clamped_signed_distance(grid: &Grid, mesh: &TriMesh, band: f64) -> Vec<f6
     w.iter().zip(d).map(|(&w, d)| if w > 0 { d } else { -d }).collect()
 }
 
+/// Extends inward a signed distance (positive inside) that is exact only below `band` (mm):
+/// every sample at `band` or above, clamped there, gets the first-order upwind solution of
+/// |∇f| = 1 from the exact samples below it (Godunov's update, Gauss-Seidel sweeps in the
+/// eight axis orders; Zhao, "A fast sweeping method for eikonal equations", 2005), never
+/// below `band`. Samples below `band` are kept. Its error grows with the depth: 0.22 mm
+/// inside a box and 0.66 mm inside a sphere of radius 20, 40 grid steps of 0.5 mm across
+/// (the tests). A start for a deeper offset, not a wall.
+pub fn extend_inward(grid: &Grid, f: &mut [f64], band: f64) {
+    let [nx, ny, nz] = grid.n;
+    let h = grid.h;
+    let free: Vec<bool> = f.iter().map(|&v| v >= band).collect();
+    if !free.iter().any(|&b| b) {
+        return;
+    }
+    for (v, &b) in f.iter_mut().zip(&free) {
+        if b {
+            *v = f64::INFINITY;
+        }
+    }
+    let strides = [1, nx, nx * ny];
+    // The smaller neighbour along an axis (infinite beyond the grid).
+    let along = |f: &[f64], idx: usize, i: usize, n: usize, st: usize| {
+        let lo = if i > 0 { f[idx - st] } else { f64::INFINITY };
+        let hi = if i + 1 < n { f[idx + st] } else { f64::INFINITY };
+        lo.min(hi)
+    };
+    let update = |f: &[f64], i: usize, j: usize, k: usize, idx: usize| -> f64 {
+        let mut a =
+            [along(f, idx, i, nx, strides[0]), along(f, idx, j, ny, strides[1]), along(f, idx, k, nz, strides[2])];
+        a.sort_by(f64::total_cmp);
+        let x = a[0] + h;
+        if x <= a[1] {
+            return x;
+        }
+        let x = 0.5 * (a[0] + a[1] + (2.0 * h * h - (a[0] - a[1]).powi(2)).sqrt());
+        if x <= a[2] {
+            return x;
+        }
+        let s = a[0] + a[1] + a[2];
+        let q = a[0] * a[0] + a[1] * a[1] + a[2] * a[2] - h * h;
+        (s + (s * s - 3.0 * q).max(0.0).sqrt()) / 3.0
+    };
+    let order = |n: usize, up: bool| -> Box<dyn Iterator<Item = usize>> {
+        if up {
+            Box::new(0..n)
+        } else {
+            Box::new((0..n).rev())
+        }
+    };
+    // Sweeps until a round of eight changes nothing (two or three rounds on models).
+    for _ in 0..8 {
+        let mut changed = false;
+        for dir in 0..8 {
+            for k in order(nz, dir & 4 == 0) {
+                for j in order(ny, dir & 2 == 0) {
+                    for i in order(nx, dir & 1 == 0) {
+                        let idx = i + nx * (j + ny * k);
+                        if !free[idx] {
+                            continue;
+                        }
+                        let x = update(f, i, j, k, idx).max(band);
+                        if x < f[idx] {
+                            // Changes below a millionth of a step do not count as progress.
+                            changed |= f[idx] - x > 1e-6 * h;
+                            f[idx] = x;
+                        }
+                    }
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+}
+
 /// The largest value within `k` grid steps along each axis (a max filter over a
 /// cube of (2k+1)³ points; three separable passes).
 pub fn max_filter(grid: &Grid, values: &[f64], k: usize) -> Vec<f64> {
@@ -364,6 +440,36 @@ pub fn remove_thin(grid: &Grid, f: &mut [f64], tau: f64) {
 mod tests {
     use super::*;
     use crate::mesh::shapes;
+
+    /// The swept extension of a band of exact distances against the exact distance everywhere
+    /// (the narrow band as wide as the model, point-triangle distances to every face): inside a
+    /// sphere of radius 20 (a concave front, where upwind sweeping errs most) and a box (whose
+    /// interior distance is the nearest face's), sampled every 0.5 mm from a band of 3.5 mm.
+    #[test]
+    fn extended_distance_follows_the_exact_one() {
+        for (name, mesh, tol) in [
+            ("sphere", shapes::icosphere(20.0, 4), 0.8),
+            ("box", shapes::subdivided_cuboid(DVec3::ZERO, DVec3::new(40.0, 30.0, 20.0), 4), 0.25),
+        ] {
+            let g = Grid::covering(mesh.bbox(), 0.5, 2).unwrap();
+            let band = 3.5;
+            let mut f = clamped_signed_distance(&g, &mesh, band);
+            let exact = clamped_signed_distance(&g, &mesh, 1e3);
+            extend_inward(&g, &mut f, band);
+            let (mut worst, mut deep) = (0.0f64, 0usize);
+            for (a, e) in f.iter().zip(&exact) {
+                if *e >= band {
+                    deep += 1;
+                    assert!(*a >= band, "{name}: {a} below the band");
+                    worst = worst.max((a - e).abs());
+                } else if *e > -band {
+                    assert_eq!(a, e, "{name}: a sample within the band changed");
+                }
+            }
+            eprintln!("{name}: {deep} samples beyond the band, largest error {worst:.3} mm (h 0.5 mm)");
+            assert!(deep > 1000 && worst < tol, "{name}: largest error {worst} mm");
+        }
+    }
 
     /// The nearest grid point of a point a little off one is that point, at that little
     /// distance; points rounding off the grid have none.

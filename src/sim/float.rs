@@ -246,6 +246,10 @@ pub struct FloatMetrics {
     /// displacement that goes under rises again, and sinks only if it is still under at the end.
     #[serde(default)]
     pub submerged_s: f64,
+    /// When the body was last fully under the waterline (s; 0 when it never was): a body that
+    /// rose again was up from then on.
+    #[serde(default)]
+    pub surfaced_s: f64,
     /// The hydrostatic free-floating equilibrium from the same initial heel
     /// (`keel::hydro::free_equilibrium`): heel, trim (°), draft (mm).
     pub hydrostatic_heel_deg: Option<f64>,
@@ -328,7 +332,7 @@ pub fn run_float(
     let level = opts.level_limit_deg.to_radians();
     let full = full_displacement(body, fluid);
     let heavy = body.mass.mass >= full;
-    let mut submerged_s = 0.0;
+    let (mut submerged_s, mut surfaced_s) = (0.0, 0.0);
     let sample = |w: &World, b: &Buoyancy, trace: &mut Trace| {
         let (heel, trim) = heel_trim(w.pose().rotation);
         trace.push(
@@ -346,6 +350,7 @@ pub fn run_float(
         b = field.apply(&mut world);
         if b.z_max < fluid.waterline_z {
             submerged_s += params.dt;
+            surfaced_s = world.time;
             if heavy {
                 sank = true;
                 sample(&world, &b, &mut trace);
@@ -393,7 +398,7 @@ pub fn run_float(
         let e = 100.0 * draft_error.unwrap_or(f64::NAN);
         let d = draft.unwrap_or(f64::NAN) / MM;
         let under = if submerged_s > 0.0 {
-            format!("; went fully under for {submerged_s:.2} s and rose again")
+            format!("; went fully under for {submerged_s:.2} s and was up again from {surfaced_s:.2} s")
         } else {
             String::new()
         };
@@ -438,6 +443,7 @@ pub fn run_float(
         settle_time_s: passed.then_some(last_unsettled),
         sank,
         submerged_s,
+        surfaced_s,
         hydrostatic_heel_deg: eq.map(|e| e.heel_deg),
         hydrostatic_trim_deg: eq.map(|e| e.trim_deg),
         hydrostatic_draft_mm: eq.map(|e| e.draft),

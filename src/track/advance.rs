@@ -115,6 +115,51 @@ impl Tracker {
         Ok((mesh, stats))
     }
 
+    /// A void of about `volume` (mm³), less than `initial_volume`, the volume of
+    /// [`Tracker::initial_void`]: the outer surface offset inward by the depth d > m whose void
+    /// {φ > d} holds about that volume, re-meshed, its wall enforced and its contacts resolved
+    /// as the initial void's. It is where a flow that shrinks the void at the same normal speed
+    /// everywhere (the LP's step for a volume alone) arrives, without the topology changes on
+    /// the way. φ beyond the band where it is exact is extended by [`grid::extend_inward`]; the
+    /// depth is found by bisection on the samples' estimate of the volume (each sample holds
+    /// the share of its cell that (φ − d)/h + ½ gives, clamped to [0, 1]), scaled by the initial
+    /// void's volume over its own estimate. `None` where that depth leaves no void.
+    pub fn deeper_void(&self, volume: f64, initial_volume: f64) -> Result<Option<TriMesh>> {
+        let m = self.params.min_wall;
+        if !(volume > 0.0 && volume < initial_volume) {
+            return Ok(None);
+        }
+        let h = self.h();
+        let mut phi = self.phi.clone();
+        grid::extend_inward(&self.grid, &mut phi, self.phi_band);
+        // Only the samples that can hold some of a void at depth m or more count.
+        let inner: Vec<f64> = phi.iter().copied().filter(|&p| p > m - h).collect();
+        let estimate = |d: f64| inner.iter().map(|&p| ((p - d) / h + 0.5).clamp(0.0, 1.0)).sum::<f64>() * h.powi(3);
+        let at_wall = estimate(m);
+        if !(at_wall > 0.0) {
+            return Ok(None);
+        }
+        let want = volume / initial_volume * at_wall;
+        let (mut lo, mut hi) = (m, inner.iter().copied().fold(m, f64::max) + h);
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if estimate(mid) > want {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let d = 0.5 * (lo + hi);
+        let mut f: Vec<f64> = phi.iter().map(|&p| p - d).collect();
+        grid::remove_thin(&self.grid, &mut f, self.thin_tau());
+        let iso = isosurface::extract(&self.grid, &f)?;
+        if iso.is_empty() {
+            return Ok(None);
+        }
+        let mesh = self.settle(&iso, &mut AdvanceStats::default())?;
+        Ok((!mesh.is_empty()).then_some(mesh))
+    }
+
     /// The largest distance from an interior point to the outer surface (mm): the best
     /// grid sample refined by hill climbing on φ. Twice it is the model's thickness at
     /// its thickest.

@@ -56,6 +56,48 @@ fn initial_void_of_a_sphere() {
     }
 }
 
+/// A deeper void of a sphere of radius 20 (m = 2, initial void of radius 18) holding the
+/// volume of a sphere of radius 12 is that sphere: its volume within 1 % and every vertex
+/// within 0.2 mm of radius 12, a wall of 8 mm; of a dumbbell, the offset separates the bulbs
+/// (joined by a neck of radius 4.5 at m = 1) when the volume asked for is 15 % of the initial.
+/// Volumes above the initial void's, or none, give no deeper void.
+#[test]
+fn deeper_void_is_the_offset_of_its_volume() {
+    let outer = shapes::icosphere(20.0, 4);
+    let tr = Tracker::new(&outer, TrackParams { min_wall: 2.0, target_edge: 1.5, ..Default::default() }).unwrap();
+    let initial = tr.initial_void().unwrap();
+    let want = 4.0 / 3.0 * PI * 12f64.powi(3) * outer.signed_volume() / (4.0 / 3.0 * PI * 20f64.powi(3));
+    let void = tr.deeper_void(want, initial.signed_volume()).unwrap().expect("a deeper void");
+    assert_valid(&tr, &void, "deeper sphere void");
+    let v = void.signed_volume();
+    let radii = void.positions.iter().map(|p| p.length());
+    let (lo, hi) = radii.fold((f64::INFINITY, 0.0f64), |(lo, hi), r| (lo.min(r), hi.max(r)));
+    eprintln!(
+        "deeper sphere void: volume {v:.1} vs {want:.1} ({:+.3} %), radii {lo:.3}..{hi:.3}",
+        100.0 * (v / want - 1.0)
+    );
+    assert!((v - want).abs() / want < 0.01, "volume {v} vs {want}");
+    assert!(lo > 11.8 && hi < 12.2, "radii {lo}..{hi}");
+    assert!(tr.deeper_void(1.5 * initial.signed_volume(), initial.signed_volume()).unwrap().is_none());
+    assert!(tr.deeper_void(0.0, initial.signed_volume()).unwrap().is_none());
+
+    let outer = shapes::dumbbell(10.0, 4.5, 6.0, 48);
+    let tr = Tracker::new(&outer, TrackParams { min_wall: 1.0, target_edge: 1.5, ..Default::default() }).unwrap();
+    let initial = tr.initial_void().unwrap();
+    assert_eq!(assert_valid(&tr, &initial, "dumbbell void").component_volumes.len(), 1);
+    let v0 = initial.signed_volume();
+    let void = tr.deeper_void(0.15 * v0, v0).unwrap().expect("a deeper void");
+    let rep = assert_valid(&tr, &void, "deeper dumbbell void");
+    eprintln!("deeper dumbbell void: {:?} of {:.1} asked", rep.component_volumes, 0.15 * v0);
+    assert_eq!(rep.component_volumes.len(), 2, "{rep:?}");
+    assert!(
+        (void.signed_volume() / (0.15 * v0) - 1.0).abs() < 0.03,
+        "volume {} vs {}",
+        void.signed_volume(),
+        0.15 * v0
+    );
+}
+
 /// A dumbbell whose neck is thinner than 2m gets one void per bulb.
 #[test]
 fn dumbbell_gets_two_voids() {
