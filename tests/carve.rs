@@ -523,3 +523,65 @@ fn an_aimed_step_ends_nearer_its_target_in_fewer_iterations() {
     assert!(aimed_off <= plain_off, "aimed {aimed_off} mm against {plain_off} mm off the target");
     assert_eq!(aimed.stop, keel::carve::optimize::StopReason::AtNoise);
 }
+
+/// `Carver::start_deeper` on a 60 × 40 × 30 mm box with a 1.5 mm wall. A target between the
+/// initial void's volume and 0 gives a void within 1 % of it, as deep as its volume allows:
+/// a void whose every point is farther than d from the box lies inside the box offset by d,
+/// so with the volume it has its wall is at most the d whose offset box holds that volume
+/// (closed form); the box offset being convex, the wall is its vertices' least distance to
+/// the box's planes, exactly. The offset it is made from puts it deeper than
+/// three quarters of the way from the initial wall to d (first-order fast sweeping rounds
+/// the offset's edges, which moves its faces outward a little). A target at or above the
+/// current volume, or 0, leaves the void as it was; after a step it is refused.
+#[test]
+fn a_deeper_start_is_nearer_its_volume_and_refused_where_it_cannot_help() {
+    use keel::carve::{objectives, Carver, OptimizerOptions, Step};
+    let (a, b, c, m) = (60.0, 40.0, 30.0, 1.5);
+    let outer = shapes::cuboid(DVec3::ZERO, DVec3::new(a, b, c));
+    let params = TrackParams { min_wall: m, target_edge: 2.5, ..TrackParams::default() };
+    let mut carver = Carver::new(&outer, params, OptimizerOptions::default()).unwrap();
+    let v0 = carver.void().signed_volume();
+    let offset_box = |d: f64| (a - 2.0 * d) * (b - 2.0 * d) * (c - 2.0 * d);
+    assert!((v0 - offset_box(m)).abs() < 0.02 * v0, "initial void {v0} against {}", offset_box(m));
+    for refused in [v0, 2.0 * v0, 0.0] {
+        assert!(!carver.start_deeper(refused).unwrap(), "target {refused}");
+        assert_eq!(carver.void().signed_volume(), v0);
+    }
+    let want = 0.5 * v0;
+    assert!(carver.start_deeper(want).unwrap());
+    let v = carver.void().signed_volume();
+    assert!(((v - want) / want).abs() < 0.01, "deeper void {v} against {want}");
+    // The depth whose offset box holds the volume the void has.
+    let (mut lo, mut hi) = (0.0f64, 0.5 * c);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if offset_box(mid) > v {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    let wall = carver
+        .void()
+        .positions
+        .iter()
+        .map(|p| p.x.min(a - p.x).min(p.y).min(b - p.y).min(p.z).min(c - p.z))
+        .fold(f64::INFINITY, f64::min);
+    eprintln!("deeper void: {v:.0} mm³ (target {want:.0}), wall {wall:.3} mm, its box offset {lo:.3} mm");
+    assert!(wall <= lo, "wall {wall} mm deeper than the box offset {lo} mm that holds its volume");
+    assert!(wall > m + 0.75 * (lo - m), "wall {wall} mm against the box offset's {lo} mm");
+    // After a step the offset would be scaled by the wrong volume: refused.
+    let solid = carver.solid().volume();
+    let step = Step {
+        name: "volume".into(),
+        objective: objectives::volume_to(1.02 * solid),
+        keep: vec![],
+        goal: Some(0.5 * (1e-6 * solid).powi(2)),
+        scale: 0.0,
+        reach: vec![],
+    };
+    carver.run_step(&step).unwrap();
+    let after = carver.void().signed_volume();
+    assert!(!carver.start_deeper(0.5 * after).unwrap());
+    assert_eq!(carver.void().signed_volume(), after);
+}

@@ -732,8 +732,8 @@ fn mistakes_are_named_for_what_they_are() {
 /// A box 100×50×40 mm carved to float at 39.99 mm (10 µm of freeboard) goes fully under at its
 /// 10° release and rises again slowly: at the default 8 s it is still moving. `validate` runs
 /// both bodies again until the carved one rests (10 s here), says so, passes, and scene.json
-/// carries the duration for MuJoCo; with `--seconds` a little past the time it spent fully
-/// under, it runs that long, and the rest rows disagree (it has just come up).
+/// carries the duration for MuJoCo; with `--seconds` a little past the time it came up again
+/// (the report says when), it runs that long, and the rest rows disagree (it has just come up).
 #[test]
 fn validate_runs_a_slow_float_until_it_rests() {
     let dir = tempfile::tempdir().unwrap();

@@ -82,6 +82,8 @@ pub struct CarveOutcome {
     /// The wall as printed: the exact smallest distance between the void's faces and the
     /// outer surface, where, and the area thinner than asked (0 when the promise is kept).
     pub wall: crate::track::WallMeasure,
+    /// Vertices of the void the first step starts from: the initial void, or for float the
+    /// deeper one its Step 1 starts from ([`crate::carve::Carver::start_deeper`]) when made.
     pub initial_void_vertices: usize,
     /// Time to build the distance structure and the initial void (s).
     pub setup_seconds: f64,
@@ -423,9 +425,10 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
             m = opts.thickness
         )));
     }
-    // Step 1's J depends on the volume alone: its LP moves every vertex inward at the step
-    // limit, an inward offset, through every topology change the offset makes. Start where
-    // that offset ends, the outer surface offset to the depth whose void leaves the solid vt.
+    // Step 1's J depends on the volume alone: its LP (without smoothing) moves every vertex
+    // inward at the step limit, an inward offset, through every topology change the offset
+    // makes. Start where that offset ends, the outer surface offset to the depth whose void
+    // leaves the solid vt.
     let n0 = if hollowed < vt * (1.0 - 1e-6) && carver.start_deeper(carver.void().signed_volume() + hollowed - vt)? {
         carver.void().vertex_count()
     } else {

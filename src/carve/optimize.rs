@@ -292,16 +292,17 @@ impl Carver {
 
     /// Starts from a void of about `volume` (mm³), smaller than the current one: the outer
     /// surface offset deeper inside ([`Tracker::deeper_void`]), its time counted in the
-    /// set-up. Unchanged (and `false`) where there is no such void, where extracting it keeps
-    /// a contact, or where it is no nearer `volume` than the current void.
+    /// set-up. Only before the first step (the offset is scaled by the initial void's volume):
+    /// after one, unchanged and `false`. Unchanged (and `false`) too where there is no such
+    /// void, where making it fails (it is a head start, not a step: the steps then start from
+    /// the initial void, as without it), or where it is no nearer `volume` than the current void.
     pub fn start_deeper(&mut self, volume: f64) -> Result<bool> {
+        if !self.trace.is_empty() {
+            return Ok(false);
+        }
         let t = Instant::now();
         let now = self.void.signed_volume();
-        let deeper = match self.tracker.deeper_void(volume, now) {
-            Ok(v) => v,
-            Err(KeelError::Topology(_)) => None,
-            Err(e) => return Err(e),
-        };
+        let deeper = self.tracker.deeper_void(volume, now).unwrap_or(None);
         let Some(void) = deeper.filter(|v| (v.signed_volume() - volume).abs() < (now - volume).abs()) else {
             return Ok(false);
         };

@@ -423,7 +423,8 @@ fn sci(x: f64) -> String {
 
 const TABLE_CAPTION: &str = "\
 Columns: *init* is building the distance structure and the initial void (the outer surface \
-offset inward by the wall), which stands for the paper's Init and Shrink together (there are no \
+offset inward by the wall; for float, also the deeper void its Step 1 starts from, the offset \
+whose void leaves the target volume), which stands for the paper's Init and Shrink together (there are no \
 shrink iterations here); steps 1-3 are, for float, weight = buoyancy, com over cob and lower com \
 (the paper's Gravity, Align COM, Lower COM); for spin, com on axis, align axis and spin energy \
 (Align COM, Align axis, Spinability); for stand, com over target and lower com (Align COM, Lower \

@@ -246,8 +246,8 @@ pub struct FloatMetrics {
     /// displacement that goes under rises again, and sinks only if it is still under at the end.
     #[serde(default)]
     pub submerged_s: f64,
-    /// When the body was last fully under the waterline (s; 0 when it never was): a body that
-    /// rose again was up from then on.
+    /// When the body last came up after being fully under the waterline (s): the first step
+    /// after its last spell under; 0 when it never came up again (never under, or sank).
     #[serde(default)]
     pub surfaced_s: f64,
     /// The hydrostatic free-floating equilibrium from the same initial heel
@@ -332,7 +332,7 @@ pub fn run_float(
     let level = opts.level_limit_deg.to_radians();
     let full = full_displacement(body, fluid);
     let heavy = body.mass.mass >= full;
-    let (mut submerged_s, mut surfaced_s) = (0.0, 0.0);
+    let (mut submerged_s, mut surfaced_s, mut was_under) = (0.0, 0.0, false);
     let sample = |w: &World, b: &Buoyancy, trace: &mut Trace| {
         let (heel, trim) = heel_trim(w.pose().rotation);
         trace.push(
@@ -348,9 +348,13 @@ pub fn run_float(
     for i in 1..=steps {
         world.step();
         b = field.apply(&mut world);
-        if b.z_max < fluid.waterline_z {
-            submerged_s += params.dt;
+        let under = b.z_max < fluid.waterline_z;
+        if was_under && !under {
             surfaced_s = world.time;
+        }
+        was_under = under;
+        if under {
+            submerged_s += params.dt;
             if heavy {
                 sank = true;
                 sample(&world, &b, &mut trace);
@@ -372,6 +376,9 @@ pub fn run_float(
         }
     }
     sank |= b.z_max < fluid.waterline_z;
+    if sank {
+        surfaced_s = 0.0;
+    }
     let (heel, trim) = heel_trim(world.pose().rotation);
     let tilt = world.tilt();
     let draft = (!sank).then_some(fluid.waterline_z - b.z_min);
