@@ -585,3 +585,40 @@ fn a_deeper_start_is_nearer_its_volume_and_refused_where_it_cannot_help() {
     assert!(!carver.start_deeper(0.5 * after).unwrap());
     assert_eq!(carver.void().signed_volume(), after);
 }
+
+/// The polish grows its box where its LP is relaxed (the rows out of the box's reach): on a
+/// 60 × 40 × 30 mm box with a 1.5 mm wall, the centre of mass asked 0.6 mm along x is far more
+/// than moves of u0/8 (the polish's first box) bring it, to first order: the void's +x face,
+/// 37 × 27 mm at 28.5 mm from the centre, moved in by t shifts it 999 · 28.5 t / V, about
+/// 1.9 t, and its −x face lies at the wall. Grown to u0 the box holds most of the correction:
+/// the polish meets the target, measured on the carved solid's moments, within 1e-6 mm in at
+/// most 4 kept rounds (3 when written; a polish that halves its box instead kept 8, each a
+/// relaxed LP's closest step).
+#[test]
+fn a_polish_too_short_for_its_rows_grows_its_box() {
+    use keel::carve::{objectives, Carver, Keep, OptimizerOptions, Step};
+    let outer = shapes::cuboid(DVec3::new(-30.0, -20.0, -15.0), DVec3::new(30.0, 20.0, 15.0));
+    let params = TrackParams { min_wall: 1.5, target_edge: 2.5, ..TrackParams::default() };
+    let mut carver = Carver::new(&outer, params, OptimizerOptions::default()).unwrap();
+    let u0 = carver.initial_step();
+    let c0 = carver.solid().centroid();
+    let v = carver.solid().volume();
+    let target = c0.x + 0.6;
+    // The first-order reach of the +x face alone at u0/8 is well short of the 0.6 mm asked.
+    assert!(999.0 * 28.5 * (u0 / 8.0) / v < 0.1, "u0 = {u0}, V = {v}");
+    let keep =
+        |name: &str, a: usize, t: f64| Keep { name: name.into(), quantity: objectives::com_component(a), target: t };
+    let step = Step {
+        name: "polish".into(),
+        objective: objectives::com_height(),
+        keep: vec![keep("com x", 0, target), keep("com y", 1, c0.y)],
+        goal: None,
+        scale: 0.0,
+        reach: vec![],
+    };
+    let kept = carver.polish(&step, 16).unwrap();
+    let c = carver.solid().centroid();
+    eprintln!("polish: {kept} rounds kept, com x {:.3e} mm off, com y {:.3e} mm off", c.x - target, c.y - c0.y);
+    assert!((c.x - target).abs() < 1e-6 && (c.y - c0.y).abs() < 1e-6, "com {c} against x = {target}");
+    assert!(kept <= 4, "{kept} rounds");
+}

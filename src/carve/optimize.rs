@@ -565,6 +565,8 @@ impl Carver {
     /// ([`Tracker::settle_wall`]); a vertex the wall passes moved does not advance in the
     /// rounds after. A round is kept only if it shrinks the residuals
     /// and leaves the tracker's invariants intact; otherwise it is retried with half the box.
+    /// A round whose LP is relaxed (the equalities out of the box's reach, which no smaller box
+    /// mends) is tried again with the box doubled, up to u0, before any move.
     /// It ends when every residual is below [`POLISH_TOLERANCE`], after `rounds` rounds, or
     /// when [`POLISH_DROPS`] rounds in a row were dropped: the box is then a sixteenth of what
     /// it was, while the wall's forced moves, which the box does not shrink, stay as they were.
@@ -601,6 +603,12 @@ impl Carver {
             let (lo, hi) = frame.bounds_held(cap, &held, true);
             let sol = least_motion(&lo, &hi, &frame.rows[..step.keep.len()], self.opts.backend, hint.as_deref())?;
             hint = Some(sol.multipliers);
+            // A relaxed LP lacks room, not accuracy: no smaller box meets the rows, a larger one
+            // may. The box grows, up to u0, and the round is tried again.
+            if sol.relaxed && cap < self.u0 {
+                cap = (2.0 * cap).min(self.u0);
+                continue;
+            }
             let normals = self.void.vertex_normals();
             let mut next = self.void.clone();
             for (p, (n, v)) in next.positions.iter_mut().zip(normals.iter().zip(&sol.v)) {
