@@ -544,11 +544,11 @@ fn a_deeper_start_is_nearer_its_volume_and_refused_where_it_cannot_help() {
     let offset_box = |d: f64| (a - 2.0 * d) * (b - 2.0 * d) * (c - 2.0 * d);
     assert!((v0 - offset_box(m)).abs() < 0.02 * v0, "initial void {v0} against {}", offset_box(m));
     for refused in [v0, 2.0 * v0, 0.0] {
-        assert!(!carver.start_deeper(refused).unwrap(), "target {refused}");
+        assert!(!carver.start_deeper(refused), "target {refused}");
         assert_eq!(carver.void().signed_volume(), v0);
     }
     let want = 0.5 * v0;
-    assert!(carver.start_deeper(want).unwrap());
+    assert!(carver.start_deeper(want));
     let v = carver.void().signed_volume();
     assert!(((v - want) / want).abs() < 0.01, "deeper void {v} against {want}");
     // The depth whose offset box holds the volume the void has.
@@ -582,7 +582,7 @@ fn a_deeper_start_is_nearer_its_volume_and_refused_where_it_cannot_help() {
     };
     carver.run_step(&step).unwrap();
     let after = carver.void().signed_volume();
-    assert!(!carver.start_deeper(0.5 * after).unwrap());
+    assert!(!carver.start_deeper(0.5 * after));
     assert_eq!(carver.void().signed_volume(), after);
 }
 

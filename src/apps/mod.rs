@@ -429,7 +429,7 @@ pub fn float(outer: &TriMesh, target: &FloatTarget, opts: &CarveOptions) -> Resu
     // inward at the step limit, an inward offset, through every topology change the offset
     // makes. Start where that offset ends, the outer surface offset to the depth whose void
     // leaves the solid vt.
-    let n0 = if hollowed < vt * (1.0 - 1e-6) && carver.start_deeper(carver.void().signed_volume() + hollowed - vt)? {
+    let n0 = if hollowed < vt * (1.0 - 1e-6) && carver.start_deeper(carver.void().signed_volume() + hollowed - vt) {
         carver.void().vertex_count()
     } else {
         n0

@@ -296,20 +296,20 @@ impl Carver {
     /// after one, unchanged and `false`. Unchanged (and `false`) too where there is no such
     /// void, where making it fails (it is a head start, not a step: the steps then start from
     /// the initial void, as without it), or where it is no nearer `volume` than the current void.
-    pub fn start_deeper(&mut self, volume: f64) -> Result<bool> {
+    pub fn start_deeper(&mut self, volume: f64) -> bool {
         if !self.trace.is_empty() {
-            return Ok(false);
+            return false;
         }
         let t = Instant::now();
         let now = self.void.signed_volume();
         let deeper = self.tracker.deeper_void(volume, now).unwrap_or(None);
         let Some(void) = deeper.filter(|v| (v.signed_volume() - volume).abs() < (now - volume).abs()) else {
-            return Ok(false);
+            return false;
         };
         self.void = void;
         self.wall = None;
         self.setup_seconds += t.elapsed().as_secs_f64();
-        Ok(true)
+        true
     }
 
     /// The initial step limit `u0` (mm).
@@ -587,7 +587,9 @@ impl Carver {
         // same void, and what the wall did to them holds for the retry with a smaller box.
         let mut held = vec![false; self.void.vertex_count()];
         let mut drops = 0;
-        for _ in 0..rounds {
+        let mut left = rounds;
+        while left > 0 {
+            left -= 1;
             if drops >= POLISH_DROPS {
                 break;
             }
@@ -600,15 +602,23 @@ impl Carver {
                 self.wall = Some(self.tracker.wall_state(&self.void, self.sag_reach()));
             }
             let frame = self.linearise(step)?;
-            let (lo, hi) = frame.bounds_held(cap, &held, true);
-            let sol = least_motion(&lo, &hi, &frame.rows[..step.keep.len()], self.opts.backend, hint.as_deref())?;
-            hint = Some(sol.multipliers);
+            let solve = |cap: f64, hint: Option<&[f64]>| {
+                let (lo, hi) = frame.bounds_held(cap, &held, true);
+                least_motion(&lo, &hi, &frame.rows[..step.keep.len()], self.opts.backend, hint)
+            };
+            let mut sol = solve(cap, hint.as_deref())?;
             // A relaxed LP lacks room, not accuracy: no smaller box meets the rows, a larger one
-            // may. The box grows, up to u0, and the round is tried again.
-            if sol.relaxed && cap < self.u0 {
+            // may. The box grows, up to u0, and the same linearisation is solved again, each
+            // retry counted as a round.
+            while sol.relaxed && cap < self.u0 && left > 0 {
+                left -= 1;
                 cap = (2.0 * cap).min(self.u0);
-                continue;
+                sol = solve(cap, Some(&sol.multipliers))?;
             }
+            if sol.relaxed && cap < self.u0 {
+                break; // the rounds ran out while the box grew
+            }
+            hint = Some(sol.multipliers);
             let normals = self.void.vertex_normals();
             let mut next = self.void.clone();
             for (p, (n, v)) in next.positions.iter_mut().zip(normals.iter().zip(&sol.v)) {

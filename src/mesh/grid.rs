@@ -362,20 +362,18 @@ pub fn extend_inward(grid: &Grid, f: &mut [f64], band: f64) {
         let q = a[0] * a[0] + a[1] * a[1] + a[2] * a[2] - h * h;
         (s + (s * s - 3.0 * q).max(0.0).sqrt()) / 3.0
     };
-    let order = |n: usize, up: bool| -> Box<dyn Iterator<Item = usize>> {
-        if up {
-            Box::new(0..n)
-        } else {
-            Box::new((0..n).rev())
-        }
-    };
+    // The t-th index of 0..n in the sweep's direction.
+    let at = |t: usize, n: usize, up: bool| if up { t } else { n - 1 - t };
     // Sweeps until a round of eight changes nothing (two or three rounds on models).
     for _ in 0..8 {
         let mut changed = false;
         for dir in 0..8 {
-            for k in order(nz, dir & 4 == 0) {
-                for j in order(ny, dir & 2 == 0) {
-                    for i in order(nx, dir & 1 == 0) {
+            for tk in 0..nz {
+                let k = at(tk, nz, dir & 4 == 0);
+                for tj in 0..ny {
+                    let j = at(tj, ny, dir & 2 == 0);
+                    for ti in 0..nx {
+                        let i = at(ti, nx, dir & 1 == 0);
                         let idx = i + nx * (j + ny * k);
                         if !free[idx] {
                             continue;

@@ -67,15 +67,21 @@ impl Tracker {
         Ok(self.resolve_contacts(mesh, stuck, None, stats)?.0)
     }
 
+    /// The raw surface of the void {φ > d} on the grid (`phi` sampled there), parts thinner than
+    /// the smallest allowed pocket removed; not re-meshed.
+    fn offset_surface(&self, phi: &[f64], d: f64) -> Result<TriMesh> {
+        let mut f: Vec<f64> = phi.iter().map(|&p| p - d).collect();
+        grid::remove_thin(&self.grid, &mut f, self.thin_tau());
+        isosurface::extract(&self.grid, &f)
+    }
+
     /// [`Tracker::initial_void`] with its counts and times.
     pub fn initial_void_with_stats(&self) -> Result<(TriMesh, AdvanceStats)> {
         let t0 = Instant::now();
         let mut stats = AdvanceStats::default();
         let m = self.params.min_wall;
-        let mut f: Vec<f64> = self.phi.iter().map(|&p| p - m).collect();
         let t = Instant::now();
-        grid::remove_thin(&self.grid, &mut f, self.thin_tau());
-        let iso = isosurface::extract(&self.grid, &f)?;
+        let iso = self.offset_surface(&self.phi, m)?;
         stats.reextract_ms += ms(t);
         let no_room = |what: &str| {
             let phi_max = self.max_inscribed_distance();
@@ -149,10 +155,7 @@ impl Tracker {
                 hi = mid;
             }
         }
-        let d = 0.5 * (lo + hi);
-        let mut f: Vec<f64> = phi.iter().map(|&p| p - d).collect();
-        grid::remove_thin(&self.grid, &mut f, self.thin_tau());
-        let iso = isosurface::extract(&self.grid, &f)?;
+        let iso = self.offset_surface(&phi, 0.5 * (lo + hi))?;
         if iso.is_empty() {
             return Ok(None);
         }
