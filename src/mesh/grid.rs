@@ -256,12 +256,19 @@ pub fn winding_numbers(grid: &Grid, mesh: &TriMesh) -> Vec<i32> {
 /// `band` and `band` elsewhere. Cost: one point–triangle distance per grid point in
 /// each triangle's box grown by `band`.
 pub fn narrow_band_distance(grid: &Grid, mesh: &TriMesh, band: f64) -> Vec<f64> {
+    banded_distance(grid, mesh, band, vec![band * band; grid.len()])
+}
+
+/// [`narrow_band_distance`] exact below each point's own band, given squared in `d2` (each
+/// at most `band²`, `band` the widest): a point's value is the least of its band and its
+/// distance. A narrower band spares the exact distances a point would not keep (the tests
+/// below compare each triangle with the point's bound so far).
+fn banded_distance(grid: &Grid, mesh: &TriMesh, band: f64, mut d2: Vec<f64>) -> Vec<f64> {
     use rayon::prelude::*;
     let layer = grid.n[0] * grid.n[1];
     // Slabs of layers along z, filled in parallel; each point's value is a minimum over the
     // triangles near it, the same whatever the slabs or their order.
     let slab = grid.n[2].div_ceil(16).max(1);
-    let mut d2 = vec![band * band; grid.len()];
     d2.par_chunks_mut(slab * layer).enumerate().for_each(|(s, out)| {
         let (ks0, ks1) = (s * slab, (s * slab + out.len() / layer).saturating_sub(1));
         for tri in &mesh.triangles {
@@ -315,8 +322,17 @@ pub fn narrow_band_distance(grid: &Grid, mesh: &TriMesh, band: f64) -> Vec<f64> 
 /// Signed distance (mm) to a closed mesh on the grid, clamped to `[-band, band]` (`band` in mm):
 /// positive where the winding number is positive (inside), negative elsewhere.
 pub fn clamped_signed_distance(grid: &Grid, mesh: &TriMesh, band: f64) -> Vec<f64> {
+    clamped_signed_distance_outside(grid, mesh, band, band)
+}
+
+/// [`clamped_signed_distance`] clamped to `[-outside, band]` instead (`outside ≤ band`, mm):
+/// exact within `band` inside and within `outside` outside. Inside, the values are the ones
+/// [`clamped_signed_distance`] gives, to the bit.
+pub fn clamped_signed_distance_outside(grid: &Grid, mesh: &TriMesh, band: f64, outside: f64) -> Vec<f64> {
     let w = winding_numbers(grid, mesh);
-    let d = narrow_band_distance(grid, mesh, band);
+    let outside = outside.min(band);
+    let bounds = w.iter().map(|&w| if w > 0 { band * band } else { outside * outside }).collect();
+    let d = banded_distance(grid, mesh, band, bounds);
     w.iter().zip(d).map(|(&w, d)| if w > 0 { d } else { -d }).collect()
 }
 
@@ -625,6 +641,28 @@ mod tests {
             }
             assert!(inside > 100, "only {inside} points in the band");
         }
+    }
+
+    /// Clamped to [−outside, band], the signed distance keeps every value inside and every value
+    /// outside nearer than `outside` to the bit, and clamps the others at −outside.
+    #[test]
+    fn a_narrower_band_outside_clamps_only_there() {
+        let s = shapes::icosphere(5.0, 3);
+        let grid = Grid::covering(s.bbox(), 0.5, 4).unwrap();
+        let (band, outside) = (2.0, 0.7);
+        let full = clamped_signed_distance(&grid, &s, band);
+        let one = clamped_signed_distance_outside(&grid, &s, band, outside);
+        let (mut kept, mut clamped) = (0, 0);
+        for (a, b) in one.iter().zip(&full) {
+            if *b > -outside {
+                assert_eq!(a.to_bits(), b.to_bits(), "{a} for {b}");
+                kept += 1;
+            } else {
+                assert_eq!(*a, -(outside * outside).sqrt(), "{a} for {b}");
+                clamped += 1;
+            }
+        }
+        assert!(kept > 1000 && clamped > 1000, "{kept} kept, {clamped} clamped");
     }
 
     /// The narrow-band distance equals |r − R| for a finely tessellated sphere up to

@@ -69,7 +69,7 @@ impl Tracker {
 
     /// The raw surface of the void {φ > d} on the grid (`phi` sampled there), parts thinner than
     /// the smallest allowed pocket removed; not re-meshed.
-    fn offset_surface(&self, phi: &[f64], d: f64) -> Result<TriMesh> {
+    pub(super) fn offset_surface(&self, phi: &[f64], d: f64) -> Result<TriMesh> {
         let mut f: Vec<f64> = phi.iter().map(|&p| p - d).collect();
         grid::remove_thin(&self.grid, &mut f, self.thin_tau());
         isosurface::extract(&self.grid, &f)

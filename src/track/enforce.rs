@@ -445,7 +445,8 @@ impl Tracker {
     pub(super) fn wall_at(&self, p: DVec3) -> WallSample {
         if let Some((idx, d)) = self.grid.nearest(p) {
             let v = self.phi[idx].abs();
-            if v < self.phi_band {
+            let exact_below = if self.phi[idx] > 0.0 { self.phi_band } else { self.phi_outside };
+            if v < exact_below {
                 let reach = (v + d) * (1.0 + 1e-9) + 1e-9 * (1.0 + p.abs().max_element());
                 if let Some(s) = self.outer.wall_within(p, reach) {
                     return s;

@@ -65,10 +65,31 @@ pub struct Tracker {
     params: TrackParams,
     /// Sampling grid covering the model (spacing `grid_spacing·L`).
     grid: Grid,
-    /// φ at the grid points, exact within `band` of the surface, clamped beyond.
+    /// φ at the grid points, exact within `phi_band` inside and [`outside_band`] outside,
+    /// clamped beyond.
     phi: Vec<f64>,
-    /// The band of `phi` (mm): values below it are exact.
+    /// The band of `phi` inside (mm): values below it are exact.
     phi_band: f64,
+    /// The band of `phi` outside (mm, at most `phi_band`): values above its negative are exact.
+    phi_outside: f64,
+}
+
+/// How far outside the outer surface the tracker's φ is exact (mm), for walls `m` on a grid of
+/// spacing `h`: one spacing beyond `√3 h − m`. Outside, φ is read near the void's side of the
+/// wall only, and no farther out than that (φ is 1-Lipschitz):
+/// - the extractions read it at the corners of the cells they cut, where {φ ≥ m} meets the cell,
+///   so within its diagonal √3 h of a point at m;
+/// - the thin-part filter takes its largest value in a window, and a window holding such a cell
+///   has its largest value inside;
+/// - a local change compares the field at the old void's vertices with h/2, and a corner
+///   clamped there is more than √3 h + h/2 below the level: the comparison comes out the same.
+///
+/// A vertex's nearest sample bounds the search for its exact φ only where that sample is exact.
+/// Farther out only φ's sign is read, so the exact distances there, which cost as much as those
+/// inside, are not computed. The initial void comes out the same, to the bit, as from φ exact
+/// on both sides (the test `the_band_outside_holds_all_the_initial_void_reads`).
+fn outside_band(m: f64, h: f64) -> f64 {
+    (3f64.sqrt() * h - m).max(0.0) + h
 }
 
 impl Tracker {
@@ -89,8 +110,9 @@ impl Tracker {
         let h = params.grid_spacing * params.target_edge;
         let grid = Grid::covering(outer.bbox(), h, 3)?;
         let band = params.min_wall + 3.0 * h;
-        let phi = grid::clamped_signed_distance(&grid, outer, band);
-        Ok(Tracker { outer: surface, params, grid, phi, phi_band: band })
+        let outside = outside_band(params.min_wall, h).min(band);
+        let phi = grid::clamped_signed_distance_outside(&grid, outer, band, outside);
+        Ok(Tracker { outer: surface, params, grid, phi, phi_band: band, phi_outside: outside })
     }
 
     pub fn params(&self) -> &TrackParams {

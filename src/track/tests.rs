@@ -9,6 +9,34 @@ fn assert_valid(tr: &Tracker, void: &TriMesh, what: &str) -> InvariantReport {
     }
 }
 
+/// φ outside the outer surface is exact only within [`outside_band`]: the extraction of the
+/// initial void reads no farther out, so it comes out as from φ exact within the whole band on
+/// both sides, to the bit. Clamped at zero outside instead (too narrow a band where, as here,
+/// the wall is thinner than a cell's diagonal), the extraction moves.
+#[test]
+fn the_band_outside_holds_all_the_initial_void_reads() {
+    let outer = shapes::icosphere(12.0, 4);
+    let params = TrackParams { min_wall: 0.5, target_edge: 2.0, ..Default::default() };
+    let tr = Tracker::new(&outer, params).unwrap();
+    let (m, h) = (tr.params.min_wall, tr.h());
+    assert!(m < 3f64.sqrt() * h, "cells cut by the extraction reach outside");
+    let full = grid::clamped_signed_distance(&tr.grid, &outer, tr.phi_band);
+    let differ = tr.phi.iter().zip(&full).filter(|(a, b)| a != b).count();
+    assert!(differ > 1000, "{differ} samples clamped outside");
+    let ours = tr.offset_surface(&tr.phi, m).unwrap();
+    let exact = tr.offset_surface(&full, m).unwrap();
+    assert!(!ours.is_empty());
+    assert_eq!(ours.triangles, exact.triangles);
+    assert!(ours
+        .positions
+        .iter()
+        .zip(&exact.positions)
+        .all(|(a, b)| a.to_array().map(f64::to_bits) == b.to_array().map(f64::to_bits)));
+    let at_zero: Vec<f64> = full.iter().map(|&v| v.max(0.0)).collect();
+    let narrow = tr.offset_surface(&at_zero, m).unwrap();
+    assert!(narrow.positions != exact.positions, "φ outside read by the extraction");
+}
+
 /// Initial void of a 40×30×20 box with m = 2: the box shrunk by 2, volume
 /// 36·26·16 within 1 %, every vertex with φ in [m(1 − tol), m + h].
 #[test]
