@@ -27,6 +27,7 @@ fn the_band_outside_holds_all_the_initial_void_reads() {
     let exact = tr.offset_surface(&full, m).unwrap();
     assert!(!ours.is_empty());
     assert_eq!(ours.triangles, exact.triangles);
+    assert_eq!(ours.positions.len(), exact.positions.len());
     assert!(ours
         .positions
         .iter()
