@@ -444,9 +444,8 @@ impl Tracker {
     /// exact (the same sample, found without visiting the farther parts of the surface).
     pub(super) fn wall_at(&self, p: DVec3) -> WallSample {
         if let Some((idx, d)) = self.grid.nearest(p) {
-            let v = self.phi[idx].abs();
-            let exact_below = if self.phi[idx] > 0.0 { self.phi_band } else { self.phi_outside };
-            if v < exact_below {
+            if self.sample_exact(idx) {
+                let v = self.phi[idx].abs();
                 let reach = (v + d) * (1.0 + 1e-9) + 1e-9 * (1.0 + p.abs().max_element());
                 if let Some(s) = self.outer.wall_within(p, reach) {
                     return s;
@@ -509,11 +508,25 @@ impl Tracker {
         (samples, need)
     }
 
-    /// A lower bound of φ at `p` from the nearest grid sample (−∞ off the grid).
+    /// A lower bound of φ at `p` from the nearest grid sample, less the distance to it (φ is
+    /// 1-Lipschitz): where the sample is exact, or clamped inside (below φ there). −∞ off the grid
+    /// and where the sample is clamped outside, which is above φ. (Callers compare the bound with
+    /// thresholds above zero, which a sample outside never reaches either way.)
     pub(super) fn phi_lower_bound(&self, p: DVec3) -> f64 {
         match self.grid.nearest(p) {
-            Some((idx, d)) => self.phi[idx] - d * (1.0 + 1e-9),
-            None => f64::NEG_INFINITY,
+            Some((idx, d)) if self.phi[idx] > 0.0 || self.sample_exact(idx) => self.phi[idx] - d * (1.0 + 1e-9),
+            _ => f64::NEG_INFINITY,
+        }
+    }
+
+    /// Whether φ's grid sample `idx` is exact: within the band inside, within the band outside
+    /// there (a clamped value, which may round a hair below its band, counts as clamped).
+    fn sample_exact(&self, idx: usize) -> bool {
+        let v = self.phi[idx];
+        if v > 0.0 {
+            v < self.phi_band
+        } else {
+            -v < self.phi_outside * (1.0 - 1e-12)
         }
     }
 }
